@@ -1,0 +1,75 @@
+//! Errors of reading and writing datasets.
+
+use std::path::PathBuf;
+
+/// What went wrong with a dataset, and where.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A Parquet file could not be decoded (truncated or not Parquet).
+    #[error("{path}: not a readable Parquet file ({source})")]
+    Parquet {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: parquet::errors::ParquetError,
+    },
+    /// Building or reading Arrow arrays failed.
+    #[error("{path}: {source}")]
+    Arrow {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: arrow_schema::ArrowError,
+    },
+    /// The manifest is missing fields or is not JSON.
+    #[error("{path}: malformed manifest ({source})")]
+    Manifest {
+        /// The manifest file.
+        path: PathBuf,
+        /// The underlying error.
+        source: serde_json::Error,
+    },
+    /// A column is missing or has the wrong type.
+    #[error("{path}: column `{column}`: {problem}")]
+    Column {
+        /// The file.
+        path: PathBuf,
+        /// The column name.
+        column: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The data contradicts itself or the manifest.
+    #[error("{path}: {problem}")]
+    Invalid {
+        /// The file or folder.
+        path: PathBuf,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The output folder exists and replacing it was not asked for.
+    #[error("{path} already exists (pass --force to replace it)")]
+    Exists {
+        /// The folder.
+        path: PathBuf,
+    },
+}
+
+impl DatasetError {
+    pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> DatasetError {
+        let path = path.into();
+        move |source| DatasetError::Io { path, source }
+    }
+
+    pub(crate) fn invalid(path: impl Into<PathBuf>, problem: impl Into<String>) -> DatasetError {
+        DatasetError::Invalid { path: path.into(), problem: problem.into() }
+    }
+}

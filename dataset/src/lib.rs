@@ -1,0 +1,27 @@
+//! The feedlab dataset format, shared by the simulator, importers and every detector
+//! command, and free of MuJoCo.
+//!
+//! A dataset is a folder:
+//! - `steps.parquet`: one row per 20 Hz sample: `execution_id`, `participant_id`, `set`,
+//!   `time_s`, `phase`, the 17 raw signals, the 4 hand-engineered features (null outside
+//!   the feeding window) and the labels `anomalous`, `anomaly_type`, `anomaly_onset_s`,
+//!   `anomaly_end_s`;
+//! - `executions.parquet`: one row per execution, with its food, utensil, labels and
+//!   ground-truth diagnostics;
+//! - `manifest.json`: source, seed, versions, channel names and units, counts, and the
+//!   SHA-256 of both tables.
+//!
+//! `pandas.read_parquet("DIR/steps.parquet")` reads it as is.
+
+pub mod channels;
+pub mod error;
+pub mod features;
+pub mod manifest;
+pub mod parquet_io;
+pub mod record;
+pub mod store;
+
+pub use error::DatasetError;
+pub use manifest::{Manifest, Source};
+pub use record::{Execution, ExecutionInfo, Label, Phase, Sample};
+pub use store::Dataset;

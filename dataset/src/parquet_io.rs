@@ -1,0 +1,282 @@
+//! The two Parquet tables of a dataset: `steps.parquet` (one row per 20 Hz sample)
+//! and `executions.parquet` (one row per execution).
+
+use crate::channels::{FEATURES, N_FEATURES, N_SIGNALS, SIGNALS};
+use crate::error::DatasetError;
+use crate::record::{Execution, ExecutionInfo, Label, Phase, Sample};
+use arrow_array::{
+    Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array,
+};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::Path;
+use std::sync::Arc;
+
+fn writer_properties() -> WriterProperties {
+    // Row groups of a fixed size keep files identical for identical content.
+    WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_max_row_group_size(65_536)
+        .build()
+}
+
+fn write_batch(path: &Path, batch: &RecordBatch) -> Result<(), DatasetError> {
+    let file = File::create(path).map_err(DatasetError::io(path))?;
+    let parquet_err = |source| DatasetError::Parquet { path: path.to_path_buf(), source };
+    let mut writer =
+        ArrowWriter::try_new(file, batch.schema(), Some(writer_properties())).map_err(parquet_err)?;
+    writer.write(batch).map_err(parquet_err)?;
+    let file = writer.into_inner().map_err(parquet_err)?;
+    file.sync_all().map_err(DatasetError::io(path))
+}
+
+fn f64_column(values: Vec<f64>) -> ArrayRef {
+    Arc::new(Float64Array::from(values))
+}
+
+fn opt_f64_column(values: Vec<Option<f64>>) -> ArrayRef {
+    Arc::new(Float64Array::from(values))
+}
+
+fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatch, DatasetError> {
+    let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = columns.into_iter().unzip();
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })
+}
+
+/// Writes `steps.parquet`: one row per sample of every execution.
+pub fn write_steps(path: &Path, executions: &[Execution]) -> Result<(), DatasetError> {
+    let rows = executions.iter().map(|e| e.samples.len()).sum();
+    let mut execution_id = Vec::with_capacity(rows);
+    let mut participant_id = Vec::with_capacity(rows);
+    let mut set = Vec::with_capacity(rows);
+    let mut time_s = Vec::with_capacity(rows);
+    let mut phase = Vec::with_capacity(rows);
+    let mut signals: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); N_SIGNALS];
+    let mut features: Vec<Vec<Option<f64>>> = vec![Vec::with_capacity(rows); N_FEATURES];
+    let mut anomalous = Vec::with_capacity(rows);
+    let mut anomaly_type = Vec::with_capacity(rows);
+    let mut onset_s = Vec::with_capacity(rows);
+    let mut end_s = Vec::with_capacity(rows);
+    for e in executions {
+        for s in &e.samples {
+            execution_id.push(e.info.execution_id);
+            participant_id.push(e.info.participant_id);
+            set.push(e.info.set.as_str());
+            time_s.push(s.time_s);
+            phase.push(s.phase.as_str());
+            for (column, v) in signals.iter_mut().zip(s.signals) {
+                column.push(v);
+            }
+            for (i, column) in features.iter_mut().enumerate() {
+                column.push(s.features.map(|f| f[i]));
+            }
+            anomalous.push(e.label.is_anomalous());
+            anomaly_type.push(e.label.anomaly_type.as_deref());
+            onset_s.push(e.label.onset_s);
+            end_s.push(e.label.end_s);
+        }
+    }
+    let mut columns: Vec<(Field, ArrayRef)> = vec![
+        (Field::new("execution_id", DataType::UInt32, false), Arc::new(UInt32Array::from(execution_id))),
+        (Field::new("participant_id", DataType::UInt32, false), Arc::new(UInt32Array::from(participant_id))),
+        (Field::new("set", DataType::Utf8, false), Arc::new(StringArray::from(set))),
+        (Field::new("time_s", DataType::Float64, false), f64_column(time_s)),
+        (Field::new("phase", DataType::Utf8, false), Arc::new(StringArray::from(phase))),
+    ];
+    for (channel, values) in SIGNALS.iter().zip(signals) {
+        columns.push((Field::new(channel.name, DataType::Float64, false), f64_column(values)));
+    }
+    for (channel, values) in FEATURES.iter().zip(features) {
+        columns.push((Field::new(channel.name, DataType::Float64, true), opt_f64_column(values)));
+    }
+    columns.push((Field::new("anomalous", DataType::Boolean, false), Arc::new(BooleanArray::from(anomalous))));
+    columns.push((Field::new("anomaly_type", DataType::Utf8, true), Arc::new(StringArray::from(anomaly_type))));
+    columns.push((Field::new("anomaly_onset_s", DataType::Float64, true), opt_f64_column(onset_s)));
+    columns.push((Field::new("anomaly_end_s", DataType::Float64, true), opt_f64_column(end_s)));
+    write_batch(path, &make_batch(path, columns)?)
+}
+
+/// Writes `executions.parquet`: one row per execution with its facts and labels.
+pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), DatasetError> {
+    let strings = |f: fn(&Execution) -> Option<&str>| -> ArrayRef {
+        Arc::new(StringArray::from(executions.iter().map(f).collect::<Vec<_>>()))
+    };
+    let floats = |f: fn(&Execution) -> f64| f64_column(executions.iter().map(f).collect());
+    let opt_floats = |f: fn(&Execution) -> Option<f64>| opt_f64_column(executions.iter().map(f).collect());
+    let uints = |f: fn(&Execution) -> u32| -> ArrayRef {
+        Arc::new(UInt32Array::from(executions.iter().map(f).collect::<Vec<_>>()))
+    };
+    let bools = |f: fn(&Execution) -> bool| -> ArrayRef {
+        Arc::new(BooleanArray::from(executions.iter().map(f).collect::<Vec<_>>()))
+    };
+    let columns = vec![
+        (Field::new("execution_id", DataType::UInt32, false), uints(|e| e.info.execution_id)),
+        (Field::new("participant_id", DataType::UInt32, false), uints(|e| e.info.participant_id)),
+        (Field::new("set", DataType::Utf8, false), strings(|e| Some(e.info.set.as_str()))),
+        (Field::new("food", DataType::Utf8, false), strings(|e| Some(e.info.food.as_str()))),
+        (Field::new("utensil", DataType::Utf8, false), strings(|e| Some(e.info.utensil.as_str()))),
+        (Field::new("n_samples", DataType::UInt32, false), uints(|e| e.samples.len() as u32)),
+        (Field::new("n_feeding_samples", DataType::UInt32, false), uints(|e| e.feeding_window().count() as u32)),
+        (Field::new("anomalous", DataType::Boolean, false), bools(|e| e.label.is_anomalous())),
+        (Field::new("anomaly_type", DataType::Utf8, true), strings(|e| e.label.anomaly_type.as_deref())),
+        (Field::new("anomaly_onset_s", DataType::Float64, true), opt_floats(|e| e.label.onset_s)),
+        (Field::new("anomaly_end_s", DataType::Float64, true), opt_floats(|e| e.label.end_s)),
+        (Field::new("min_tip_mouth_distance_m", DataType::Float64, false), floats(|e| e.info.min_tip_mouth_distance_m)),
+        (Field::new("max_contact_force_n", DataType::Float64, false), floats(|e| e.info.max_contact_force_n)),
+        (Field::new("lip_contact", DataType::Boolean, false), bools(|e| e.info.lip_contact)),
+        (Field::new("max_ik_residual_m", DataType::Float64, false), floats(|e| e.info.max_ik_residual_m)),
+        (Field::new("mujoco_warnings", DataType::UInt32, false), uints(|e| e.info.mujoco_warnings)),
+    ];
+    write_batch(path, &make_batch(path, columns)?)
+}
+
+/// Typed access to the columns of one file, with errors that name the file and column.
+struct Columns<'a> {
+    path: &'a Path,
+    batch: RecordBatch,
+}
+
+impl<'a> Columns<'a> {
+    fn read(path: &'a Path) -> Result<Self, DatasetError> {
+        let file = File::open(path).map_err(DatasetError::io(path))?;
+        let parquet_err = |source| DatasetError::Parquet { path: path.to_path_buf(), source };
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(parquet_err)?
+            .build()
+            .map_err(parquet_err)?;
+        let mut batches = Vec::new();
+        let mut schema = None;
+        for batch in reader {
+            let batch = batch.map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })?;
+            schema.get_or_insert_with(|| batch.schema());
+            batches.push(batch);
+        }
+        let schema = schema.ok_or_else(|| DatasetError::invalid(path, "the file holds no rows"))?;
+        // One batch per file keeps column access simple; files are read whole anyway.
+        let batch = arrow_select::concat::concat_batches(&schema, &batches)
+            .map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })?;
+        Ok(Columns { path, batch })
+    }
+
+    fn column<T: Array + 'static>(&self, name: &str, expected: &str) -> Result<&T, DatasetError> {
+        let problem = |problem: String| DatasetError::Column {
+            path: self.path.to_path_buf(),
+            column: name.to_string(),
+            problem,
+        };
+        let array = self
+            .batch
+            .column_by_name(name)
+            .ok_or_else(|| problem("missing".to_string()))?;
+        array
+            .as_any()
+            .downcast_ref::<T>()
+            .ok_or_else(|| problem(format!("expected {expected}, found {}", array.data_type())))
+    }
+
+    fn f64s(&self, name: &str) -> Result<&Float64Array, DatasetError> {
+        self.column(name, "float64")
+    }
+    fn u32s(&self, name: &str) -> Result<&UInt32Array, DatasetError> {
+        self.column(name, "uint32")
+    }
+    fn strs(&self, name: &str) -> Result<&StringArray, DatasetError> {
+        self.column(name, "utf8")
+    }
+    fn bools(&self, name: &str) -> Result<&BooleanArray, DatasetError> {
+        self.column(name, "boolean")
+    }
+}
+
+fn opt(array: &Float64Array, i: usize) -> Option<f64> {
+    (!array.is_null(i)).then(|| array.value(i))
+}
+
+/// Reads both tables back into executions, checking that they agree.
+pub fn read(steps_path: &Path, executions_path: &Path) -> Result<Vec<Execution>, DatasetError> {
+    let table = Columns::read(executions_path)?;
+    let ids = table.u32s("execution_id")?;
+    let participants = table.u32s("participant_id")?;
+    let sets = table.strs("set")?;
+    let foods = table.strs("food")?;
+    let utensils = table.strs("utensil")?;
+    let types = table.strs("anomaly_type")?;
+    let onsets = table.f64s("anomaly_onset_s")?;
+    let ends = table.f64s("anomaly_end_s")?;
+    let min_distance = table.f64s("min_tip_mouth_distance_m")?;
+    let max_force = table.f64s("max_contact_force_n")?;
+    let lip_contact = table.bools("lip_contact")?;
+    let ik_residual = table.f64s("max_ik_residual_m")?;
+    let warnings = table.u32s("mujoco_warnings")?;
+    let mut executions = Vec::with_capacity(ids.len());
+    let mut position = BTreeMap::new();
+    for i in 0..ids.len() {
+        position.insert(ids.value(i), i);
+        executions.push(Execution {
+            info: ExecutionInfo {
+                execution_id: ids.value(i),
+                participant_id: participants.value(i),
+                set: sets.value(i).to_string(),
+                food: foods.value(i).to_string(),
+                utensil: utensils.value(i).to_string(),
+                min_tip_mouth_distance_m: min_distance.value(i),
+                max_contact_force_n: max_force.value(i),
+                lip_contact: lip_contact.value(i),
+                max_ik_residual_m: ik_residual.value(i),
+                mujoco_warnings: warnings.value(i),
+            },
+            label: Label {
+                anomaly_type: (!types.is_null(i)).then(|| types.value(i).to_string()),
+                onset_s: opt(onsets, i),
+                end_s: opt(ends, i),
+            },
+            samples: Vec::new(),
+        });
+    }
+
+    let steps = Columns::read(steps_path)?;
+    let step_ids = steps.u32s("execution_id")?;
+    let times = steps.f64s("time_s")?;
+    let phases = steps.strs("phase")?;
+    let signals = SIGNALS.iter().map(|c| steps.f64s(c.name)).collect::<Result<Vec<_>, _>>()?;
+    let features = FEATURES.iter().map(|c| steps.f64s(c.name)).collect::<Result<Vec<_>, _>>()?;
+    for row in 0..step_ids.len() {
+        let id = step_ids.value(row);
+        let &index = position.get(&id).ok_or_else(|| {
+            DatasetError::invalid(steps_path, format!("row {row}: execution {id} is not in {}", executions_path.display()))
+        })?;
+        let phase = Phase::parse(phases.value(row)).ok_or_else(|| DatasetError::Column {
+            path: steps_path.to_path_buf(),
+            column: "phase".into(),
+            problem: format!("row {row}: unknown phase `{}`", phases.value(row)),
+        })?;
+        let mut values = [0.0; N_SIGNALS];
+        for (c, (v, column)) in values.iter_mut().zip(&signals).enumerate() {
+            *v = column.value(row);
+            if !v.is_finite() {
+                return Err(DatasetError::Column {
+                    path: steps_path.to_path_buf(),
+                    column: SIGNALS[c].name.into(),
+                    problem: format!("row {row} (execution {id}): non-finite value {v}"),
+                });
+            }
+        }
+        let feature_values = if features.iter().all(|f| !f.is_null(row)) {
+            let mut f = [0.0; N_FEATURES];
+            for (v, column) in f.iter_mut().zip(&features) {
+                *v = column.value(row);
+            }
+            Some(f)
+        } else {
+            None
+        };
+        executions[index].samples.push(Sample { time_s: times.value(row), phase, signals: values, features: feature_values });
+    }
+    Ok(executions)
+}

@@ -1,0 +1,121 @@
+//! In-memory form of a dataset: executions made of 20 Hz samples.
+
+use crate::channels::{N_FEATURES, N_SIGNALS};
+use serde::{Deserialize, Serialize};
+
+/// The phase of the feeding task a sample belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Scooping food from the bowl.
+    Scoop,
+    /// Moving to the pre-feeding pose 15 cm in front of the mouth.
+    Transport,
+    /// Pausing at the pre-feeding pose while the mouth is observed.
+    Pause,
+    /// Straight-line approach to the mouth (part of the feeding window).
+    Approach,
+    /// Straight-line retreat from the mouth (part of the feeding window).
+    Retreat,
+}
+
+impl Phase {
+    /// All phases in task order.
+    pub const ALL: [Phase; 5] = [Phase::Scoop, Phase::Transport, Phase::Pause, Phase::Approach, Phase::Retreat];
+
+    /// The name stored in the `phase` column.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Phase::Scoop => "scoop",
+            Phase::Transport => "transport",
+            Phase::Pause => "pause",
+            Phase::Approach => "approach",
+            Phase::Retreat => "retreat",
+        }
+    }
+
+    /// Parses a `phase` column value.
+    pub fn parse(s: &str) -> Option<Phase> {
+        Phase::ALL.into_iter().find(|p| p.as_str() == s)
+    }
+
+    /// Whether the phase belongs to the detector's feeding window.
+    pub fn is_feeding(self) -> bool {
+        matches!(self, Phase::Approach | Phase::Retreat)
+    }
+}
+
+/// Anomaly labels of an execution (filled by the anomaly injections).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Label {
+    /// Anomaly type name, `None` for a non-anomalous execution.
+    pub anomaly_type: Option<String>,
+    /// Onset time in seconds from the start of the execution.
+    pub onset_s: Option<f64>,
+    /// End time in seconds from the start of the execution.
+    pub end_s: Option<f64>,
+}
+
+impl Label {
+    /// Whether the execution is anomalous.
+    pub fn is_anomalous(&self) -> bool {
+        self.anomaly_type.is_some()
+    }
+}
+
+/// One 20 Hz sample.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Seconds since the start of the execution.
+    pub time_s: f64,
+    /// Task phase.
+    pub phase: Phase,
+    /// The 17 raw signals, in [`crate::channels::SIGNALS`] order.
+    pub signals: [f64; N_SIGNALS],
+    /// The 4 features, defined inside the feeding window only.
+    pub features: Option<[f64; N_FEATURES]>,
+}
+
+/// Per-execution facts that are not signals: where it came from and how it went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionInfo {
+    /// Execution id, unique in the dataset and equal to its position.
+    pub execution_id: u32,
+    /// Participant id.
+    pub participant_id: u32,
+    /// Which set the execution belongs to (e.g. `train`, `pretrain`).
+    pub set: String,
+    /// Food name.
+    pub food: String,
+    /// Utensil name.
+    pub utensil: String,
+    /// Ground truth: the smallest distance from the spoon tip to the true mouth
+    /// target during the feeding window, in metres.
+    pub min_tip_mouth_distance_m: f64,
+    /// Ground truth: the largest contact force on the utensil, in newtons.
+    pub max_contact_force_n: f64,
+    /// Ground truth: whether the lips touched the spoon during the feeding window.
+    pub lip_contact: bool,
+    /// Largest inverse-kinematics residual of the execution, in metres.
+    pub max_ik_residual_m: f64,
+    /// MuJoCo warnings raised while simulating the execution.
+    pub mujoco_warnings: u32,
+}
+
+/// One execution: its facts, labels and samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Execution {
+    /// Facts about the execution.
+    pub info: ExecutionInfo,
+    /// Anomaly labels.
+    pub label: Label,
+    /// The samples in time order.
+    pub samples: Vec<Sample>,
+}
+
+impl Execution {
+    /// The samples of the feeding window (approach and retreat).
+    pub fn feeding_window(&self) -> impl Iterator<Item = &Sample> {
+        self.samples.iter().filter(|s| s.phase.is_feeding())
+    }
+}

@@ -1,0 +1,153 @@
+//! Writing a dataset folder atomically and reading it back with its checks.
+
+use crate::channels::{FEATURES, SIGNALS};
+use crate::error::DatasetError;
+use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
+use crate::parquet_io;
+use crate::record::Execution;
+use sha2::{Digest, Sha256};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// File name of the per-sample table.
+pub const STEPS_FILE: &str = "steps.parquet";
+/// File name of the per-execution table.
+pub const EXECUTIONS_FILE: &str = "executions.parquet";
+/// File name of the manifest.
+pub const MANIFEST_FILE: &str = "manifest.json";
+
+/// A dataset read back from disk.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    /// The folder it was read from.
+    pub dir: PathBuf,
+    /// Its manifest.
+    pub manifest: Manifest,
+    /// Its executions, in id order.
+    pub executions: Vec<Execution>,
+}
+
+/// Removes a half-written folder unless it was handed over.
+struct Staging {
+    dir: PathBuf,
+    keep: bool,
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.keep {
+            // Best effort: the folder's name marks it as incomplete either way.
+            let _ = fs::remove_dir_all(&self.dir);
+        }
+    }
+}
+
+fn sha256_hex(path: &Path) -> Result<String, DatasetError> {
+    let bytes = fs::read(path).map_err(DatasetError::io(path))?;
+    Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+}
+
+fn sibling(dir: &Path, suffix: &str) -> Result<PathBuf, DatasetError> {
+    let name = dir
+        .file_name()
+        .ok_or_else(|| DatasetError::invalid(dir, "the output path has no folder name"))?;
+    let mut name = name.to_os_string();
+    name.push(format!(".{suffix}-{}", std::process::id()));
+    Ok(dir.with_file_name(name))
+}
+
+/// Writes `executions` as a dataset folder at `dir`.
+///
+/// Everything is written to a hidden sibling folder first and renamed into place at
+/// the end, so an interrupted run never leaves a folder that looks complete. An
+/// existing `dir` is an error unless `replace` is set.
+pub fn write(
+    dir: &Path,
+    manifest: Manifest,
+    executions: &[Execution],
+    replace: bool,
+) -> Result<Manifest, DatasetError> {
+    if dir.exists() && !replace {
+        return Err(DatasetError::Exists { path: dir.to_path_buf() });
+    }
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        fs::create_dir_all(parent).map_err(DatasetError::io(parent))?;
+    }
+    let staging = Staging { dir: sibling(dir, "partial")?, keep: false };
+    if staging.dir.exists() {
+        fs::remove_dir_all(&staging.dir).map_err(DatasetError::io(&staging.dir))?;
+    }
+    fs::create_dir(&staging.dir).map_err(DatasetError::io(&staging.dir))?;
+
+    let steps = staging.dir.join(STEPS_FILE);
+    let table = staging.dir.join(EXECUTIONS_FILE);
+    parquet_io::write_steps(&steps, executions)?;
+    parquet_io::write_executions(&table, executions)?;
+    let mut manifest = manifest;
+    manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
+    manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
+    let manifest_path = staging.dir.join(MANIFEST_FILE);
+    let json = serde_json::to_string_pretty(&manifest)
+        .map_err(|source| DatasetError::Manifest { path: manifest_path.clone(), source })?;
+    fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))?;
+
+    let mut staging = staging;
+    if dir.exists() {
+        let old = sibling(dir, "old")?;
+        fs::rename(dir, &old).map_err(DatasetError::io(dir))?;
+        fs::rename(&staging.dir, dir).map_err(DatasetError::io(dir))?;
+        staging.keep = true;
+        fs::remove_dir_all(&old).map_err(DatasetError::io(&old))?;
+    } else {
+        fs::rename(&staging.dir, dir).map_err(DatasetError::io(dir))?;
+        staging.keep = true;
+    }
+    Ok(manifest)
+}
+
+/// Reads the manifest of the dataset at `dir`, checking its version and channels.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
+    let manifest: Manifest =
+        serde_json::from_str(&text).map_err(|source| DatasetError::Manifest { path: path.clone(), source })?;
+    if manifest.format_version != FORMAT_VERSION {
+        return Err(DatasetError::invalid(
+            &path,
+            format!("format version {} (this build reads {FORMAT_VERSION})", manifest.format_version),
+        ));
+    }
+    let names = |specs: &[crate::manifest::ChannelSpec]| specs.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
+    let expected = |chs: &[crate::channels::Channel]| chs.iter().map(|c| c.name.to_string()).collect::<Vec<_>>();
+    if names(&manifest.signals) != expected(&SIGNALS) || names(&manifest.features) != expected(&FEATURES) {
+        return Err(DatasetError::invalid(
+            &path,
+            format!(
+                "channels do not match the 17 signals and 4 features this build knows ({} signals, {} features listed)",
+                manifest.signals.len(),
+                manifest.features.len()
+            ),
+        ));
+    }
+    Ok(manifest)
+}
+
+/// Reads the dataset at `dir`: manifest, content hashes, both tables, counts.
+pub fn read(dir: &Path) -> Result<Dataset, DatasetError> {
+    let manifest = read_manifest(dir)?;
+    for (file, expected) in &manifest.content_sha256 {
+        let path = dir.join(file);
+        let actual = sha256_hex(&path)?;
+        if &actual != expected {
+            return Err(DatasetError::invalid(
+                &path,
+                "content hash differs from manifest.json: the file is truncated or was changed",
+            ));
+        }
+    }
+    let executions = parquet_io::read(&dir.join(STEPS_FILE), &dir.join(EXECUTIONS_FILE))?;
+    if Counts::of(&executions) != manifest.counts {
+        return Err(DatasetError::invalid(dir, "the tables' counts differ from manifest.json"));
+    }
+    Ok(Dataset { dir: dir.to_path_buf(), manifest, executions })
+}

@@ -1,0 +1,392 @@
+//! One feeding execution: the scripted task, the person, the sensors, recorded at 20 Hz.
+
+use crate::camera::{Camera, CameraParams};
+use crate::error::SimError;
+use crate::ik::{IkParams, IkSolver, Pose, site_rotation};
+use crate::microphone::{Microphone, Sound};
+use crate::person::{Lips, Person};
+use crate::population::{ExecutionSpec, stream_rng};
+use crate::scene::Scene;
+use crate::trajectory::{Profile, Segment};
+use feedlab_dataset::channels::N_SIGNALS;
+use feedlab_dataset::{Execution, ExecutionInfo, Label, Phase, Sample, features};
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+use nalgebra::{UnitQuaternion, Vector3};
+use rand_distr::{Distribution, StandardNormal};
+
+/// Durations of the task's phases, following the study's feeding motion.
+#[derive(Debug, Clone, Copy)]
+pub struct TaskTiming {
+    /// Home to above the bowl, s.
+    pub to_bowl_s: f64,
+    /// Dipping into the food, s.
+    pub dip_s: f64,
+    /// Dragging the spoon through the food, s.
+    pub drag_s: f64,
+    /// Lifting the spoonful, s.
+    pub lift_s: f64,
+    /// Moving to the pre-feeding pose, s.
+    pub transport_s: f64,
+    /// Pausing in front of the mouth, s.
+    pub pause_s: f64,
+    /// Straight-line approach to the mouth, s.
+    pub approach_s: f64,
+    /// Straight-line retreat, s.
+    pub retreat_s: f64,
+    /// Distance of the pre-feeding pose in front of the mouth, and of the retreat, m.
+    pub standoff_m: f64,
+}
+
+impl Default for TaskTiming {
+    fn default() -> Self {
+        TaskTiming {
+            to_bowl_s: 1.5,
+            dip_s: 0.8,
+            drag_s: 1.0,
+            lift_s: 0.8,
+            transport_s: 5.0,
+            pause_s: 1.0,
+            approach_s: 3.0,
+            retreat_s: 4.0,
+            standoff_m: 0.15,
+        }
+    }
+}
+
+impl TaskTiming {
+    /// Duration of the whole execution, s.
+    pub fn total_s(&self) -> f64 {
+        self.to_bowl_s + self.dip_s + self.drag_s + self.lift_s + self.transport_s + self.pause_s + self.approach_s + self.retreat_s
+    }
+}
+
+/// Rates of the loops, as on the robot.
+const CONTROL_HZ: f64 = 50.0;
+const RECORD_HZ: f64 = feedlab_dataset::channels::SAMPLE_RATE_HZ;
+/// Microphone noise floor, 16-bit counts RMS.
+const MIC_FLOOR_COUNTS: f64 = 90.0;
+/// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
+pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
+/// Spoon tip at the start, torso frame, m: held level in front of the person.
+const HOME_TORSO_M: [f64; 3] = [0.48, -0.33, 0.02];
+
+fn yaw(angle: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
+}
+
+fn pitched(heading: f64, pitch: f64) -> UnitQuaternion<f64> {
+    // Positive pitch tips the spoon's tip down.
+    yaw(heading) * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
+}
+
+/// Running record of facts about the execution that are not signals.
+#[derive(Debug, Default)]
+struct Diagnostics {
+    min_tip_mouth_m: f64,
+    max_contact_n: f64,
+    lip_contact: bool,
+    max_ik_residual_m: f64,
+}
+
+/// The food on and around the spoon.
+#[derive(Debug)]
+struct Food {
+    centre_m: Vector3<f64>,
+    radius_m: f64,
+    half_height_m: f64,
+    mass_kg: f64,
+    viscosity: f64,
+    was_in: bool,
+    loaded_kg: f64,
+}
+
+/// Simulates one execution and records it.
+pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimError> {
+    simulate_with(scene, spec, &TaskTiming::default())
+}
+
+/// Simulates one execution with the given task timing.
+pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -> Result<Execution, SimError> {
+    let mut rng = stream_rng(spec.seed, u64::from(spec.execution_id));
+    let jitter = spec.participant.seating_jitter_m;
+    let seating = [0; 3].map(|_| {
+        let n: f64 = StandardNormal.sample(&mut rng);
+        n * jitter
+    });
+    let model = scene.configure(&spec.participant, seating, &spec.utensil);
+    let ids = scene.ids.clone();
+    let mut data = MjData::new(&model);
+    let dt = model.opt().timestep;
+    let control_every = (1.0 / (CONTROL_HZ * dt)).round() as usize;
+    let record_every = (1.0 / (RECORD_HZ * dt)).round() as usize;
+    let n_steps = (timing.total_s() / dt).round() as usize;
+
+    let mut ik = IkSolver::new(&model, ids.clone(), IkParams::default(), REST_POSTURE_RAD);
+    data.forward();
+    let torso_m = Vector3::from(data.xpos()[ids.torso_body]);
+    let shoulder_m = torso_m + Vector3::new(0.0, -0.188, 0.0);
+
+    // Start at rest, then settle the IK on the home pose.
+    let mut q_cmd = REST_POSTURE_RAD;
+    let home = Pose { position_m: torso_m + Vector3::from(HOME_TORSO_M), rotation: UnitQuaternion::identity() };
+    let settle = IkSolver::new(&model, ids.clone(), IkParams { iterations: 200, ..IkParams::default() }, REST_POSTURE_RAD)
+        .solve(&mut q_cmd, &home);
+    {
+        let qpos = data.qpos_mut();
+        for (adr, q) in ids.arm_qpos.iter().zip(q_cmd) {
+            qpos[*adr] = q;
+        }
+        let ctrl = data.ctrl_mut();
+        for (a, q) in ids.arm_actuators.iter().zip(q_cmd) {
+            ctrl[*a] = q;
+        }
+    }
+    data.forward();
+    let start = ik.forward(&q_cmd);
+
+    // The scoop, planned from the bowl's known place on the table.
+    let food_site = ids.food;
+    let food_size = model.site_size()[food_site];
+    let mut food = Food {
+        centre_m: Vector3::from(data.site_xpos()[food_site]),
+        radius_m: food_size[0],
+        half_height_m: food_size[1],
+        mass_kg: spec.food.mass_kg,
+        viscosity: spec.food.viscosity_ns_per_m,
+        was_in: false,
+        loaded_kg: 0.0,
+    };
+    let surface_z = food.centre_m.z + food.half_height_m;
+    let to_bowl = food.centre_m - shoulder_m;
+    let heading = to_bowl.y.atan2(to_bowl.x);
+    let dir = Vector3::new(heading.cos(), heading.sin(), 0.0);
+    let at = |v: Vector3<f64>, rotation| Pose { position_m: v, rotation };
+    let above = at(food.centre_m - dir * 0.03 + Vector3::z() * (surface_z - food.centre_m.z + 0.08), yaw(heading));
+    let dip = at(Vector3::new(0.0, 0.0, surface_z - 0.010) + (food.centre_m - dir * 0.035).xy().push(0.0), pitched(heading, 0.7));
+    let drag = at(Vector3::new(0.0, 0.0, surface_z - 0.008) + (food.centre_m + dir * 0.025).xy().push(0.0), pitched(heading, 0.3));
+    let lift = at(drag.position_m + Vector3::z() * 0.10, yaw(heading));
+    let mut segments = Vec::with_capacity(8);
+    let push = |segments: &mut Vec<Segment>, phase, duration_s, from: Pose, to: Pose, profile| {
+        let start_s = segments.last().map_or(0.0, |s: &Segment| s.end_s());
+        segments.push(Segment { phase, start_s, duration_s, from, to, profile });
+    };
+    push(&mut segments, Phase::Scoop, timing.to_bowl_s, start, above, Profile::MinJerk);
+    push(&mut segments, Phase::Scoop, timing.dip_s, above, dip, Profile::MinJerk);
+    push(&mut segments, Phase::Scoop, timing.drag_s, dip, drag, Profile::MinJerk);
+    push(&mut segments, Phase::Scoop, timing.lift_s, drag, lift, Profile::MinJerk);
+    let scoop_end_s = segments.last().map_or(0.0, Segment::end_s);
+    let transport_end_s = scoop_end_s + timing.transport_s;
+    let pause_end_s = transport_end_s + timing.pause_s;
+
+    let mut person = Person::new(spec.participant.clone(), &mut rng);
+    let mut camera = Camera::new(CameraParams::default());
+    let mut microphone = Microphone::new(MIC_FLOOR_COUNTS);
+    // The robot's prior on the mouth: where the scene puts a nominal person.
+    let nominal_mouth_m = {
+        let mut nominal = MjData::new(&scene.model);
+        nominal.forward();
+        Vector3::from(nominal.site_xpos()[ids.mouth])
+    };
+    let mut pause_observations: Vec<Vector3<f64>> = Vec::new();
+    let mut mouth_target_m = None;
+
+    let mut diag = Diagnostics { min_tip_mouth_m: f64::INFINITY, max_ik_residual_m: settle, ..Diagnostics::default() };
+    let mut samples = Vec::with_capacity(n_steps / record_every + 1);
+    let mut contact_since_sample_n: f64 = 0.0;
+    let mut last_contact_n = 0.0;
+    let mut phase = Phase::Scoop;
+
+    for step in 0..n_steps {
+        let t = step as f64 * dt;
+        let true_mouth = Vector3::from(data.site_xpos()[ids.mouth]);
+        let tip = Vector3::from(data.site_xpos()[ids.spoon_tip]);
+
+        // Plan the later segments from what the camera has seen, as the robot did.
+        if segments.len() == 4 && t >= scoop_end_s {
+            let mouth = camera.estimate().unwrap_or(nominal_mouth_m);
+            let pre = at(mouth - Vector3::x() * timing.standoff_m, UnitQuaternion::identity());
+            push(&mut segments, Phase::Transport, timing.transport_s, lift, pre, Profile::MinJerk);
+            push(&mut segments, Phase::Pause, timing.pause_s, pre, pre, Profile::Linear);
+        }
+        if mouth_target_m.is_none() && t >= pause_end_s {
+            let mouth = if pause_observations.is_empty() {
+                camera.estimate().unwrap_or(nominal_mouth_m)
+            } else {
+                pause_observations.iter().sum::<Vector3<f64>>() / pause_observations.len() as f64
+            };
+            mouth_target_m = Some(mouth);
+            let pre = segments[segments.len() - 1].to;
+            let target = at(mouth, UnitQuaternion::identity());
+            let back = at(mouth - Vector3::x() * timing.standoff_m, UnitQuaternion::identity());
+            push(&mut segments, Phase::Approach, timing.approach_s, pre, target, Profile::Linear);
+            push(&mut segments, Phase::Retreat, timing.retreat_s, target, back, Profile::Linear);
+        }
+        let segment = segments.iter().find(|s| t < s.end_s()).or(segments.last());
+
+        if step % control_every == 0 {
+            if let Some(segment) = segment {
+                phase = segment.phase;
+                let target = segment.pose_at(t);
+                let residual = ik.solve(&mut q_cmd, &target);
+                diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
+            }
+            let ctrl = data.ctrl_mut();
+            for (a, q) in ids.arm_actuators.iter().zip(q_cmd) {
+                ctrl[*a] = q;
+            }
+            let head = person.head_targets(t, 1.0 / CONTROL_HZ, &mut rng);
+            let tip_to_mouth = (tip - true_mouth).norm();
+            let (lips, _) = person.lip_forces(t, tip_to_mouth, phase.is_feeding());
+            let ctrl = data.ctrl_mut();
+            for (a, v) in ids.head_actuators.iter().zip(head) {
+                ctrl[*a] = v;
+            }
+            for (a, v) in ids.lip_actuators.iter().zip(lips) {
+                ctrl[*a] = v;
+            }
+            let contact = utensil_contacts(&data, &ids.utensil_geoms, &ids.lip_geoms);
+            diag.max_contact_n = diag.max_contact_n.max(contact.total_n);
+            contact_since_sample_n = contact_since_sample_n.max(contact.total_n);
+            if phase.is_feeding() {
+                diag.min_tip_mouth_m = diag.min_tip_mouth_m.min(tip_to_mouth);
+                diag.lip_contact |= contact.lips;
+            }
+        }
+
+        if step % record_every == 0 {
+            let camera_m = Vector3::from(data.site_xpos()[ids.camera]);
+            let xmat = site_rotation(&data.site_xmat()[ids.camera]);
+            let fresh = camera.observe(camera_m, xmat * Vector3::x(), true_mouth, &mut rng);
+            if let (Some(obs), Phase::Pause) = (fresh, phase) {
+                pause_observations.push(obs);
+            }
+            let mut sounds = Vec::with_capacity(3);
+            let rise = contact_since_sample_n - last_contact_n;
+            if rise > 0.02 {
+                sounds.push(Sound::Impact { amplitude: (900.0 * rise).min(20_000.0), frequency_hz: 1_800.0, decay_s: 0.012 });
+            }
+            last_contact_n = contact_since_sample_n;
+            contact_since_sample_n = 0.0;
+            let arm_speed: f64 = ids.arm_dof.iter().map(|&d| data.qvel()[d].powi(2)).sum::<f64>().sqrt();
+            sounds.push(Sound::Noise { rms: 60.0 * arm_speed });
+            if in_food(&food, &data, ids.spoon_bowl) {
+                let v = data.object_velocity(MjtObjBase::mjOBJ_SITE, ids.spoon_bowl, false);
+                let speed = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt();
+                sounds.push(Sound::Noise { rms: 4_000.0 * speed });
+            }
+            let sound = microphone.buffer_energy(&sounds, &mut rng);
+
+            let mut signals = [0.0; N_SIGNALS];
+            signals[0] = sound;
+            let force = &data.sensordata()[ids.ft_force_adr..ids.ft_force_adr + 3];
+            signals[1..4].copy_from_slice(force);
+            for (i, a) in ids.arm_actuators.iter().enumerate() {
+                signals[4 + i] = data.actuator_force()[*a];
+            }
+            let tip_torso = tip - torso_m;
+            let mouth_torso = camera.estimate().unwrap_or(nominal_mouth_m) - torso_m;
+            signals[11..14].copy_from_slice(tip_torso.as_slice());
+            signals[14..17].copy_from_slice(mouth_torso.as_slice());
+            if let Some(bad) = signals.iter().position(|v| !v.is_finite()) {
+                return Err(SimError::Diverged {
+                    execution_id: spec.execution_id,
+                    time_s: t,
+                    what: format!("signal {} is {}", feedlab_dataset::channels::SIGNALS[bad].name, signals[bad]),
+                });
+            }
+            samples.push(Sample { time_s: t, phase, signals, features: None });
+        }
+
+        apply_food_forces(&mut food, &mut data, &ids, person.lips(), spec.participant.take_duration_s, t);
+        data.step();
+    }
+
+    let window: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].phase.is_feeding()).collect();
+    let times: Vec<f64> = window.iter().map(|&i| samples[i].time_s).collect();
+    let signals: Vec<[f64; N_SIGNALS]> = window.iter().map(|&i| samples[i].signals).collect();
+    for (&i, f) in window.iter().zip(features::compute(&times, &signals)) {
+        samples[i].features = Some(f);
+    }
+    let warnings: i32 = data.warning().iter().map(|w| w.number).sum();
+    Ok(Execution {
+        info: ExecutionInfo {
+            execution_id: spec.execution_id,
+            participant_id: spec.participant.id,
+            set: spec.set.clone(),
+            food: spec.food.name.clone(),
+            utensil: spec.utensil.name.clone(),
+            min_tip_mouth_distance_m: diag.min_tip_mouth_m,
+            max_contact_force_n: diag.max_contact_n,
+            lip_contact: diag.lip_contact,
+            max_ik_residual_m: diag.max_ik_residual_m,
+            mujoco_warnings: warnings.max(0) as u32,
+        },
+        label: Label::default(),
+        samples,
+    })
+}
+
+struct UtensilContact {
+    total_n: f64,
+    lips: bool,
+}
+
+fn utensil_contacts<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    data: &MjData<M>,
+    utensil: &[usize; 2],
+    lips: &[usize; 2],
+) -> UtensilContact {
+    let mut out = UtensilContact { total_n: 0.0, lips: false };
+    for (i, c) in data.contact().iter().enumerate() {
+        let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
+        let ours = utensil.contains(&g1) || utensil.contains(&g2);
+        if !ours {
+            continue;
+        }
+        let f = data.contact_force(i);
+        out.total_n += (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        out.lips |= lips.contains(&g1) || lips.contains(&g2);
+    }
+    out
+}
+
+fn in_food<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(food: &Food, data: &MjData<M>, bowl_site: usize) -> bool {
+    let p = Vector3::from(data.site_xpos()[bowl_site]);
+    let d = p - food.centre_m;
+    d.xy().norm() < food.radius_m && d.z.abs() < food.half_height_m
+}
+
+/// Viscous resistance while the spoon is in the food, and the spoonful's weight once
+/// scooped; the lips take the food off the spoon while they are closed.
+fn apply_food_forces<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    food: &mut Food,
+    data: &mut MjData<M>,
+    ids: &crate::scene::SceneIds,
+    lips: Lips,
+    take_duration_s: f64,
+    t: f64,
+) {
+    let inside = in_food(food, data, ids.spoon_bowl);
+    let mut force = Vector3::zeros();
+    if inside {
+        let v = data.object_velocity(MjtObjBase::mjOBJ_SITE, ids.spoon_bowl, false);
+        force -= Vector3::new(v[3], v[4], v[5]) * food.viscosity;
+    } else if food.was_in && food.loaded_kg == 0.0 {
+        food.loaded_kg = food.mass_kg;
+    }
+    food.was_in |= inside;
+    match lips {
+        Lips::Closed { since_s } => {
+            let left = 1.0 - ((t - since_s) / take_duration_s).clamp(0.0, 1.0);
+            food.loaded_kg = food.loaded_kg.min(food.mass_kg * left);
+        }
+        Lips::Done => food.loaded_kg = 0.0,
+        Lips::Waiting | Lips::Arrived { .. } => {}
+    }
+    force.z -= food.loaded_kg * 9.81;
+    let p = Vector3::from(data.site_xpos()[ids.spoon_bowl]);
+    let com = Vector3::from(data.xipos()[ids.utensil_body]);
+    let torque = (p - com).cross(&force);
+    data.xfrc_applied_mut()[ids.utensil_body] = [force.x, force.y, force.z, torque.x, torque.y, torque.z];
+}

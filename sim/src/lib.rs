@@ -1,0 +1,26 @@
+//! The feedlab simulator: a MuJoCo scene of a PR2 feeding a seated person with a
+//! spoon, a scripted feeding controller, simulated sensors, and the generator that
+//! turns a scenario into a labelled 17-signal dataset.
+//!
+//! Data flows scenario → [`population`] → [`execution`] → [`generate`] → dataset;
+//! the dataset format itself lives in `feedlab-dataset`, so nothing downstream links
+//! MuJoCo.
+
+pub mod camera;
+pub mod error;
+pub mod execution;
+pub mod generate;
+pub mod ik;
+pub mod microphone;
+pub mod person;
+pub mod population;
+pub mod scenario;
+pub mod scene;
+pub mod trajectory;
+
+pub use error::SimError;
+pub use scenario::Scenario;
+pub use scene::Scene;
+
+/// Version of the MuJoCo library this build binds.
+pub const MUJOCO_VERSION: &str = "3.17.0";

@@ -1,0 +1,95 @@
+//! The simulated person: head posture with sway and tremor, and lips that close on
+//! the spoon to take the food.
+
+use crate::population::Participant;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::TAU;
+
+/// Radius around the mouth inside which the person starts taking the food, m.
+const TAKE_RADIUS_M: f64 = 0.025;
+/// Tremor correlation time, s (tremor is a few-hertz, band-limited wobble).
+const TREMOR_TIME_S: f64 = 0.08;
+
+/// What the lips are doing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Lips {
+    /// Open, waiting for the spoon.
+    Waiting,
+    /// The spoon arrived at `since_s`; the lips close after the take delay.
+    Arrived {
+        /// Arrival time, s.
+        since_s: f64,
+    },
+    /// Closed on the spoon since `since_s`.
+    Closed {
+        /// Closing time, s.
+        since_s: f64,
+    },
+    /// Food taken; the lips stay relaxed.
+    Done,
+}
+
+/// The person's behaviour during one execution.
+#[derive(Debug, Clone)]
+pub struct Person {
+    participant: Participant,
+    sway_phase: [f64; 3],
+    sway_ratio: [f64; 3],
+    tremor: [f64; 3],
+    lips: Lips,
+}
+
+impl Person {
+    /// A person acting as `participant`, with this execution's random phases.
+    pub fn new(participant: Participant, rng: &mut ChaCha8Rng) -> Self {
+        let sway_phase = [rng.random::<f64>() * TAU, rng.random::<f64>() * TAU, rng.random::<f64>() * TAU];
+        // Incommensurate frequencies per axis so that sway never repeats exactly.
+        let sway_ratio = [1.0, 0.73 + 0.1 * rng.random::<f64>(), 1.31 + 0.1 * rng.random::<f64>()];
+        Person { participant, sway_phase, sway_ratio, tremor: [0.0; 3], lips: Lips::Waiting }
+    }
+
+    /// Head actuator targets at `t_s`: translation x, y, z (m), then yaw, pitch, roll (rad).
+    pub fn head_targets(&mut self, t_s: f64, dt_s: f64, rng: &mut ChaCha8Rng) -> [f64; 6] {
+        let p = &self.participant;
+        let a = (-dt_s / TREMOR_TIME_S).exp();
+        let drive = (1.0 - a * a).sqrt() * p.tremor_rad;
+        for v in &mut self.tremor {
+            let n: f64 = StandardNormal.sample(rng);
+            *v = a * *v + drive * n;
+        }
+        let sway = |i: usize| {
+            p.head_sway_m * (TAU * p.head_sway_hz * self.sway_ratio[i] * t_s + self.sway_phase[i]).sin()
+        };
+        [
+            sway(0),
+            sway(1),
+            0.5 * sway(2),
+            p.head_yaw_rad + self.tremor[0],
+            p.head_pitch_rad + self.tremor[1],
+            self.tremor[2],
+        ]
+    }
+
+    /// Lip forces (upper, lower) in N at `t_s`, given the spoon tip's distance to the
+    /// true mouth. Also reports whether the lips are closed.
+    pub fn lip_forces(&mut self, t_s: f64, tip_to_mouth_m: f64, feeding: bool) -> ([f64; 2], bool) {
+        let p = &self.participant;
+        self.lips = match self.lips {
+            Lips::Waiting if feeding && tip_to_mouth_m < TAKE_RADIUS_M => Lips::Arrived { since_s: t_s },
+            Lips::Arrived { since_s } if t_s - since_s >= p.take_delay_s => Lips::Closed { since_s: t_s },
+            Lips::Closed { since_s } if t_s - since_s >= p.take_duration_s => Lips::Done,
+            other => other,
+        };
+        match self.lips {
+            Lips::Closed { .. } => ([-p.lip_force_n, p.lip_force_n], true),
+            _ => ([0.0, 0.0], false),
+        }
+    }
+
+    /// Current lip state.
+    pub fn lips(&self) -> Lips {
+        self.lips
+    }
+}

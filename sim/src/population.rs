@@ -1,0 +1,119 @@
+//! Simulated participants drawn reproducibly from the scenario's seed, and the list
+//! of executions a scenario asks for.
+
+use crate::scenario::{FoodSpec, Range, Scenario, UtensilSpec};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Random streams: participants and executions never share one, so adding an
+/// execution does not change anyone's body.
+const PARTICIPANT_STREAM_BASE: u64 = 1 << 40;
+
+/// One simulated person.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Participant {
+    /// Index in the population.
+    pub id: u32,
+    /// Mouth offset from the scene's nominal mouth, torso frame, m.
+    pub mouth_offset_m: [f64; 3],
+    /// Per-execution seating variation (std. dev. per axis), m.
+    pub seating_jitter_m: f64,
+    /// Resting head yaw, rad.
+    pub head_yaw_rad: f64,
+    /// Resting head pitch, rad.
+    pub head_pitch_rad: f64,
+    /// Head sway amplitude, m.
+    pub head_sway_m: f64,
+    /// Head sway frequency, Hz.
+    pub head_sway_hz: f64,
+    /// Head tremor amplitude, rad.
+    pub tremor_rad: f64,
+    /// Lip force when taking the food, N.
+    pub lip_force_n: f64,
+    /// Delay before the lips close, s.
+    pub take_delay_s: f64,
+    /// Time the lips stay closed, s.
+    pub take_duration_s: f64,
+}
+
+fn draw(rng: &mut ChaCha8Rng, r: Range) -> f64 {
+    if r.hi > r.lo { rng.random_range(r.lo..=r.hi) } else { r.lo }
+}
+
+/// The seeded random generator of one stream of a scenario.
+pub fn stream_rng(seed: u64, stream: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(stream);
+    rng
+}
+
+/// Draws the scenario's participants from its seed.
+pub fn participants(scenario: &Scenario) -> Vec<Participant> {
+    let p = &scenario.file.population;
+    (0..p.participants)
+        .map(|id| {
+            let mut rng = stream_rng(scenario.file.seed, PARTICIPANT_STREAM_BASE + u64::from(id));
+            Participant {
+                id,
+                mouth_offset_m: [
+                    draw(&mut rng, p.mouth_offset_x_m),
+                    draw(&mut rng, p.mouth_offset_y_m),
+                    draw(&mut rng, p.mouth_offset_z_m),
+                ],
+                seating_jitter_m: draw(&mut rng, p.seating_jitter_m),
+                head_yaw_rad: draw(&mut rng, p.head_yaw_rad),
+                head_pitch_rad: draw(&mut rng, p.head_pitch_rad),
+                head_sway_m: draw(&mut rng, p.head_sway_m),
+                head_sway_hz: draw(&mut rng, p.head_sway_hz),
+                tremor_rad: draw(&mut rng, p.tremor_rad),
+                lip_force_n: draw(&mut rng, p.lip_force_n),
+                take_delay_s: draw(&mut rng, p.take_delay_s),
+                take_duration_s: draw(&mut rng, p.take_duration_s),
+            }
+        })
+        .collect()
+}
+
+/// One execution to simulate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecutionSpec {
+    /// Execution id: its position in the dataset.
+    pub execution_id: u32,
+    /// Set name.
+    pub set: String,
+    /// Who is fed.
+    pub participant: Participant,
+    /// With what.
+    pub food: FoodSpec,
+    /// Held how.
+    pub utensil: UtensilSpec,
+    /// Seed of the execution's own random stream.
+    pub seed: u64,
+}
+
+/// Lists every execution of the scenario, in dataset order: sets in file order;
+/// within a set, participants round-robin, then foods and utensils cycled.
+pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
+    let people = participants(scenario);
+    let f = &scenario.file;
+    let find_food = |n: &str| f.food.iter().find(|x| x.name == n).cloned();
+    let find_utensil = |n: &str| f.utensil.iter().find(|x| x.name == n).cloned();
+    let mut out = Vec::with_capacity(scenario.execution_count());
+    for set in &f.set {
+        for k in 0..set.executions as usize {
+            let n_people = set.participants.len();
+            let participant = people[set.participants[k % n_people] as usize].clone();
+            let round = k / n_people;
+            // Checked names: the scenario validation guarantees both exist.
+            let (Some(food), Some(utensil)) = (
+                find_food(&set.foods[round % set.foods.len()]),
+                find_utensil(&set.utensils[(round / set.foods.len()) % set.utensils.len()]),
+            ) else {
+                continue;
+            };
+            let execution_id = out.len() as u32;
+            out.push(ExecutionSpec { execution_id, set: set.name.clone(), participant, food, utensil, seed: f.seed });
+        }
+    }
+    out
+}

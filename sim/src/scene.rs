@@ -1,0 +1,185 @@
+//! The MuJoCo feeding scene: loading the MJCF, finding its parts by name, and
+//! setting what a scenario varies (the person's seat, the utensil).
+
+use crate::error::SimError;
+use crate::population::Participant;
+use crate::scenario::UtensilSpec;
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_model::MjtObjBase;
+use std::path::{Path, PathBuf};
+
+/// Names of the arm's 7 joints, actuators in the same order.
+pub const ARM_JOINTS: [&str; 7] = [
+    "r_shoulder_pan_joint",
+    "r_shoulder_lift_joint",
+    "r_upper_arm_roll_joint",
+    "r_elbow_flex_joint",
+    "r_forearm_roll_joint",
+    "r_wrist_flex_joint",
+    "r_wrist_roll_joint",
+];
+/// The arm's position actuators, in joint order.
+pub const ARM_ACTUATORS: [&str; 7] = [
+    "r_shoulder_pan",
+    "r_shoulder_lift",
+    "r_upper_arm_roll",
+    "r_elbow_flex",
+    "r_forearm_roll",
+    "r_wrist_flex",
+    "r_wrist_roll",
+];
+/// The person's head posture actuators.
+pub const HEAD_ACTUATORS: [&str; 6] = ["head_x", "head_y", "head_z", "neck_yaw", "neck_pitch", "neck_roll"];
+
+/// Ids of everything the simulator reads or drives.
+#[derive(Debug, Clone)]
+pub struct SceneIds {
+    /// qpos address of each arm joint.
+    pub arm_qpos: [usize; 7],
+    /// dof address of each arm joint.
+    pub arm_dof: [usize; 7],
+    /// Joint limits of each arm joint (`None` for continuous joints).
+    pub arm_limits: [Option<[f64; 2]>; 7],
+    /// Arm actuator ids.
+    pub arm_actuators: [usize; 7],
+    /// Head actuator ids.
+    pub head_actuators: [usize; 6],
+    /// Upper and lower lip actuator ids.
+    pub lip_actuators: [usize; 2],
+    /// The torso frame body.
+    pub torso_body: usize,
+    /// The utensil body.
+    pub utensil_body: usize,
+    /// The person's root body.
+    pub person_body: usize,
+    /// The bowl body.
+    pub bowl_body: usize,
+    /// Spoon tip, bowl, mouth, F/T, camera and food sites.
+    pub spoon_tip: usize,
+    /// Centre of the spoon's bowl.
+    pub spoon_bowl: usize,
+    /// The mouth target.
+    pub mouth: usize,
+    /// The wrist camera frame.
+    pub camera: usize,
+    /// The food volume in the bowl.
+    pub food: usize,
+    /// Utensil geoms (handle, bowl).
+    pub utensil_geoms: [usize; 2],
+    /// Lip geoms.
+    pub lip_geoms: [usize; 2],
+    /// sensordata address of the F/T force.
+    pub ft_force_adr: usize,
+}
+
+/// A loaded scene.
+#[derive(Debug)]
+pub struct Scene {
+    /// The compiled model with its nominal values.
+    pub model: MjModel,
+    /// Where it was loaded from.
+    pub path: PathBuf,
+    /// Ids of its parts.
+    pub ids: SceneIds,
+}
+
+fn id(model: &MjModel, path: &Path, kind: MjtObjBase, kind_name: &'static str, name: &str) -> Result<usize, SimError> {
+    model.name_to_id(kind, name).ok_or_else(|| SimError::MissingElement {
+        path: path.to_path_buf(),
+        kind: kind_name,
+        name: name.to_string(),
+    })
+}
+
+impl Scene {
+    /// Loads the MJCF scene at `path` and resolves its parts.
+    pub fn load(path: &Path) -> Result<Scene, SimError> {
+        let model = MjModel::from_xml(path)
+            .map_err(|e| SimError::Scene { path: path.to_path_buf(), message: e.to_string() })?;
+        let ids = Scene::resolve(&model, path)?;
+        Ok(Scene { model, path: path.to_path_buf(), ids })
+    }
+
+    fn resolve(model: &MjModel, path: &Path) -> Result<SceneIds, SimError> {
+        let body = |n| id(model, path, MjtObjBase::mjOBJ_BODY, "body", n);
+        let site = |n| id(model, path, MjtObjBase::mjOBJ_SITE, "site", n);
+        let geom = |n| id(model, path, MjtObjBase::mjOBJ_GEOM, "geom", n);
+        let actuator = |n| id(model, path, MjtObjBase::mjOBJ_ACTUATOR, "actuator", n);
+        let mut arm_qpos = [0; 7];
+        let mut arm_dof = [0; 7];
+        let mut arm_limits = [None; 7];
+        let mut arm_actuators = [0; 7];
+        for i in 0..7 {
+            let j = id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", ARM_JOINTS[i])?;
+            arm_qpos[i] = model.jnt_qposadr()[j] as usize;
+            arm_dof[i] = model.jnt_dofadr()[j] as usize;
+            arm_limits[i] = model.jnt_limited()[j].then(|| model.jnt_range()[j]);
+            arm_actuators[i] = actuator(ARM_ACTUATORS[i])?;
+        }
+        let mut head_actuators = [0; 6];
+        for (slot, name) in head_actuators.iter_mut().zip(HEAD_ACTUATORS) {
+            *slot = actuator(name)?;
+        }
+        let ft = id(model, path, MjtObjBase::mjOBJ_SENSOR, "sensor", "ft_force")?;
+        Ok(SceneIds {
+            arm_qpos,
+            arm_dof,
+            arm_limits,
+            arm_actuators,
+            head_actuators,
+            lip_actuators: [actuator("upper_lip")?, actuator("lower_lip")?],
+            torso_body: body("torso_lift_link")?,
+            utensil_body: body("utensil")?,
+            person_body: body("person")?,
+            bowl_body: body("bowl")?,
+            spoon_tip: site("spoon_tip")?,
+            spoon_bowl: site("spoon_bowl")?,
+            mouth: site("mouth")?,
+            camera: site("wrist_camera")?,
+            food: site("food")?,
+            utensil_geoms: [geom("utensil_handle")?, geom("utensil_bowl")?],
+            lip_geoms: [geom("upper_lip")?, geom("lower_lip")?],
+            ft_force_adr: model.sensor_adr()[ft] as usize,
+        })
+    }
+
+    /// A copy of the model set up for one execution: the person seated with the
+    /// participant's mouth offset plus this execution's seating jitter, and the utensil's
+    /// length, bowl width and mass.
+    pub fn configure(&self, participant: &Participant, seating_m: [f64; 3], utensil: &UtensilSpec) -> MjModel {
+        let mut model = self.model.clone();
+        let ids = &self.ids;
+        // The torso frame's axes are the world's, so torso offsets move the body directly.
+        let nominal = self.model.body_pos()[ids.person_body];
+        model.body_pos_mut()[ids.person_body] = [
+            nominal[0] + participant.mouth_offset_m[0] + seating_m[0],
+            nominal[1] + participant.mouth_offset_m[1] + seating_m[1],
+            nominal[2] + participant.mouth_offset_m[2] + seating_m[2],
+        ];
+
+        let length = utensil.length_m;
+        let [handle, bowl] = ids.utensil_geoms;
+        let bowl_half = [0.025, 0.5 * utensil.bowl_width_m, 0.004];
+        let handle_half_length = 0.5 * (length - 2.0 * bowl_half[0]);
+        let radius = model.geom_size()[handle][0];
+        model.geom_size_mut()[handle] = [radius, handle_half_length, 0.0];
+        model.geom_pos_mut()[handle] = [handle_half_length, 0.0, 0.0];
+        model.geom_size_mut()[bowl] = bowl_half;
+        model.geom_pos_mut()[bowl] = [length - bowl_half[0], 0.0, 0.0];
+        // Broad-phase bounds are compiled from sizes: keep them in step.
+        model.geom_rbound_mut()[handle] = handle_half_length + radius;
+        model.geom_aabb_mut()[handle] = [0.0, 0.0, 0.0, radius, radius, handle_half_length + radius];
+        model.geom_rbound_mut()[bowl] = bowl_half.iter().map(|h| h * h).sum::<f64>().sqrt();
+        model.geom_aabb_mut()[bowl] = [0.0, 0.0, 0.0, bowl_half[0], bowl_half[1], bowl_half[2]];
+        model.site_pos_mut()[ids.spoon_tip] = [length, 0.0, 0.0];
+        model.site_pos_mut()[ids.spoon_bowl] = [length - bowl_half[0], 0.0, 0.006];
+
+        let body = ids.utensil_body;
+        let mass = utensil.mass_kg;
+        model.body_mass_mut()[body] = mass;
+        model.body_ipos_mut()[body] = [0.5 * length, 0.0, 0.0];
+        let transverse = mass * length * length / 12.0;
+        model.body_inertia_mut()[body] = [0.5 * mass * radius * radius + 1e-7, transverse, transverse];
+        model
+    }
+}

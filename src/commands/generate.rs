@@ -1,0 +1,52 @@
+//! `feedlab generate`: scenario → simulated executions → dataset folder.
+
+use anyhow::{Context, Result};
+use feedlab_sim::{Scenario, Scene, generate};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::Path;
+use std::time::Instant;
+
+pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, force: bool) -> Result<()> {
+    let mut scenario = Scenario::load(scenario_path)?;
+    if let Some(seed) = seed {
+        scenario.file.seed = seed;
+    }
+    if out.exists() && !force {
+        anyhow::bail!("{} already exists (pass --force to replace it)", out.display());
+    }
+    let scene = Scene::load(&scenario.scene_path)?;
+    let total = scenario.execution_count();
+    let bar = ProgressBar::new(total as u64).with_style(
+        ProgressStyle::with_template("{spinner} simulating [{bar:30}] {pos}/{len} executions, {elapsed} elapsed, ETA {eta}")
+            .context("progress bar template")?
+            .progress_chars("=> "),
+    );
+    let started = Instant::now();
+    let executions = generate::run(&scenario, &scene, jobs, &|done| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+    let manifest = feedlab_dataset::store::write(out, generate::manifest(&scenario, &executions), &executions, force)
+        .with_context(|| format!("writing the dataset to {}", out.display()))?;
+
+    let c = &manifest.counts;
+    println!("dataset: {}", out.display());
+    println!(
+        "{} executions ({} anomalous), {} samples at 20 Hz, {} participants, seed {}, in {elapsed:.1} s on {jobs} thread(s)",
+        c.executions,
+        c.anomalous,
+        c.samples,
+        c.per_participant.len(),
+        scenario.file.seed
+    );
+    let feeding: Vec<usize> = executions.iter().map(|e| e.feeding_window().count()).collect();
+    let worst_miss = executions.iter().map(|e| e.info.min_tip_mouth_distance_m).fold(0.0, f64::max);
+    let lips = executions.iter().filter(|e| e.info.lip_contact).count();
+    println!(
+        "feeding window {}-{} samples; closest approach to the mouth within {:.1} mm in every execution; lips touched the spoon in {lips}/{}",
+        feeding.iter().min().copied().unwrap_or(0),
+        feeding.iter().max().copied().unwrap_or(0),
+        worst_miss * 1000.0,
+        executions.len()
+    );
+    Ok(())
+}

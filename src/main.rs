@@ -1,0 +1,63 @@
+//! `feedlab`: generate simulated feeding datasets and inspect them.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// A workbench for anomaly detection in robot-assisted feeding.
+#[derive(Debug, Parser)]
+#[command(name = "feedlab", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a scenario's feeding executions and write them as a dataset.
+    Generate {
+        /// Scenario TOML file.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Output dataset folder (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// Seed; overrides the scenario's.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Threads; the output is the same whatever the number.
+        #[arg(long, default_value_t = default_jobs())]
+        jobs: usize,
+        /// Replace an existing output folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Print counts per participant and label, and per-channel ranges, of a dataset.
+    Inspect {
+        /// Dataset folder.
+        dir: PathBuf,
+    },
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Generate { scenario, out, seed, jobs, force } => {
+            commands::generate::run(&scenario, &out, seed, jobs, force)
+        }
+        Command::Inspect { dir } => commands::inspect::run(&dir),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
