@@ -120,13 +120,13 @@
       <geom name="table_top" type="box" size="0.22 0.35 0.02" rgba="0.6 0.45 0.3 1"/>
     </body>
     <body name="bowl" pos="0.55 -0.72 0.70">
-      <geom name="bowl_bottom" type="cylinder" size="0.07 0.004" pos="0 0 0.004" rgba="0.95 0.95 0.95 1"/>
-      <geom name="bowl_wall_px" type="box" size="0.004 0.07 0.022" pos="0.07 0 0.022" rgba="0.95 0.95 0.95 1"/>
-      <geom name="bowl_wall_nx" type="box" size="0.004 0.07 0.022" pos="-0.07 0 0.022" rgba="0.95 0.95 0.95 1"/>
-      <geom name="bowl_wall_py" type="box" size="0.07 0.004 0.022" pos="0 0.07 0.022" rgba="0.95 0.95 0.95 1"/>
-      <geom name="bowl_wall_ny" type="box" size="0.07 0.004 0.022" pos="0 -0.07 0.022" rgba="0.95 0.95 0.95 1"/>
+      <geom name="bowl_bottom" type="cylinder" size="0.085 0.004" pos="0 0 0.004" rgba="0.95 0.95 0.95 1"/>
+      <geom name="bowl_wall_px" type="box" size="0.004 0.085 0.022" pos="0.085 0 0.022" rgba="0.95 0.95 0.95 1"/>
+      <geom name="bowl_wall_nx" type="box" size="0.004 0.085 0.022" pos="-0.085 0 0.022" rgba="0.95 0.95 0.95 1"/>
+      <geom name="bowl_wall_py" type="box" size="0.085 0.004 0.022" pos="0 0.085 0.022" rgba="0.95 0.95 0.95 1"/>
+      <geom name="bowl_wall_ny" type="box" size="0.085 0.004 0.022" pos="0 -0.085 0.022" rgba="0.95 0.95 0.95 1"/>
       <!-- The food volume: the spoon scoops through it and meets viscous resistance. -->
-      <site name="food" type="cylinder" size="0.062 0.014" pos="0 0 0.022" rgba="0.95 0.9 0.7 0.8"/>
+      <site name="food" type="cylinder" size="0.078 0.014" pos="0 0 0.022" rgba="0.95 0.9 0.7 0.8"/>
     </body>
 
     <!-- The seated person, facing the robot (-x). The scenario moves `person` to place the mouth. -->
@@ -145,12 +145,12 @@
         <!-- The mouth target, fixed in the head frame, just inside the lip line. -->
         <site name="mouth" pos="-0.095 0 -0.03" size="0.006" rgba="0 1 0 1"/>
         <body name="upper_lip" pos="-0.105 0 -0.012" gravcomp="1">
-          <joint name="upper_lip" type="slide" axis="0 0 1" range="-0.014 0.004" damping="1" stiffness="40"/>
+          <joint name="upper_lip" type="slide" axis="0 0 1" range="-0.014 0.004" damping="20" stiffness="40"/>
           <inertial pos="0 0 0" mass="0.02" diaginertia="0.000004 0.000004 0.000004"/>
           <geom class="lip" name="upper_lip" type="capsule" fromto="0 -0.022 0 0 0.022 0" size="0.006"/>
         </body>
         <body name="lower_lip" pos="-0.105 0 -0.048" gravcomp="1">
-          <joint name="lower_lip" type="slide" axis="0 0 1" range="-0.004 0.014" damping="1" stiffness="40"/>
+          <joint name="lower_lip" type="slide" axis="0 0 1" range="-0.004 0.014" damping="20" stiffness="40"/>
           <inertial pos="0 0 0" mass="0.02" diaginertia="0.000004 0.000004 0.000004"/>
           <geom class="lip" name="lower_lip" type="capsule" fromto="0 -0.022 0 0 0.022 0" size="0.006"/>
         </body>
@@ -164,13 +164,13 @@
 
   <actuator>
     <!-- Low-gain joint position servos, as the study's low-gain PID; effort limits from the PR2. -->
-    <position name="r_shoulder_pan" joint="r_shoulder_pan_joint" kp="300" kv="30" forcerange="-30 30"/>
-    <position name="r_shoulder_lift" joint="r_shoulder_lift_joint" kp="300" kv="30" forcerange="-30 30"/>
-    <position name="r_upper_arm_roll" joint="r_upper_arm_roll_joint" kp="100" kv="5" forcerange="-30 30"/>
-    <position name="r_elbow_flex" joint="r_elbow_flex_joint" kp="150" kv="8" forcerange="-30 30"/>
-    <position name="r_forearm_roll" joint="r_forearm_roll_joint" kp="20" kv="1" forcerange="-30 30"/>
-    <position name="r_wrist_flex" joint="r_wrist_flex_joint" kp="20" kv="1" forcerange="-10 10"/>
-    <position name="r_wrist_roll" joint="r_wrist_roll_joint" kp="10" kv="0.5" forcerange="-10 10"/>
+    <position name="r_shoulder_pan" joint="r_shoulder_pan_joint" kp="800" kv="40" forcerange="-30 30"/>
+    <position name="r_shoulder_lift" joint="r_shoulder_lift_joint" kp="800" kv="40" forcerange="-30 30"/>
+    <position name="r_upper_arm_roll" joint="r_upper_arm_roll_joint" kp="300" kv="10" forcerange="-30 30"/>
+    <position name="r_elbow_flex" joint="r_elbow_flex_joint" kp="400" kv="15" forcerange="-30 30"/>
+    <position name="r_forearm_roll" joint="r_forearm_roll_joint" kp="60" kv="2" forcerange="-30 30"/>
+    <position name="r_wrist_flex" joint="r_wrist_flex_joint" kp="60" kv="2" forcerange="-10 10"/>
+    <position name="r_wrist_roll" joint="r_wrist_roll_joint" kp="30" kv="1" forcerange="-10 10"/>
     <!-- The person's head posture, held by neck muscles. -->
     <position name="head_x" joint="head_x" kp="1500" kv="80"/>
     <position name="head_y" joint="head_y" kp="1500" kv="80"/>

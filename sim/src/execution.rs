@@ -42,8 +42,8 @@ impl Default for TaskTiming {
     fn default() -> Self {
         TaskTiming {
             to_bowl_s: 1.5,
-            dip_s: 0.8,
-            drag_s: 1.0,
+            dip_s: 1.2,
+            drag_s: 1.2,
             lift_s: 0.8,
             transport_s: 5.0,
             pause_s: 1.0,
@@ -69,7 +69,7 @@ const MIC_FLOOR_COUNTS: f64 = 90.0;
 /// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
 pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
 /// Spoon tip at the start, torso frame, m: held level in front of the person.
-const HOME_TORSO_M: [f64; 3] = [0.48, -0.33, 0.02];
+const HOME_TORSO_M: [f64; 3] = [0.62, -0.40, 0.0];
 
 fn yaw(angle: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
@@ -162,9 +162,9 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     let heading = to_bowl.y.atan2(to_bowl.x);
     let dir = Vector3::new(heading.cos(), heading.sin(), 0.0);
     let at = |v: Vector3<f64>, rotation| Pose { position_m: v, rotation };
-    let above = at(food.centre_m - dir * 0.03 + Vector3::z() * (surface_z - food.centre_m.z + 0.08), yaw(heading));
-    let dip = at(Vector3::new(0.0, 0.0, surface_z - 0.010) + (food.centre_m - dir * 0.035).xy().push(0.0), pitched(heading, 0.7));
-    let drag = at(Vector3::new(0.0, 0.0, surface_z - 0.008) + (food.centre_m + dir * 0.025).xy().push(0.0), pitched(heading, 0.3));
+    let above = at(food.centre_m - dir * 0.01 + Vector3::z() * (surface_z - food.centre_m.z + 0.08), yaw(heading));
+    let dip = at(Vector3::new(0.0, 0.0, surface_z - 0.006) + (food.centre_m - dir * 0.005).xy().push(0.0), pitched(heading, 0.7));
+    let drag = at(Vector3::new(0.0, 0.0, surface_z - 0.005) + (food.centre_m + dir * 0.045).xy().push(0.0), pitched(heading, 0.3));
     let lift = at(drag.position_m + Vector3::z() * 0.10, yaw(heading));
     let mut segments = Vec::with_capacity(8);
     let push = |segments: &mut Vec<Segment>, phase, duration_s, from: Pose, to: Pose, profile| {
@@ -345,7 +345,8 @@ fn utensil_contacts<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
             continue;
         }
         let f = data.contact_force(i);
-        out.total_n += (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        let mag = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        out.total_n += mag;
         out.lips |= lips.contains(&g1) || lips.contains(&g2);
     }
     out
