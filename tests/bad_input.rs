@@ -1,0 +1,84 @@
+//! Bad input gets a clear error that names the problem and where, exits non-zero and
+//! writes nothing.
+
+mod common;
+use common::{feedlab, small_scenario, stderr, write_scenario};
+use std::path::Path;
+
+fn generate(scenario: &Path, out: &Path) -> std::process::Output {
+    feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string()])
+}
+
+fn assert_rejected(text: &str, expect: &[&str]) {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "bad.toml", text);
+    let out = tmp.path().join("out");
+    let output = generate(&scenario, &out);
+    let message = stderr(&output);
+    assert!(!output.status.success(), "accepted a bad scenario");
+    assert!(message.contains("bad.toml"), "the error names the file: {message}");
+    for e in expect {
+        assert!(message.contains(e), "the error should mention `{e}`: {message}");
+    }
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("bad.toml")], "nothing else is written");
+}
+
+#[test]
+fn malformed_toml_is_rejected() {
+    assert_rejected("name = \"x\"\nseed = [", &["line 2"]);
+}
+
+#[test]
+fn unknown_key_is_rejected_by_name() {
+    let text = small_scenario(2, 2).replace("[population]\n", "[population]\nmouth_heigth_m = 0.3\n");
+    assert_rejected(&text, &["mouth_heigth_m"]);
+}
+
+#[test]
+fn negative_count_is_rejected() {
+    let text = small_scenario(2, 2).replace("executions = 2", "executions = -3");
+    assert_rejected(&text, &["executions"]);
+}
+
+#[test]
+fn out_of_range_value_is_rejected_by_key() {
+    let text = small_scenario(2, 2).replace("lip_force_n = [0.8, 2.5]", "lip_force_n = [2.5, 0.8]");
+    assert_rejected(&text, &["lip_force_n"]);
+    let text = small_scenario(2, 2).replace("participants = [0, 1]", "participants = [0, 5]");
+    assert_rejected(&text, &["set[0].participants", "participant 5"]);
+}
+
+#[test]
+fn missing_scene_is_rejected() {
+    let text = small_scenario(1, 1).replace("scene = \"SCENE\"", "scene = \"nowhere.xml\"");
+    assert_rejected(&text, &["scene", "nowhere.xml"]);
+}
+
+#[test]
+fn an_existing_dataset_is_not_overwritten_without_force() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(1, 1));
+    let out = tmp.path().join("out");
+    std::fs::create_dir(&out).expect("mkdir");
+    std::fs::write(out.join("keep.txt"), "precious").expect("write");
+    let output = generate(&scenario, &out);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("--force"), "{}", stderr(&output));
+    assert_eq!(std::fs::read_to_string(out.join("keep.txt")).expect("kept"), "precious");
+}
+
+#[test]
+fn a_truncated_dataset_file_is_reported_by_name() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(1, 1));
+    let out = tmp.path().join("out");
+    assert!(generate(&scenario, &out).status.success());
+    let steps = out.join("steps.parquet");
+    let bytes = std::fs::read(&steps).expect("read");
+    std::fs::write(&steps, &bytes[..bytes.len() / 2]).expect("truncate");
+    let output = feedlab(&["inspect", &out.display().to_string()]);
+    assert!(!output.status.success());
+    let message = stderr(&output);
+    assert!(message.contains("steps.parquet") && message.contains("truncated"), "{message}");
+}

@@ -1,0 +1,77 @@
+//! Helpers shared by the end-to-end tests of the `feedlab` binary.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The project root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the `feedlab` binary with `args` from the project root.
+pub fn feedlab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_feedlab"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("the feedlab binary runs")
+}
+
+/// Standard error as text.
+pub fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// Writes a scenario file next to a copy of nothing else: `scene` is made absolute.
+pub fn write_scenario(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let scene = root().join("assets/feeding_scene.xml");
+    let path = dir.join(name);
+    std::fs::write(&path, text.replace("SCENE", &scene.display().to_string())).expect("scenario written");
+    path
+}
+
+/// A small valid scenario: `participants` people, `executions` runs.
+pub fn small_scenario(participants: u32, executions: u32) -> String {
+    let people: Vec<String> = (0..participants).map(|p| p.to_string()).collect();
+    format!(
+        r#"name = "small"
+seed = 11
+scene = "SCENE"
+
+[population]
+participants = {participants}
+mouth_offset_x_m = [-0.03, 0.03]
+mouth_offset_y_m = [-0.04, 0.04]
+mouth_offset_z_m = [-0.04, 0.04]
+seating_jitter_m = [0.002, 0.006]
+head_yaw_rad = [-0.15, 0.15]
+head_pitch_rad = [-0.1, 0.1]
+head_sway_m = [0.0005, 0.003]
+head_sway_hz = [0.1, 0.4]
+tremor_rad = [0.0, 0.01]
+lip_force_n = [0.8, 2.5]
+take_delay_s = [0.1, 0.4]
+take_duration_s = [0.6, 1.2]
+
+[[food]]
+name = "yogurt"
+mass_kg = 0.008
+viscosity_ns_per_m = 1.5
+
+[[utensil]]
+name = "silicone_spoon"
+length_m = 0.17
+mass_kg = 0.025
+bowl_width_m = 0.036
+
+[[set]]
+name = "train"
+participants = [{}]
+foods = ["yogurt"]
+utensils = ["silicone_spoon"]
+executions = {executions}
+"#,
+        people.join(", ")
+    )
+}

@@ -1,0 +1,81 @@
+//! `feedlab generate` and `feedlab inspect` end to end: reproducible bytes, participants
+//! that differ, and a dataset that reads back.
+
+use feedlab_dataset::channels::index;
+use feedlab_dataset::store;
+
+mod common;
+use common::{feedlab, small_scenario, stderr, write_scenario};
+
+fn generate(scenario: &std::path::Path, out: &std::path::Path, jobs: &str) {
+    let output = feedlab(&[
+        "generate",
+        "--scenario",
+        &scenario.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--jobs",
+        jobs,
+    ]);
+    assert!(output.status.success(), "generate failed: {}", stderr(&output));
+}
+
+#[test]
+fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(3, 6));
+    let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
+    generate(&scenario, &one, "1");
+    generate(&scenario, &two, "2");
+    for file in [store::STEPS_FILE, store::EXECUTIONS_FILE, store::MANIFEST_FILE] {
+        let a = std::fs::read(one.join(file)).expect("read");
+        let b = std::fs::read(two.join(file)).expect("read");
+        assert!(a == b, "{file} differs between --jobs 1 and --jobs 2");
+    }
+    // And a different seed gives different data.
+    let other = tmp.path().join("other");
+    let output = feedlab(&[
+        "generate", "--scenario", &scenario.display().to_string(), "--out", &other.display().to_string(), "--seed", "12",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_ne!(
+        std::fs::read(one.join(store::STEPS_FILE)).expect("read"),
+        std::fs::read(other.join(store::STEPS_FILE)).expect("read")
+    );
+}
+
+#[test]
+fn participants_differ_in_mouth_position_and_signals() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(3, 3));
+    let out = tmp.path().join("d");
+    generate(&scenario, &out, "2");
+    let dataset = store::read(&out).expect("dataset reads back");
+    assert_eq!(dataset.executions.len(), 3);
+    let mouth = |e: &feedlab_dataset::Execution| {
+        let w: Vec<_> = e.feeding_window().collect();
+        (0..3).map(|i| w.iter().map(|s| s.signals[index::MOUTH + i]).sum::<f64>() / w.len() as f64).collect::<Vec<_>>()
+    };
+    let mouths: Vec<Vec<f64>> = dataset.executions.iter().map(mouth).collect();
+    let participants: Vec<u32> = dataset.executions.iter().map(|e| e.info.participant_id).collect();
+    assert_eq!(participants, vec![0, 1, 2]);
+    for a in 0..3 {
+        for b in a + 1..3 {
+            let d: f64 = (0..3).map(|i| (mouths[a][i] - mouths[b][i]).powi(2)).sum::<f64>().sqrt();
+            assert!(d > 0.005, "participants {a} and {b} sit within {d} m of each other");
+            let torque_a: Vec<f64> = dataset.executions[a].feeding_window().map(|s| s.signals[index::TORQUE]).collect();
+            let torque_b: Vec<f64> = dataset.executions[b].feeding_window().map(|s| s.signals[index::TORQUE]).collect();
+            assert_ne!(torque_a, torque_b, "participants {a} and {b} give the same torques");
+        }
+    }
+    let manifest = &dataset.manifest;
+    assert_eq!(manifest.signals.len(), 17);
+    assert_eq!(manifest.features.len(), 4);
+    assert_eq!(manifest.source.mujoco_version, "3.17.0");
+
+    let inspect = feedlab(&["inspect", &out.display().to_string()]);
+    assert!(inspect.status.success(), "{}", stderr(&inspect));
+    let text = String::from_utf8_lossy(&inspect.stdout);
+    assert!(text.contains("participant   2: normal 1"), "{text}");
+    assert!(text.contains("torque_j1_nm"), "{text}");
+}

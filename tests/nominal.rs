@@ -1,0 +1,57 @@
+//! A nominal feeding execution does what the study's robot did.
+
+use feedlab_dataset::channels::{N_SIGNALS, SIGNALS, index};
+use feedlab_sim::{Scenario, Scene, execution, population};
+
+mod common;
+
+fn simulate(id: usize) -> feedlab_dataset::Execution {
+    let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
+    let scene = Scene::load(&scenario.scene_path).expect("scene");
+    let specs = population::executions(&scenario);
+    execution::simulate(&scene, &specs[id]).expect("simulation")
+}
+
+#[test]
+fn the_spoon_reaches_the_true_mouth_and_the_lips_take_the_food() {
+    for id in [0, 1, 2, 3] {
+        let e = simulate(id);
+        assert!(
+            e.info.min_tip_mouth_distance_m < 0.02,
+            "execution {id}: closest approach {} m",
+            e.info.min_tip_mouth_distance_m
+        );
+        assert!(e.info.lip_contact, "execution {id}: the lips never touched the spoon");
+        assert!(e.info.max_contact_force_n < 20.0, "execution {id}: contact force {} N", e.info.max_contact_force_n);
+        assert_eq!(e.info.mujoco_warnings, 0, "execution {id}: MuJoCo warnings");
+        assert!(e.info.max_ik_residual_m < 0.005, "execution {id}: IK residual {}", e.info.max_ik_residual_m);
+    }
+}
+
+#[test]
+fn signals_are_seventeen_finite_channels_at_20_hz() {
+    let e = simulate(0);
+    assert_eq!(SIGNALS.len(), N_SIGNALS);
+    for pair in e.samples.windows(2) {
+        assert!((pair[1].time_s - pair[0].time_s - 0.05).abs() < 1e-9, "20 Hz spacing");
+    }
+    assert!(e.samples.iter().all(|s| s.signals.iter().all(|v| v.is_finite())));
+    let window: Vec<_> = e.feeding_window().collect();
+    assert!((138..=142).contains(&window.len()), "feeding window of {} samples", window.len());
+    assert!(window.iter().all(|s| s.features.is_some()), "features over the whole window");
+    assert!(e.samples.iter().filter(|s| !s.phase.is_feeding()).all(|s| s.features.is_none()));
+}
+
+#[test]
+fn lip_contact_shows_in_the_force_signal() {
+    let e = simulate(1);
+    let force = |s: &feedlab_dataset::Sample| {
+        (0..3).map(|i| s.signals[index::FORCE + i].powi(2)).sum::<f64>().sqrt()
+    };
+    let pause: Vec<f64> = e.samples.iter().filter(|s| s.phase == feedlab_dataset::Phase::Pause).map(force).collect();
+    let resting = pause.iter().sum::<f64>() / pause.len() as f64;
+    let peak = e.feeding_window().map(force).fold(0.0, f64::max);
+    // The lips press on the spoon: the F/T force departs from the spoon's resting weight.
+    assert!(peak > resting + 0.3, "peak {peak} N vs resting {resting} N");
+    assert!(peak < 20.0, "no contact spike above tens of newtons: {peak} N");
+}
