@@ -6,36 +6,36 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file or folder.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (shown in the message, so not a `source`).
+        error: std::io::Error,
     },
     /// A Parquet file could not be decoded (truncated or not Parquet).
-    #[error("{path}: not a readable Parquet file ({source})")]
+    #[error("{path}: not a readable Parquet file ({error})")]
     Parquet {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: parquet::errors::ParquetError,
+        /// The underlying error (shown in the message, so not a `source`).
+        error: parquet::errors::ParquetError,
     },
     /// Building or reading Arrow arrays failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Arrow {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: arrow_schema::ArrowError,
+        /// The underlying error (shown in the message, so not a `source`).
+        error: arrow_schema::ArrowError,
     },
     /// The manifest is missing fields or is not JSON.
-    #[error("{path}: malformed manifest ({source})")]
+    #[error("{path}: malformed manifest ({error})")]
     Manifest {
         /// The manifest file.
         path: PathBuf,
-        /// The underlying error.
-        source: serde_json::Error,
+        /// The underlying error (shown in the message, so not a `source`).
+        error: serde_json::Error,
     },
     /// A column is missing or has the wrong type.
     #[error("{path}: column `{column}`: {problem}")]
@@ -66,7 +66,7 @@ pub enum DatasetError {
 impl DatasetError {
     pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> DatasetError {
         let path = path.into();
-        move |source| DatasetError::Io { path, source }
+        move |error| DatasetError::Io { path, error }
     }
 
     pub(crate) fn invalid(path: impl Into<PathBuf>, problem: impl Into<String>) -> DatasetError {

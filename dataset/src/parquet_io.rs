@@ -27,7 +27,7 @@ fn writer_properties() -> WriterProperties {
 
 fn write_batch(path: &Path, batch: &RecordBatch) -> Result<(), DatasetError> {
     let file = File::create(path).map_err(DatasetError::io(path))?;
-    let parquet_err = |source| DatasetError::Parquet { path: path.to_path_buf(), source };
+    let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
     let mut writer =
         ArrowWriter::try_new(file, batch.schema(), Some(writer_properties())).map_err(parquet_err)?;
     writer.write(batch).map_err(parquet_err)?;
@@ -46,7 +46,7 @@ fn opt_f64_column(values: Vec<Option<f64>>) -> ArrayRef {
 fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatch, DatasetError> {
     let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = columns.into_iter().unzip();
     RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
-        .map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })
+        .map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })
 }
 
 /// Writes `steps.parquet`: one row per sample of every execution.
@@ -145,7 +145,7 @@ struct Columns<'a> {
 impl<'a> Columns<'a> {
     fn read(path: &'a Path) -> Result<Self, DatasetError> {
         let file = File::open(path).map_err(DatasetError::io(path))?;
-        let parquet_err = |source| DatasetError::Parquet { path: path.to_path_buf(), source };
+        let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
         let reader = ParquetRecordBatchReaderBuilder::try_new(file)
             .map_err(parquet_err)?
             .build()
@@ -153,14 +153,14 @@ impl<'a> Columns<'a> {
         let mut batches = Vec::new();
         let mut schema = None;
         for batch in reader {
-            let batch = batch.map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })?;
+            let batch = batch.map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })?;
             schema.get_or_insert_with(|| batch.schema());
             batches.push(batch);
         }
         let schema = schema.ok_or_else(|| DatasetError::invalid(path, "the file holds no rows"))?;
         // One batch per file keeps column access simple; files are read whole anyway.
         let batch = arrow_select::concat::concat_batches(&schema, &batches)
-            .map_err(|source| DatasetError::Arrow { path: path.to_path_buf(), source })?;
+            .map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })?;
         Ok(Columns { path, batch })
     }
 

@@ -88,7 +88,7 @@ pub fn write(
     manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
     let manifest_path = staging.dir.join(MANIFEST_FILE);
     let json = serde_json::to_string_pretty(&manifest)
-        .map_err(|source| DatasetError::Manifest { path: manifest_path.clone(), source })?;
+        .map_err(|error| DatasetError::Manifest { path: manifest_path.clone(), error })?;
     fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))?;
 
     let mut staging = staging;
@@ -110,7 +110,7 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
     let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
     let manifest: Manifest =
-        serde_json::from_str(&text).map_err(|source| DatasetError::Manifest { path: path.clone(), source })?;
+        serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
     if manifest.format_version != FORMAT_VERSION {
         return Err(DatasetError::invalid(
             &path,
@@ -150,4 +150,90 @@ pub fn read(dir: &Path) -> Result<Dataset, DatasetError> {
         return Err(DatasetError::invalid(dir, "the tables' counts differ from manifest.json"));
     }
     Ok(Dataset { dir: dir.to_path_buf(), manifest, executions })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::channels::N_SIGNALS;
+    use crate::manifest::Source;
+    use crate::record::{ExecutionInfo, Label, Phase, Sample};
+
+    fn execution(id: u32, value: f64) -> Execution {
+        let samples = (0..6)
+            .map(|i| Sample {
+                time_s: i as f64 * 0.05,
+                phase: if i < 2 { Phase::Pause } else { Phase::Approach },
+                signals: [value + i as f64; N_SIGNALS],
+                features: (i >= 2).then_some([1.0, 2.0, 3.0, 4.0]),
+            })
+            .collect();
+        Execution {
+            info: ExecutionInfo {
+                execution_id: id,
+                participant_id: id % 2,
+                set: "train".into(),
+                food: "yogurt".into(),
+                utensil: "silicone_spoon".into(),
+                min_tip_mouth_distance_m: 0.004,
+                max_contact_force_n: 2.0,
+                lip_contact: true,
+                max_ik_residual_m: 1e-4,
+                mujoco_warnings: 0,
+            },
+            label: if id == 1 {
+                Label { anomaly_type: Some("system_freeze".into()), onset_s: Some(0.1), end_s: Some(0.2) }
+            } else {
+                Label::default()
+            },
+            samples,
+        }
+    }
+
+    fn source() -> Source {
+        Source {
+            scenario: "test".into(),
+            scenario_toml: String::new(),
+            seed: 1,
+            generator: "test".into(),
+            mujoco_version: "3.17.0".into(),
+        }
+    }
+
+    #[test]
+    fn a_dataset_reads_back_as_written() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let executions = vec![execution(0, 0.5), execution(1, -2.0)];
+        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let back = read(&dir).expect("read back");
+        assert_eq!(back.executions, executions);
+        assert_eq!(back.manifest.counts.anomalous, 1);
+        let names: Vec<_> = fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("d")], "no staging folder is left behind");
+    }
+
+    #[test]
+    fn a_nan_signal_is_reported_with_its_column_and_row() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let mut executions = vec![execution(0, 0.5)];
+        executions[0].samples[3].signals[5] = f64::NAN;
+        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let message = read(&dir).expect_err("NaN rejected").to_string();
+        assert!(message.contains("torque_j2_nm") && message.contains("row 3"), "{message}");
+    }
+
+    #[test]
+    fn replacing_needs_permission_and_keeps_the_old_data_until_done() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let first = vec![execution(0, 0.5)];
+        write(&dir, Manifest::new(source(), &first), &first, false).expect("written");
+        let second = vec![execution(0, 9.0)];
+        assert!(matches!(write(&dir, Manifest::new(source(), &second), &second, false), Err(DatasetError::Exists { .. })));
+        assert_eq!(read(&dir).expect("old data intact").executions, first);
+        write(&dir, Manifest::new(source(), &second), &second, true).expect("replaced");
+        assert_eq!(read(&dir).expect("new data").executions, second);
+    }
 }

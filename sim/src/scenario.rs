@@ -142,7 +142,7 @@ impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, SimError> {
         let text = std::fs::read_to_string(path)
-            .map_err(|source| SimError::Io { path: path.to_path_buf(), source })?;
+            .map_err(|error| SimError::Io { path: path.to_path_buf(), error })?;
         Scenario::parse(path, &text)
     }
 
