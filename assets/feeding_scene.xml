@@ -15,7 +15,7 @@
 <mujoco model="feedlab_feeding">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic"/>
-  <size memory="8M"/>
+  <size memory="2M"/>
 
   <default>
     <geom contype="1" conaffinity="14" friction="0.8 0.01 0.001" solref="0.01 1" solimp="0.9 0.95 0.001"/>

@@ -130,8 +130,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     // Start at rest, then settle the IK on the home pose.
     let mut q_cmd = REST_POSTURE_RAD;
     let home = Pose { position_m: torso_m + Vector3::from(HOME_TORSO_M), rotation: UnitQuaternion::identity() };
-    let settle = IkSolver::new(&model, ids.clone(), IkParams { iterations: 200, ..IkParams::default() }, REST_POSTURE_RAD)
-        .solve(&mut q_cmd, &home);
+    let settle = ik.solve_for(&mut q_cmd, &home, 200);
     {
         let qpos = data.qpos_mut();
         for (adr, q) in ids.arm_qpos.iter().zip(q_cmd) {
@@ -182,12 +181,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     let mut person = Person::new(spec.participant.clone(), &mut rng);
     let mut camera = Camera::new(CameraParams::default());
     let mut microphone = Microphone::new(MIC_FLOOR_COUNTS);
-    // The robot's prior on the mouth: where the scene puts a nominal person.
-    let nominal_mouth_m = {
-        let mut nominal = MjData::new(&scene.model);
-        nominal.forward();
-        Vector3::from(nominal.site_xpos()[ids.mouth])
-    };
+    let nominal_mouth_m = Vector3::from(scene.nominal_mouth_m);
     let mut pause_observations: Vec<Vector3<f64>> = Vec::new();
     let mut mouth_target_m = None;
 

@@ -89,10 +89,15 @@ impl<'m> IkSolver<'m> {
     /// Moves `q` toward joint angles that put the spoon at `target`; returns the
     /// remaining position error in metres.
     pub fn solve(&mut self, q: &mut [f64; 7], target: &Pose) -> f64 {
+        self.solve_for(q, target, self.params.iterations)
+    }
+
+    /// [`IkSolver::solve`] with `iterations` instead of the configured number.
+    pub fn solve_for(&mut self, q: &mut [f64; 7], target: &Pose, iterations: usize) -> f64 {
         let p = self.params;
         let nv = self.data.model().ffi().nv as usize;
         let mut residual = f64::INFINITY;
-        for _ in 0..p.iterations {
+        for _ in 0..iterations {
             self.set(q);
             let pose = self.pose();
             let position_error = target.position_m - pose.position_m;

@@ -81,6 +81,9 @@ pub struct Scene {
     pub path: PathBuf,
     /// Ids of its parts.
     pub ids: SceneIds,
+    /// Where the scene seats a nominal person's mouth, world frame, m: the robot's
+    /// prior before its camera has seen the face.
+    pub nominal_mouth_m: [f64; 3],
 }
 
 fn id(model: &MjModel, path: &Path, kind: MjtObjBase, kind_name: &'static str, name: &str) -> Result<usize, SimError> {
@@ -97,7 +100,12 @@ impl Scene {
         let model = MjModel::from_xml(path)
             .map_err(|e| SimError::Scene { path: path.to_path_buf(), message: e.to_string() })?;
         let ids = Scene::resolve(&model, path)?;
-        Ok(Scene { model, path: path.to_path_buf(), ids })
+        let nominal_mouth_m = {
+            let mut data = MjData::new(&model);
+            data.forward();
+            data.site_xpos()[ids.mouth]
+        };
+        Ok(Scene { model, path: path.to_path_buf(), ids, nominal_mouth_m })
     }
 
     fn resolve(model: &MjModel, path: &Path) -> Result<SceneIds, SimError> {
