@@ -31,6 +31,8 @@ pub struct IkParams {
     pub limit_margin_rad: f64,
     /// Largest joint step per iteration, rad.
     pub max_step_rad: f64,
+    /// Error below which the solver stops early, m.
+    pub tolerance_m: f64,
 }
 
 impl Default for IkParams {
@@ -42,6 +44,7 @@ impl Default for IkParams {
             iterations: 4,
             limit_margin_rad: 0.02,
             max_step_rad: 0.2,
+            tolerance_m: 2e-5,
         }
     }
 }
@@ -103,6 +106,10 @@ impl<'m> IkSolver<'m> {
             let position_error = target.position_m - pose.position_m;
             let rotation_error = (target.rotation * pose.rotation.inverse()).scaled_axis();
             residual = position_error.norm();
+            // Slow targets are met in one or two iterations: stop once converged.
+            if residual < p.tolerance_m && rotation_error.norm() * p.rotation_weight_m < p.tolerance_m {
+                return residual;
+            }
             let mut e = SVector::<f64, 6>::zeros();
             e.fixed_rows_mut::<3>(0).copy_from(&position_error);
             e.fixed_rows_mut::<3>(3).copy_from(&(rotation_error * p.rotation_weight_m));

@@ -2,7 +2,7 @@
 //! 1,024-frame buffer as in the study.
 
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, Normal, StandardNormal};
+use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::TAU;
 
 /// Audio sampling rate, Hz.
@@ -34,37 +34,38 @@ pub enum Sound {
 /// The microphone and its noise floor.
 #[derive(Debug, Clone)]
 pub struct Microphone {
-    floor: Normal<f64>,
+    floor_counts: f64,
     buffer: Vec<f64>,
 }
 
 impl Microphone {
     /// A microphone whose background noise has RMS `floor_counts`.
     pub fn new(floor_counts: f64) -> Self {
-        // A finite, non-negative standard deviation cannot fail.
-        let floor = Normal::new(0.0, floor_counts.max(0.0)).unwrap_or_else(|_| unreachable!());
-        Microphone { floor, buffer: vec![0.0; BUFFER_FRAMES] }
+        Microphone { floor_counts: floor_counts.max(0.0), buffer: vec![0.0; BUFFER_FRAMES] }
     }
 
     /// Synthesises one buffer with `sounds` on top of the floor and returns its
     /// normalised RMS (the `sound_energy` signal).
     pub fn buffer_energy(&mut self, sounds: &[Sound], rng: &mut ChaCha8Rng) -> f64 {
+        // Independent Gaussian sources add in variance: draw the floor and all broadband
+        // noise as one source.
+        let noise_var: f64 = sounds
+            .iter()
+            .map(|s| match s {
+                Sound::Noise { rms } => rms * rms,
+                Sound::Impact { .. } => 0.0,
+            })
+            .sum();
+        let sd = (self.floor_counts * self.floor_counts + noise_var).sqrt();
         for v in &mut self.buffer {
-            *v = self.floor.sample(rng);
+            let n: f64 = StandardNormal.sample(rng);
+            *v = sd * n;
         }
         for sound in sounds {
-            match *sound {
-                Sound::Impact { amplitude, frequency_hz, decay_s } => {
-                    for (i, v) in self.buffer.iter_mut().enumerate() {
-                        let t = i as f64 / AUDIO_RATE_HZ;
-                        *v += amplitude * (-t / decay_s).exp() * (TAU * frequency_hz * t).sin();
-                    }
-                }
-                Sound::Noise { rms } => {
-                    for v in &mut self.buffer {
-                        let n: f64 = StandardNormal.sample(rng);
-                        *v += rms * n;
-                    }
+            if let Sound::Impact { amplitude, frequency_hz, decay_s } = *sound {
+                for (i, v) in self.buffer.iter_mut().enumerate() {
+                    let t = i as f64 / AUDIO_RATE_HZ;
+                    *v += amplitude * (-t / decay_s).exp() * (TAU * frequency_hz * t).sin();
                 }
             }
         }
