@@ -142,6 +142,11 @@
         <joint name="neck_roll" type="hinge" axis="1 0 0" range="-0.5 0.5" damping="2"/>
         <inertial pos="0 0 0" mass="4.5" diaginertia="0.02 0.02 0.015"/>
         <geom class="person" name="head" type="sphere" size="0.09"/>
+        <!-- The face around the mouth: chin below, nose above, cheeks to the sides. -->
+        <geom class="person" name="chin" type="capsule" fromto="-0.075 -0.03 -0.078 -0.075 0.03 -0.078" size="0.022"/>
+        <geom class="person" name="nose" type="sphere" size="0.016" pos="-0.098 0 0.022"/>
+        <geom class="person" name="cheek_l" type="capsule" fromto="-0.07 0.056 -0.05 -0.07 0.056 0.0" size="0.02"/>
+        <geom class="person" name="cheek_r" type="capsule" fromto="-0.07 -0.056 -0.05 -0.07 -0.056 0.0" size="0.02"/>
         <!-- The mouth target, fixed in the head frame, just inside the lip line. -->
         <site name="mouth" pos="-0.095 0 -0.03" size="0.006" rgba="0 1 0 1"/>
         <body name="upper_lip" pos="-0.105 0 -0.012" gravcomp="1">
@@ -155,6 +160,15 @@
           <geom class="lip" name="lower_lip" type="capsule" fromto="0 -0.022 0 0 0.022 0" size="0.006"/>
         </body>
       </body>
+    </body>
+
+    <!-- Parked far away until an anomaly brings them in: the person's hand (touching the
+         spoon) and an obstacle on the arm's path. Mocap bodies, moved by the simulator. -->
+    <body name="hand" mocap="true" pos="3 3 3">
+      <geom class="person" name="hand" type="capsule" fromto="-0.04 0 0 0.04 0 0" size="0.035"/>
+    </body>
+    <body name="obstacle" mocap="true" pos="-3 3 3">
+      <geom name="obstacle" type="box" size="0.05 0.05 0.05" contype="1" conaffinity="2" rgba="0.7 0.2 0.2 1"/>
     </body>
   </worldbody>
 
