@@ -162,10 +162,15 @@
       </body>
     </body>
 
-    <!-- Parked far away until an anomaly brings them in: the person's hand (touching the
-         spoon) and an obstacle on the arm's path. Mocap bodies, moved by the simulator. -->
-    <body name="hand" mocap="true" pos="3 3 3">
-      <geom class="person" name="hand" type="capsule" fromto="-0.04 0 0 0.04 0 0" size="0.035"/>
+    <!-- Brought in by anomalies: the person's hand, resting beside the lap and moved by
+         compliant arm muscles (it presses with stiffness times depth), and an obstacle,
+         a mocap body parked far away until it is put on the arm's path. -->
+    <body name="hand" pos="0.86 -0.08 0.6" gravcomp="1">
+      <joint name="hand_x" type="slide" axis="1 0 0" range="-0.8 0.8" damping="5"/>
+      <joint name="hand_y" type="slide" axis="0 1 0" range="-0.8 0.8" damping="5"/>
+      <joint name="hand_z" type="slide" axis="0 0 1" range="-0.8 0.8" damping="5"/>
+      <inertial pos="0 0 0" mass="0.4" diaginertia="0.0004 0.0004 0.0004"/>
+      <geom name="hand" type="capsule" fromto="-0.04 0 0 0.04 0 0" size="0.035" contype="0" conaffinity="6" rgba="0.87 0.72 0.6 1"/>
     </body>
     <body name="obstacle" mocap="true" pos="-3 3 3">
       <geom name="obstacle" type="box" size="0.05 0.05 0.05" contype="1" conaffinity="2" rgba="0.7 0.2 0.2 1"/>
@@ -192,6 +197,10 @@
     <position name="neck_yaw" joint="neck_yaw" kp="40" kv="3"/>
     <position name="neck_pitch" joint="neck_pitch" kp="40" kv="3"/>
     <position name="neck_roll" joint="neck_roll" kp="40" kv="3"/>
+    <!-- The person's hand: soft position control, as a relaxed human arm. -->
+    <position name="hand_x" joint="hand_x" kp="300" kv="25" forcerange="-20 20"/>
+    <position name="hand_y" joint="hand_y" kp="300" kv="25" forcerange="-20 20"/>
+    <position name="hand_z" joint="hand_z" kp="300" kv="25" forcerange="-20 20"/>
     <!-- Lip closing forces in newtons (upper lip pushes down, lower lip up). -->
     <motor name="upper_lip" joint="upper_lip" ctrlrange="-8 8"/>
     <motor name="lower_lip" joint="lower_lip" ctrlrange="-8 8"/>

@@ -47,7 +47,7 @@ fn steps_per_second(c: &mut Criterion) {
 fn executions_per_second(c: &mut Criterion) {
     let (mut scenario, scene) = quick();
     scenario.file.set.truncate(1);
-    scenario.file.set[0].executions = 8;
+    scenario.file.set[0].normal = 8;
     let mut group = c.benchmark_group("executions");
     group.throughput(Throughput::Elements(8));
     group.sample_size(10).measurement_time(Duration::from_secs(12));

@@ -37,8 +37,8 @@ fn unknown_key_is_rejected_by_name() {
 
 #[test]
 fn negative_count_is_rejected() {
-    let text = small_scenario(2, 2).replace("executions = 2", "executions = -3");
-    assert_rejected(&text, &["executions"]);
+    let text = small_scenario(2, 2).replace("normal = 2", "normal = -3");
+    assert_rejected(&text, &["normal"]);
 }
 
 #[test]

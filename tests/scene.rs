@@ -93,5 +93,5 @@ fn the_scene_has_its_instruments() {
     for sensor in ["ft_force", "ft_torque"] {
         assert!(m.name_to_id(MjtObjBase::mjOBJ_SENSOR, sensor).is_some(), "sensor {sensor}");
     }
-    assert_eq!(m.ffi().nu, 15, "7 arm, 6 head and 2 lip actuators");
+    assert_eq!(m.ffi().nu, 18, "7 arm, 6 head, 2 lip and 3 hand actuators");
 }

@@ -115,6 +115,12 @@ pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), Dat
     let bools = |f: fn(&Execution) -> bool| -> ArrayRef {
         Arc::new(BooleanArray::from(executions.iter().map(f).collect::<Vec<_>>()))
     };
+    // Drawn anomaly parameters as a JSON object per execution (null when normal).
+    let params_json: Vec<Option<String>> = executions
+        .iter()
+        .map(|e| e.label.is_anomalous().then(|| serde_json::to_string(&e.label.params).unwrap_or_default()))
+        .collect();
+    let params: ArrayRef = Arc::new(StringArray::from(params_json));
     let columns = vec![
         (Field::new("execution_id", DataType::UInt32, false), uints(|e| e.info.execution_id)),
         (Field::new("participant_id", DataType::UInt32, false), uints(|e| e.info.participant_id)),
@@ -127,6 +133,7 @@ pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), Dat
         (Field::new("anomaly_type", DataType::Utf8, true), strings(|e| e.label.anomaly_type.as_deref())),
         (Field::new("anomaly_onset_s", DataType::Float64, true), opt_floats(|e| e.label.onset_s)),
         (Field::new("anomaly_end_s", DataType::Float64, true), opt_floats(|e| e.label.end_s)),
+        (Field::new("anomaly_params", DataType::Utf8, true), params),
         (Field::new("min_tip_mouth_distance_m", DataType::Float64, false), floats(|e| e.info.min_tip_mouth_distance_m)),
         (Field::new("max_contact_force_n", DataType::Float64, false), floats(|e| e.info.max_contact_force_n)),
         (Field::new("lip_contact", DataType::Boolean, false), bools(|e| e.info.lip_contact)),
@@ -209,6 +216,7 @@ pub fn read(steps_path: &Path, executions_path: &Path) -> Result<Vec<Execution>,
     let types = table.strs("anomaly_type")?;
     let onsets = table.f64s("anomaly_onset_s")?;
     let ends = table.f64s("anomaly_end_s")?;
+    let params = table.strs("anomaly_params")?;
     let min_distance = table.f64s("min_tip_mouth_distance_m")?;
     let max_force = table.f64s("max_contact_force_n")?;
     let lip_contact = table.bools("lip_contact")?;
@@ -235,6 +243,15 @@ pub fn read(steps_path: &Path, executions_path: &Path) -> Result<Vec<Execution>,
                 anomaly_type: (!types.is_null(i)).then(|| types.value(i).to_string()),
                 onset_s: opt(onsets, i),
                 end_s: opt(ends, i),
+                params: if params.is_null(i) {
+                    BTreeMap::new()
+                } else {
+                    serde_json::from_str(params.value(i)).map_err(|e| DatasetError::Column {
+                        path: executions_path.to_path_buf(),
+                        column: "anomaly_params".into(),
+                        problem: format!("row {i}: not a JSON object of numbers ({e})"),
+                    })?
+                },
             },
             samples: Vec::new(),
         });

@@ -3,6 +3,7 @@
 use crate::channels::{N_FEATURES, N_SIGNALS};
 use serde::{Deserialize, Serialize};
 
+
 /// The phase of the feeding task a sample belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -54,6 +55,8 @@ pub struct Label {
     pub onset_s: Option<f64>,
     /// End time in seconds from the start of the execution.
     pub end_s: Option<f64>,
+    /// The magnitude parameters drawn for the anomaly, by name (SI-unit suffixes).
+    pub params: std::collections::BTreeMap<String, f64>,
 }
 
 impl Label {

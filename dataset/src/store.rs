@@ -182,7 +182,12 @@ mod tests {
                 mujoco_warnings: 0,
             },
             label: if id == 1 {
-                Label { anomaly_type: Some("system_freeze".into()), onset_s: Some(0.1), end_s: Some(0.2) }
+                Label {
+                    anomaly_type: Some("system_freeze".into()),
+                    onset_s: Some(0.1),
+                    end_s: Some(0.2),
+                    params: [("duration_s".to_string(), 0.1)].into(),
+                }
             } else {
                 Label::default()
             },

@@ -65,6 +65,29 @@ impl Camera {
         }
     }
 
+    /// An occluded view: the mouth detector either finds nothing (the estimate goes
+    /// stale) or locks onto the hand, `jump` away from the mouth. The nominal noise draw
+    /// is kept so that the main random stream does not shift.
+    pub fn occluded(
+        &mut self,
+        jump: Option<Vector3<f64>>,
+        mouth_m: Vector3<f64>,
+        rng: &mut ChaCha8Rng,
+        anomaly_rng: &mut ChaCha8Rng,
+    ) -> Option<Vector3<f64>> {
+        for _ in 0..3 {
+            let _: f64 = StandardNormal.sample(rng);
+        }
+        let jump = jump?;
+        let wobble = Vector3::from_fn(|_, _| {
+            let n: f64 = StandardNormal.sample(anomaly_rng);
+            n * 0.005
+        });
+        let estimate = mouth_m + jump + wobble;
+        self.last_m = Some(estimate);
+        Some(estimate)
+    }
+
     /// The latest estimate (stale while the face is not seen).
     pub fn estimate(&self) -> Option<Vector3<f64>> {
         self.last_m

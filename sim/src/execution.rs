@@ -1,5 +1,6 @@
 //! One feeding execution: the scripted task, the person, the sensors, recorded at 20 Hz.
 
+use crate::anomaly::{AnomalyKind, Injection};
 use crate::camera::{Camera, CameraParams};
 use crate::error::SimError;
 use crate::ik::{IkParams, IkSolver, Pose, site_rotation};
@@ -55,6 +56,11 @@ impl Default for TaskTiming {
 }
 
 impl TaskTiming {
+    /// Start of the feeding motion (the approach), s.
+    pub fn feeding_start_s(&self) -> f64 {
+        self.to_bowl_s + self.dip_s + self.drag_s + self.lift_s + self.transport_s + self.pause_s
+    }
+
     /// Duration of the whole execution, s.
     pub fn total_s(&self) -> f64 {
         self.to_bowl_s + self.dip_s + self.drag_s + self.lift_s + self.transport_s + self.pause_s + self.approach_s + self.retreat_s
@@ -66,6 +72,9 @@ const CONTROL_HZ: f64 = 50.0;
 const RECORD_HZ: f64 = feedlab_dataset::channels::SAMPLE_RATE_HZ;
 /// Microphone noise floor, 16-bit counts RMS.
 const MIC_FLOOR_COUNTS: f64 = 90.0;
+/// Random streams of the anomaly injections.
+const ANOMALY_STREAM_BASE: u64 = 1 << 42;
+
 /// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
 pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
 /// Spoon tip at the start, torso frame, m: held level in front of the person.
@@ -109,10 +118,17 @@ pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimErr
 /// Simulates one execution with the given task timing.
 pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -> Result<Execution, SimError> {
     let mut rng = stream_rng(spec.seed, u64::from(spec.execution_id));
+    // The anomaly's draws and effects have their own stream: before its onset, an
+    // execution with an injection is the same execution without it.
+    let mut anomaly_rng = stream_rng(spec.seed, ANOMALY_STREAM_BASE + u64::from(spec.execution_id));
+    let injection = spec.anomaly.map(|(kind, ranges)| {
+        Injection::draw(kind, &ranges, timing.feeding_start_s(), timing.total_s(), &mut anomaly_rng)
+    });
     let jitter = spec.participant.seating_jitter_m;
-    let seating = [0; 3].map(|_| {
+    let extra_seat = injection.as_ref().map_or([0.0; 3], Injection::seat_offset_m);
+    let seating = [0, 1, 2].map(|i| {
         let n: f64 = StandardNormal.sample(&mut rng);
-        n * jitter
+        n * jitter + extra_seat[i]
     });
     let model = scene.configure(&spec.participant, seating, &spec.utensil);
     let ids = scene.ids.clone();
@@ -190,6 +206,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     let mut contact_since_sample_n: f64 = 0.0;
     let mut last_contact_n = 0.0;
     let mut phase = Phase::Scoop;
+    let mut obstacle_placed = false;
 
     for step in 0..n_steps {
         let t = step as f64 * dt;
@@ -209,6 +226,8 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
             } else {
                 pause_observations.iter().sum::<Vector3<f64>>() / pause_observations.len() as f64
             };
+            let offset = injection.as_ref().map_or([0.0; 3], Injection::target_offset);
+            let mouth = mouth + Vector3::from(offset);
             mouth_target_m = Some(mouth);
             let pre = segments[segments.len() - 1].to;
             let target = at(mouth, UnitQuaternion::identity());
@@ -219,19 +238,32 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
         let segment = segments.iter().find(|s| t < s.end_s()).or(segments.last());
 
         if step % control_every == 0 {
+            let frozen = injection.as_ref().is_some_and(|i| i.freezes(t));
             if let Some(segment) = segment {
                 phase = segment.phase;
-                let target = segment.pose_at(t);
-                let residual = ik.solve(&mut q_cmd, &target);
-                diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
+                // A frozen controller neither plans nor commands: the arm holds.
+                if !frozen {
+                    let target = segment.pose_at(t);
+                    let residual = ik.solve(&mut q_cmd, &target);
+                    diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
+                }
             }
             let ctrl = data.ctrl_mut();
             for (a, q) in ids.arm_actuators.iter().zip(q_cmd) {
                 ctrl[*a] = q;
             }
-            let head = person.head_targets(t, 1.0 / CONTROL_HZ, &mut rng);
+            let mut head = person.head_targets(t, 1.0 / CONTROL_HZ, &mut rng);
             let tip_to_mouth = (tip - true_mouth).norm();
-            let (lips, _) = person.lip_forces(t, tip_to_mouth, phase.is_feeding());
+            let (mut lips, _) = person.lip_forces(t, tip_to_mouth, phase.is_feeding());
+            if let Some(injection) = &injection {
+                for (h, o) in head.iter_mut().zip(injection.head_offset(t)) {
+                    *h += o;
+                }
+                if let Some(bite) = injection.lip_override(t) {
+                    lips = bite;
+                }
+                place_props(&mut data, &ids, injection, t, &mut obstacle_placed);
+            }
             let ctrl = data.ctrl_mut();
             for (a, v) in ids.head_actuators.iter().zip(head) {
                 ctrl[*a] = v;
@@ -251,7 +283,11 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
         if step % record_every == 0 {
             let camera_m = Vector3::from(data.site_xpos()[ids.camera]);
             let xmat = site_rotation(&data.site_xmat()[ids.camera]);
-            let fresh = camera.observe(camera_m, xmat * Vector3::x(), true_mouth, &mut rng);
+            let occlusion = injection.as_ref().and_then(|i| i.occlusion(t));
+            let fresh = match occlusion {
+                None => camera.observe(camera_m, xmat * Vector3::x(), true_mouth, &mut rng),
+                Some(jump) => camera.occluded(jump.map(Vector3::from), true_mouth, &mut rng, &mut anomaly_rng),
+            };
             if let (Some(obs), Phase::Pause) = (fresh, phase) {
                 pause_observations.push(obs);
             }
@@ -269,6 +305,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
                 let speed = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt();
                 sounds.push(Sound::Noise { rms: 4_000.0 * speed });
             }
+            sounds.extend(injection.as_ref().and_then(|i| i.sounds(t)));
             let sound = microphone.buffer_energy(&sounds, &mut rng);
 
             let mut signals = [0.0; N_SIGNALS];
@@ -316,7 +353,12 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
             max_ik_residual_m: diag.max_ik_residual_m,
             mujoco_warnings: warnings.max(0) as u32,
         },
-        label: Label::default(),
+        label: injection.map_or_else(Label::default, |i| Label {
+            anomaly_type: Some(i.kind.name().to_string()),
+            onset_s: Some(i.onset_s),
+            end_s: Some(i.end_s),
+            params: i.params(),
+        }),
         samples,
     })
 }
@@ -385,3 +427,55 @@ fn apply_food_forces<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     let torque = (p - com).cross(&force);
     data.xfrc_applied_mut()[ids.utensil_body] = [force.x, force.y, force.z, torque.x, torque.y, torque.z];
 }
+
+/// Moves the hand and the obstacle where an anomaly needs them.
+fn place_props<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    data: &mut MjData<M>,
+    ids: &crate::scene::SceneIds,
+    injection: &Injection,
+    t: f64,
+    obstacle_placed: &mut bool,
+) {
+    match injection.kind {
+        AnomalyKind::TouchByUser => {
+            // The hand closes in on the spoon's handle (or the forearm) from the person's
+            // side, aims `magnitude` into it (pressing with the hand's stiffness), and
+            // withdraws to the lap.
+            let (target_geom, target_radius) = if injection.extra > 0.5 { (ids.forearm_geom, 0.045) } else { (ids.utensil_geoms[0], 0.006) };
+            let e = injection.envelope(t, 0.3);
+            let rest = Vector3::from(ids.hand_rest_m);
+            let goal = if e > 0.0 {
+                let target = Vector3::from(data.geom_xpos()[target_geom]);
+                let gap = HAND_RADIUS_M + target_radius - injection.magnitude;
+                let at_target = target + Vector3::from(injection.direction) * gap;
+                rest + (at_target - rest) * e
+            } else {
+                rest
+            };
+            let ctrl = data.ctrl_mut();
+            for (a, v) in ids.hand_actuators.iter().zip((goal - rest).iter()) {
+                ctrl[*a] = *v;
+            }
+        }
+        AnomalyKind::EnvironmentalCollision if injection.active(t) && !*obstacle_placed => {
+            // An obstacle appears on the forearm's path, just ahead of where it is going.
+            let forearm = Vector3::from(data.geom_xpos()[ids.forearm_geom]);
+            let v = data.object_velocity(MjtObjBase::mjOBJ_GEOM, ids.forearm_geom, false);
+            let mut heading = Vector3::new(v[3], v[4], v[5]);
+            if heading.norm() < 1e-3 {
+                heading = Vector3::x();
+            }
+            let heading = heading.normalize() + Vector3::from(injection.direction) * 0.3;
+            let heading = heading.normalize();
+            let distance = 0.045 + OBSTACLE_HALF_M - injection.magnitude;
+            data.mocap_pos_mut()[ids.obstacle_mocap] = (forearm + heading * distance).into();
+            *obstacle_placed = true;
+        }
+        _ => {}
+    }
+}
+
+/// Radius of the hand capsule in the scene, m.
+const HAND_RADIUS_M: f64 = 0.035;
+/// Half size of the obstacle box in the scene, m.
+const OBSTACLE_HALF_M: f64 = 0.05;

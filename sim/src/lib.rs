@@ -6,6 +6,7 @@
 //! the dataset format itself lives in `feedlab-dataset`, so nothing downstream links
 //! MuJoCo.
 
+pub mod anomaly;
 pub mod camera;
 pub mod error;
 pub mod execution;

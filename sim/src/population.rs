@@ -1,13 +1,17 @@
 //! Simulated participants drawn reproducibly from the scenario's seed, and the list
 //! of executions a scenario asks for.
 
+use crate::anomaly::{AnomalyKind, AnomalyRanges};
 use crate::scenario::{FoodSpec, Range, Scenario, UtensilSpec};
+use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Random streams: participants and executions never share one, so adding an
 /// execution does not change anyone's body.
 const PARTICIPANT_STREAM_BASE: u64 = 1 << 40;
+/// Streams that shuffle normal and anomalous executions within each set.
+const SHUFFLE_STREAM_BASE: u64 = 1 << 41;
 
 /// One simulated person.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,18 +93,26 @@ pub struct ExecutionSpec {
     pub utensil: UtensilSpec,
     /// Seed of the execution's own random stream.
     pub seed: u64,
+    /// The anomaly to inject, with the ranges to draw it from.
+    pub anomaly: Option<(AnomalyKind, AnomalyRanges)>,
 }
 
-/// Lists every execution of the scenario, in dataset order: sets in file order;
-/// within a set, participants round-robin, then foods and utensils cycled.
+/// Lists every execution of the scenario, in dataset order: sets in file order; within
+/// a set, normal and anomalous executions shuffled from the seed (anomalous ones cycle
+/// through the set's types, so each occurs about equally often), participants
+/// round-robin, then foods and utensils cycled.
 pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
     let people = participants(scenario);
     let f = &scenario.file;
     let find_food = |n: &str| f.food.iter().find(|x| x.name == n).cloned();
     let find_utensil = |n: &str| f.utensil.iter().find(|x| x.name == n).cloned();
     let mut out = Vec::with_capacity(scenario.execution_count());
-    for set in &f.set {
-        for k in 0..set.executions as usize {
+    for (set_index, set) in f.set.iter().enumerate() {
+        let kinds = set.kinds();
+        let mut plan: Vec<Option<AnomalyKind>> = vec![None; set.normal as usize];
+        plan.extend((0..set.anomalous as usize).map(|i| kinds.get(i % kinds.len().max(1)).copied()));
+        plan.shuffle(&mut stream_rng(f.seed, SHUFFLE_STREAM_BASE + set_index as u64));
+        for (k, anomaly) in plan.into_iter().enumerate() {
             let n_people = set.participants.len();
             let participant = people[set.participants[k % n_people] as usize].clone();
             let round = k / n_people;
@@ -112,7 +124,15 @@ pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
                 continue;
             };
             let execution_id = out.len() as u32;
-            out.push(ExecutionSpec { execution_id, set: set.name.clone(), participant, food, utensil, seed: f.seed });
+            out.push(ExecutionSpec {
+                execution_id,
+                set: set.name.clone(),
+                participant,
+                food,
+                utensil,
+                seed: f.seed,
+                anomaly: anomaly.map(|kind| (kind, scenario.anomaly_ranges(kind))),
+            });
         }
     }
     out

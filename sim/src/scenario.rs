@@ -3,9 +3,10 @@
 //! A scenario is parsed strictly (unknown keys are errors) and then checked once,
 //! linfa-style, into a [`Scenario`] that the simulator trusts.
 
+use crate::anomaly::{AnomalyKind, AnomalyOverrides, AnomalyRanges};
 use crate::error::SimError;
 use serde::Deserialize;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// A closed interval `[lo, hi]` that a value is drawn from uniformly.
@@ -101,8 +102,29 @@ pub struct SetSpec {
     pub foods: Vec<String>,
     /// Utensil names, cycled through.
     pub utensils: Vec<String>,
-    /// Number of executions.
-    pub executions: u32,
+    /// Number of non-anomalous executions.
+    pub normal: u32,
+    /// Number of anomalous executions.
+    #[serde(default)]
+    pub anomalous: u32,
+    /// Anomaly types the anomalous executions cycle through (all 12 when left out).
+    #[serde(default)]
+    pub anomaly_types: Option<Vec<String>>,
+}
+
+impl SetSpec {
+    /// Executions in the set, normal and anomalous.
+    pub fn executions(&self) -> usize {
+        self.normal as usize + self.anomalous as usize
+    }
+
+    /// The anomaly types of the set, in cycling order (names checked at load).
+    pub fn kinds(&self) -> Vec<AnomalyKind> {
+        match &self.anomaly_types {
+            None => AnomalyKind::ALL.to_vec(),
+            Some(names) => names.iter().filter_map(|n| AnomalyKind::parse(n)).collect(),
+        }
+    }
 }
 
 /// The scenario file as written.
@@ -123,6 +145,9 @@ pub struct ScenarioFile {
     pub utensil: Vec<UtensilSpec>,
     /// Sets of executions.
     pub set: Vec<SetSpec>,
+    /// Overrides of the anomaly types' default ranges, by type name.
+    #[serde(default)]
+    pub anomaly: BTreeMap<String, AnomalyOverrides>,
 }
 
 /// A checked scenario.
@@ -223,8 +248,16 @@ impl Scenario {
         }
         for (i, set) in f.set.iter().enumerate() {
             let key = |k: &str| format!("set[{i}].{k}");
-            if set.executions == 0 {
-                return Err(self.error(key("executions"), "must be at least 1"));
+            if set.executions() == 0 {
+                return Err(self.error(key("normal"), "the set needs at least one execution (normal + anomalous)"));
+            }
+            if let Some(names) = &set.anomaly_types {
+                if names.is_empty() && set.anomalous > 0 {
+                    return Err(self.error(key("anomaly_types"), "must name at least one type when `anomalous` > 0"));
+                }
+                if let Some(bad) = names.iter().find(|n| AnomalyKind::parse(n).is_none()) {
+                    return Err(self.error(key("anomaly_types"), format!("unknown anomaly type `{bad}`")));
+                }
             }
             if set.participants.is_empty() {
                 return Err(self.error(key("participants"), "must name at least one participant"));
@@ -247,12 +280,35 @@ impl Scenario {
                 }
             }
         }
+        for (name, overrides) in &f.anomaly {
+            let Some(kind) = AnomalyKind::parse(name) else {
+                return Err(self.error(format!("anomaly.{name}"), "unknown anomaly type"));
+            };
+            let r = overrides.apply(kind);
+            let checks = [("onset_s", r.onset_s, 0.0, 7.0), ("duration_s", r.duration_s, 0.0, 7.0)];
+            for (k, range, lo, hi) in checks {
+                if range.lo < lo || range.hi > hi {
+                    return Err(self.error(
+                        format!("anomaly.{name}.{k}"),
+                        format!("[{}, {}] is outside the supported [{lo}, {hi}]", range.lo, range.hi),
+                    ));
+                }
+            }
+            if r.magnitude.lo < 0.0 {
+                return Err(self.error(format!("anomaly.{name}.magnitude"), "must not be negative"));
+            }
+        }
         Ok(())
+    }
+
+    /// The ranges an anomaly type is drawn from in this scenario.
+    pub fn anomaly_ranges(&self, kind: AnomalyKind) -> AnomalyRanges {
+        self.file.anomaly.get(kind.name()).copied().unwrap_or_default().apply(kind)
     }
 
     /// Total number of executions over all sets.
     pub fn execution_count(&self) -> usize {
-        self.file.set.iter().map(|s| s.executions as usize).sum()
+        self.file.set.iter().map(SetSpec::executions).sum()
     }
 }
 

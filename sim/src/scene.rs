@@ -70,6 +70,14 @@ pub struct SceneIds {
     pub lip_geoms: [usize; 2],
     /// sensordata address of the F/T force.
     pub ft_force_adr: usize,
+    /// The forearm's collision geom.
+    pub forearm_geom: usize,
+    /// The hand's three slide actuators (x, y, z).
+    pub hand_actuators: [usize; 3],
+    /// The hand's rest position, world frame, m.
+    pub hand_rest_m: [f64; 3],
+    /// Mocap index of the obstacle.
+    pub obstacle_mocap: usize,
 }
 
 /// A loaded scene.
@@ -90,6 +98,15 @@ fn id(model: &MjModel, path: &Path, kind: MjtObjBase, kind_name: &'static str, n
     model.name_to_id(kind, name).ok_or_else(|| SimError::MissingElement {
         path: path.to_path_buf(),
         kind: kind_name,
+        name: name.to_string(),
+    })
+}
+
+fn mocap(model: &MjModel, path: &Path, name: &str) -> Result<usize, SimError> {
+    let body = id(model, path, MjtObjBase::mjOBJ_BODY, "body", name)?;
+    usize::try_from(model.body_mocapid()[body]).map_err(|_| SimError::MissingElement {
+        path: path.to_path_buf(),
+        kind: "mocap body",
         name: name.to_string(),
     })
 }
@@ -148,6 +165,10 @@ impl Scene {
             utensil_geoms: [geom("utensil_handle")?, geom("utensil_bowl")?],
             lip_geoms: [geom("upper_lip")?, geom("lower_lip")?],
             ft_force_adr: model.sensor_adr()[ft] as usize,
+            forearm_geom: geom("forearm")?,
+            hand_actuators: [actuator("hand_x")?, actuator("hand_y")?, actuator("hand_z")?],
+            hand_rest_m: model.body_pos()[body("hand")?],
+            obstacle_mocap: mocap(model, path, "obstacle")?,
         })
     }
 

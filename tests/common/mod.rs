@@ -70,7 +70,7 @@ name = "train"
 participants = [{}]
 foods = ["yogurt"]
 utensils = ["silicone_spoon"]
-executions = {executions}
+normal = {executions}
 "#,
         people.join(", ")
     )
