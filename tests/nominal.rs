@@ -5,11 +5,14 @@ use feedlab_sim::{Scenario, Scene, execution, population};
 
 mod common;
 
-fn simulate(id: usize) -> feedlab_dataset::Execution {
+/// Simulates the `n`-th non-anomalous execution of the quick scenario.
+fn simulate(n: usize) -> feedlab_dataset::Execution {
     let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
     let scene = Scene::load(&scenario.scene_path).expect("scene");
-    let specs = population::executions(&scenario);
-    execution::simulate(&scene, &specs[id]).expect("simulation")
+    let specs: Vec<_> = population::executions(&scenario).into_iter().filter(|s| s.anomaly.is_none()).collect();
+    let e = execution::simulate(&scene, &specs[n]).expect("simulation");
+    assert!(!e.label.is_anomalous());
+    e
 }
 
 #[test]
