@@ -12,7 +12,7 @@ use std::time::Duration;
 fn quick() -> (Scenario, Scene) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let scenario = Scenario::load(&root.join("scenarios/quick.toml")).expect("quick scenario");
-    let scene = Scene::load(&scenario.scene_path).expect("scene");
+    let scene = Scene::for_scenario(&scenario).expect("scene");
     (scenario, scene)
 }
 
@@ -20,7 +20,7 @@ fn steps_per_second(c: &mut Criterion) {
     let (scenario, scene) = quick();
     let specs = population::executions(&scenario);
     let spec = &specs[0];
-    let model = scene.configure(&spec.participant, [0.0; 3], &spec.utensil);
+    let model = scene.configure(&spec.participant, [0.0; 3], &spec.utensil).expect("model");
     let n_steps = (TaskTiming::default().total_s() / model.opt().timestep).round() as u64;
 
     let mut group = c.benchmark_group("steps");

@@ -53,7 +53,7 @@ struct Pair {
 /// magnitude drawn from the upper part of the default range so the signature is clear.
 fn pair(kind: AnomalyKind) -> Pair {
     let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
-    let scene = Scene::load(&scenario.scene_path).expect("scene");
+    let scene = Scene::for_scenario(&scenario).expect("scene");
     let base = population::executions(&scenario).into_iter().find(|s| s.anomaly.is_none()).expect("a normal execution");
     let d = kind.default_ranges();
     let magnitude = Range { lo: d.magnitude.lo + 0.7 * (d.magnitude.hi - d.magnitude.lo), hi: d.magnitude.hi };

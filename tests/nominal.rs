@@ -8,7 +8,7 @@ mod common;
 /// Simulates the `n`-th non-anomalous execution of the quick scenario.
 fn simulate(n: usize) -> feedlab_dataset::Execution {
     let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
-    let scene = Scene::load(&scenario.scene_path).expect("scene");
+    let scene = Scene::for_scenario(&scenario).expect("scene");
     let specs: Vec<_> = population::executions(&scenario).into_iter().filter(|s| s.anomaly.is_none()).collect();
     let e = execution::simulate(&scene, &specs[n]).expect("simulation");
     assert!(!e.label.is_anomalous());

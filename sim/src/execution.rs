@@ -130,7 +130,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
         let n: f64 = StandardNormal.sample(&mut rng);
         n * jitter + extra_seat[i]
     });
-    let model = scene.configure(&spec.participant, seating, &spec.utensil);
+    let model = scene.configure(&spec.participant, seating, &spec.utensil)?;
     let ids = scene.ids.clone();
     let mut data = MjData::new(&model);
     let dt = model.opt().timestep;

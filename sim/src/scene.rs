@@ -6,6 +6,7 @@ use crate::population::Participant;
 use crate::scenario::UtensilSpec;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Names of the arm's 7 joints, actuators in the same order.
@@ -89,6 +90,8 @@ pub struct Scene {
     pub path: PathBuf,
     /// Ids of its parts.
     pub ids: SceneIds,
+    /// Compiled variants of the model, one per utensil.
+    pub variants: BTreeMap<String, MjModel>,
     /// Where the scene seats a nominal person's mouth, world frame, m: the robot's
     /// prior before its camera has seen the face.
     pub nominal_mouth_m: [f64; 3],
@@ -112,6 +115,13 @@ fn mocap(model: &MjModel, path: &Path, name: &str) -> Result<usize, SimError> {
 }
 
 impl Scene {
+    /// Loads the scene a scenario names, with a compiled variant for each of its utensils.
+    pub fn for_scenario(scenario: &crate::Scenario) -> Result<Scene, SimError> {
+        let mut scene = Scene::load(&scenario.scene_path)?;
+        scene.prepare(&scenario.file.utensil)?;
+        Ok(scene)
+    }
+
     /// Loads the MJCF scene at `path` and resolves its parts.
     pub fn load(path: &Path) -> Result<Scene, SimError> {
         let model = MjModel::from_xml(path)
@@ -122,7 +132,7 @@ impl Scene {
             data.forward();
             data.site_xpos()[ids.mouth]
         };
-        Ok(Scene { model, path: path.to_path_buf(), ids, nominal_mouth_m })
+        Ok(Scene { model, path: path.to_path_buf(), ids, variants: BTreeMap::new(), nominal_mouth_m })
     }
 
     fn resolve(model: &MjModel, path: &Path) -> Result<SceneIds, SimError> {
@@ -172,43 +182,66 @@ impl Scene {
         })
     }
 
-    /// A copy of the model set up for one execution: the person seated with the
-    /// participant's mouth offset plus this execution's seating jitter, and the utensil's
-    /// length, bowl width and mass.
-    pub fn configure(&self, participant: &Participant, seating_m: [f64; 3], utensil: &UtensilSpec) -> MjModel {
-        let mut model = self.model.clone();
-        let ids = &self.ids;
-        // The torso frame's axes are the world's, so torso offsets move the body directly.
-        let nominal = self.model.body_pos()[ids.person_body];
-        model.body_pos_mut()[ids.person_body] = [
+    /// A copy of the model set up for one execution: the utensil's compiled variant, with
+    /// the person seated at the participant's mouth offset plus this execution's seating.
+    pub fn configure(&self, participant: &Participant, seating_m: [f64; 3], utensil: &UtensilSpec) -> Result<MjModel, SimError> {
+        let mut model = match self.variants.get(&utensil.name) {
+            Some(m) => m.clone(),
+            None => self.compile_variant(utensil)?,
+        };
+        // The person is a static body: moving it needs no recompilation. The torso
+        // frame's axes are the world's, so torso offsets move it directly.
+        let nominal = self.model.body_pos()[self.ids.person_body];
+        model.body_pos_mut()[self.ids.person_body] = [
             nominal[0] + participant.mouth_offset_m[0] + seating_m[0],
             nominal[1] + participant.mouth_offset_m[1] + seating_m[1],
             nominal[2] + participant.mouth_offset_m[2] + seating_m[2],
         ];
+        Ok(model)
+    }
 
+    /// Compiles the scene with `utensil`'s length, bowl width and mass. The utensil's
+    /// geometry changes its collision bounds, so it goes through MuJoCo's compiler.
+    pub fn compile_variant(&self, utensil: &UtensilSpec) -> Result<MjModel, SimError> {
+        let err = |message: String| SimError::Scene { path: self.path.clone(), message };
+        let mut spec = MjSpec::from_xml(&self.path).map_err(|e| err(e.to_string()))?;
+        let missing = |kind: &'static str, name: &str| SimError::MissingElement {
+            path: self.path.clone(),
+            kind,
+            name: name.to_string(),
+        };
         let length = utensil.length_m;
-        let [handle, bowl] = ids.utensil_geoms;
         let bowl_half = [0.025, 0.5 * utensil.bowl_width_m, 0.004];
-        let handle_half_length = 0.5 * (length - 2.0 * bowl_half[0]);
-        let radius = model.geom_size()[handle][0];
-        model.geom_size_mut()[handle] = [radius, handle_half_length, 0.0];
-        model.geom_pos_mut()[handle] = [handle_half_length, 0.0, 0.0];
-        model.geom_size_mut()[bowl] = bowl_half;
-        model.geom_pos_mut()[bowl] = [length - bowl_half[0], 0.0, 0.0];
-        // Broad-phase bounds are compiled from sizes: keep them in step.
-        model.geom_rbound_mut()[handle] = handle_half_length + radius;
-        model.geom_aabb_mut()[handle] = [0.0, 0.0, 0.0, radius, radius, handle_half_length + radius];
-        model.geom_rbound_mut()[bowl] = bowl_half.iter().map(|h| h * h).sum::<f64>().sqrt();
-        model.geom_aabb_mut()[bowl] = [0.0, 0.0, 0.0, bowl_half[0], bowl_half[1], bowl_half[2]];
-        model.site_pos_mut()[ids.spoon_tip] = [length, 0.0, 0.0];
-        model.site_pos_mut()[ids.spoon_bowl] = [length - bowl_half[0], 0.0, 0.006];
-
-        let body = ids.utensil_body;
+        let handle_end = length - 2.0 * bowl_half[0];
+        spec.geom_mut("utensil_handle")
+            .ok_or_else(|| missing("geom", "utensil_handle"))?
+            .with_fromto([0.0, 0.0, 0.0, handle_end, 0.0, 0.0]);
+        spec.geom_mut("utensil_bowl")
+            .ok_or_else(|| missing("geom", "utensil_bowl"))?
+            .with_pos([length - bowl_half[0], 0.0, 0.0])
+            .with_size(bowl_half);
+        spec.site_mut("spoon_tip").ok_or_else(|| missing("site", "spoon_tip"))?.with_pos([length, 0.0, 0.0]);
+        spec.site_mut("spoon_bowl")
+            .ok_or_else(|| missing("site", "spoon_bowl"))?
+            .with_pos([length - bowl_half[0], 0.0, 0.006]);
         let mass = utensil.mass_kg;
-        model.body_mass_mut()[body] = mass;
-        model.body_ipos_mut()[body] = [0.5 * length, 0.0, 0.0];
         let transverse = mass * length * length / 12.0;
-        model.body_inertia_mut()[body] = [0.5 * mass * radius * radius + 1e-7, transverse, transverse];
-        model
+        spec.body_mut("utensil")
+            .ok_or_else(|| missing("body", "utensil"))?
+            .with_mass(mass)
+            .with_ipos([0.5 * length, 0.0, 0.0])
+            .with_inertia([0.5 * mass * 0.006 * 0.006 + 1e-7, transverse, transverse]);
+        spec.compile().map_err(|e| err(e.to_string()))
+    }
+
+    /// Compiles a variant for each of `utensils` ahead of the executions that use it.
+    pub fn prepare(&mut self, utensils: &[UtensilSpec]) -> Result<(), SimError> {
+        for u in utensils {
+            if !self.variants.contains_key(&u.name) {
+                let model = self.compile_variant(u)?;
+                self.variants.insert(u.name.clone(), model);
+            }
+        }
+        Ok(())
     }
 }

@@ -14,7 +14,7 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
     if out.exists() && !force {
         anyhow::bail!("{} already exists (pass --force to replace it)", out.display());
     }
-    let scene = Scene::load(&scenario.scene_path)?;
+    let scene = Scene::for_scenario(&scenario)?;
     let total = scenario.execution_count();
     let bar = ProgressBar::new(total as u64).with_style(
         ProgressStyle::with_template("{spinner} simulating [{bar:30}] {pos}/{len} executions, {elapsed} elapsed, ETA {eta}")
