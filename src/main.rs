@@ -1,5 +1,6 @@
 //! `feedlab`: generate simulated feeding datasets and inspect them.
 
+mod canvas;
 mod commands;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +39,12 @@ enum Command {
     Inspect {
         /// Dataset folder.
         dir: PathBuf,
+        /// Also draw each anomaly type's example over the nominal band into this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Plot the 17 raw signals instead of the 4 features.
+        #[arg(long, requires = "plot")]
+        raw: bool,
     },
 }
 
@@ -51,7 +58,7 @@ fn main() -> ExitCode {
         Command::Generate { scenario, out, seed, jobs, force } => {
             commands::generate::run(&scenario, &out, seed, jobs, force)
         }
-        Command::Inspect { dir } => commands::inspect::run(&dir),
+        Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -79,3 +79,34 @@ fn participants_differ_in_mouth_position_and_signals() {
     assert!(text.contains("participant   2: normal 1"), "{text}");
     assert!(text.contains("torque_j1_nm"), "{text}");
 }
+
+#[test]
+fn inspect_draws_the_anomaly_picture() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = small_scenario(2, 2).replace("normal = 2", "normal = 2\nanomalous = 2\nanomaly_types = [\"system_freeze\", \"sound_from_user\"]");
+    let scenario = write_scenario(tmp.path(), "s.toml", &text);
+    let out = tmp.path().join("d");
+    generate(&scenario, &out, "2");
+    let png = tmp.path().join("grid.png");
+    let output = feedlab(&["inspect", &out.display().to_string(), "--plot", &png.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let bytes = std::fs::read(&png).expect("picture written");
+    assert_eq!(&bytes[1..4], b"PNG");
+    // Two anomaly rows of four feature panels: a tall enough picture.
+    let height = u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]);
+    assert!(height > 2 * 110, "height {height}");
+    let dataset = store::read(&out).expect("dataset");
+    let types: Vec<_> = dataset.executions.iter().filter_map(|e| e.label.anomaly_type.clone()).collect();
+    assert_eq!(types.len(), 2);
+    assert!(types.contains(&"system_freeze".to_string()) && types.contains(&"sound_from_user".to_string()));
+
+    // A dataset without anomalies has nothing to draw: a clear error, no file.
+    let normal = tmp.path().join("n");
+    let scenario = write_scenario(tmp.path(), "n.toml", &small_scenario(1, 1));
+    generate(&scenario, &normal, "1");
+    let none = tmp.path().join("none.png");
+    let output = feedlab(&["inspect", &normal.display().to_string(), "--plot", &none.display().to_string()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("no anomalous executions"), "{}", stderr(&output));
+    assert!(!none.exists());
+}

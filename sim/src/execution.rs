@@ -145,6 +145,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
 
     // Start at rest, then settle the IK on the home pose.
     let mut q_cmd = REST_POSTURE_RAD;
+    let mut q_from;
     let home = Pose { position_m: torso_m + Vector3::from(HOME_TORSO_M), rotation: UnitQuaternion::identity() };
     let settle = ik.solve_for(&mut q_cmd, &home, 200);
     {
@@ -159,6 +160,7 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     }
     data.forward();
     let start = ik.forward(&q_cmd);
+    q_from = q_cmd;
 
     // The scoop, planned from the bowl's known place on the table.
     let food_site = ids.food;
@@ -241,16 +243,16 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
             let frozen = injection.as_ref().is_some_and(|i| i.freezes(t));
             if let Some(segment) = segment {
                 phase = segment.phase;
-                // A frozen controller neither plans nor commands: the arm holds.
-                if !frozen {
-                    let target = segment.pose_at(t);
-                    let residual = ik.solve(&mut q_cmd, &target);
-                    diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
-                }
             }
-            let ctrl = data.ctrl_mut();
-            for (a, q) in ids.arm_actuators.iter().zip(q_cmd) {
-                ctrl[*a] = q;
+            q_from = q_cmd;
+            // A frozen controller neither plans nor commands: the arm holds. Otherwise the
+            // joint targets for the next tick are solved now and ramped to over the tick,
+            // as a joint trajectory controller interpolates.
+            let t_next = t + control_every as f64 * dt;
+            let next = segments.iter().find(|s| t_next < s.end_s()).or(segments.last());
+            if let (false, Some(next)) = (frozen, next) {
+                let residual = ik.solve(&mut q_cmd, &next.pose_at(t_next));
+                diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
             }
             let mut head = person.head_targets(t, 1.0 / CONTROL_HZ, &mut rng);
             let tip_to_mouth = (tip - true_mouth).norm();
@@ -329,6 +331,11 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
             samples.push(Sample { time_s: t, phase, signals, features: None });
         }
 
+        let ramp = ((step % control_every) + 1) as f64 / control_every as f64;
+        let ctrl = data.ctrl_mut();
+        for ((a, from), to) in ids.arm_actuators.iter().zip(q_from).zip(q_cmd) {
+            ctrl[*a] = from + (to - from) * ramp;
+        }
         apply_food_forces(&mut food, &mut data, &ids, person.lips(), spec.participant.take_duration_s, t);
         data.step();
     }

@@ -6,7 +6,7 @@ use feedlab_dataset::store;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-pub fn run(dir: &Path) -> Result<()> {
+pub fn run(dir: &Path, plot: Option<&Path>, raw: bool) -> Result<()> {
     let dataset = store::read(dir)?;
     let m = &dataset.manifest;
     println!("dataset {} — scenario `{}`, seed {}, {}", dir.display(), m.source.scenario, m.source.seed, m.source.generator);
@@ -42,6 +42,12 @@ pub fn run(dir: &Path) -> Result<()> {
     }
     for (i, c) in FEATURES.iter().enumerate() {
         row(c.name, c.unit, &mut samples().filter_map(|s| s.features.map(|f| f[i])));
+    }
+    if let Some(path) = plot {
+        let canvas = super::anomaly_grid::draw(&dataset, raw)
+            .ok_or_else(|| anyhow::anyhow!("{}: no anomalous executions to plot", dir.display()))?;
+        canvas.save_png(path)?;
+        println!("\nanomaly picture: {}", path.display());
     }
     Ok(())
 }

@@ -1,4 +1,5 @@
 //! One module per subcommand.
 
+pub mod anomaly_grid;
 pub mod generate;
 pub mod inspect;
