@@ -77,8 +77,9 @@ const ANOMALY_STREAM_BASE: u64 = 1 << 42;
 
 /// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
 pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
-/// Spoon tip at the start, torso frame, m: held level in front of the person.
-const HOME_TORSO_M: [f64; 3] = [0.62, -0.40, 0.0];
+/// Where the wrist-side end of the utensil starts, torso frame, m: the spoon is held level
+/// in front of the person with its tip one utensil length further out.
+const HOME_TORSO_M: [f64; 3] = [0.45, -0.40, 0.0];
 
 fn yaw(angle: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
@@ -146,7 +147,8 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
     // Start at rest, then settle the IK on the home pose.
     let mut q_cmd = REST_POSTURE_RAD;
     let mut q_from;
-    let home = Pose { position_m: torso_m + Vector3::from(HOME_TORSO_M), rotation: UnitQuaternion::identity() };
+    let home_m = Vector3::from(HOME_TORSO_M) + Vector3::x() * spec.utensil.length_m;
+    let home = Pose { position_m: torso_m + home_m, rotation: UnitQuaternion::identity() };
     let settle = ik.solve_for(&mut q_cmd, &home, 200);
     {
         let qpos = data.qpos_mut();
