@@ -39,14 +39,15 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
         scenario.file.seed
     );
     let feeding: Vec<usize> = executions.iter().map(|e| e.feeding_window().count()).collect();
-    let worst_miss = executions.iter().map(|e| e.info.min_tip_mouth_distance_m).fold(0.0, f64::max);
-    let lips = executions.iter().filter(|e| e.info.lip_contact).count();
+    let normal: Vec<_> = executions.iter().filter(|e| !e.label.is_anomalous()).collect();
+    let worst_miss = normal.iter().map(|e| e.info.min_tip_mouth_distance_m).fold(0.0, f64::max);
+    let lips = normal.iter().filter(|e| e.info.lip_contact).count();
     println!(
-        "feeding window {}-{} samples; closest approach to the mouth within {:.1} mm in every execution; lips touched the spoon in {lips}/{}",
+        "feeding window {}-{} samples; in the {} normal executions the spoon came within {:.1} mm of the mouth and the lips touched it in {lips}",
         feeding.iter().min().copied().unwrap_or(0),
         feeding.iter().max().copied().unwrap_or(0),
+        normal.len(),
         worst_miss * 1000.0,
-        executions.len()
     );
     Ok(())
 }
