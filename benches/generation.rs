@@ -48,6 +48,7 @@ fn executions_per_second(c: &mut Criterion) {
     let (mut scenario, scene) = quick();
     scenario.file.set.truncate(1);
     scenario.file.set[0].normal = 8;
+    scenario.file.set[0].anomalous = 0;
     let mut group = c.benchmark_group("executions");
     group.throughput(Throughput::Elements(8));
     group.sample_size(10).measurement_time(Duration::from_secs(12));
