@@ -7,6 +7,7 @@ CARGO ?= cargo
 
 setup:
 	@./scripts/setup-mujoco.sh
+	@./scripts/setup-rerun.sh
 
 demo: setup
 	$(CARGO) run --quiet -- generate --scenario scenarios/quick.toml --out out/quick --force

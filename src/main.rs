@@ -2,6 +2,7 @@
 
 mod canvas;
 mod commands;
+mod recording;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -34,6 +35,22 @@ enum Command {
         /// Replace an existing output folder.
         #[arg(long)]
         force: bool,
+        #[command(flatten)]
+        record: recording::RecordArgs,
+    },
+    /// Replay one execution of a dataset into a Rerun recording (re-simulated for the 3D
+    /// scene); opens a viewer unless --save or --connect says otherwise.
+    View {
+        /// Dataset folder.
+        dir: PathBuf,
+        /// Execution id.
+        #[arg(long)]
+        execution: u32,
+        /// The scenario, if it is no longer where the dataset's manifest says.
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+        #[command(flatten)]
+        record: recording::RecordArgs,
     },
     /// Print counts per participant and label, and per-channel ranges, of a dataset.
     Inspect {
@@ -55,8 +72,11 @@ fn default_jobs() -> usize {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Generate { scenario, out, seed, jobs, force } => {
-            commands::generate::run(&scenario, &out, seed, jobs, force)
+        Command::Generate { scenario, out, seed, jobs, force, record } => {
+            commands::generate::run(&scenario, &out, seed, jobs, force, &record)
+        }
+        Command::View { dir, execution, scenario, record } => {
+            commands::view::run(&dir, execution, scenario.as_deref(), &record)
         }
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };

@@ -34,6 +34,8 @@ pub struct Source {
     pub scenario_toml: String,
     /// Seed the executions were drawn from.
     pub seed: u64,
+    /// The scenario file's path as it was given (its `scene` is relative to it).
+    pub scenario_path: String,
     /// Program and version that wrote the dataset (e.g. `feedlab-sim 0.1.0`).
     pub generator: String,
     /// MuJoCo version the simulator linked.

@@ -200,6 +200,7 @@ mod tests {
             scenario: "test".into(),
             scenario_toml: String::new(),
             seed: 1,
+            scenario_path: "test.toml".into(),
             generator: "test".into(),
             mujoco_version: "3.17.0".into(),
         }

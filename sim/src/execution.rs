@@ -111,13 +111,40 @@ struct Food {
     loaded_kg: f64,
 }
 
-/// Simulates one execution and records it.
-pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimError> {
-    simulate_with(scene, spec, &TaskTiming::default())
+/// What an [`Observer`] sees at each 20 Hz sample: the simulation state behind it.
+pub struct SampleView<'a, 'm> {
+    /// The sample just recorded.
+    pub sample: &'a Sample,
+    /// The simulation state at the sample.
+    pub data: &'a MjData<&'m MjModel>,
+    /// The scene's ids.
+    pub ids: &'a crate::scene::SceneIds,
+    /// The true mouth target, world frame, m.
+    pub true_mouth_m: [f64; 3],
+    /// The camera's mouth estimate, world frame, m.
+    pub estimate_m: [f64; 3],
+    /// The F/T force on the utensil, world frame, N.
+    pub ft_force_world_n: [f64; 3],
 }
 
-/// Simulates one execution with the given task timing.
-pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -> Result<Execution, SimError> {
+/// A side channel that sees every sample as it is recorded (e.g. a Rerun logger).
+pub trait Observer {
+    /// Called once per 20 Hz sample.
+    fn sample(&mut self, view: &SampleView<'_, '_>);
+}
+
+/// Simulates one execution and records it.
+pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimError> {
+    simulate_with(scene, spec, &TaskTiming::default(), None)
+}
+
+/// Simulates one execution with the given task timing, showing each sample to `observer`.
+pub fn simulate_with(
+    scene: &Scene,
+    spec: &ExecutionSpec,
+    timing: &TaskTiming,
+    mut observer: Option<&mut dyn Observer>,
+) -> Result<Execution, SimError> {
     let mut rng = stream_rng(spec.seed, u64::from(spec.execution_id));
     // The anomaly's draws and effects have their own stream: before its onset, an
     // execution with an injection is the same execution without it.
@@ -331,6 +358,19 @@ pub fn simulate_with(scene: &Scene, spec: &ExecutionSpec, timing: &TaskTiming) -
                 });
             }
             samples.push(Sample { time_s: t, phase, signals, features: None });
+            if let (Some(observer), Some(sample)) = (observer.as_deref_mut(), samples.last()) {
+                let sensor = site_rotation(&data.site_xmat()[ids.ft_site]);
+                let force_world = sensor * Vector3::new(signals[1], signals[2], signals[3]);
+                let estimate = mouth_torso + torso_m;
+                observer.sample(&SampleView {
+                    sample,
+                    data: &data,
+                    ids: &ids,
+                    true_mouth_m: true_mouth.into(),
+                    estimate_m: estimate.into(),
+                    ft_force_world_n: force_world.into(),
+                });
+            }
         }
 
         let ramp = ((step % control_every) + 1) as f64 / control_every as f64;

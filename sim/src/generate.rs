@@ -2,12 +2,16 @@
 //! thread count: every execution has its own random stream and its own MuJoCo data.
 
 use crate::error::SimError;
-use crate::execution;
+use crate::execution::{self, Observer};
+use crate::population::ExecutionSpec;
 use crate::population;
 use crate::scenario::Scenario;
 use crate::scene::Scene;
 use feedlab_dataset::{Execution, Manifest, Source};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Makes the observer of one execution, if it is to be observed.
+pub type ObserverFactory<'a> = dyn Fn(&ExecutionSpec) -> Option<Box<dyn Observer + Send>> + Sync + 'a;
 
 /// Simulates every execution of `scenario` on `jobs` threads, calling `progress` with
 /// the number finished so far. Results are in execution-id order.
@@ -16,6 +20,17 @@ pub fn run(
     scene: &Scene,
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Execution>, SimError> {
+    run_observed(scenario, scene, jobs, progress, &|_| None)
+}
+
+/// [`run`], showing each execution's samples to the observer `observe` makes for it.
+pub fn run_observed(
+    scenario: &Scenario,
+    scene: &Scene,
+    jobs: usize,
+    progress: &(dyn Fn(usize) + Sync),
+    observe: &ObserverFactory<'_>,
 ) -> Result<Vec<Execution>, SimError> {
     let specs = population::executions(scenario);
     let next = AtomicUsize::new(0);
@@ -29,7 +44,9 @@ pub fn run(
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(spec) = specs.get(i) else { break };
-                        out.push((i, execution::simulate(scene, spec)));
+                        let mut observer = observe(spec);
+                        let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
+                        out.push((i, execution::simulate_with(scene, spec, &execution::TaskTiming::default(), observer)));
                         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                     }
                     out
@@ -48,6 +65,7 @@ pub fn source(scenario: &Scenario) -> Source {
         scenario: scenario.file.name.clone(),
         scenario_toml: scenario.text.clone(),
         seed: scenario.file.seed,
+        scenario_path: scenario.path.display().to_string(),
         generator: format!("feedlab-sim {}", env!("CARGO_PKG_VERSION")),
         mujoco_version: crate::MUJOCO_VERSION.to_string(),
     }

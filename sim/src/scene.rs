@@ -71,6 +71,8 @@ pub struct SceneIds {
     pub lip_geoms: [usize; 2],
     /// sensordata address of the F/T force.
     pub ft_force_adr: usize,
+    /// The F/T sensor site.
+    pub ft_site: usize,
     /// The forearm's collision geom.
     pub forearm_geom: usize,
     /// The hand's three slide actuators (x, y, z).
@@ -175,6 +177,7 @@ impl Scene {
             utensil_geoms: [geom("utensil_handle")?, geom("utensil_bowl")?],
             lip_geoms: [geom("upper_lip")?, geom("lower_lip")?],
             ft_force_adr: model.sensor_adr()[ft] as usize,
+            ft_site: site("ft_sensor")?,
             forearm_geom: geom("forearm")?,
             hand_actuators: [actuator("hand_x")?, actuator("hand_y")?, actuator("hand_z")?],
             hand_rest_m: model.body_pos()[body("hand")?],

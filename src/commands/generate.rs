@@ -1,12 +1,15 @@
 //! `feedlab generate`: scenario → simulated executions → dataset folder.
 
+use crate::recording::scene3d::SceneLogger;
+use crate::recording::{RecordArgs, execution as rec_execution};
 use anyhow::{Context, Result};
+use feedlab_sim::execution::Observer;
 use feedlab_sim::{Scenario, Scene, generate};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 use std::time::Instant;
 
-pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, force: bool) -> Result<()> {
+pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, force: bool, record: &RecordArgs) -> Result<()> {
     let mut scenario = Scenario::load(scenario_path)?;
     if let Some(seed) = seed {
         scenario.file.seed = seed;
@@ -22,12 +25,27 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
             .progress_chars("=> "),
     );
     let started = Instant::now();
-    let executions = generate::run(&scenario, &scene, jobs, &|done| bar.set_position(done as u64))?;
+    let first_id = 0;
+    let recording = record.open(rec_execution::blueprint(first_id))?;
+    let observe = |spec: &feedlab_sim::population::ExecutionSpec| -> Option<Box<dyn Observer + Send>> {
+        let r = recording.as_ref()?;
+        Some(Box::new(SceneLogger::new(&r.stream, spec.execution_id)))
+    };
+    let executions = generate::run_observed(&scenario, &scene, jobs, &|done| bar.set_position(done as u64), &observe)?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
     let manifest = feedlab_dataset::store::write(out, generate::manifest(&scenario, &executions), &executions, force)
         .with_context(|| format!("writing the dataset to {}", out.display()))?;
 
+    if let Some(recording) = recording {
+        for e in &executions {
+            rec_execution::log(&recording.stream, e)?;
+        }
+        recording.finish()?;
+        if let Some(path) = &record.save {
+            println!("recording: {}", path.display());
+        }
+    }
     let c = &manifest.counts;
     println!("dataset: {}", out.display());
     println!(

@@ -3,3 +3,4 @@
 pub mod anomaly_grid;
 pub mod generate;
 pub mod inspect;
+pub mod view;

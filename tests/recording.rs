@@ -1,0 +1,124 @@
+//! Rerun recordings written by `feedlab view` and `feedlab generate --save`, read back
+//! with the pinned Rerun 0.36.3 command-line tool (`rerun rrd`), which `make setup`
+//! installs into `.deps/rerun`.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+mod common;
+use common::{feedlab, root, small_scenario, stderr, write_scenario};
+
+fn rerun_cli() -> PathBuf {
+    let bin = root().join(".deps/rerun/rerun");
+    assert!(bin.exists(), "{} is missing: run `make setup` (scripts/setup-rerun.sh)", bin.display());
+    bin
+}
+
+/// Runs `rerun rrd SUBCOMMAND FILE` with its settings kept in a temporary folder.
+fn rrd(subcommand: &str, file: &Path, home: &Path) -> (bool, String) {
+    let output = Command::new(rerun_cli())
+        .args(["rrd", subcommand])
+        .arg(file)
+        .env("XDG_CONFIG_HOME", home.join("config"))
+        .env("XDG_DATA_HOME", home.join("data"))
+        .output()
+        .expect("the rerun tool runs");
+    let text = String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr);
+    (output.status.success(), text)
+}
+
+/// Rows per (entity path, data columns) in the recording, from `rerun rrd print`.
+fn rows(file: &Path, home: &Path) -> BTreeMap<(String, String), usize> {
+    let (ok, text) = rrd("print", file, home);
+    assert!(ok, "rerun rrd print failed: {text}");
+    let mut out = BTreeMap::new();
+    for line in text.lines().filter(|l| l.starts_with("Chunk(")) {
+        // Chunk(ID) with N rows (SIZE) - ENTITY - data columns: [COLUMNS]
+        let n: usize = line.split(" with ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.replace(' ', "").parse().ok()).unwrap_or(0);
+        let mut parts = line.split(" - ");
+        let (_, entity, columns) = (parts.next(), parts.next().unwrap_or(""), parts.next().unwrap_or(""));
+        *out.entry((entity.to_string(), columns.to_string())).or_default() += n;
+    }
+    out
+}
+
+fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &str) -> usize {
+    rows.iter().filter(|((e, c), _)| e == entity && c.contains(column)).map(|(_, n)| n).sum()
+}
+
+#[test]
+fn view_writes_a_recording_the_pinned_viewer_reads() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = small_scenario(2, 1).replace("normal = 1", "normal = 1\nanomalous = 1\nanomaly_types = [\"touch_by_user\"]");
+    let scenario = write_scenario(tmp.path(), "s.toml", &text);
+    let data = tmp.path().join("d");
+    let out = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &data.display().to_string()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let dataset = feedlab_dataset::store::read(&data).expect("dataset");
+    let anomalous = dataset.executions.iter().find(|e| e.label.is_anomalous()).expect("an anomalous execution");
+    let id = anomalous.info.execution_id;
+    let n = anomalous.samples.len();
+
+    let rrd_path = tmp.path().join("e.rrd");
+    let out = feedlab(&["view", &data.display().to_string(), "--execution", &id.to_string(), "--save", &rrd_path.display().to_string()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(!stderr(&out).contains("differs"), "the re-simulation should match the stored execution: {}", stderr(&out));
+    let (ok, verify) = rrd("verify", &rrd_path, tmp.path());
+    assert!(ok && verify.contains("1 file verified"), "{verify}");
+
+    let rows = rows(&rrd_path, tmp.path());
+    let root = format!("/executions/{id:04}");
+    for c in feedlab_dataset::channels::SIGNALS.iter().enumerate() {
+        let (i, channel) = c;
+        let modality = match i {
+            0 => "sound",
+            1..=3 => "force",
+            4..=10 => "joint_torque",
+            11..=13 => "spoon_position",
+            _ => "mouth_position",
+        };
+        let entity = format!("{root}/signals/{modality}/{}", channel.name);
+        assert_eq!(count(&rows, &entity, "Scalars:scalars"), n, "{entity}");
+        assert_eq!(count(&rows, &entity, "SeriesLines:names"), 1, "{entity} has its series name and unit");
+    }
+    for f in &feedlab_dataset::channels::FEATURES {
+        assert_eq!(count(&rows, &format!("{root}/features/{}", f.name), "Scalars:scalars"), 140, "{}", f.name);
+    }
+    assert_eq!(count(&rows, &format!("{root}/labels/phase"), "StateChange"), 5, "one state per phase");
+    assert_eq!(count(&rows, &format!("{root}/labels/anomaly"), "TextLog:text"), 2, "onset and end events");
+    for entity in ["world/bodies/utensil", "world/bodies/head", "world/bodies/hand", "world/utensil_force", "world/mouth_estimate", "world/spoon_tip_path"] {
+        assert_eq!(count(&rows, &format!("{root}/{entity}"), ""), n, "{entity}");
+    }
+    assert!(count(&rows, &format!("{root}/world/bodies/utensil/utensil_bowl"), "Boxes3D") == 1, "the spoon's bowl geometry");
+    let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
+        .expect("list")
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "no half-written recording is left");
+}
+
+#[test]
+fn generate_can_record_every_execution() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 2));
+    let data = tmp.path().join("d");
+    let rrd_path = tmp.path().join("all.rrd");
+    let out = feedlab(&[
+        "generate", "--scenario", &scenario.display().to_string(), "--out", &data.display().to_string(),
+        "--save", &rrd_path.display().to_string(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = rows(&rrd_path, tmp.path());
+    for id in 0..2 {
+        let entity = format!("/executions/{id:04}/signals/force/force_z_n");
+        assert_eq!(count(&rows, &entity, "Scalars:scalars"), 354, "{entity}");
+        assert!(count(&rows, &format!("/executions/{id:04}/world/bodies/utensil"), "Transform3D") >= 354);
+    }
+    // A recording costs nothing when not asked for: the same dataset bytes either way.
+    let plain = tmp.path().join("p");
+    let out = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &plain.display().to_string()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(std::fs::read(plain.join("steps.parquet")).expect("read"), std::fs::read(data.join("steps.parquet")).expect("read"));
+}
