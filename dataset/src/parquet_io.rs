@@ -21,7 +21,7 @@ fn writer_properties() -> WriterProperties {
     // Row groups of a fixed size keep files identical for identical content.
     WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
-        .set_max_row_group_size(65_536)
+        .set_max_row_group_row_count(Some(65_536))
         .build()
 }
 
