@@ -12,6 +12,7 @@ fn scene() -> Scene {
 }
 
 #[test]
+#[allow(clippy::approx_constant)] // the PR2 description's own rounded limits
 fn joint_ranges_match_the_pr2_description() {
     let scene = scene();
     let m = &scene.model;

@@ -57,8 +57,8 @@ pub fn write_steps(path: &Path, executions: &[Execution]) -> Result<(), DatasetE
     let mut set = Vec::with_capacity(rows);
     let mut time_s = Vec::with_capacity(rows);
     let mut phase = Vec::with_capacity(rows);
-    let mut signals: Vec<Vec<f64>> = vec![Vec::with_capacity(rows); N_SIGNALS];
-    let mut features: Vec<Vec<Option<f64>>> = vec![Vec::with_capacity(rows); N_FEATURES];
+    let mut signals: Vec<Vec<f64>> = (0..N_SIGNALS).map(|_| Vec::with_capacity(rows)).collect();
+    let mut features: Vec<Vec<Option<f64>>> = (0..N_FEATURES).map(|_| Vec::with_capacity(rows)).collect();
     let mut anomalous = Vec::with_capacity(rows);
     let mut anomaly_type = Vec::with_capacity(rows);
     let mut onset_s = Vec::with_capacity(rows);

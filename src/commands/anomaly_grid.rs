@@ -91,7 +91,7 @@ pub fn draw(dataset: &Dataset, raw: bool) -> Option<Canvas> {
                 vmin = vmin.min(*v);
                 vmax = vmax.max(*v);
             }
-            if !(vmax > vmin) {
+            if vmax <= vmin || !vmax.is_finite() || !vmin.is_finite() {
                 vmax = vmin + 1.0;
             }
             let pad = 0.05 * (vmax - vmin);
@@ -122,7 +122,6 @@ pub fn draw(dataset: &Dataset, raw: bool) -> Option<Canvas> {
             canvas.text(x0 + 2, y0 + PANEL_H - 10, &format!("{vmin:.3}"), INK, 1);
         }
     }
-    let axis = format!("time in the feeding window, 0 to 7 s");
-    canvas.text(LEFT, height - 20, &axis, INK, 1);
+    canvas.text(LEFT, height - 20, "time in the feeding window, 0 to 7 s", INK, 1);
     Some(canvas)
 }
