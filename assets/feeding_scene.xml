@@ -98,12 +98,18 @@
                       <!-- The instrumented utensil, held pitched 0.5 rad down so that a level spoon keeps the
                            wrist off its flex limit at 0; the F/T sensor sits between gripper and handle. -->
                       <body name="utensil" pos="0.16 0 0" euler="0 0.5 0">
-                        <inertial pos="0.09 0 0" mass="0.03" diaginertia="0.000002 0.00008 0.00008"/>
+                        <inertial pos="0.06 0 0" mass="0.02" diaginertia="0.000001 0.00003 0.00003"/>
                         <site name="ft_sensor" pos="0 0 0" size="0.01" rgba="1 0.6 0 1"/>
                         <geom class="utensil" name="utensil_handle" type="capsule" fromto="0 0 0 0.12 0 0" size="0.006"/>
-                        <geom class="utensil" name="utensil_bowl" type="box" size="0.025 0.018 0.004" pos="0.145 0 0"/>
-                        <site name="spoon_bowl" pos="0.145 0 0.006" size="0.006" rgba="1 1 0 1"/>
-                        <site name="spoon_tip" pos="0.17 0 0" size="0.005" rgba="1 0 0 1"/>
+                        <!-- The bowl (or tines) on a bending neck: the utensil's stiffness, set
+                             per utensil at run time, lets a soft spoon give under the lips. -->
+                        <body name="utensil_head" pos="0.12 0 0">
+                          <joint name="utensil_flex" type="hinge" axis="0 1 0" range="-0.6 0.6" stiffness="4" damping="0.002" armature="0.0001"/>
+                          <inertial pos="0.025 0 0" mass="0.01" diaginertia="0.0000005 0.000003 0.000003"/>
+                          <geom class="utensil" name="utensil_bowl" type="box" size="0.025 0.018 0.004" pos="0.025 0 0"/>
+                          <site name="spoon_bowl" pos="0.025 0 0.006" size="0.006" rgba="1 1 0 1"/>
+                          <site name="spoon_tip" pos="0.05 0 0" size="0.005" rgba="1 0 0 1"/>
+                        </body>
                       </body>
                     </body>
                   </body>

@@ -58,3 +58,32 @@ fn lip_contact_shows_in_the_force_signal() {
     assert!(peak > resting + 0.3, "peak {peak} N vs resting {resting} N");
     assert!(peak < 20.0, "no contact spike above tens of newtons: {peak} N");
 }
+
+#[test]
+fn a_soft_utensil_gives_under_the_lips_and_a_stiff_one_does_not() {
+    let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
+    let scene = Scene::for_scenario(&scenario).expect("scene");
+    let spec = population::executions(&scenario).into_iter().find(|s| s.anomaly.is_none()).expect("normal");
+    let with_stiffness = |k: f64| {
+        let mut s = spec.clone();
+        s.utensil.stiffness_nm_per_rad = k;
+        execution::simulate(&scene, &s).expect("simulation")
+    };
+    let (soft, stiff) = (with_stiffness(0.6), with_stiffness(150.0));
+    let deflection = |e: &feedlab_dataset::Execution| {
+        // Tip height relative to its value at the start of the feeding window.
+        let w: Vec<_> = e.feeding_window().collect();
+        w.iter().map(|s| (s.signals[index::SPOON + 2] - w[0].signals[index::SPOON + 2]).abs()).fold(0.0, f64::max)
+    };
+    let gap: f64 = soft
+        .feeding_window()
+        .zip(stiff.feeding_window())
+        .map(|(a, b)| (a.signals[index::SPOON + 2] - b.signals[index::SPOON + 2]).abs())
+        .fold(0.0, f64::max);
+    // The upper lip presses harder than the lower one supports: a net bending moment of a
+    // few hundredths of a newton metre, which bends a silicone neck (0.6 N m/rad) by
+    // about a millimetre at the tip and a metal one by nothing measurable.
+    assert!(gap > 0.0005, "the soft spoon's tip should bend away from the stiff one's (gap {gap} m)");
+    assert!(soft.info.lip_contact && stiff.info.lip_contact);
+    assert!(deflection(&soft) > deflection(&stiff), "soft {} vs stiff {}", deflection(&soft), deflection(&stiff));
+}

@@ -90,7 +90,7 @@ fn view_writes_a_recording_the_pinned_viewer_reads() {
     for entity in ["world/bodies/utensil", "world/bodies/head", "world/bodies/hand", "world/utensil_force", "world/mouth_estimate", "world/spoon_tip_path"] {
         assert_eq!(count(&rows, &format!("{root}/{entity}"), ""), n, "{entity}");
     }
-    assert!(count(&rows, &format!("{root}/world/bodies/utensil/utensil_bowl"), "Boxes3D") == 1, "the spoon's bowl geometry");
+    assert!(count(&rows, &format!("{root}/world/bodies/utensil_head/utensil_bowl"), "Boxes3D") == 1, "the spoon's bowl geometry");
     let leftovers: Vec<_> = std::fs::read_dir(tmp.path())
         .expect("list")
         .filter_map(|e| e.ok())

@@ -472,9 +472,9 @@ fn apply_food_forces<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     }
     force.z -= food.loaded_kg * 9.81;
     let p = Vector3::from(data.site_xpos()[ids.spoon_bowl]);
-    let com = Vector3::from(data.xipos()[ids.utensil_body]);
+    let com = Vector3::from(data.xipos()[ids.utensil_head_body]);
     let torque = (p - com).cross(&force);
-    data.xfrc_applied_mut()[ids.utensil_body] = [force.x, force.y, force.z, torque.x, torque.y, torque.z];
+    data.xfrc_applied_mut()[ids.utensil_head_body] = [force.x, force.y, force.z, torque.x, torque.y, torque.z];
 }
 
 /// Moves the hand and the obstacle where an anomaly needs them.

@@ -9,6 +9,8 @@ use std::f64::consts::TAU;
 
 /// Radius around the mouth inside which the person starts taking the food, m.
 const TAKE_RADIUS_M: f64 = 0.025;
+/// The lower lip's force as a share of the upper lip's.
+const LOWER_LIP_SHARE: f64 = 0.5;
 /// Tremor correlation time, s (tremor is a few-hertz, band-limited wobble).
 const TREMOR_TIME_S: f64 = 0.08;
 
@@ -83,7 +85,8 @@ impl Person {
             other => other,
         };
         match self.lips {
-            Lips::Closed { .. } => ([-p.lip_force_n, p.lip_force_n], true),
+            // The upper lip presses the food off the spoon; the lower lip only supports it.
+            Lips::Closed { .. } => ([-p.lip_force_n, LOWER_LIP_SHARE * p.lip_force_n], true),
             _ => ([0.0, 0.0], false),
         }
     }

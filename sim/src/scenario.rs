@@ -88,6 +88,13 @@ pub struct UtensilSpec {
     pub mass_kg: f64,
     /// Width of the bowl (or tines), m.
     pub bowl_width_m: f64,
+    /// Bending stiffness of the neck between handle and bowl, N m/rad (silicone is soft).
+    #[serde(default = "rigid_nm_per_rad")]
+    pub stiffness_nm_per_rad: f64,
+}
+
+fn rigid_nm_per_rad() -> f64 {
+    100.0
 }
 
 /// A set of executions: who, with what, how many.
@@ -237,6 +244,7 @@ impl Scenario {
                 return Err(self.error(format!("utensil[{i}].length_m"), format!("{} is not in [0.12, 0.25]", u.length_m)));
             }
             positive(format!("utensil[{i}].mass_kg"), u.mass_kg, 0.2)?;
+            positive(format!("utensil[{i}].stiffness_nm_per_rad"), u.stiffness_nm_per_rad, 1000.0)?;
             if !(0.01..=0.06).contains(&u.bowl_width_m) {
                 return Err(self.error(format!("utensil[{i}].bowl_width_m"), format!("{} is not in [0.01, 0.06]", u.bowl_width_m)));
             }

@@ -29,6 +29,10 @@ pub const ARM_ACTUATORS: [&str; 7] = [
     "r_wrist_flex",
     "r_wrist_roll",
 ];
+/// Stiffest neck spring the 2 ms step integrates stably with the head's armature, N m/rad.
+pub const MAX_NECK_STIFFNESS_NM_PER_RAD: f64 = 4.0;
+/// Largest bend of the softest utensil's neck, rad.
+const MAX_NECK_TRAVEL_RAD: f64 = 0.6;
 /// The person's head posture actuators.
 pub const HEAD_ACTUATORS: [&str; 6] = ["head_x", "head_y", "head_z", "neck_yaw", "neck_pitch", "neck_roll"];
 
@@ -49,8 +53,12 @@ pub struct SceneIds {
     pub lip_actuators: [usize; 2],
     /// The torso frame body.
     pub torso_body: usize,
-    /// The utensil body.
+    /// The utensil body (handle; the F/T sensor's child side).
     pub utensil_body: usize,
+    /// The utensil's head (bowl or tines), on its bending neck.
+    pub utensil_head_body: usize,
+    /// The utensil's neck joint.
+    pub utensil_flex_joint: usize,
     /// The person's root body.
     pub person_body: usize,
     /// The bowl body.
@@ -167,6 +175,8 @@ impl Scene {
             lip_actuators: [actuator("upper_lip")?, actuator("lower_lip")?],
             torso_body: body("torso_lift_link")?,
             utensil_body: body("utensil")?,
+            utensil_head_body: body("utensil_head")?,
+            utensil_flex_joint: id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", "utensil_flex")?,
             person_body: body("person")?,
             bowl_body: body("bowl")?,
             spoon_tip: site("spoon_tip")?,
@@ -192,6 +202,16 @@ impl Scene {
             Some(m) => m.clone(),
             None => self.compile_variant(utensil)?,
         };
+        // Stiffness and the person's seat need no recompilation: the person is a static
+        // body, and stiffness does not change any collision bound.
+        // A spring stiffer than MAX_NECK_STIFFNESS would ring faster than the 2 ms step can
+        // follow; beyond it, the neck's travel shrinks instead (joint limits are solved
+        // implicitly), so a metal fork stays all but rigid.
+        let k = utensil.stiffness_nm_per_rad;
+        let flex = self.ids.utensil_flex_joint;
+        model.jnt_stiffness_mut()[flex] = k.min(MAX_NECK_STIFFNESS_NM_PER_RAD);
+        let travel = MAX_NECK_TRAVEL_RAD * (MAX_NECK_STIFFNESS_NM_PER_RAD / k).min(1.0);
+        model.jnt_range_mut()[flex] = [-travel, travel];
         // The person is a static body: moving it needs no recompilation. The torso
         // frame's axes are the world's, so torso offsets move it directly.
         let nominal = self.model.body_pos()[self.ids.person_body];
@@ -219,21 +239,29 @@ impl Scene {
         spec.geom_mut("utensil_handle")
             .ok_or_else(|| missing("geom", "utensil_handle"))?
             .with_fromto([0.0, 0.0, 0.0, handle_end, 0.0, 0.0]);
-        spec.geom_mut("utensil_bowl")
-            .ok_or_else(|| missing("geom", "utensil_bowl"))?
-            .with_pos([length - bowl_half[0], 0.0, 0.0])
-            .with_size(bowl_half);
-        spec.site_mut("spoon_tip").ok_or_else(|| missing("site", "spoon_tip"))?.with_pos([length, 0.0, 0.0]);
-        spec.site_mut("spoon_bowl")
-            .ok_or_else(|| missing("site", "spoon_bowl"))?
-            .with_pos([length - bowl_half[0], 0.0, 0.006]);
-        let mass = utensil.mass_kg;
-        let transverse = mass * length * length / 12.0;
+        // A third of the mass is in the head (bowl or tines), the rest in the handle.
+        let (head_mass, handle_mass) = (utensil.mass_kg / 3.0, utensil.mass_kg * 2.0 / 3.0);
+        let rod = handle_mass * handle_end * handle_end / 12.0;
         spec.body_mut("utensil")
             .ok_or_else(|| missing("body", "utensil"))?
-            .with_mass(mass)
-            .with_ipos([0.5 * length, 0.0, 0.0])
-            .with_inertia([0.5 * mass * 0.006 * 0.006 + 1e-7, transverse, transverse]);
+            .with_mass(handle_mass)
+            .with_ipos([0.5 * handle_end, 0.0, 0.0])
+            .with_inertia([0.5 * handle_mass * 0.006 * 0.006 + 1e-8, rod + 1e-8, rod + 1e-8]);
+        let plate = head_mass * (4.0 * bowl_half[0] * bowl_half[0] + 4.0 * bowl_half[1] * bowl_half[1]) / 12.0;
+        spec.body_mut("utensil_head")
+            .ok_or_else(|| missing("body", "utensil_head"))?
+            .with_pos([handle_end, 0.0, 0.0])
+            .with_mass(head_mass)
+            .with_ipos([bowl_half[0], 0.0, 0.0])
+            .with_inertia([plate + 1e-9, plate + 1e-9, plate + 1e-9]);
+        spec.geom_mut("utensil_bowl")
+            .ok_or_else(|| missing("geom", "utensil_bowl"))?
+            .with_pos([bowl_half[0], 0.0, 0.0])
+            .with_size(bowl_half);
+        spec.site_mut("spoon_tip").ok_or_else(|| missing("site", "spoon_tip"))?.with_pos([2.0 * bowl_half[0], 0.0, 0.0]);
+        spec.site_mut("spoon_bowl")
+            .ok_or_else(|| missing("site", "spoon_bowl"))?
+            .with_pos([bowl_half[0], 0.0, 0.006]);
         spec.compile().map_err(|e| err(e.to_string()))
     }
 

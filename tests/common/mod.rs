@@ -64,6 +64,7 @@ name = "silicone_spoon"
 length_m = 0.17
 mass_kg = 0.025
 bowl_width_m = 0.036
+stiffness_nm_per_rad = 0.6
 
 [[set]]
 name = "train"
