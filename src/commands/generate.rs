@@ -25,8 +25,8 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
             .progress_chars("=> "),
     );
     let started = Instant::now();
-    let first_id = 0;
-    let recording = record.open(rec_execution::blueprint(first_id))?;
+    // The layout opens on the first execution; the others are in the same recording.
+    let recording = record.open(rec_execution::blueprint(0))?;
     let observe = |spec: &feedlab_sim::population::ExecutionSpec| -> Option<Box<dyn Observer + Send>> {
         let r = recording.as_ref()?;
         Some(Box::new(SceneLogger::new(&r.stream, spec.execution_id)))
