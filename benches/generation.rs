@@ -2,7 +2,7 @@
 //! `mj_step` on the same model, and executions per second on 1 and 2 threads.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use feedlab_sim::execution::{self, TaskTiming};
+use feedlab_sim::execution::{self, Observer, SampleView, TaskTiming};
 use feedlab_sim::{Scenario, Scene, generate, population};
 use mujoco_rs::prelude::*;
 use std::hint::black_box;
@@ -16,25 +16,49 @@ fn quick() -> (Scenario, Scene) {
     (scenario, scene)
 }
 
+/// Records the controls and applied forces of every physics step.
+#[derive(Default)]
+struct ControlLog {
+    /// The execution's own model (its seat and utensil) and starting joint positions.
+    start: Option<(MjModel, Vec<f64>)>,
+    ctrl: Vec<Vec<f64>>,
+    xfrc: Vec<Vec<[f64; 6]>>,
+}
+
+impl Observer for ControlLog {
+    fn sample(&mut self, _view: &SampleView<'_, '_>) {}
+    fn physics_step(&mut self, data: &MjData<&MjModel>) {
+        if self.start.is_none() {
+            self.start = Some((data.model().clone(), data.qpos().to_vec()));
+        }
+        self.ctrl.push(data.ctrl().to_vec());
+        self.xfrc.push(data.xfrc_applied().to_vec());
+    }
+}
+
 fn steps_per_second(c: &mut Criterion) {
     let (scenario, scene) = quick();
     let specs = population::executions(&scenario);
-    let spec = &specs[0];
+    let spec = specs.iter().find(|s| s.anomaly.is_none()).expect("a normal execution");
     let model = scene.configure(&spec.participant, [0.0; 3], &spec.utensil).expect("model");
     let n_steps = (TaskTiming::default().total_s() / model.opt().timestep).round() as u64;
 
     let mut group = c.benchmark_group("steps");
     group.throughput(Throughput::Elements(n_steps));
     group.sample_size(20).measurement_time(Duration::from_secs(8));
+    // The baseline replays the generator's own controls and applied forces on the same
+    // model with bare `mj_step`: the same motion and contacts, none of our work.
+    let mut log = ControlLog::default();
+    execution::simulate_with(&scene, spec, &TaskTiming::default(), Some(&mut log)).expect("simulate");
+    assert_eq!(log.ctrl.len() as u64, n_steps);
+    let (model, qpos0) = log.start.take().expect("the execution stepped");
     group.bench_function("bare_mj_step", |b| {
         b.iter(|| {
             let mut data = MjData::new(&model);
-            // Hold the arm where the generator starts it, so contacts and servos match.
-            let ctrl = data.ctrl_mut();
-            for (a, q) in scene.ids.arm_actuators.iter().zip(execution::REST_POSTURE_RAD) {
-                ctrl[*a] = q;
-            }
-            for _ in 0..n_steps {
+            data.qpos_mut().copy_from_slice(&qpos0);
+            for (ctrl, xfrc) in log.ctrl.iter().zip(&log.xfrc) {
+                data.ctrl_mut().copy_from_slice(ctrl);
+                data.xfrc_applied_mut().copy_from_slice(xfrc);
                 data.step();
             }
             black_box(data.time())

@@ -131,6 +131,10 @@ pub struct SampleView<'a, 'm> {
 pub trait Observer {
     /// Called once per 20 Hz sample.
     fn sample(&mut self, view: &SampleView<'_, '_>);
+
+    /// Called before every physics step, with the controls and applied forces set
+    /// (benchmarks replay these against bare `mj_step`).
+    fn physics_step(&mut self, _data: &MjData<&MjModel>) {}
 }
 
 /// Simulates one execution and records it.
@@ -379,6 +383,9 @@ pub fn simulate_with(
             ctrl[*a] = from + (to - from) * ramp;
         }
         apply_food_forces(&mut food, &mut data, &ids, person.lips(), spec.participant.take_duration_s, t);
+        if let Some(observer) = observer.as_deref_mut() {
+            observer.physics_step(&data);
+        }
         data.step();
     }
 
