@@ -5,28 +5,15 @@ use feedlab_dataset::channels::index;
 use feedlab_dataset::store;
 
 mod common;
-use common::{feedlab, small_scenario, stderr, write_scenario};
-
-fn generate(scenario: &std::path::Path, out: &std::path::Path, jobs: &str) {
-    let output = feedlab(&[
-        "generate",
-        "--scenario",
-        &scenario.display().to_string(),
-        "--out",
-        &out.display().to_string(),
-        "--jobs",
-        jobs,
-    ]);
-    assert!(output.status.success(), "generate failed: {}", stderr(&output));
-}
+use common::{feedlab, generate, small_scenario, stderr, write_scenario};
 
 #[test]
 fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(3, 6));
     let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
-    generate(&scenario, &one, "1");
-    generate(&scenario, &two, "2");
+    generate(&scenario, &one, &["--jobs", "1"]);
+    generate(&scenario, &two, &["--jobs", "2"]);
     for file in [store::STEPS_FILE, store::EXECUTIONS_FILE, store::MANIFEST_FILE] {
         let a = std::fs::read(one.join(file)).expect("read");
         let b = std::fs::read(two.join(file)).expect("read");
@@ -34,10 +21,7 @@ fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
     }
     // And a different seed gives different data.
     let other = tmp.path().join("other");
-    let output = feedlab(&[
-        "generate", "--scenario", &scenario.display().to_string(), "--out", &other.display().to_string(), "--seed", "12",
-    ]);
-    assert!(output.status.success(), "{}", stderr(&output));
+    generate(&scenario, &other, &["--seed", "12"]);
     assert_ne!(
         std::fs::read(one.join(store::STEPS_FILE)).expect("read"),
         std::fs::read(other.join(store::STEPS_FILE)).expect("read")
@@ -49,7 +33,7 @@ fn participants_differ_in_mouth_position_and_signals() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(3, 3));
     let out = tmp.path().join("d");
-    generate(&scenario, &out, "2");
+    generate(&scenario, &out, &["--jobs", "2"]);
     let dataset = store::read(&out).expect("dataset reads back");
     assert_eq!(dataset.executions.len(), 3);
     let mouth = |e: &feedlab_dataset::Execution| {
@@ -86,7 +70,7 @@ fn inspect_draws_the_anomaly_picture() {
     let text = small_scenario(2, 2).replace("normal = 2", "normal = 2\nanomalous = 2\nanomaly_types = [\"system_freeze\", \"sound_from_user\"]");
     let scenario = write_scenario(tmp.path(), "s.toml", &text);
     let out = tmp.path().join("d");
-    generate(&scenario, &out, "2");
+    generate(&scenario, &out, &["--jobs", "2"]);
     let png = tmp.path().join("grid.png");
     let output = feedlab(&["inspect", &out.display().to_string(), "--plot", &png.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
@@ -103,7 +87,7 @@ fn inspect_draws_the_anomaly_picture() {
     // A dataset without anomalies has nothing to draw: a clear error, no file.
     let normal = tmp.path().join("n");
     let scenario = write_scenario(tmp.path(), "n.toml", &small_scenario(1, 1));
-    generate(&scenario, &normal, "1");
+    generate(&scenario, &normal, &[]);
     let none = tmp.path().join("none.png");
     let output = feedlab(&["inspect", &normal.display().to_string(), "--plot", &none.display().to_string()]);
     assert!(!output.status.success());

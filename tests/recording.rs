@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
-use common::{feedlab, root, small_scenario, stderr, write_scenario};
+use common::{feedlab, generate, root, small_scenario, stderr, write_scenario};
 
 fn rerun_cli() -> PathBuf {
     let bin = root().join(".deps/rerun/rerun");
@@ -53,8 +53,7 @@ fn view_writes_a_recording_the_pinned_viewer_reads() {
     let text = small_scenario(2, 1).replace("normal = 1", "normal = 1\nanomalous = 1\nanomaly_types = [\"touch_by_user\"]");
     let scenario = write_scenario(tmp.path(), "s.toml", &text);
     let data = tmp.path().join("d");
-    let out = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &data.display().to_string()]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    generate(&scenario, &data, &[]);
     let dataset = feedlab_dataset::store::read(&data).expect("dataset");
     let anomalous = dataset.executions.iter().find(|e| e.label.is_anomalous()).expect("an anomalous execution");
     let id = anomalous.info.execution_id;
@@ -105,11 +104,7 @@ fn generate_can_record_every_execution() {
     let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 2));
     let data = tmp.path().join("d");
     let rrd_path = tmp.path().join("all.rrd");
-    let out = feedlab(&[
-        "generate", "--scenario", &scenario.display().to_string(), "--out", &data.display().to_string(),
-        "--save", &rrd_path.display().to_string(),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    generate(&scenario, &data, &["--save", &rrd_path.display().to_string()]);
     let rows = rows(&rrd_path, tmp.path());
     for id in 0..2 {
         let entity = format!("/executions/{id:04}/signals/force/force_z_n");
@@ -118,7 +113,6 @@ fn generate_can_record_every_execution() {
     }
     // A recording costs nothing when not asked for: the same dataset bytes either way.
     let plain = tmp.path().join("p");
-    let out = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &plain.display().to_string()]);
-    assert!(out.status.success(), "{}", stderr(&out));
+    generate(&scenario, &plain, &[]);
     assert_eq!(std::fs::read(plain.join("steps.parquet")).expect("read"), std::fs::read(data.join("steps.parquet")).expect("read"));
 }

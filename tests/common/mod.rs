@@ -18,6 +18,16 @@ pub fn feedlab(args: &[&str]) -> Output {
         .expect("the feedlab binary runs")
 }
 
+/// Runs `feedlab generate` on `scenario` into `out` with `extra` arguments, asserting
+/// that it succeeds.
+pub fn generate(scenario: &Path, out: &Path, extra: &[&str]) {
+    let (scenario, out) = (scenario.display().to_string(), out.display().to_string());
+    let mut args = vec!["generate", "--scenario", &scenario, "--out", &out];
+    args.extend_from_slice(extra);
+    let output = feedlab(&args);
+    assert!(output.status.success(), "generate failed: {}", stderr(&output));
+}
+
 /// Standard error as text.
 pub fn stderr(output: &Output) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
