@@ -137,6 +137,87 @@ pub trait Observer {
     fn physics_step(&mut self, _data: &MjData<&MjModel>) {}
 }
 
+/// The task's segments, each starting where the last one ended.
+#[derive(Debug, Default)]
+struct Plan {
+    segments: Vec<Segment>,
+}
+
+impl Plan {
+    fn then(&mut self, phase: Phase, duration_s: f64, from: Pose, to: Pose, profile: Profile) {
+        let start_s = self.end_s();
+        self.segments.push(Segment { phase, start_s, duration_s, from, to, profile });
+    }
+
+    fn end_s(&self) -> f64 {
+        self.segments.last().map_or(0.0, Segment::end_s)
+    }
+
+    /// Where the last segment ends.
+    fn last_pose(&self) -> Option<Pose> {
+        self.segments.last().map(|s| s.to)
+    }
+
+    /// The segment under way at `t_s` (the last one once all are done).
+    fn at(&self, t_s: f64) -> Option<&Segment> {
+        self.segments.iter().find(|s| t_s < s.end_s()).or(self.segments.last())
+    }
+}
+
+/// A level spoon pointing along the torso's x axis, its tip at `position_m`.
+fn level(position_m: Vector3<f64>) -> Pose {
+    Pose { position_m, rotation: UnitQuaternion::identity() }
+}
+
+/// Plans the scoop from the bowl's known place on the table: above the bowl, dip in
+/// tip-down, drag through the food, lift. Returns the lifted pose.
+fn plan_scoop(plan: &mut Plan, food: &Food, shoulder_m: Vector3<f64>, start: Pose, timing: &TaskTiming) -> Pose {
+    let surface_z = food.centre_m.z + food.half_height_m;
+    let to_bowl = food.centre_m - shoulder_m;
+    let heading = to_bowl.y.atan2(to_bowl.x);
+    let dir = Vector3::new(heading.cos(), heading.sin(), 0.0);
+    let at = |v: Vector3<f64>, rotation| Pose { position_m: v, rotation };
+    let in_food = |along: f64, depth: f64| (food.centre_m + dir * along).xy().push(surface_z - depth);
+    let above = at(food.centre_m - dir * 0.01 + Vector3::z() * (surface_z - food.centre_m.z + 0.08), yaw(heading));
+    let dip = at(in_food(-0.005, 0.006), pitched(heading, 0.7));
+    let drag = at(in_food(0.045, 0.005), pitched(heading, 0.3));
+    let lift = at(drag.position_m + Vector3::z() * 0.10, yaw(heading));
+    plan.then(Phase::Scoop, timing.to_bowl_s, start, above, Profile::MinJerk);
+    plan.then(Phase::Scoop, timing.dip_s, above, dip, Profile::MinJerk);
+    plan.then(Phase::Scoop, timing.drag_s, dip, drag, Profile::MinJerk);
+    plan.then(Phase::Scoop, timing.lift_s, drag, lift, Profile::MinJerk);
+    lift
+}
+
+/// The 17 signals of one sample, in the dataset's channel order.
+fn read_signals<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
+    data: &MjData<M>,
+    ids: &crate::scene::SceneIds,
+    sound: f64,
+    tip_torso_m: Vector3<f64>,
+    mouth_torso_m: Vector3<f64>,
+) -> [f64; N_SIGNALS] {
+    let mut signals = [0.0; N_SIGNALS];
+    signals[0] = sound;
+    signals[1..4].copy_from_slice(&data.sensordata()[ids.ft_force_adr..ids.ft_force_adr + 3]);
+    for (i, a) in ids.arm_actuators.iter().enumerate() {
+        signals[4 + i] = data.actuator_force()[*a];
+    }
+    signals[11..14].copy_from_slice(tip_torso_m.as_slice());
+    signals[14..17].copy_from_slice(mouth_torso_m.as_slice());
+    signals
+}
+
+/// Fills in the 4 features over the feeding window.
+fn add_features(samples: &mut [Sample]) {
+    let window: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].phase.is_feeding()).collect();
+    let times: Vec<f64> = window.iter().map(|&i| samples[i].time_s).collect();
+    let signals: Vec<[f64; N_SIGNALS]> = window.iter().map(|&i| samples[i].signals).collect();
+    for (&i, f) in window.iter().zip(features::compute(&times, &signals)) {
+        samples[i].features = Some(f);
+    }
+}
+
 /// Simulates one execution and records it.
 pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimError> {
     simulate_with(scene, spec, &TaskTiming::default(), None)
@@ -207,25 +288,9 @@ pub fn simulate_with(
         was_in: false,
         loaded_kg: 0.0,
     };
-    let surface_z = food.centre_m.z + food.half_height_m;
-    let to_bowl = food.centre_m - shoulder_m;
-    let heading = to_bowl.y.atan2(to_bowl.x);
-    let dir = Vector3::new(heading.cos(), heading.sin(), 0.0);
-    let at = |v: Vector3<f64>, rotation| Pose { position_m: v, rotation };
-    let above = at(food.centre_m - dir * 0.01 + Vector3::z() * (surface_z - food.centre_m.z + 0.08), yaw(heading));
-    let dip = at(Vector3::new(0.0, 0.0, surface_z - 0.006) + (food.centre_m - dir * 0.005).xy().push(0.0), pitched(heading, 0.7));
-    let drag = at(Vector3::new(0.0, 0.0, surface_z - 0.005) + (food.centre_m + dir * 0.045).xy().push(0.0), pitched(heading, 0.3));
-    let lift = at(drag.position_m + Vector3::z() * 0.10, yaw(heading));
-    let mut segments = Vec::with_capacity(8);
-    let push = |segments: &mut Vec<Segment>, phase, duration_s, from: Pose, to: Pose, profile| {
-        let start_s = segments.last().map_or(0.0, |s: &Segment| s.end_s());
-        segments.push(Segment { phase, start_s, duration_s, from, to, profile });
-    };
-    push(&mut segments, Phase::Scoop, timing.to_bowl_s, start, above, Profile::MinJerk);
-    push(&mut segments, Phase::Scoop, timing.dip_s, above, dip, Profile::MinJerk);
-    push(&mut segments, Phase::Scoop, timing.drag_s, dip, drag, Profile::MinJerk);
-    push(&mut segments, Phase::Scoop, timing.lift_s, drag, lift, Profile::MinJerk);
-    let scoop_end_s = segments.last().map_or(0.0, Segment::end_s);
+    let mut plan = Plan::default();
+    let lift = plan_scoop(&mut plan, &food, shoulder_m, start, timing);
+    let scoop_end_s = plan.end_s();
     let transport_end_s = scoop_end_s + timing.transport_s;
     let pause_end_s = transport_end_s + timing.pause_s;
 
@@ -242,6 +307,7 @@ pub fn simulate_with(
     let mut last_contact_n = 0.0;
     let mut phase = Phase::Scoop;
     let mut obstacle_placed = false;
+    let mut transport_planned = false;
 
     for step in 0..n_steps {
         let t = step as f64 * dt;
@@ -249,11 +315,12 @@ pub fn simulate_with(
         let tip = Vector3::from(data.site_xpos()[ids.spoon_tip]);
 
         // Plan the later segments from what the camera has seen, as the robot did.
-        if segments.len() == 4 && t >= scoop_end_s {
+        if !transport_planned && t >= scoop_end_s {
+            transport_planned = true;
             let mouth = camera.estimate().unwrap_or(nominal_mouth_m);
-            let pre = at(mouth - Vector3::x() * timing.standoff_m, UnitQuaternion::identity());
-            push(&mut segments, Phase::Transport, timing.transport_s, lift, pre, Profile::MinJerk);
-            push(&mut segments, Phase::Pause, timing.pause_s, pre, pre, Profile::Linear);
+            let pre = level(mouth - Vector3::x() * timing.standoff_m);
+            plan.then(Phase::Transport, timing.transport_s, lift, pre, Profile::MinJerk);
+            plan.then(Phase::Pause, timing.pause_s, pre, pre, Profile::Linear);
         }
         if mouth_target_m.is_none() && t >= pause_end_s {
             let mouth = if pause_observations.is_empty() {
@@ -264,13 +331,12 @@ pub fn simulate_with(
             let offset = injection.as_ref().map_or([0.0; 3], Injection::target_offset);
             let mouth = mouth + Vector3::from(offset);
             mouth_target_m = Some(mouth);
-            let pre = segments[segments.len() - 1].to;
-            let target = at(mouth, UnitQuaternion::identity());
-            let back = at(mouth - Vector3::x() * timing.standoff_m, UnitQuaternion::identity());
-            push(&mut segments, Phase::Approach, timing.approach_s, pre, target, Profile::Linear);
-            push(&mut segments, Phase::Retreat, timing.retreat_s, target, back, Profile::Linear);
+            let pre = plan.last_pose().unwrap_or(lift);
+            let (target, back) = (level(mouth), level(mouth - Vector3::x() * timing.standoff_m));
+            plan.then(Phase::Approach, timing.approach_s, pre, target, Profile::Linear);
+            plan.then(Phase::Retreat, timing.retreat_s, target, back, Profile::Linear);
         }
-        let segment = segments.iter().find(|s| t < s.end_s()).or(segments.last());
+        let segment = plan.at(t);
 
         if step % control_every == 0 {
             let frozen = injection.as_ref().is_some_and(|i| i.freezes(t));
@@ -282,7 +348,7 @@ pub fn simulate_with(
             // joint targets for the next tick are solved now and ramped to over the tick,
             // as a joint trajectory controller interpolates.
             let t_next = t + control_every as f64 * dt;
-            let next = segments.iter().find(|s| t_next < s.end_s()).or(segments.last());
+            let next = plan.at(t_next);
             if let (false, Some(next)) = (frozen, next) {
                 let residual = ik.solve(&mut q_cmd, &next.pose_at(t_next));
                 diag.max_ik_residual_m = diag.max_ik_residual_m.max(residual);
@@ -343,17 +409,8 @@ pub fn simulate_with(
             sounds.extend(injection.as_ref().and_then(|i| i.sounds(t)));
             let sound = microphone.buffer_energy(&sounds, &mut rng);
 
-            let mut signals = [0.0; N_SIGNALS];
-            signals[0] = sound;
-            let force = &data.sensordata()[ids.ft_force_adr..ids.ft_force_adr + 3];
-            signals[1..4].copy_from_slice(force);
-            for (i, a) in ids.arm_actuators.iter().enumerate() {
-                signals[4 + i] = data.actuator_force()[*a];
-            }
-            let tip_torso = tip - torso_m;
             let mouth_torso = camera.estimate().unwrap_or(nominal_mouth_m) - torso_m;
-            signals[11..14].copy_from_slice(tip_torso.as_slice());
-            signals[14..17].copy_from_slice(mouth_torso.as_slice());
+            let signals = read_signals(&data, &ids, sound, tip - torso_m, mouth_torso);
             if let Some(bad) = signals.iter().position(|v| !v.is_finite()) {
                 return Err(SimError::Diverged {
                     execution_id: spec.execution_id,
@@ -389,12 +446,7 @@ pub fn simulate_with(
         data.step();
     }
 
-    let window: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].phase.is_feeding()).collect();
-    let times: Vec<f64> = window.iter().map(|&i| samples[i].time_s).collect();
-    let signals: Vec<[f64; N_SIGNALS]> = window.iter().map(|&i| samples[i].signals).collect();
-    for (&i, f) in window.iter().zip(features::compute(&times, &signals)) {
-        samples[i].features = Some(f);
-    }
+    add_features(&mut samples);
     let warnings: i32 = data.warning().iter().map(|w| w.number).sum();
     Ok(Execution {
         info: ExecutionInfo {
