@@ -5,7 +5,7 @@ use feedlab_dataset::channels::index;
 use feedlab_dataset::store;
 
 mod common;
-use common::{feedlab, generate, small_scenario, stderr, write_scenario};
+use common::{feedlab, generate, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 
 #[test]
 fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
@@ -67,7 +67,7 @@ fn participants_differ_in_mouth_position_and_signals() {
 #[test]
 fn inspect_draws_the_anomaly_picture() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let text = small_scenario(2, 2).replace("normal = 2", "normal = 2\nanomalous = 2\nanomaly_types = [\"system_freeze\", \"sound_from_user\"]");
+    let text = small_scenario_with_anomalies(2, 2, &["system_freeze", "sound_from_user"]);
     let scenario = write_scenario(tmp.path(), "s.toml", &text);
     let out = tmp.path().join("d");
     generate(&scenario, &out, &["--jobs", "2"]);

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod common;
-use common::{feedlab, generate, root, small_scenario, stderr, write_scenario};
+use common::{feedlab, generate, root, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 
 fn rerun_cli() -> PathBuf {
     let bin = root().join(".deps/rerun/rerun");
@@ -50,7 +50,7 @@ fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &str) -
 #[test]
 fn view_writes_a_recording_the_pinned_viewer_reads() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let text = small_scenario(2, 1).replace("normal = 1", "normal = 1\nanomalous = 1\nanomaly_types = [\"touch_by_user\"]");
+    let text = small_scenario_with_anomalies(2, 1, &["touch_by_user"]);
     let scenario = write_scenario(tmp.path(), "s.toml", &text);
     let data = tmp.path().join("d");
     generate(&scenario, &data, &[]);

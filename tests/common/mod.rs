@@ -41,6 +41,15 @@ pub fn write_scenario(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// [`small_scenario`] with one anomalous execution of each of `types` added to its set.
+pub fn small_scenario_with_anomalies(participants: u32, normal: u32, types: &[&str]) -> String {
+    let names: Vec<String> = types.iter().map(|t| format!("\"{t}\"")).collect();
+    small_scenario(participants, normal).replace(
+        &format!("normal = {normal}"),
+        &format!("normal = {normal}\nanomalous = {}\nanomaly_types = [{}]", types.len(), names.join(", ")),
+    )
+}
+
 /// A small valid scenario: `participants` people, `executions` runs.
 pub fn small_scenario(participants: u32, executions: u32) -> String {
     let people: Vec<String> = (0..participants).map(|p| p.to_string()).collect();
