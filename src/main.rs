@@ -1,4 +1,5 @@
-//! `feedlab`: generate simulated feeding datasets and inspect them.
+//! `feedlab`: generate simulated feeding datasets, inspect them, and train and run
+//! anomaly detectors on them.
 
 mod canvas;
 mod commands;
@@ -52,6 +53,61 @@ enum Command {
         #[command(flatten)]
         record: recording::RecordArgs,
     },
+    /// Train the LSTM-VAE detector on a dataset's normal executions.
+    Train {
+        /// Dataset folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// The dataset's set to train on (`all` for every execution).
+        #[arg(long, default_value = "train")]
+        set: String,
+        /// Pre-train on this dataset first (then fine-tune on --data).
+        #[arg(long)]
+        pretrain: Option<PathBuf>,
+        /// The pre-training dataset's set.
+        #[arg(long, default_value = "pretrain")]
+        pretrain_set: String,
+        /// Channels: raw17, features4, or comma-separated names.
+        #[arg(long, default_value = "raw17")]
+        channels: String,
+        /// Detector config TOML (sections [model], [training], [threshold]); defaults otherwise.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output checkpoint folder (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// Replace an existing checkpoint.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Score a dataset with a trained detector: per-step scores, thresholds, z and alarms.
+    Score {
+        /// Checkpoint folder.
+        #[arg(long)]
+        model: PathBuf,
+        /// Dataset folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// The dataset's set to score (`all` for every execution).
+        #[arg(long, default_value = "all")]
+        set: String,
+        /// Output Parquet file (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Online detection: CSV observations on stdin (header with channel names; a blank
+    /// line or `reset` starts a new execution), one line per step on stdout.
+    Detect {
+        /// Checkpoint folder.
+        #[arg(long)]
+        model: PathBuf,
+        /// Use the fixed threshold (c alone) instead of the state-based one.
+        #[arg(long)]
+        fixed: bool,
+        /// The constant c; the checkpoint's calibrated value otherwise.
+        #[arg(long, allow_negative_numbers = true)]
+        c: Option<f64>,
+    },
     /// Print counts per participant and label, and per-channel ranges, of a dataset.
     Inspect {
         /// Dataset folder.
@@ -78,6 +134,20 @@ fn main() -> ExitCode {
         Command::View { dir, execution, scenario, record } => {
             commands::view::run(&dir, execution, scenario.as_deref(), &record)
         }
+        Command::Train { data, set, pretrain, pretrain_set, channels, config, out, force } => {
+            commands::train::run(&commands::train::TrainArgs {
+                data: &data,
+                set: &set,
+                pretrain: pretrain.as_deref(),
+                pretrain_set: &pretrain_set,
+                channels: &channels,
+                config: config.as_deref(),
+                out: &out,
+                force,
+            })
+        }
+        Command::Score { model, data, set, out } => commands::score::run(&model, &data, &set, &out),
+        Command::Detect { model, fixed, c } => commands::detect::run(&model, fixed, c),
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };
     match result {

@@ -1,3 +1,14 @@
-//! The feedlab detectors (LSTM-VAE and baselines) read datasets through
-//! `feedlab-dataset` and never link MuJoCo. The models arrive with the detector issue;
-//! for now this crate holds the shape of the dependency graph.
+//! The feedlab anomaly detectors. They read datasets through `feedlab-dataset` and
+//! never link MuJoCo: the LSTM-VAE of Park, Hoshi & Kemp (2018) with its state-based
+//! threshold and online scoring, and the metrics to compare detectors.
+
+pub mod backend;
+pub mod channels;
+pub mod error;
+pub mod lstm_vae;
+pub mod metrics;
+pub mod preprocess;
+pub mod scores_file;
+pub mod threshold;
+
+pub use error::DetectorError;

@@ -1,0 +1,147 @@
+//! A checkpoint folder: the weights (burn's burnpack record), the preprocessing, the
+//! SVR, the calibrated constants, the config and a format version. Written to a
+//! temporary sibling and renamed, so a failed save leaves nothing half-written.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use serde::{Deserialize, Serialize};
+use serde::de::DeserializeOwned;
+
+use super::config::LstmVaeConfig;
+use super::detector::{Calibration, FitReport, LstmVaeDetector};
+use super::model::LstmVae;
+use crate::backend;
+use crate::channels::ChannelSet;
+use crate::error::DetectorError;
+use crate::preprocess::Preprocessor;
+use crate::threshold::StateThreshold;
+
+/// Bumped whenever the files' meaning changes; other versions are refused.
+pub const FORMAT_VERSION: u32 = 1;
+
+const HEADER: &str = "checkpoint.json";
+const CONFIG: &str = "config.json";
+const PREPROCESS: &str = "preprocess.json";
+const THRESHOLD: &str = "threshold.json";
+const REPORT: &str = "training.json";
+const WEIGHTS: &str = "model.bpk";
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Header {
+    format_version: u32,
+    detector: String,
+    channels: ChannelSet,
+    written_by: String,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct ThresholdFile {
+    svr: StateThreshold,
+    calibration: Calibration,
+}
+
+fn write_json<T: Serialize>(dir: &Path, name: &str, value: &T) -> Result<(), DetectorError> {
+    let path = dir.join(name);
+    let text = serde_json::to_string_pretty(value).map_err(|e| DetectorError::checkpoint(&path, e.to_string()))?;
+    fs::write(&path, text).map_err(DetectorError::io(&path))
+}
+
+fn read_json<T: DeserializeOwned>(dir: &Path, name: &str) -> Result<T, DetectorError> {
+    let path = dir.join(name);
+    let text = fs::read_to_string(&path).map_err(DetectorError::io(&path))?;
+    serde_json::from_str(&text).map_err(|e| DetectorError::checkpoint(&path, format!("malformed ({e})")))
+}
+
+fn sibling(dir: &Path, tag: &str) -> Result<PathBuf, DetectorError> {
+    let name = dir.file_name().ok_or_else(|| DetectorError::checkpoint(dir, "the path has no folder name"))?;
+    let mut name = name.to_os_string();
+    name.push(format!(".{tag}-{}", std::process::id()));
+    Ok(dir.with_file_name(name))
+}
+
+impl LstmVaeDetector {
+    /// Writes the checkpoint folder `dir`; an existing folder is replaced only with
+    /// `force`.
+    pub fn save(&self, dir: &Path, force: bool) -> Result<(), DetectorError> {
+        if dir.exists() && !force {
+            return Err(DetectorError::checkpoint(dir, "already exists (pass --force to replace it)"));
+        }
+        let staging = sibling(dir, "partial")?;
+        let result = (|| {
+            if staging.exists() {
+                fs::remove_dir_all(&staging).map_err(DetectorError::io(&staging))?;
+            }
+            fs::create_dir_all(&staging).map_err(DetectorError::io(&staging))?;
+            let header = Header {
+                format_version: FORMAT_VERSION,
+                detector: "lstm_vae".into(),
+                channels: self.channels().clone(),
+                written_by: format!("feedlab-detector {}", env!("CARGO_PKG_VERSION")),
+            };
+            write_json(&staging, HEADER, &header)?;
+            write_json(&staging, CONFIG, &*self.config)?;
+            write_json(&staging, PREPROCESS, &self.preprocessor)?;
+            write_json(&staging, THRESHOLD, &ThresholdFile { svr: self.threshold.clone(), calibration: self.calibration.clone() })?;
+            write_json(&staging, REPORT, &self.report)?;
+            let weights = staging.join(WEIGHTS);
+            self.model.clone().save_file(&weights).map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))?;
+            if dir.exists() {
+                let old = sibling(dir, "old")?;
+                fs::rename(dir, &old).map_err(DetectorError::io(dir))?;
+                fs::rename(&staging, dir).map_err(DetectorError::io(dir))?;
+                fs::remove_dir_all(&old).map_err(DetectorError::io(&old))
+            } else {
+                fs::rename(&staging, dir).map_err(DetectorError::io(dir))
+            }
+        })();
+        if result.is_err() {
+            // Best effort: the folder's name marks it as incomplete either way.
+            let _ = fs::remove_dir_all(&staging);
+        }
+        result
+    }
+
+    /// Reads a checkpoint folder. With `channels`, also refuses a checkpoint trained on
+    /// another channel set.
+    pub fn load(dir: &Path, channels: Option<&ChannelSet>) -> Result<LstmVaeDetector, DetectorError> {
+        if !dir.join(HEADER).is_file() {
+            return Err(DetectorError::checkpoint(dir, format!("not a detector checkpoint (no {HEADER})")));
+        }
+        let header: Header = read_json(dir, HEADER)?;
+        if header.format_version != FORMAT_VERSION {
+            return Err(DetectorError::checkpoint(
+                dir.join(HEADER),
+                format!("format version {} (this build reads version {FORMAT_VERSION}; retrain the model)", header.format_version),
+            ));
+        }
+        if header.detector != "lstm_vae" {
+            return Err(DetectorError::checkpoint(dir.join(HEADER), format!("a `{}` checkpoint, not an LSTM-VAE", header.detector)));
+        }
+        if let Some(expected) = channels
+            && expected.names != header.channels.names
+        {
+            return Err(DetectorError::checkpoint(
+                dir,
+                format!("trained on channels `{}` ({}), not `{}` ({})", header.channels.label, header.channels.joined(), expected.label, expected.joined()),
+            ));
+        }
+        let config: LstmVaeConfig = read_json(dir, CONFIG)?;
+        let config = config.check()?;
+        let preprocessor: Preprocessor = read_json(dir, PREPROCESS)?;
+        if preprocessor.channels != header.channels || preprocessor.steps != config.model.steps {
+            return Err(DetectorError::checkpoint(dir.join(PREPROCESS), "does not match the checkpoint's channels or steps"));
+        }
+        let threshold: ThresholdFile = read_json(dir, THRESHOLD)?;
+        if threshold.svr.latent != config.model.latent {
+            return Err(DetectorError::checkpoint(dir.join(THRESHOLD), "the SVR's latent size does not match the config"));
+        }
+        let report: FitReport = read_json(dir, REPORT)?;
+        let weights = dir.join(WEIGHTS);
+        let model = LstmVae::new(&config.model, header.channels.len(), &backend::device())
+            .try_load_file(&weights)
+            .map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))?;
+        Ok(LstmVaeDetector::from_parts(config, preprocessor, model, threshold.svr, threshold.calibration, report))
+    }
+}

@@ -1,0 +1,264 @@
+//! The whole LSTM-VAE detector: preprocessing, model, state-based threshold and the
+//! calibrated constants, fitted from executions in one call.
+
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::prelude::*;
+use feedlab_dataset::Execution;
+use serde::{Deserialize, Serialize};
+
+use super::config::{CheckedConfig, LstmVaeConfig};
+use super::data::Sequences;
+use super::inference::{StreamingDetector, score_sequences};
+use super::model::LstmVae;
+use super::training::{EpochReport, StageReport, split, train_stage};
+use crate::backend;
+use crate::channels::ChannelSet;
+use crate::error::DetectorError;
+use crate::preprocess::Preprocessor;
+use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate};
+
+/// The constants c chosen on the normal validation executions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// c of the state-based threshold.
+    pub c_state_based: f64,
+    /// c of the fixed threshold.
+    pub c_fixed: f64,
+    /// Normal validation executions they were chosen on.
+    pub executions: usize,
+    /// The false-alarm rate aimed at.
+    pub target_false_alarm_rate: f64,
+}
+
+impl Calibration {
+    /// c of the threshold `kind`.
+    pub fn c(&self, kind: ThresholdKind) -> f64 {
+        match kind {
+            ThresholdKind::StateBased => self.c_state_based,
+            ThresholdKind::Fixed => self.c_fixed,
+        }
+    }
+}
+
+/// How fitting went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Pre-training (if any), then fine-tuning.
+    pub stages: Vec<StageReport>,
+    /// Steps the SVR was fitted on, and of how many.
+    pub svr_points: (usize, usize),
+    /// The tensor backend.
+    pub backend: String,
+    /// Wall time of the whole fit.
+    pub duration_secs: f64,
+}
+
+/// A fitted LSTM-VAE detector.
+#[derive(Debug)]
+pub struct LstmVaeDetector {
+    /// Its hyperparameters.
+    pub config: CheckedConfig,
+    /// Its preprocessing.
+    pub preprocessor: Preprocessor,
+    /// The model, in inference mode.
+    pub model: LstmVae,
+    /// The state-based threshold's SVR.
+    pub threshold: StateThreshold,
+    /// The default constants c.
+    pub calibration: Calibration,
+    /// How it was fitted.
+    pub report: FitReport,
+    pub(crate) device: Device,
+}
+
+/// Per-step scores of one execution's feeding window.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExecutionScores {
+    /// Execution id.
+    pub execution_id: u32,
+    /// Time of each (resampled) step, s, on the execution's clock.
+    pub time_s: Vec<f64>,
+    /// Anomaly score per step.
+    pub score: Vec<f64>,
+    /// SVR(z_t): the expected score at the step's latent state.
+    pub expected: Vec<f64>,
+    /// Latent mean per step.
+    pub z: Vec<Vec<f32>>,
+}
+
+impl ExecutionScores {
+    /// Score minus the threshold without its constant c.
+    pub fn margins(&self, kind: ThresholdKind) -> Vec<f64> {
+        match kind {
+            ThresholdKind::StateBased => self.score.iter().zip(&self.expected).map(|(s, e)| s - e).collect(),
+            ThresholdKind::Fixed => self.score.clone(),
+        }
+    }
+
+    /// The threshold eta_t of each step.
+    pub fn thresholds(&self, kind: ThresholdKind, c: f64) -> Vec<f64> {
+        match kind {
+            ThresholdKind::StateBased => self.expected.iter().map(|e| e + c).collect(),
+            ThresholdKind::Fixed => vec![c; self.score.len()],
+        }
+    }
+
+    /// The step at which the alarm is raised, if it is.
+    pub fn alarm_step(&self, kind: ThresholdKind, c: f64, min_steps: usize) -> Option<usize> {
+        let mut counter = crate::threshold::AlarmCounter::new(min_steps);
+        for (s, t) in self.score.iter().zip(self.thresholds(kind, c)) {
+            counter.push(*s, t);
+        }
+        counter.alarm_step()
+    }
+
+    /// The execution-level statistic: alarm exactly when it exceeds c.
+    pub fn statistic(&self, kind: ThresholdKind, min_steps: usize) -> f64 {
+        alarm_statistic(&self.margins(kind), min_steps)
+    }
+}
+
+fn normal_windows(executions: &[Execution], channels: &ChannelSet) -> Result<Vec<crate::channels::RawWindow>, DetectorError> {
+    executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| channels.window(e)).collect()
+}
+
+impl LstmVaeDetector {
+    /// Fits the detector on the normal executions of `train` (after pre-training on the
+    /// normal executions of `pretrain`, when given). Anomalous executions are ignored.
+    pub fn fit(
+        train: &[Execution],
+        pretrain: &[Execution],
+        channels: &ChannelSet,
+        config: LstmVaeConfig,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> Result<LstmVaeDetector, DetectorError> {
+        let started = Instant::now();
+        let config = config.check()?;
+        let t = &config.training;
+        let train_windows = normal_windows(train, channels)?;
+        if train_windows.len() < 2 {
+            return Err(DetectorError::NotEnoughData(format!(
+                "training needs at least 2 normal executions, the training data has {}",
+                train_windows.len()
+            )));
+        }
+        let preprocessor = Preprocessor::fit(channels, &train_windows, config.model.steps)?;
+        let sequences = |windows: &[crate::channels::RawWindow]| -> Result<Sequences, DetectorError> {
+            let rows = windows.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
+            Ok(Sequences::from_rows(config.model.steps, channels.len(), rows))
+        };
+        let subset = |all: &Sequences, idx: &[usize]| Sequences {
+            steps: all.steps,
+            width: all.width,
+            data: idx.iter().map(|&i| all.data[i].clone()).collect(),
+        };
+
+        let device = backend::device();
+        let train_device = device.clone().autodiff();
+        train_device.seed(t.seed);
+        let mut model = LstmVae::new(&config.model, channels.len(), &train_device);
+        let mut stages = Vec::new();
+
+        let pretrain_windows = normal_windows(pretrain, channels)?;
+        if pretrain_windows.len() >= 2 {
+            let all = sequences(&pretrain_windows)?;
+            let (tr, va) = split(all.len(), t.validation_fraction, t.seed.wrapping_add(1));
+            let (m, report) = train_stage(model, &subset(&all, &tr), &subset(&all, &va), &config, "pretrain", &train_device, on_epoch);
+            model = m;
+            stages.push(report);
+        }
+        let all = sequences(&train_windows)?;
+        let (tr, va) = split(all.len(), t.validation_fraction, t.seed);
+        let valid = subset(&all, &va);
+        let (model, report) = train_stage(model, &subset(&all, &tr), &valid, &config, "train", &train_device, on_epoch);
+        stages.push(report);
+        let model = model.valid();
+
+        // The state-based threshold and both constants come from the normal validation
+        // executions: data the weights were not fitted on.
+        let scored = score_sequences(&model, &valid, t.batch_size, &device)?;
+        let z: Vec<Vec<f32>> = scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
+        let scores: Vec<f32> = scored.iter().flat_map(|s| s.score.iter().copied()).collect();
+        let threshold = StateThreshold::fit(&z, &scores, &config.threshold, t.seed)?;
+        let min_steps = config.threshold.min_alarm_steps;
+        let rate = config.threshold.target_false_alarm_rate;
+        let stats = |kind: ThresholdKind| -> Vec<f64> {
+            scored
+                .iter()
+                .map(|s| {
+                    let margins: Vec<f64> = match kind {
+                        ThresholdKind::StateBased => s.score.iter().zip(&s.z).map(|(&v, z)| v as f64 - threshold.expected(z)).collect(),
+                        ThresholdKind::Fixed => s.score.iter().map(|&v| v as f64).collect(),
+                    };
+                    alarm_statistic(&margins, min_steps)
+                })
+                .collect()
+        };
+        let calibration = Calibration {
+            c_state_based: c_for_false_alarm_rate(&stats(ThresholdKind::StateBased), rate),
+            c_fixed: c_for_false_alarm_rate(&stats(ThresholdKind::Fixed), rate),
+            executions: scored.len(),
+            target_false_alarm_rate: rate,
+        };
+        let report = FitReport {
+            stages,
+            svr_points: (threshold.fitted_points, threshold.available_points),
+            backend: backend::name().to_string(),
+            duration_secs: started.elapsed().as_secs_f64(),
+        };
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device })
+    }
+
+    pub(crate) fn from_parts(
+        config: CheckedConfig,
+        preprocessor: Preprocessor,
+        model: LstmVae,
+        threshold: StateThreshold,
+        calibration: Calibration,
+        report: FitReport,
+    ) -> LstmVaeDetector {
+        LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device: backend::device() }
+    }
+
+    /// The channels it reads.
+    pub fn channels(&self) -> &ChannelSet {
+        &self.preprocessor.channels
+    }
+
+    /// Scores the feeding windows of `executions` (batch mode).
+    pub fn score(&self, executions: &[Execution]) -> Result<Vec<ExecutionScores>, DetectorError> {
+        let channels = self.channels();
+        let windows = executions.iter().map(|e| channels.window(e)).collect::<Result<Vec<_>, _>>()?;
+        let rows = windows.iter().map(|w| self.preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
+        let steps = self.preprocessor.steps;
+        let sequences = Sequences::from_rows(steps, channels.len(), rows);
+        let scored = score_sequences(&self.model, &sequences, self.config.training.batch_size, &self.device)?;
+        Ok(executions
+            .iter()
+            .zip(windows)
+            .zip(scored)
+            .map(|((e, w), s)| {
+                let (t0, t1) = (w.times_s[0], w.times_s[w.times_s.len() - 1]);
+                ExecutionScores {
+                    execution_id: e.info.execution_id,
+                    time_s: (0..steps).map(|k| t0 + (t1 - t0) * k as f64 / (steps - 1) as f64).collect(),
+                    score: s.score.iter().map(|&v| v as f64).collect(),
+                    expected: s.z.iter().map(|z| self.threshold.expected(z)).collect(),
+                    z: s.z,
+                }
+            })
+            .collect())
+    }
+
+    /// A streaming detector with the calibrated c of `kind`.
+    pub fn stream(&self, kind: ThresholdKind) -> StreamingDetector<'_> {
+        StreamingDetector::new(self, kind, self.calibration.c(kind))
+    }
+
+    /// A streaming detector with an explicit c.
+    pub fn stream_with_c(&self, kind: ThresholdKind, c: f64) -> StreamingDetector<'_> {
+        StreamingDetector::new(self, kind, c)
+    }
+}

@@ -1,0 +1,120 @@
+//! Scoring: batch scores of whole sequences, and the streaming detector that carries
+//! the LSTM state from one 20 Hz step to the next.
+
+use burn::prelude::*;
+
+use super::data::Sequences;
+use super::detector::LstmVaeDetector;
+use super::model::{LstmVae, StepState, gaussian_nll};
+use crate::channels::check_finite;
+use crate::error::DetectorError;
+use crate::threshold::{AlarmCounter, ThresholdKind};
+
+/// Per-step outputs of one preprocessed sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SequenceScores {
+    /// Anomaly score: -log N(x_t; mu_x, Sigma_x) with z at its mean.
+    pub score: Vec<f32>,
+    /// Latent mean per step.
+    pub z: Vec<Vec<f32>>,
+}
+
+pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, DetectorError> {
+    t.into_data().try_to_vec::<f32>().map_err(|e| DetectorError::Backend(format!("{e:?}")))
+}
+
+/// Scores sequences in batches of `batch_size` with `model` (inference mode).
+pub fn score_sequences(model: &LstmVae, sequences: &Sequences, batch_size: usize, device: &Device) -> Result<Vec<SequenceScores>, DetectorError> {
+    let steps = sequences.steps;
+    let mut out = Vec::with_capacity(sequences.len());
+    let indices: Vec<usize> = (0..sequences.len()).collect();
+    for chunk in indices.chunks(batch_size.max(1)) {
+        let x = sequences.batch(chunk, device);
+        let vae = model.forward(x.clone(), None);
+        let latent = vae.z_mean.dims()[2];
+        let scores = to_vec(gaussian_nll::<3, 2>(x, vae.x_mean, vae.x_variance))?;
+        let z = to_vec(vae.z_mean)?;
+        for b in 0..chunk.len() {
+            out.push(SequenceScores {
+                score: scores[b * steps..(b + 1) * steps].to_vec(),
+                z: (0..steps).map(|t| z[(b * steps + t) * latent..(b * steps + t + 1) * latent].to_vec()).collect(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// What the streaming detector says about one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamStep {
+    /// 0-based step since the last reset.
+    pub step: usize,
+    /// Anomaly score.
+    pub score: f64,
+    /// The threshold eta_t it was compared with.
+    pub threshold: f64,
+    /// Latent mean.
+    pub z: Vec<f32>,
+    /// Whether the alarm has been raised (at this step or before).
+    pub alarm: bool,
+}
+
+/// Online scoring of one execution at a time: O(1) work per step.
+///
+/// The observations must arrive at the model's step rate (20 Hz for the default of 140
+/// steps over the 7 s feeding window); the first one sets the offsets.
+pub struct StreamingDetector<'a> {
+    detector: &'a LstmVaeDetector,
+    kind: ThresholdKind,
+    c: f64,
+    state: Option<StepState>,
+    first: Option<Vec<f64>>,
+    step: usize,
+    counter: AlarmCounter,
+}
+
+impl<'a> StreamingDetector<'a> {
+    pub(crate) fn new(detector: &'a LstmVaeDetector, kind: ThresholdKind, c: f64) -> StreamingDetector<'a> {
+        StreamingDetector {
+            detector,
+            kind,
+            c,
+            state: None,
+            first: None,
+            step: 0,
+            counter: AlarmCounter::new(detector.config.threshold.min_alarm_steps),
+        }
+    }
+
+    /// Starts a new execution.
+    pub fn reset(&mut self) {
+        *self = StreamingDetector::new(self.detector, self.kind, self.c);
+    }
+
+    /// Scores one observation (the model's channels, in its order, raw units).
+    pub fn push(&mut self, row: &[f64]) -> Result<StreamStep, DetectorError> {
+        let pre = &self.detector.preprocessor;
+        if row.len() != pre.width() {
+            return Err(DetectorError::ChannelCount { expected: pre.width(), names: pre.channels.joined(), got: row.len() });
+        }
+        check_finite("stream", &pre.channels.names, self.step, row)?;
+        let first = self.first.get_or_insert_with(|| row.to_vec());
+        let x = pre.row(row, first);
+        let width = x.len();
+        let device = &self.detector.device;
+        let x_t = Tensor::<2>::from_data(TensorData::new(x, [1, width]), device);
+        let state = self.state.take().unwrap_or_else(|| self.detector.model.initial_state(1, device));
+        let (out, state) = self.detector.model.step(x_t.clone(), state);
+        self.state = Some(state);
+        let score = to_vec(gaussian_nll::<2, 1>(x_t, out.x_mean, out.x_variance))?[0] as f64;
+        let z = to_vec(out.z_mean)?;
+        let threshold = match self.kind {
+            ThresholdKind::StateBased => self.detector.threshold.expected(&z) + self.c,
+            ThresholdKind::Fixed => self.c,
+        };
+        let alarm = self.counter.push(score, threshold);
+        let step = self.step;
+        self.step += 1;
+        Ok(StreamStep { step, score, threshold, z, alarm })
+    }
+}

@@ -1,0 +1,14 @@
+//! The LSTM-VAE detector (Park, Hoshi & Kemp 2018): model, data, training, inference,
+//! and the checkpoint that holds it all.
+
+pub mod checkpoint;
+pub mod config;
+pub mod data;
+pub mod detector;
+pub mod inference;
+pub mod model;
+pub mod training;
+
+pub use config::{CheckedConfig, LstmVaeConfig, ModelConfig, ThresholdConfig, TrainingConfig};
+pub use detector::{Calibration, ExecutionScores, FitReport, LstmVaeDetector};
+pub use inference::{StreamStep, StreamingDetector};

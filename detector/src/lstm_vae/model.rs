@@ -1,0 +1,214 @@
+//! The LSTM-VAE of Park et al. (2018): an LSTM encoder to a per-step Gaussian latent,
+//! an LSTM decoder to a per-step diagonal Gaussian over the observation.
+
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use burn::tensor::activation::{sigmoid, softplus};
+
+use super::config::ModelConfig;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_3;
+
+/// An LSTM whose four gates come from one matrix product per step, with the input
+/// projection of a whole sequence done in a single product up front (about twice the
+/// throughput of `burn::nn::Lstm` here, which multiplies per gate).
+#[derive(Module, Debug)]
+pub struct FusedLstm {
+    /// Input to the 4 gates (input, forget, output, cell), with bias.
+    input: Linear,
+    /// Hidden state to the 4 gates, without bias.
+    recurrent: Linear,
+    /// Units.
+    hidden: usize,
+}
+
+/// Hidden and cell state of one LSTM, `[batch, hidden]` each.
+#[derive(Debug, Clone)]
+pub struct LstmCarry {
+    hidden: Tensor<2>,
+    cell: Tensor<2>,
+}
+
+impl LstmCarry {
+    fn zeros(batch: usize, units: usize, device: &Device) -> LstmCarry {
+        LstmCarry { hidden: Tensor::zeros([batch, units], device), cell: Tensor::zeros([batch, units], device) }
+    }
+}
+
+impl FusedLstm {
+    fn new(d_input: usize, hidden: usize, device: &Device) -> FusedLstm {
+        FusedLstm {
+            input: LinearConfig::new(d_input, 4 * hidden).init(device),
+            recurrent: LinearConfig::new(hidden, 4 * hidden).with_bias(false).init(device),
+            hidden,
+        }
+    }
+
+    /// One step from projected inputs `[batch, 4 hidden]`.
+    fn cell(&self, projected: Tensor<2>, carry: LstmCarry) -> LstmCarry {
+        let h = self.hidden;
+        let gates = projected + self.recurrent.forward(carry.hidden);
+        let sig = sigmoid(gates.clone().narrow(1, 0, 3 * h));
+        let input = sig.clone().narrow(1, 0, h);
+        let forget = sig.clone().narrow(1, h, h);
+        let output = sig.narrow(1, 2 * h, h);
+        let candidate = gates.narrow(1, 3 * h, h).tanh();
+        let cell = forget * carry.cell + input * candidate;
+        let hidden = output * cell.clone().tanh();
+        LstmCarry { hidden, cell }
+    }
+
+    /// Runs a whole sequence `[batch, steps, d_input]` from zero state; returns the
+    /// hidden states `[batch, steps, hidden]`.
+    fn forward(&self, x: Tensor<3>) -> Tensor<3> {
+        let [batch, steps, _] = x.dims();
+        let projected = self.input.forward(x);
+        let mut carry = LstmCarry::zeros(batch, self.hidden, &projected.device());
+        let mut outputs = Vec::with_capacity(steps);
+        for t in 0..steps {
+            let p = projected.clone().narrow(1, t, 1).squeeze_dim(1);
+            carry = self.cell(p, carry);
+            outputs.push(carry.hidden.clone());
+        }
+        Tensor::stack(outputs, 1)
+    }
+
+    /// One step of `[batch, d_input]`.
+    fn step(&self, x: Tensor<2>, carry: LstmCarry) -> LstmCarry {
+        self.cell(self.input.forward(x), carry)
+    }
+}
+
+/// The LSTM-VAE.
+#[derive(Module, Debug)]
+pub struct LstmVae {
+    encoder: FusedLstm,
+    z_mean: Linear,
+    z_variance: Linear,
+    decoder: FusedLstm,
+    x_mean: Linear,
+    x_variance: Linear,
+    min_variance: f64,
+}
+
+/// Distributions of a forward pass, `[batch, steps, ·]` each.
+#[derive(Debug, Clone)]
+pub struct VaeOutput {
+    /// Latent mean.
+    pub z_mean: Tensor<3>,
+    /// Latent variance.
+    pub z_variance: Tensor<3>,
+    /// Reconstruction mean.
+    pub x_mean: Tensor<3>,
+    /// Reconstruction variance.
+    pub x_variance: Tensor<3>,
+}
+
+/// The carried state of both LSTMs for step-by-step scoring.
+#[derive(Debug, Clone)]
+pub struct StepState {
+    encoder: LstmCarry,
+    decoder: LstmCarry,
+}
+
+/// One step's distributions, `[batch, ·]` each.
+#[derive(Debug, Clone)]
+pub struct StepOutput {
+    /// Latent mean.
+    pub z_mean: Tensor<2>,
+    /// Reconstruction mean.
+    pub x_mean: Tensor<2>,
+    /// Reconstruction variance.
+    pub x_variance: Tensor<2>,
+}
+
+impl LstmVae {
+    /// A freshly initialised model for `channels` inputs.
+    pub fn new(config: &ModelConfig, channels: usize, device: &Device) -> LstmVae {
+        let (h, l) = (config.hidden, config.latent);
+        LstmVae {
+            encoder: FusedLstm::new(channels, h, device),
+            z_mean: LinearConfig::new(h, l).init(device),
+            z_variance: LinearConfig::new(h, l).init(device),
+            decoder: FusedLstm::new(l, h, device),
+            x_mean: LinearConfig::new(h, channels).init(device),
+            x_variance: LinearConfig::new(h, channels).init(device),
+            min_variance: config.min_variance,
+        }
+    }
+
+    fn variance<const D: usize>(&self, raw: Tensor<D>) -> Tensor<D> {
+        softplus(raw, 1.0).add_scalar(self.min_variance)
+    }
+
+    /// A whole batch of sequences. `latent_noise` (standard normal, `[batch, steps,
+    /// latent]`) draws z by reparameterisation; without it z is the latent mean, as at
+    /// test time.
+    pub fn forward(&self, x: Tensor<3>, latent_noise: Option<Tensor<3>>) -> VaeOutput {
+        let h = self.encoder.forward(x);
+        let z_mean = self.z_mean.forward(h.clone());
+        let z_variance = self.variance(self.z_variance.forward(h));
+        let z = match latent_noise {
+            Some(eps) => z_mean.clone() + z_variance.clone().sqrt() * eps,
+            None => z_mean.clone(),
+        };
+        let hd = self.decoder.forward(z);
+        let x_mean = self.x_mean.forward(hd.clone());
+        let x_variance = self.variance(self.x_variance.forward(hd));
+        VaeOutput { z_mean, z_variance, x_mean, x_variance }
+    }
+
+    /// The zero state for `batch` streams.
+    pub fn initial_state(&self, batch: usize, device: &Device) -> StepState {
+        StepState {
+            encoder: LstmCarry::zeros(batch, self.encoder.hidden, device),
+            decoder: LstmCarry::zeros(batch, self.decoder.hidden, device),
+        }
+    }
+
+    /// One step `[batch, channels]` with the latent mean, carrying the state.
+    pub fn step(&self, x: Tensor<2>, state: StepState) -> (StepOutput, StepState) {
+        let encoder = self.encoder.step(x, state.encoder);
+        let z_mean = self.z_mean.forward(encoder.hidden.clone());
+        let decoder = self.decoder.step(z_mean.clone(), state.decoder);
+        let x_mean = self.x_mean.forward(decoder.hidden.clone());
+        let x_variance = self.variance(self.x_variance.forward(decoder.hidden.clone()));
+        (StepOutput { z_mean, x_mean, x_variance }, StepState { encoder, decoder })
+    }
+}
+
+/// Per-step negative log-likelihood of `x` under N(mean, diag(variance)), summed over
+/// the last dimension: the anomaly score. `[b, s, d]` in, `[b, s]` out.
+pub fn gaussian_nll<const D: usize, const R: usize>(x: Tensor<D>, mean: Tensor<D>, variance: Tensor<D>) -> Tensor<R> {
+    let squared = (x - mean).powi_scalar(2) / variance.clone();
+    let per_channel = (squared + variance.log()).add_scalar(LN_2PI).mul_scalar(0.5);
+    per_channel.sum_dim(D - 1).squeeze_dim(D - 1)
+}
+
+/// The denoising variational lower bound, negated: Gaussian NLL of the clean `x` plus
+/// the KL divergence to the progress prior `N(prior, I)` (`prior` `[1, steps, latent]`),
+/// summed over steps, averaged over the batch. Returns (loss, nll, kl) as scalars.
+pub fn loss(x: Tensor<3>, out: &VaeOutput, prior: Tensor<3>) -> (Tensor<1>, Tensor<1>, Tensor<1>) {
+    let batch = x.dims()[0] as f64;
+    let nll: Tensor<2> = gaussian_nll(x, out.x_mean.clone(), out.x_variance.clone());
+    let nll = nll.sum().div_scalar(batch);
+    let v = out.z_variance.clone();
+    let kl = (v.clone() + (out.z_mean.clone() - prior).powi_scalar(2) - v.log()).sub_scalar(1.0).mul_scalar(0.5);
+    let kl = kl.sum().div_scalar(batch);
+    (nll.clone() + kl.clone(), nll, kl)
+}
+
+/// The progress prior's means `[1, steps, latent]`, moving linearly from `start` at the
+/// first step to `end` at the last.
+pub fn progress_prior(config: &ModelConfig, device: &Device) -> Tensor<3> {
+    let (t, l) = (config.steps, config.latent);
+    let mut values = Vec::with_capacity(t * l);
+    for k in 0..t {
+        let progress = k as f64 / (t - 1) as f64;
+        for d in 0..l {
+            let (a, b) = (config.prior_start[d], config.prior_end[d]);
+            values.push((a + (b - a) * progress) as f32);
+        }
+    }
+    Tensor::from_data(TensorData::new(values, [1, t, l]), device)
+}

@@ -1,0 +1,167 @@
+//! Training: mini-batch Adam on the denoising variational bound with full
+//! backpropagation through the sequence, early stopping on the validation loss, and
+//! pre-training followed by fine-tuning.
+
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::config::CheckedConfig;
+use super::data::{Sequences, normal_noise};
+use super::model::{LstmVae, loss, progress_prior};
+
+/// Losses of one epoch (per sequence: summed over steps, averaged over sequences).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    /// `pretrain` or `train`.
+    pub stage: String,
+    /// 1-based epoch.
+    pub epoch: usize,
+    /// Mean training loss of the epoch's mini-batches.
+    pub train_loss: f64,
+    /// Validation loss after the epoch (clean inputs, latent mean).
+    pub valid_loss: f64,
+    /// Its Gaussian NLL part.
+    pub valid_nll: f64,
+    /// Its KL part.
+    pub valid_kl: f64,
+    /// Wall time of the epoch.
+    pub duration_secs: f64,
+}
+
+/// How one stage went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageReport {
+    /// `pretrain` or `train`.
+    pub stage: String,
+    /// Training and validation sequences.
+    pub train_sequences: usize,
+    /// Validation sequences.
+    pub valid_sequences: usize,
+    /// Validation loss of the weights the stage started from.
+    pub initial_valid_loss: f64,
+    /// Every epoch run.
+    pub epochs: Vec<EpochReport>,
+    /// The epoch whose weights were kept (1-based).
+    pub best_epoch: usize,
+    /// Its validation loss.
+    pub best_valid_loss: f64,
+    /// Whether the patience rule ended the stage (rather than `max_epochs`).
+    pub stopped_early: bool,
+}
+
+/// Validation loss: clean inputs, z at its mean, whole set in batches.
+fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior: &Tensor<3>, device: &Device) -> (f64, f64, f64) {
+    let mut sums = (0.0, 0.0, 0.0);
+    let indices: Vec<usize> = (0..valid.len()).collect();
+    for chunk in indices.chunks(batch_size) {
+        let x = valid.batch(chunk, device);
+        let out = model.forward(x.clone(), None);
+        let (total, nll, kl) = loss(x, &out, prior.clone());
+        let n = chunk.len() as f64;
+        sums.0 += total.into_scalar::<f32>() as f64 * n;
+        sums.1 += nll.into_scalar::<f32>() as f64 * n;
+        sums.2 += kl.into_scalar::<f32>() as f64 * n;
+    }
+    let n = valid.len().max(1) as f64;
+    (sums.0 / n, sums.1 / n, sums.2 / n)
+}
+
+/// Trains `model` (on an autodiff device) on `train`, stopping by the patience rule on
+/// `valid`, and returns the weights of the best validation epoch. `on_epoch` sees each
+/// epoch as it ends (for progress bars).
+pub fn train_stage(
+    mut model: LstmVae,
+    train: &Sequences,
+    valid: &Sequences,
+    config: &CheckedConfig,
+    stage: &str,
+    device: &Device,
+    on_epoch: &mut dyn FnMut(&EpochReport),
+) -> (LstmVae, StageReport) {
+    let t = &config.training;
+    let plain = device.clone().without_autodiff();
+    let prior = progress_prior(&config.model, device);
+    let prior_plain = progress_prior(&config.model, &plain);
+    let mut optim = AdamConfig::new().init();
+    // A stage-specific stream, so pre-training and fine-tuning draw different noise.
+    let stage_salt = stage.bytes().fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64));
+    let mut rng = ChaCha8Rng::seed_from_u64(t.seed ^ stage_salt);
+
+    let (best_loss, _, _) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain);
+    let mut best = (model.clone(), 0, best_loss);
+    let mut report = StageReport {
+        stage: stage.to_string(),
+        train_sequences: train.len(),
+        valid_sequences: valid.len(),
+        initial_valid_loss: best_loss,
+        epochs: Vec::new(),
+        best_epoch: 0,
+        best_valid_loss: best_loss,
+        stopped_early: false,
+    };
+    let mut since_best = 0;
+    let mut order: Vec<usize> = (0..train.len()).collect();
+    for epoch in 1..=t.max_epochs {
+        let started = Instant::now();
+        order.shuffle(&mut rng);
+        let mut loss_sum = 0.0;
+        for chunk in order.chunks(t.batch_size) {
+            let x = train.batch(chunk, device);
+            let dims = x.dims();
+            let corrupted = x.clone() + normal_noise(&mut rng, dims, config.model.noise_sigma, device);
+            let latent_noise = normal_noise(&mut rng, [dims[0], dims[1], config.model.latent], 1.0, device);
+            let out = model.forward(corrupted, Some(latent_noise));
+            let (total, _, _) = loss(x, &out, prior.clone());
+            loss_sum += total.clone().into_scalar::<f32>() as f64 * chunk.len() as f64;
+            let grads = GradientsParams::from_grads(total.backward(), &model);
+            model = optim.step(t.learning_rate, model, grads);
+        }
+        let (valid_loss, valid_nll, valid_kl) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain);
+        let epoch_report = EpochReport {
+            stage: stage.to_string(),
+            epoch,
+            train_loss: loss_sum / train.len().max(1) as f64,
+            valid_loss,
+            valid_nll,
+            valid_kl,
+            duration_secs: started.elapsed().as_secs_f64(),
+        };
+        on_epoch(&epoch_report);
+        report.epochs.push(epoch_report);
+        if valid_loss < best.2 {
+            best = (model.clone(), epoch, valid_loss);
+            since_best = 0;
+        } else {
+            since_best += 1;
+            if since_best >= t.patience {
+                report.stopped_early = true;
+                break;
+            }
+        }
+    }
+    report.best_epoch = best.1;
+    report.best_valid_loss = best.2;
+    (best.0, report)
+}
+
+/// Splits `n` items into training and validation indices (validation share `fraction`,
+/// at least one of each when `n >= 2`), shuffled by `seed`.
+pub fn split(n: usize, fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let mut order: Vec<usize> = (0..n).collect();
+    order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
+    let n_valid = ((n as f64 * fraction).round() as usize).clamp(usize::from(n >= 2), n.saturating_sub(1));
+    let valid = order.split_off(n - n_valid);
+    (order, valid)
+}
+
+/// Makes `module` trainable on `device` (an autodiff device).
+pub fn to_training_device(module: LstmVae, device: &Device) -> LstmVae {
+    module.to_device(device).train()
+}

@@ -1,0 +1,49 @@
+//! Execution-level metrics: ROC curves and their area.
+
+use serde::{Deserialize, Serialize};
+
+/// One operating point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RocPoint {
+    /// False-positive rate.
+    pub fpr: f64,
+    /// True-positive rate.
+    pub tpr: f64,
+}
+
+/// The ROC curve of an execution-level statistic (higher = more anomalous), from
+/// (0, 0) to (1, 1), one point per distinct threshold.
+pub fn roc(positives: &[f64], negatives: &[f64]) -> Vec<RocPoint> {
+    let mut all: Vec<(f64, bool)> = positives.iter().map(|&s| (s, true)).chain(negatives.iter().map(|&s| (s, false))).collect();
+    all.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let (np, nn) = (positives.len().max(1) as f64, negatives.len().max(1) as f64);
+    let mut points = vec![RocPoint { fpr: 0.0, tpr: 0.0 }];
+    let (mut tp, mut fp) = (0.0, 0.0);
+    let mut i = 0;
+    while i < all.len() {
+        let s = all[i].0;
+        while i < all.len() && all[i].0.total_cmp(&s).is_eq() {
+            if all[i].1 { tp += 1.0 } else { fp += 1.0 }
+            i += 1;
+        }
+        points.push(RocPoint { fpr: fp / nn, tpr: tp / np });
+    }
+    points
+}
+
+/// Area under a ROC curve by the trapezoid rule.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::metrics::{auc, roc};
+/// assert_eq!(auc(&roc(&[2.0, 3.0], &[0.0, 1.0])), 1.0);
+/// assert_eq!(auc(&roc(&[1.0], &[1.0])), 0.5);
+/// ```
+pub fn auc(points: &[RocPoint]) -> f64 {
+    points.windows(2).map(|w| (w[1].fpr - w[0].fpr) * (w[1].tpr + w[0].tpr) / 2.0).sum()
+}
+
+/// The lowest false-positive rate at which the true-positive rate reaches `tpr`.
+pub fn fpr_at_tpr(points: &[RocPoint], tpr: f64) -> f64 {
+    points.iter().filter(|p| p.tpr >= tpr).map(|p| p.fpr).fold(1.0, f64::min)
+}

@@ -1,0 +1,139 @@
+//! Thresholds on a per-step anomaly score: the state-based one of Park et al. (an RBF
+//! SVR from the latent state to the expected score, plus a constant c) and the fixed one
+//! (c alone), with the alarm rule that turns steps into an execution-level decision.
+
+use linfa::Dataset;
+use linfa::traits::{Fit, Predict};
+use linfa_svm::Svm;
+use ndarray::{Array1, Array2, ArrayView1};
+use rand::SeedableRng;
+use rand::seq::index::sample;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::error::DetectorError;
+use crate::lstm_vae::ThresholdConfig;
+
+/// The expected score as a function of the latent state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StateThreshold {
+    svr: Svm<f64, f64>,
+    /// Latent dimensions it expects.
+    pub latent: usize,
+    /// Steps it was fitted on.
+    pub fitted_points: usize,
+    /// Steps that were available (more than `fitted_points` when subsampled).
+    pub available_points: usize,
+}
+
+impl StateThreshold {
+    /// Fits the SVR on `(z, score)` pairs of normal steps, subsampling evenly at random
+    /// (with `seed`) to `svr_max_points`.
+    pub fn fit(z: &[Vec<f32>], scores: &[f32], config: &ThresholdConfig, seed: u64) -> Result<StateThreshold, DetectorError> {
+        let n = z.len().min(scores.len());
+        if n < 2 {
+            return Err(DetectorError::NotEnoughData("the state-based threshold needs at least 2 normal steps".into()));
+        }
+        let latent = z[0].len();
+        let chosen: Vec<usize> = if n > config.svr_max_points {
+            let mut idx = sample(&mut ChaCha8Rng::seed_from_u64(seed), n, config.svr_max_points).into_vec();
+            idx.sort_unstable();
+            idx
+        } else {
+            (0..n).collect()
+        };
+        let mut records = Array2::<f64>::zeros((chosen.len(), latent));
+        let mut targets = Array1::<f64>::zeros(chosen.len());
+        for (row, &i) in chosen.iter().enumerate() {
+            for d in 0..latent {
+                records[(row, d)] = z[i][d] as f64;
+            }
+            targets[row] = scores[i] as f64;
+        }
+        let svr = Svm::<f64, f64>::params()
+            .c_svr(config.svr_c, Some(config.svr_epsilon))
+            // linfa's Gaussian kernel is exp(-|a - b|^2 / eps): eps = 1 / gamma.
+            .gaussian_kernel(1.0 / config.svr_gamma)
+            .fit(&Dataset::new(records, targets))
+            .map_err(|e| DetectorError::Svr(e.to_string()))?;
+        Ok(StateThreshold { svr, latent, fitted_points: chosen.len(), available_points: n })
+    }
+
+    /// The expected score at latent state `z`.
+    pub fn expected(&self, z: &[f32]) -> f64 {
+        let z: Vec<f64> = z.iter().map(|&v| v as f64).collect();
+        self.svr.predict(ArrayView1::from(&z[..]))
+    }
+}
+
+/// Which threshold an alarm compares the score with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ThresholdKind {
+    /// eta_t = SVR(z_t) + c.
+    StateBased,
+    /// eta = c.
+    Fixed,
+}
+
+/// Counts over-threshold steps and raises the alarm at the `min_steps`-th.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlarmCounter {
+    min_steps: usize,
+    over: usize,
+    alarm_step: Option<usize>,
+    step: usize,
+}
+
+impl AlarmCounter {
+    /// A counter that raises the alarm at the `min_steps`-th step over the threshold.
+    pub fn new(min_steps: usize) -> AlarmCounter {
+        AlarmCounter { min_steps, over: 0, alarm_step: None, step: 0 }
+    }
+
+    /// Records one step; returns whether the alarm is raised (now or before).
+    pub fn push(&mut self, score: f64, threshold: f64) -> bool {
+        if score > threshold {
+            self.over += 1;
+            if self.over >= self.min_steps && self.alarm_step.is_none() {
+                self.alarm_step = Some(self.step);
+            }
+        }
+        self.step += 1;
+        self.alarm_step.is_some()
+    }
+
+    /// The step at which the alarm was raised, if it was.
+    pub fn alarm_step(&self) -> Option<usize> {
+        self.alarm_step
+    }
+}
+
+/// The execution-level statistic of an alarm rule: the `min_steps`-th largest margin
+/// (score minus its threshold without c). An execution raises the alarm for constant c
+/// exactly when this exceeds c, so sweeping c over it traces the whole ROC curve.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::threshold::alarm_statistic;
+/// assert_eq!(alarm_statistic(&[1.0, 5.0, 3.0], 2), 3.0);
+/// assert_eq!(alarm_statistic(&[1.0], 2), f64::NEG_INFINITY);
+/// ```
+pub fn alarm_statistic(margins: &[f64], min_steps: usize) -> f64 {
+    let mut sorted = margins.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    sorted.get(min_steps.saturating_sub(1)).copied().unwrap_or(f64::NEG_INFINITY)
+}
+
+/// The smallest c (among the statistics themselves) for which at most `rate` of the
+/// executions with `statistics` raise the alarm.
+pub fn c_for_false_alarm_rate(statistics: &[f64], rate: f64) -> f64 {
+    let mut sorted: Vec<f64> = statistics.iter().copied().filter(|s| s.is_finite()).collect();
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    // Alarms fire for statistics strictly above c: allow `k` of them.
+    let k = (rate * statistics.len() as f64).floor() as usize;
+    sorted[k.min(sorted.len() - 1)]
+}
