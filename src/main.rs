@@ -3,6 +3,7 @@
 
 mod canvas;
 mod commands;
+mod experiment;
 mod recording;
 
 use clap::{Parser, Subcommand};
@@ -94,6 +95,9 @@ enum Command {
         /// Output Parquet file (written atomically).
         #[arg(long)]
         out: PathBuf,
+        /// Also draw the ROC curves and a few executions' scores into this PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
     },
     /// Online detection: CSV observations on stdin (header with channel names; a blank
     /// line or `reset` starts a new execution), one line per step on stdout.
@@ -107,6 +111,39 @@ enum Command {
         /// The constant c; the checkpoint's calibrated value otherwise.
         #[arg(long, allow_negative_numbers = true)]
         c: Option<f64>,
+    },
+    /// Run a study (e.g. the paper's Table I): every leave-one-person-out fold of every
+    /// method on every input; writes tables, ROC pictures and results.json.
+    Experiment {
+        /// Experiment TOML file.
+        file: PathBuf,
+        /// Results folder (default out/experiments/NAME); finished folds there are reused.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folds run in parallel.
+        #[arg(long, default_value_t = default_jobs())]
+        jobs: usize,
+    },
+    /// Exit non-zero when any AUC of a results file fell below a baseline's.
+    Regress {
+        /// Baseline results.json.
+        #[arg(long)]
+        baseline: PathBuf,
+        /// Allowed drop.
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// Re-run this experiment and compare its results.
+        #[arg(long, conflicts_with = "results")]
+        experiment: Option<PathBuf>,
+        /// Compare this results.json instead of re-running.
+        #[arg(long)]
+        results: Option<PathBuf>,
+        /// Results folder of the re-run.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folds run in parallel.
+        #[arg(long, default_value_t = default_jobs())]
+        jobs: usize,
     },
     /// Print counts per participant and label, and per-channel ranges, of a dataset.
     Inspect {
@@ -146,8 +183,12 @@ fn main() -> ExitCode {
                 force,
             })
         }
-        Command::Score { model, data, set, out } => commands::score::run(&model, &data, &set, &out),
+        Command::Score { model, data, set, out, plot } => commands::score::run(&model, &data, &set, &out, plot.as_deref()),
         Command::Detect { model, fixed, c } => commands::detect::run(&model, fixed, c),
+        Command::Experiment { file, out, jobs } => commands::experiment::command(&file, out.as_deref(), jobs),
+        Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
+            commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)
+        }
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };
     match result {

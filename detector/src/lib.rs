@@ -3,9 +3,12 @@
 //! threshold and online scoring, and the metrics to compare detectors.
 
 pub mod backend;
+pub mod baselines;
 pub mod channels;
 pub mod error;
+pub mod evaluation;
 pub mod lstm_vae;
+pub mod method;
 pub mod metrics;
 pub mod preprocess;
 pub mod scores_file;

@@ -2,8 +2,11 @@
 
 pub mod anomaly_grid;
 pub mod detect;
+pub mod experiment;
 pub mod generate;
 pub mod inspect;
+pub mod regress;
 pub mod score;
+pub mod score_plot;
 pub mod train;
 pub mod view;

@@ -7,7 +7,7 @@ use feedlab_detector::metrics::{auc, roc};
 use feedlab_detector::threshold::ThresholdKind;
 use std::path::Path;
 
-pub fn run(model: &Path, data: &Path, set: &str, out: &Path) -> Result<()> {
+pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>) -> Result<()> {
     let detector = LstmVaeDetector::load(model, None)?;
     let executions = executions_of_set(data, set)?;
     let scores = detector.score(&executions)?;
@@ -16,6 +16,7 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path) -> Result<()> {
 
     let min_steps = detector.config.threshold.min_alarm_steps;
     println!("scores: {} ({} executions)", out.display(), executions.len());
+    let mut curves = Vec::new();
     for kind in [ThresholdKind::StateBased, ThresholdKind::Fixed] {
         let c = detector.calibration.c(kind);
         let (mut pos, mut neg) = (Vec::new(), Vec::new());
@@ -34,12 +35,38 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path) -> Result<()> {
             ThresholdKind::StateBased => "state-based",
             ThresholdKind::Fixed => "fixed",
         };
-        let area = if !pos.is_empty() && !neg.is_empty() { format!(", execution AUC {:.3}", auc(&roc(&pos, &neg))) } else { String::new() };
+        let both = !pos.is_empty() && !neg.is_empty();
+        let area = if both { format!(", execution AUC {:.3}", auc(&roc(&pos, &neg))) } else { String::new() };
+        if both {
+            curves.push((name, roc(&pos, &neg)));
+        }
         println!(
             "{name} threshold (c {c:.3}): {flagged_pos}/{} anomalous and {flagged_neg}/{} normal executions flagged{area}",
             pos.len(),
             neg.len()
         );
+    }
+    if let Some(path) = plot {
+        let c = detector.calibration.c(ThresholdKind::StateBased);
+        // Two normal executions, then one of each anomaly type in order of appearance.
+        let mut shown = Vec::new();
+        let mut types = std::collections::BTreeSet::new();
+        let mut normals = 0;
+        for (e, s) in executions.iter().zip(&scores) {
+            let wanted = match &e.label.anomaly_type {
+                None => {
+                    normals += 1;
+                    normals <= 2
+                }
+                Some(t) => types.insert(t.clone()),
+            };
+            if wanted {
+                shown.push((e, s, c, s.alarm_step(ThresholdKind::StateBased, c, min_steps)));
+            }
+        }
+        let curves: Vec<(&str, &[_])> = curves.iter().map(|(n, p)| (*n, p.as_slice())).collect();
+        super::score_plot::draw(&curves, &shown).save_png(path)?;
+        println!("plot: {}", path.display());
     }
     Ok(())
 }

@@ -157,8 +157,7 @@ impl LstmVaeDetector {
 
         let device = backend::device();
         let train_device = device.clone().autodiff();
-        train_device.seed(t.seed);
-        let mut model = LstmVae::new(&config.model, channels.len(), &train_device);
+        let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
         let mut stages = Vec::new();
 
         let pretrain_windows = normal_windows(pretrain, channels)?;

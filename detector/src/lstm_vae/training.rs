@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -73,6 +73,28 @@ fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior:
     (sums.0 / n, sums.1 / n, sums.2 / n)
 }
 
+/// One optimiser step on the clean batch `x` `[batch, steps, channels]` (on an autodiff
+/// device): corrupt, sample z, backpropagate the whole sequence, update. Returns the
+/// updated model and the batch's loss.
+pub fn train_batch<R: rand::Rng>(
+    model: LstmVae,
+    optim: &mut ModuleOptimizer,
+    x: Tensor<3>,
+    prior: &Tensor<3>,
+    config: &CheckedConfig,
+    rng: &mut R,
+) -> (LstmVae, f64) {
+    let device = x.device();
+    let dims = x.dims();
+    let corrupted = x.clone() + normal_noise(rng, dims, config.model.noise_sigma, &device);
+    let latent_noise = normal_noise(rng, [dims[0], dims[1], config.model.latent], 1.0, &device);
+    let out = model.forward(corrupted, Some(latent_noise));
+    let (total, _, _) = loss(x, &out, prior.clone());
+    let value = total.clone().into_scalar::<f32>() as f64;
+    let grads = GradientsParams::from_grads(total.backward(), &model);
+    (optim.step(config.training.learning_rate, model, grads), value)
+}
+
 /// Trains `model` (on an autodiff device) on `train`, stopping by the patience rule on
 /// `valid`, and returns the weights of the best validation epoch. `on_epoch` sees each
 /// epoch as it ends (for progress bars).
@@ -114,14 +136,9 @@ pub fn train_stage(
         let mut loss_sum = 0.0;
         for chunk in order.chunks(t.batch_size) {
             let x = train.batch(chunk, device);
-            let dims = x.dims();
-            let corrupted = x.clone() + normal_noise(&mut rng, dims, config.model.noise_sigma, device);
-            let latent_noise = normal_noise(&mut rng, [dims[0], dims[1], config.model.latent], 1.0, device);
-            let out = model.forward(corrupted, Some(latent_noise));
-            let (total, _, _) = loss(x, &out, prior.clone());
-            loss_sum += total.clone().into_scalar::<f32>() as f64 * chunk.len() as f64;
-            let grads = GradientsParams::from_grads(total.backward(), &model);
-            model = optim.step(t.learning_rate, model, grads);
+            let (m, batch_loss) = train_batch(model, &mut optim, x, &prior, config, &mut rng);
+            model = m;
+            loss_sum += batch_loss * chunk.len() as f64;
         }
         let (valid_loss, valid_nll, valid_kl) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain);
         let epoch_report = EpochReport {

@@ -1,0 +1,91 @@
+//! AE: a dense autoencoder on sliding windows of normal data; score = squared
+//! reconstruction error of the window, normalised per channel by its mean on normal
+//! validation windows.
+
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
+use feedlab_dataset::Execution;
+
+use super::nn::{batch, train};
+use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
+use crate::backend;
+use crate::channels::ChannelSet;
+use crate::error::DetectorError;
+use crate::lstm_vae::inference::to_vec;
+use crate::method::StepMargins;
+use crate::preprocess::Preprocessor;
+
+#[derive(Module, Debug)]
+struct Net {
+    encode: Linear,
+    latent: Linear,
+    decode: Linear,
+    output: Linear,
+}
+
+impl Net {
+    fn new(width: usize, hidden: usize, latent: usize, device: &Device) -> Net {
+        Net {
+            encode: LinearConfig::new(width, hidden).init(device),
+            latent: LinearConfig::new(hidden, latent).init(device),
+            decode: LinearConfig::new(latent, hidden).init(device),
+            output: LinearConfig::new(hidden, width).init(device),
+        }
+    }
+
+    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let h = self.encode.forward(x).tanh();
+        let z = self.latent.forward(h);
+        let h = self.decode.forward(z).tanh();
+        self.output.forward(h)
+    }
+
+    fn squared_error(&self, x: Tensor<2>) -> Tensor<2> {
+        (self.forward(x.clone()) - x).powi_scalar(2)
+    }
+}
+
+/// A fitted AE.
+pub struct Autoencoder {
+    preprocessor: Preprocessor,
+    net: Net,
+    window: usize,
+    /// Mean squared error per window element on normal validation windows.
+    scale: Vec<f64>,
+}
+
+impl Autoencoder {
+    /// Fits on the normal windows of the training and pre-training data.
+    pub fn fit(train_set: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
+        let prepared = prepare(train_set, pretrain, channels, config.steps)?;
+        let (train_w, valid_w) = window_split(&prepared, config);
+        let width = train_w[0].len();
+        let device = backend::device().autodiff();
+        let net = backend::seeded(&device, config.seed, || Net::new(width, config.ae_hidden, config.ae_latent, &device));
+        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.squared_error(x).mean());
+        let plain = backend::device();
+        let idx: Vec<usize> = (0..valid_w.len()).collect();
+        let errors = to_vec(net.squared_error(batch(&valid_w, &idx, width, &plain)).mean_dim(0))?;
+        let scale = errors.iter().map(|&e| (e as f64).max(1e-6)).collect();
+        Ok(Autoencoder { preprocessor: prepared.preprocessor, net, window: config.window, scale })
+    }
+}
+
+impl Baseline for Autoencoder {
+    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+        let device = backend::device();
+        let mut out = Vec::with_capacity(executions.len());
+        for ((time_s, rows), e) in sequences(&self.preprocessor, executions)?.into_iter().zip(executions) {
+            let windows = sliding_windows(&rows, self.window);
+            let width = windows[0].len();
+            let idx: Vec<usize> = (0..windows.len()).collect();
+            let errors = to_vec(self.net.squared_error(batch(&windows, &idx, width, &device)))?;
+            let margin = errors
+                .chunks(width)
+                .map(|row| row.iter().zip(&self.scale).map(|(&e, s)| e as f64 / s).sum::<f64>() / width as f64)
+                .collect();
+            out.push(StepMargins { execution_id: e.info.execution_id, time_s, margin });
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,108 @@
+//! EncDec-AD (Malhotra et al. 2016): an LSTM encoder-decoder reconstructs each sliding
+//! window (in reverse order, from the encoder's final state); the error vector of the
+//! newest step is scored under a Gaussian with diagonal covariance fitted on normal
+//! validation windows.
+
+use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
+use burn::prelude::*;
+use feedlab_dataset::Execution;
+
+use super::nn::{batch, train};
+use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
+use crate::backend;
+use crate::channels::ChannelSet;
+use crate::error::DetectorError;
+use crate::lstm_vae::inference::to_vec;
+use crate::method::StepMargins;
+use crate::preprocess::Preprocessor;
+
+#[derive(Module, Debug)]
+struct Net {
+    encoder: Lstm,
+    decoder: Lstm,
+    output: Linear,
+    window: usize,
+    channels: usize,
+}
+
+impl Net {
+    fn new(window: usize, channels: usize, hidden: usize, device: &Device) -> Net {
+        Net {
+            encoder: LstmConfig::new(channels, hidden, true).init(device),
+            decoder: LstmConfig::new(channels, hidden, true).init(device),
+            output: LinearConfig::new(hidden, channels).init(device),
+            window,
+            channels,
+        }
+    }
+
+    /// `[batch, window * channels]` → absolute reconstruction error of the same shape
+    /// (`[batch, window, channels]` flattened), in the input's time order.
+    fn abs_error(&self, flat: Tensor<2>) -> Tensor<3> {
+        let [b, _] = flat.dims();
+        let x = flat.reshape([b, self.window, self.channels]);
+        let (_, state) = self.encoder.forward(x.clone(), None);
+        // The decoder sees zeros and unrolls from the encoder's summary, newest step first.
+        let zeros = Tensor::zeros([b, self.window, self.channels], &x.device());
+        let (h, _) = self.decoder.forward(zeros, Some(LstmState::new(state.cell, state.hidden)));
+        let reversed = self.output.forward(h).flip([1]);
+        (reversed - x).abs()
+    }
+}
+
+/// A fitted EncDec-AD.
+pub struct EncDecAd {
+    preprocessor: Preprocessor,
+    net: Net,
+    mean: Vec<f64>,
+    variance: Vec<f64>,
+}
+
+impl EncDecAd {
+    /// Fits on the normal windows of the training and pre-training data.
+    pub fn fit(train_set: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
+        let prepared = prepare(train_set, pretrain, channels, config.steps)?;
+        let (train_w, valid_w) = window_split(&prepared, config);
+        let d = channels.len();
+        let device = backend::device().autodiff();
+        let net = backend::seeded(&device, config.seed, || Net::new(config.window, d, config.encdec_hidden, &device));
+        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.abs_error(x).powi_scalar(2).mean());
+        let plain = backend::device();
+        let errors = newest_errors(&net, &valid_w, &plain)?;
+        let n = errors.len().max(1) as f64;
+        let mean: Vec<f64> = (0..d).map(|c| errors.iter().map(|e| e[c]).sum::<f64>() / n).collect();
+        let variance = (0..d).map(|c| (errors.iter().map(|e| (e[c] - mean[c]).powi(2)).sum::<f64>() / n).max(1e-8)).collect();
+        Ok(EncDecAd { preprocessor: prepared.preprocessor, net, mean, variance })
+    }
+}
+
+/// The error vector of each window's newest step.
+fn newest_errors(net: &Net, windows: &[Vec<f32>], device: &Device) -> Result<Vec<Vec<f64>>, DetectorError> {
+    let width = windows[0].len();
+    let (l, d) = (net.window, net.channels);
+    let mut out = Vec::with_capacity(windows.len());
+    let idx: Vec<usize> = (0..windows.len()).collect();
+    for chunk in idx.chunks(4096) {
+        let e = to_vec(net.abs_error(batch(windows, chunk, width, device)))?;
+        for row in e.chunks(l * d) {
+            out.push(row[(l - 1) * d..].iter().map(|&v| v as f64).collect());
+        }
+    }
+    Ok(out)
+}
+
+impl Baseline for EncDecAd {
+    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+        let device = backend::device();
+        let mut out = Vec::with_capacity(executions.len());
+        for ((time_s, rows), e) in sequences(&self.preprocessor, executions)?.into_iter().zip(executions) {
+            let errors = newest_errors(&self.net, &sliding_windows(&rows, self.net.window), &device)?;
+            let margin = errors
+                .iter()
+                .map(|v| v.iter().enumerate().map(|(c, x)| (x - self.mean[c]).powi(2) / self.variance[c]).sum())
+                .collect();
+            out.push(StepMargins { execution_id: e.info.execution_id, time_s, margin });
+        }
+        Ok(out)
+    }
+}

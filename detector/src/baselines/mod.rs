@@ -1,0 +1,152 @@
+//! The baselines of the paper's Table I, behind one trait: RANDOM, OSVM, HMM-GP, AE and
+//! EncDec-AD. They share the LSTM-VAE's preprocessing (fitted on the normal training
+//! executions) and report per-step margins.
+
+pub mod autoencoder;
+pub mod encdec_ad;
+pub mod hmm_gp;
+pub mod nn;
+pub mod osvm;
+pub mod random;
+
+use feedlab_dataset::Execution;
+use serde::{Deserialize, Serialize};
+
+use crate::channels::{ChannelSet, RawWindow};
+use crate::error::DetectorError;
+use crate::method::StepMargins;
+use crate::preprocess::Preprocessor;
+
+/// A fitted baseline.
+pub trait Baseline: Send + Sync {
+    /// Per-step margins of `executions`' feeding windows.
+    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError>;
+}
+
+/// The baselines' hyperparameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BaselineConfig {
+    /// Steps the feeding window is resampled to.
+    pub steps: usize,
+    /// Sliding-window length (OSVM, AE, EncDec-AD).
+    pub window: usize,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Over-threshold steps that raise the alarm (RANDOM flags at the end of the window).
+    pub min_alarm_steps: usize,
+    /// OSVM: nu (the sweep moves the decision offset instead of refitting per nu).
+    pub osvm_nu: f64,
+    /// OSVM: RBF gamma; 0 means 1 / (window * channels).
+    pub osvm_gamma: f64,
+    /// OSVM: at most this many training windows (the kernel matrix is quadratic).
+    pub osvm_max_points: usize,
+    /// HMM-GP: hidden states (left-to-right).
+    pub hmm_states: usize,
+    /// HMM-GP: Baum-Welch iterations.
+    pub hmm_iterations: usize,
+    /// HMM-GP: normal steps kept for the state-to-likelihood regression.
+    pub hmm_regression_points: usize,
+    /// HMM-GP: RBF bandwidth of that regression, in state-distribution space.
+    pub hmm_bandwidth: f64,
+    /// AE: hidden units of the encoder and decoder.
+    pub ae_hidden: usize,
+    /// AE: latent units.
+    pub ae_latent: usize,
+    /// EncDec-AD: LSTM units.
+    pub encdec_hidden: usize,
+    /// Neural baselines: Adam learning rate.
+    pub learning_rate: f64,
+    /// Neural baselines: windows per mini-batch.
+    pub batch_size: usize,
+    /// Neural baselines: upper bound on epochs.
+    pub max_epochs: usize,
+    /// Neural baselines: early-stopping patience.
+    pub patience: usize,
+    /// Share of normal training executions held out for validation.
+    pub validation_fraction: f64,
+}
+
+impl Default for BaselineConfig {
+    fn default() -> Self {
+        BaselineConfig {
+            steps: 140,
+            window: 3,
+            seed: 0,
+            min_alarm_steps: 2,
+            osvm_nu: 0.05,
+            osvm_gamma: 0.0,
+            osvm_max_points: 2000,
+            hmm_states: 10,
+            hmm_iterations: 20,
+            hmm_regression_points: 2000,
+            hmm_bandwidth: 0.3,
+            ae_hidden: 32,
+            ae_latent: 2,
+            encdec_hidden: 8,
+            learning_rate: 1e-3,
+            batch_size: 256,
+            max_epochs: 100,
+            patience: 4,
+            validation_fraction: 0.3,
+        }
+    }
+}
+
+/// Preprocessed normal sequences of the training data (and of the pre-training data),
+/// with the preprocessing fitted on the normal training executions.
+pub(crate) struct Prepared {
+    pub preprocessor: Preprocessor,
+    pub train: Vec<Vec<Vec<f32>>>,
+    pub pretrain: Vec<Vec<Vec<f32>>>,
+}
+
+fn normal_windows(executions: &[Execution], channels: &ChannelSet) -> Result<Vec<RawWindow>, DetectorError> {
+    executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| channels.window(e)).collect()
+}
+
+pub(crate) fn prepare(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
+    let train_windows = normal_windows(train, channels)?;
+    if train_windows.len() < 2 {
+        return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal executions, got {}", train_windows.len())));
+    }
+    let preprocessor = Preprocessor::fit(channels, &train_windows, steps)?;
+    let apply = |ws: &[RawWindow]| ws.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>();
+    let train = apply(&train_windows)?;
+    let pretrain = apply(&normal_windows(pretrain, channels)?)?;
+    Ok(Prepared { preprocessor, train, pretrain })
+}
+
+/// Step times and preprocessed rows of one execution.
+pub(crate) type Scaled = (Vec<f64>, Vec<Vec<f32>>);
+
+/// Preprocessed sequences of any executions, with their step times.
+pub(crate) fn sequences(preprocessor: &Preprocessor, executions: &[Execution]) -> Result<Vec<Scaled>, DetectorError> {
+    executions
+        .iter()
+        .map(|e| {
+            let w = preprocessor.channels.window(e)?;
+            let steps = preprocessor.steps;
+            let (t0, t1) = (w.times_s[0], w.times_s[w.times_s.len() - 1]);
+            let times = (0..steps).map(|k| t0 + (t1 - t0) * k as f64 / (steps - 1) as f64).collect();
+            Ok((times, preprocessor.window(&w)?))
+        })
+        .collect()
+}
+
+/// The sliding window of `length` steps ending at each step, flattened; steps before the
+/// start repeat the first row.
+pub(crate) fn sliding_windows(rows: &[Vec<f32>], length: usize) -> Vec<Vec<f32>> {
+    (0..rows.len())
+        .map(|t| (0..length).flat_map(|j| rows[(t + j + 1).saturating_sub(length)].iter().copied()).collect())
+        .collect()
+}
+
+/// Sliding windows of the normal training and pre-training sequences, split by execution
+/// into training and validation windows.
+pub(crate) fn window_split(prepared: &Prepared, config: &BaselineConfig) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
+    let all: Vec<&Vec<Vec<f32>>> = prepared.train.iter().chain(&prepared.pretrain).collect();
+    let (train, valid) = crate::lstm_vae::training::split(all.len(), config.validation_fraction, config.seed);
+    let windows = |idx: &[usize]| -> Vec<Vec<f32>> { idx.iter().flat_map(|&i| sliding_windows(all[i], config.window)).collect() };
+    (windows(&train), windows(&valid))
+}

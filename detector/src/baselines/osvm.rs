@@ -1,0 +1,76 @@
+//! OSVM: a one-class SVM (RBF) on sliding windows of normal data. Margin: the negated
+//! decision function, so outliers are positive. The paper swept nu; refitting per point of
+//! the sweep is costly, so this sweeps the decision offset of one fit at `osvm_nu`.
+
+use feedlab_dataset::Execution;
+use linfa::Dataset;
+use linfa::traits::Fit;
+use linfa_svm::Svm;
+use ndarray::{Array1, Array2, ArrayView1};
+use rand::SeedableRng;
+use rand::seq::index::sample;
+use rand_chacha::ChaCha8Rng;
+
+use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows};
+use crate::channels::ChannelSet;
+use crate::error::DetectorError;
+use crate::method::StepMargins;
+use crate::preprocess::Preprocessor;
+
+/// A fitted OSVM.
+pub struct Osvm {
+    preprocessor: Preprocessor,
+    svm: Svm<f64, bool>,
+    window: usize,
+}
+
+impl Osvm {
+    /// Fits on the pre-training set's normal windows when there is one (as the paper did
+    /// for the 17 signals), otherwise on the training set's.
+    pub fn fit(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
+        let prepared = prepare(train, pretrain, channels, config.steps)?;
+        let source = if prepared.pretrain.is_empty() { &prepared.train } else { &prepared.pretrain };
+        let windows: Vec<Vec<f32>> = source.iter().flat_map(|s| sliding_windows(s, config.window)).collect();
+        let chosen: Vec<usize> = if windows.len() > config.osvm_max_points {
+            let mut idx = sample(&mut ChaCha8Rng::seed_from_u64(config.seed), windows.len(), config.osvm_max_points).into_vec();
+            idx.sort_unstable();
+            idx
+        } else {
+            (0..windows.len()).collect()
+        };
+        let width = windows[0].len();
+        let mut records = Array2::<f64>::zeros((chosen.len(), width));
+        for (r, &i) in chosen.iter().enumerate() {
+            for (c, v) in windows[i].iter().enumerate() {
+                records[(r, c)] = *v as f64;
+            }
+        }
+        let gamma = if config.osvm_gamma > 0.0 { config.osvm_gamma } else { 1.0 / width as f64 };
+        let targets = Array1::from_elem(chosen.len(), ());
+        let svm = Svm::<f64, linfa::dataset::Pr>::params()
+            .nu_weight(config.osvm_nu)
+            .gaussian_kernel(1.0 / gamma)
+            .fit(&Dataset::new(records, targets))
+            .map_err(|e| DetectorError::Svr(format!("one-class SVM: {e}")))?;
+        Ok(Osvm { preprocessor: prepared.preprocessor, svm, window: config.window })
+    }
+}
+
+impl Baseline for Osvm {
+    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+        Ok(sequences(&self.preprocessor, executions)?
+            .into_iter()
+            .zip(executions)
+            .map(|((time_s, rows), e)| {
+                let margin = sliding_windows(&rows, self.window)
+                    .iter()
+                    .map(|w| {
+                        let x: Vec<f64> = w.iter().map(|&v| v as f64).collect();
+                        self.svm.rho - self.svm.weighted_sum(&ArrayView1::from(&x[..]))
+                    })
+                    .collect();
+                StepMargins { execution_id: e.info.execution_id, time_s, margin }
+            })
+            .collect())
+    }
+}

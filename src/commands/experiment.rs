@@ -1,0 +1,101 @@
+//! `feedlab experiment`: generate or reuse the dataset, run every fold of every method on
+//! every input, and write the report.
+
+use crate::experiment::config::Experiment;
+use crate::experiment::results::{DatasetInfo, Results, Row};
+use crate::experiment::{folds, report};
+use crate::recording::RecordArgs;
+use anyhow::{Context, Result};
+use feedlab_dataset::Execution;
+use feedlab_detector::evaluation::summarise;
+use feedlab_detector::method::MethodSettings;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Runs the experiment at `path` into `out` (default `out/experiments/NAME`); returns the
+/// results.
+pub fn run(path: &Path, out: Option<&Path>, jobs: usize) -> Result<(Results, PathBuf)> {
+    let started = Instant::now();
+    let exp = Experiment::load(path)?;
+    let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
+    if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
+        println!("generating {} from {}", exp.dataset.display(), exp.scenario.display());
+        super::generate::run(&exp.scenario, &exp.dataset, None, jobs, false, &RecordArgs::default())?;
+    }
+    let dataset = feedlab_dataset::store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+    let scenario_text = std::fs::read_to_string(&exp.scenario).with_context(|| format!("reading {}", exp.scenario.display()))?;
+    if dataset.manifest.source.scenario_toml != scenario_text {
+        anyhow::bail!(
+            "{} was generated from another version of {} (delete the dataset to regenerate it)",
+            exp.dataset.display(),
+            exp.scenario.display()
+        );
+    }
+    let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
+    let set = of_set(&exp.file.set);
+    let pretrain = of_set(&exp.file.pretrain_set);
+    if set.is_empty() {
+        anyhow::bail!("{}: the dataset has no execution in set `{}`", path.display(), exp.file.set);
+    }
+    let k = exp.file.evaluation.min_alarm_steps;
+    let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
+    settings.baselines.min_alarm_steps = k;
+    settings.lstm_vae.threshold.min_alarm_steps = k;
+    let dataset_key = serde_json::to_string(&dataset.manifest.content_sha256)?;
+    let study = folds::Study {
+        inputs: &exp.inputs,
+        pretrain_inputs: &exp.file.pretrain_inputs,
+        methods: &exp.file.methods,
+        set: &set,
+        pretrain: &pretrain,
+        settings: &settings,
+        dataset_key: &dataset_key,
+    };
+    let pooled = folds::run_all(&study, &out.join("folds"), jobs)?;
+    let mut rows = Vec::new();
+    for input in &exp.inputs {
+        for &m in &exp.file.methods {
+            if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m)) {
+                rows.push(Row { input: input.label.clone(), method: m, summary: summarise(outcomes, &exp.file.evaluation), duration_secs: *secs });
+            }
+        }
+    }
+    let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
+    participants.sort_unstable();
+    participants.dedup();
+    let versions = BTreeMap::from([
+        ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("burn".to_string(), "0.22.1".to_string()),
+        ("burn_backend".to_string(), feedlab_detector::backend::name().to_string()),
+        ("linfa-svm".to_string(), "0.8.1".to_string()),
+        ("dataset_generator".to_string(), dataset.manifest.source.generator.clone()),
+        ("mujoco".to_string(), dataset.manifest.source.mujoco_version.clone()),
+    ]);
+    let results = Results {
+        experiment: exp.file.name.clone(),
+        versions,
+        dataset: DatasetInfo {
+            path: exp.dataset.display().to_string(),
+            scenario: dataset.manifest.source.scenario.clone(),
+            seed: dataset.manifest.source.seed,
+            executions: set.len(),
+            anomalous: set.iter().filter(|e| e.label.is_anomalous()).count(),
+            participants: participants.len(),
+            content_sha256: dataset.manifest.content_sha256.clone(),
+        },
+        config: exp.file.clone(),
+        rows,
+        duration_secs: started.elapsed().as_secs_f64(),
+    };
+    report::write(&out, &results)?;
+    std::fs::copy(&exp.path, out.join("experiment.toml")).with_context(|| format!("copying {}", exp.path.display()))?;
+    Ok((results, out))
+}
+
+pub fn command(path: &Path, out: Option<&Path>, jobs: usize) -> Result<()> {
+    let (results, out) = run(path, out, jobs)?;
+    print!("{}", report::markdown(&results));
+    println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());
+    Ok(())
+}

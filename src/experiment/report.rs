@@ -1,0 +1,191 @@
+//! The report of an experiment: the table like the paper's Table I (Markdown, CSV),
+//! the extra metrics, and ROC curves as pictures.
+
+use super::results::Results;
+use crate::canvas::{Canvas, Rgb};
+use anyhow::{Context, Result};
+use feedlab_detector::method::Method;
+use feedlab_detector::metrics::RocPoint;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The paper's Table I (AUC), for the side-by-side column.
+pub fn paper_auc(input: &str, method: Method) -> Option<f64> {
+    let row = match input {
+        "features4" => [0.5121, 0.7427, 0.8121, 0.8123, 0.7995, 0.8564],
+        "raw17" => [0.5052, 0.7376, f64::NAN, 0.8012, 0.8075, 0.8710],
+        _ => return None,
+    };
+    let i = match method {
+        Method::Random => 0,
+        Method::Osvm => 1,
+        Method::HmmGp => 2,
+        Method::Ae => 3,
+        Method::EncDecAd => 4,
+        Method::LstmVae => 5,
+        Method::LstmVaeFixed => return None,
+    };
+    Some(row[i]).filter(|v| v.is_finite())
+}
+
+fn inputs(results: &Results) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in &results.rows {
+        if !v.contains(&r.input) {
+            v.push(r.input.clone());
+        }
+    }
+    v
+}
+
+fn methods(results: &Results) -> Vec<Method> {
+    let mut v: Vec<Method> = Vec::new();
+    for r in &results.rows {
+        if !v.contains(&r.method) {
+            v.push(r.method);
+        }
+    }
+    v
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map_or("–".into(), |x| format!("{x:.4}"))
+}
+
+/// The Markdown report.
+pub fn markdown(results: &Results) -> String {
+    let ms = methods(results);
+    let mut s = String::new();
+    let d = &results.dataset;
+    let _ = writeln!(s, "# {} — leave-one-person-out AUC\n", results.experiment);
+    let _ = writeln!(
+        s,
+        "Dataset `{}` (scenario `{}`, seed {}): {} executions, {} anomalous, {} participants (folds). Wall time {:.0} s.\n",
+        d.path, d.scenario, d.seed, d.executions, d.anomalous, d.participants, results.duration_secs
+    );
+    let header = |s: &mut String, first: &str| {
+        let _ = writeln!(s, "| {first} | {} |", ms.iter().map(|m| m.title()).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(ms.len()));
+    };
+    let _ = writeln!(s, "## AUC (simulated; the paper's in parentheses)\n");
+    header(&mut s, "input");
+    for input in inputs(results) {
+        let cells: Vec<String> = ms
+            .iter()
+            .map(|&m| {
+                let ours = cell(results.row(&input, m).map(|r| r.summary.auc));
+                match paper_auc(&input, m) {
+                    Some(p) => format!("{ours} ({p:.4})"),
+                    None => ours,
+                }
+            })
+            .collect();
+        let _ = writeln!(s, "| {input} | {} |", cells.join(" | "));
+    }
+    for (title, f) in [
+        ("True-positive rate at 5% false positives", (|r: &super::results::Row| Some(r.summary.tpr_at_low_fpr)) as fn(&super::results::Row) -> Option<f64>),
+        ("Median detection delay after onset at 10% false positives (s)", |r| r.summary.delay_median_s),
+        ("90th-percentile detection delay at 10% false positives (s)", |r| r.summary.delay_p90_s),
+        ("Wall time of all folds, fit and score (s)", |r| Some(r.duration_secs)),
+    ] {
+        let _ = writeln!(s, "\n## {title}\n");
+        header(&mut s, "input");
+        for input in inputs(results) {
+            let cells: Vec<String> = ms.iter().map(|&m| cell(results.row(&input, m).and_then(f))).collect();
+            let _ = writeln!(s, "| {input} | {} |", cells.join(" | "));
+        }
+    }
+    for input in inputs(results) {
+        let _ = writeln!(s, "\n## AUC per anomaly type, {input}\n");
+        header(&mut s, "anomaly type");
+        let mut types: Vec<String> = results.rows.iter().flat_map(|r| r.summary.auc_per_type.keys().cloned()).collect();
+        types.sort();
+        types.dedup();
+        for t in types {
+            let cells: Vec<String> = ms.iter().map(|&m| cell(results.row(&input, m).and_then(|r| r.summary.auc_per_type.get(&t).copied()))).collect();
+            let _ = writeln!(s, "| {t} | {} |", cells.join(" | "));
+        }
+    }
+    s
+}
+
+/// Long-format CSV: input, method, metric, anomaly type, value.
+pub fn csv(results: &Results) -> String {
+    let mut s = String::from("input,method,metric,anomaly_type,value\n");
+    for r in &results.rows {
+        let m = r.method.name();
+        let _ = writeln!(s, "{},{m},auc,,{}", r.input, r.summary.auc);
+        let _ = writeln!(s, "{},{m},tpr_at_5pct_fpr,,{}", r.input, r.summary.tpr_at_low_fpr);
+        for (name, v) in [("delay_median_s", r.summary.delay_median_s), ("delay_p90_s", r.summary.delay_p90_s)] {
+            let _ = writeln!(s, "{},{m},{name},,{}", r.input, v.map_or(String::new(), |x| x.to_string()));
+        }
+        let _ = writeln!(s, "{},{m},duration_secs,,{}", r.input, r.duration_secs);
+        for (t, v) in &r.summary.auc_per_type {
+            let _ = writeln!(s, "{},{m},auc,{t},{v}", r.input);
+        }
+    }
+    s
+}
+
+const COLOURS: [Rgb; 7] = [[127, 127, 127], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [31, 119, 180], [214, 39, 40]];
+
+fn colour(m: Method) -> Rgb {
+    COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]
+}
+
+/// ROC curves of `curves` in one picture.
+pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Canvas {
+    let (x0, y0, size) = (70.0, 60.0, 520.0);
+    let mut c = Canvas::new(900, 640);
+    c.text(20, 16, title, [20, 20, 20], 2);
+    let at = |p: &RocPoint| (x0 + p.fpr * size, y0 + size - p.tpr * size);
+    for (a, b) in [((x0, y0), (x0 + size, y0)), ((x0 + size, y0), (x0 + size, y0 + size)), ((x0 + size, y0 + size), (x0, y0 + size)), ((x0, y0 + size), (x0, y0)), ((x0, y0 + size), (x0 + size, y0))] {
+        c.line(a, b, [170, 170, 170], 1);
+    }
+    for (i, (label, col, points)) in curves.iter().enumerate() {
+        for w in points.windows(2) {
+            c.line(at(&w[0]), at(&w[1]), *col, 3);
+        }
+        c.fill(610, 80 + 24 * i as i64, 630, 92 + 24 * i as i64, *col, 1.0);
+        c.text(640, 80 + 24 * i as i64, label, [20, 20, 20], 1);
+    }
+    c.text(250, 600, "false-positive rate", [20, 20, 20], 1);
+    c.text(8, 44, "true-positive rate", [20, 20, 20], 1);
+    c
+}
+
+/// Writes table.md, results.csv, results.json and the pictures into `dir`.
+pub fn write(dir: &Path, results: &Results) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let path = dir.join(name);
+        let partial = dir.join(format!("{name}.partial-{}", std::process::id()));
+        std::fs::write(&partial, bytes).with_context(|| format!("writing {}", partial.display()))?;
+        std::fs::rename(&partial, &path).with_context(|| format!("writing {}", path.display()))
+    };
+    put("results.json", &serde_json::to_vec_pretty(results)?)?;
+    put("table.md", markdown(results).as_bytes())?;
+    put("results.csv", csv(results).as_bytes())?;
+    for input in inputs(results) {
+        let curves: Vec<(String, Rgb, &[RocPoint])> = results
+            .rows
+            .iter()
+            .filter(|r| r.input == input && r.method != Method::LstmVaeFixed)
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.auc), colour(r.method), r.summary.roc.as_slice()))
+            .collect();
+        roc_picture(&format!("{}: ROC, {input}", results.experiment), &curves).save_png(&dir.join(format!("roc_{input}.png")))?;
+        let vae: Vec<(String, Rgb, &[RocPoint])> = results
+            .rows
+            .iter()
+            .filter(|r| r.input == input && matches!(r.method, Method::LstmVae | Method::LstmVaeFixed))
+            .map(|r| {
+                let label = if r.method == Method::LstmVae { "state-based" } else { "fixed" };
+                (format!("{label} {:.3}", r.summary.auc), colour(r.method), r.summary.roc.as_slice())
+            })
+            .collect();
+        if vae.len() == 2 {
+            roc_picture(&format!("LSTM-VAE thresholds, {input}"), &vae).save_png(&dir.join(format!("thresholds_{input}.png")))?;
+        }
+    }
+    Ok(())
+}
