@@ -9,9 +9,8 @@ use super::config::ModelConfig;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
 
-/// An LSTM whose four gates come from one matrix product per step, with the input
-/// projection of a whole sequence done in a single product up front (about twice the
-/// throughput of `burn::nn::Lstm` here, which multiplies per gate).
+/// An LSTM whose four gates come from one input and one recurrent matrix product per
+/// step (`burn::nn::Lstm` multiplies per gate, eight products per step).
 #[derive(Module, Debug)]
 pub struct FusedLstm {
     /// Input to the 4 gates (input, forget, output, cell), with bias.
@@ -60,14 +59,17 @@ impl FusedLstm {
 
     /// Runs a whole sequence `[batch, steps, d_input]` from zero state; returns the
     /// hidden states `[batch, steps, hidden]`.
+    ///
+    /// The input is sliced per step and projected per step: slicing a tensor that
+    /// carries gradients costs a zero tensor of its full size in the backward pass, per
+    /// slice, so projecting the whole sequence first and slicing the projection made
+    /// training quadratic in the sequence length.
     fn forward(&self, x: Tensor<3>) -> Tensor<3> {
         let [batch, steps, _] = x.dims();
-        let projected = self.input.forward(x);
-        let mut carry = LstmCarry::zeros(batch, self.hidden, &projected.device());
+        let mut carry = LstmCarry::zeros(batch, self.hidden, &x.device());
         let mut outputs = Vec::with_capacity(steps);
-        for t in 0..steps {
-            let p = projected.clone().narrow(1, t, 1).squeeze_dim(1);
-            carry = self.cell(p, carry);
+        for x_t in x.iter_dim(1) {
+            carry = self.step(x_t.squeeze_dim(1), carry);
             outputs.push(carry.hidden.clone());
         }
         Tensor::stack(outputs, 1)
