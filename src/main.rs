@@ -51,6 +51,9 @@ enum Command {
         /// The scenario, if it is no longer where the dataset's manifest says.
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// Also log this trained detector's score, thresholds, latent state and alarm.
+        #[arg(long)]
+        model: Option<PathBuf>,
         #[command(flatten)]
         record: recording::RecordArgs,
     },
@@ -168,8 +171,8 @@ fn main() -> ExitCode {
         Command::Generate { scenario, out, seed, jobs, force, record } => {
             commands::generate::run(&scenario, &out, seed, jobs, force, &record)
         }
-        Command::View { dir, execution, scenario, record } => {
-            commands::view::run(&dir, execution, scenario.as_deref(), &record)
+        Command::View { dir, execution, scenario, model, record } => {
+            commands::view::run(&dir, execution, scenario.as_deref(), model.as_deref(), &record)
         }
         Command::Train { data, set, pretrain, pretrain_set, channels, config, out, force } => {
             commands::train::run(&commands::train::TrainArgs {

@@ -116,3 +116,30 @@ fn generate_can_record_every_execution() {
     generate(&scenario, &plain, &[]);
     assert_eq!(std::fs::read(plain.join("steps.parquet")).expect("read"), std::fs::read(data.join("steps.parquet")).expect("read"));
 }
+
+#[test]
+fn view_with_a_model_shows_the_detectors_score_thresholds_latent_state_and_alarm() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = small_scenario_with_anomalies(2, 6, &["utensil_collision_by_system_fault"]);
+    let scenario = write_scenario(tmp.path(), "s.toml", &text);
+    let data = tmp.path().join("d");
+    generate(&scenario, &data, &[]);
+    let config = tmp.path().join("c.toml");
+    std::fs::write(&config, "[model]\nhidden = 8\n[training]\nmax_epochs = 5\n").expect("config");
+    let model = tmp.path().join("m");
+    let (d, m, c) = (data.display().to_string(), model.display().to_string(), config.display().to_string());
+    let out = feedlab(&["train", "--data", &d, "--channels", "features4", "--config", &c, "--out", &m]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let dataset = feedlab_dataset::store::read(&data).expect("dataset");
+    let id = dataset.executions.iter().find(|e| e.label.is_anomalous()).expect("anomalous").info.execution_id;
+
+    let rrd_path = tmp.path().join("e.rrd");
+    let out = feedlab(&["view", &d, "--execution", &id.to_string(), "--model", &m, "--save", &rrd_path.display().to_string()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let rows = rows(&rrd_path, tmp.path());
+    let root = format!("/executions/{id:04}/detector");
+    for series in ["score/score", "score/threshold", "score/fixed_threshold", "latent/z_0", "latent/z_2"] {
+        assert_eq!(count(&rows, &format!("{root}/{series}"), "Scalars:scalars"), 140, "{series}");
+    }
+    assert!(count(&rows, &format!("{root}/alarm"), "StateChange") >= 1, "the alarm state");
+}

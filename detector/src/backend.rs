@@ -1,6 +1,7 @@
 //! The burn device the detector runs on, chosen by cargo feature: the pure-Rust `flex`
 //! CPU backend by default, `burn-ndarray` with `--features ndarray`.
 
+use burn::module::Module;
 use burn::prelude::Device;
 use std::sync::Mutex;
 
@@ -21,13 +22,16 @@ pub fn name() -> &'static str {
     if cfg!(feature = "ndarray") { "ndarray" } else { "flex" }
 }
 
-/// Runs `init` (module construction, which draws from burn's generator) right after
-/// seeding `device`, with no other seeded construction in between: burn's generator is
-/// global, so detectors fitted on parallel threads would otherwise get weights that
-/// depend on timing.
-pub fn seeded<T>(device: &Device, seed: u64, init: impl FnOnce() -> T) -> T {
+/// Builds a module with `init` right after seeding `device`, and materialises its
+/// parameters before anything else may draw: burn's generator is global and its
+/// parameters initialise lazily on first use, so detectors fitted on parallel threads
+/// would otherwise get weights that depend on timing.
+pub fn seeded<M: Module + Clone>(device: &Device, seed: u64, init: impl FnOnce() -> M) -> M {
     static LOCK: Mutex<()> = Mutex::new(());
     let _guard = LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     device.seed(seed);
-    init()
+    let module = init();
+    // Clones share the lazy state: reading them all initialises the original's too.
+    let _ = module.clone().into_record();
+    module
 }

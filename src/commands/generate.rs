@@ -26,7 +26,7 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
     );
     let started = Instant::now();
     // The layout opens on the first execution; the others are in the same recording.
-    let recording = record.open(rec_execution::blueprint(0))?;
+    let recording = record.open(rec_execution::blueprint(0, false))?;
     let observe = |spec: &feedlab_sim::population::ExecutionSpec| -> Option<Box<dyn Observer + Send>> {
         let r = recording.as_ref()?;
         Some(Box::new(SceneLogger::new(&r.stream, spec.execution_id)))

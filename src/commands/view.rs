@@ -1,15 +1,18 @@
 //! `feedlab view`: replay one execution of a stored dataset into a Rerun recording,
-//! re-simulating it from its seed for the 3D scene.
+//! re-simulating it from its seed for the 3D scene, with a detector's view of it when
+//! `--model` names one.
 
 use crate::recording::{RecordArgs, execution as rec_execution, scene3d::SceneLogger};
 use anyhow::{Context, Result, bail};
+use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_dataset::store;
 use feedlab_sim::execution::{self, TaskTiming};
 use feedlab_sim::{Scenario, Scene, population};
 use std::path::{Path, PathBuf};
 
-pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, args: &RecordArgs) -> Result<()> {
+pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, model: Option<&Path>, args: &RecordArgs) -> Result<()> {
     let dataset = store::read(dir)?;
+    let detector = model.map(|m| LstmVaeDetector::load(m, None)).transpose()?;
     let stored = dataset
         .executions
         .iter()
@@ -30,7 +33,7 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, args
 
     // With no destination given, open a viewer, as `rerun::clap::RerunArgs` does.
     let args = if args.save.is_none() && args.connect.is_none() { RecordArgs { spawn: true, ..args.clone() } } else { args.clone() };
-    let Some(recording) = args.open(rec_execution::blueprint(execution_id))? else {
+    let Some(recording) = args.open(rec_execution::blueprint(execution_id, detector.is_some()))? else {
         bail!("no recording destination");
     };
     let stream = &recording.stream;
@@ -40,6 +43,10 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, args
         return Err(e).context("logging the scene");
     }
     rec_execution::log(stream, stored)?;
+    if let Some(detector) = &detector {
+        let scores = detector.score(std::slice::from_ref(stored))?;
+        crate::recording::detector::log(stream, detector, &scores[0])?;
+    }
     if replayed.samples != stored.samples {
         eprintln!(
             "warning: the re-simulated execution differs from the stored one (another feedlab or MuJoCo build?); \

@@ -96,8 +96,9 @@ pub fn log(stream: &RecordingStream, execution: &Execution) -> Result<()> {
 }
 
 /// A layout for one execution: the 3D scene beside signal plots grouped by modality,
-/// the features, and the labels.
-pub fn blueprint(execution_id: u32) -> rerun::blueprint::Blueprint {
+/// the features, and the labels; with `detector`, a first tab with the score against
+/// its thresholds and the latent state.
+pub fn blueprint(execution_id: u32, detector: bool) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical};
     let root = prefix(execution_id);
     let plots: Vec<rerun::blueprint::ContainerLike> = ["sound", "force", "joint_torque", "spoon_position", "mouth_position"]
@@ -111,10 +112,21 @@ pub fn blueprint(execution_id: u32) -> rerun::blueprint::Blueprint {
             TextLogView::new("labels").with_origin(format!("{root}/labels")).into(),
         ])
         .into(),
-        Tabs::new([
-            Vertical::new(plots).with_name("17 signals").into(),
-            TimeSeriesView::new("4 features").with_origin(format!("{root}/features")).into(),
-        ])
-        .into(),
+        {
+            let mut tabs: Vec<rerun::blueprint::ContainerLike> = Vec::new();
+            if detector {
+                tabs.push(
+                    Vertical::new([
+                        TimeSeriesView::new("anomaly score").with_origin(format!("{root}/detector/score")).into(),
+                        TimeSeriesView::new("latent state").with_origin(format!("{root}/detector/latent")).into(),
+                    ])
+                    .with_name("detector")
+                    .into(),
+                );
+            }
+            tabs.push(Vertical::new(plots).with_name("17 signals").into());
+            tabs.push(TimeSeriesView::new("4 features").with_origin(format!("{root}/features")).into());
+            Tabs::new(tabs).into()
+        },
     ]))
 }

@@ -1,6 +1,7 @@
 //! Rerun recordings: the side channel every command can write to. Nothing is logged,
 //! and nothing costs, unless one of the recording flags is given.
 
+pub mod detector;
 pub mod execution;
 pub mod scene3d;
 
