@@ -101,6 +101,8 @@ enum Command {
         /// Also draw the ROC curves and a few executions' scores into this PNG.
         #[arg(long)]
         plot: Option<PathBuf>,
+        #[command(flatten)]
+        record: recording::RecordArgs,
     },
     /// Online detection: CSV observations on stdin (header with channel names; a blank
     /// line or `reset` starts a new execution), one line per step on stdout.
@@ -126,6 +128,8 @@ enum Command {
         /// Folds run in parallel.
         #[arg(long, default_value_t = default_jobs())]
         jobs: usize,
+        #[command(flatten)]
+        record: recording::RecordArgs,
     },
     /// Exit non-zero when any AUC of a results file fell below a baseline's.
     Regress {
@@ -186,9 +190,9 @@ fn main() -> ExitCode {
                 force,
             })
         }
-        Command::Score { model, data, set, out, plot } => commands::score::run(&model, &data, &set, &out, plot.as_deref()),
+        Command::Score { model, data, set, out, plot, record } => commands::score::run(&model, &data, &set, &out, plot.as_deref(), &record),
         Command::Detect { model, fixed, c } => commands::detect::run(&model, fixed, c),
-        Command::Experiment { file, out, jobs } => commands::experiment::command(&file, out.as_deref(), jobs),
+        Command::Experiment { file, out, jobs, record } => commands::experiment::command(&file, out.as_deref(), jobs, &record),
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
             commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)
         }

@@ -221,8 +221,15 @@ fn train_score_and_detect_commands_work_together() {
 
     let scores = dir.path().join("scores.parquet");
     let scores_s = scores.display().to_string();
-    let out = common::feedlab(&["score", "--model", &model_s, "--data", &data, "--set", "test", "--out", &scores_s]);
+    let rrd_path = dir.path().join("scores.rrd");
+    let out = common::feedlab(&["score", "--model", &model_s, "--data", &data, "--set", "test", "--out", &scores_s, "--save", &rrd_path.display().to_string()]);
     assert!(out.status.success(), "score: {}", common::stderr(&out));
+    let rows = common::rows(&rrd_path, dir.path());
+    for e in &f.test {
+        let root = format!("/executions/{:04}", e.info.execution_id);
+        assert_eq!(common::count(&rows, &format!("{root}/detector/score/score"), "Scalars:scalars"), 140, "{root}");
+        assert_eq!(common::count(&rows, &format!("{root}/signals/force/force_z_n"), "Scalars:scalars"), e.samples.len(), "{root}");
+    }
     assert!(String::from_utf8_lossy(&out.stdout).contains("execution AUC"));
     assert!(scores.is_file());
 

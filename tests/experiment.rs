@@ -107,6 +107,30 @@ fn a_second_run_resumes_from_the_cached_folds_and_one_thread_gives_the_same_tabl
 }
 
 #[test]
+fn the_study_can_be_looked_at_in_rerun() {
+    let run = gated_run();
+    let rrd_path = run.dir.join("study.rrd");
+    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &run.out.display().to_string(), "--save", &rrd_path.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let rows = common::rows(&rrd_path, &run.dir);
+    let v = results(&run.out.join("results.json"));
+    for row in v["rows"].as_array().expect("rows") {
+        let (input, method) = (row["input"].as_str().unwrap(), row["method"].as_str().unwrap());
+        let points = row["summary"]["roc"].as_array().expect("roc").len();
+        assert_eq!(common::count(&rows, &format!("/results/{input}/roc/{method}"), "Scalars:scalars"), points, "{input} {method}");
+    }
+    assert_eq!(common::count(&rows, "/results/table", "TextDocument"), 1);
+    // RANDOM misses or falsely flags some executions at any operating point.
+    let failures = rows.keys().filter(|(e, c)| e.starts_with("/failures/") && e.ends_with("/summary") && c.contains("TextDocument")).count();
+    assert!(failures > 0, "no failure entity");
+    let random = rows.keys().find(|(e, _)| e.starts_with("/failures/raw17/random/")).expect("a RANDOM failure").0.clone();
+    let id = random.split('/').nth(4).expect("an execution id");
+    let dataset = feedlab_dataset::store::read(&run.dir.join("data")).expect("dataset");
+    let n = dataset.executions.iter().find(|e| format!("{:04}", e.info.execution_id) == id).expect("the execution").samples.len();
+    assert_eq!(common::count(&rows, &format!("/executions/{id}/signals/force/force_z_n"), "Scalars:scalars"), n, "the failed execution's signals");
+}
+
+#[test]
 fn the_gate_fails_with_a_readable_diff_when_an_auc_falls() {
     let dir = tempfile::tempdir().expect("temp dir");
     let mut better: Value = results(&root().join("experiments/baselines/quick.json"));

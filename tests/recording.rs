@@ -2,50 +2,9 @@
 //! with the pinned Rerun 0.36.3 command-line tool (`rerun rrd`), which `make setup`
 //! installs into `.deps/rerun`.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
-use common::{feedlab, generate, root, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
-
-fn rerun_cli() -> PathBuf {
-    let bin = root().join(".deps/rerun/rerun");
-    assert!(bin.exists(), "{} is missing: run `make setup` (scripts/setup-rerun.sh)", bin.display());
-    bin
-}
-
-/// Runs `rerun rrd SUBCOMMAND FILE` with its settings kept in a temporary folder.
-fn rrd(subcommand: &str, file: &Path, home: &Path) -> (bool, String) {
-    let output = Command::new(rerun_cli())
-        .args(["rrd", subcommand])
-        .arg(file)
-        .env("XDG_CONFIG_HOME", home.join("config"))
-        .env("XDG_DATA_HOME", home.join("data"))
-        .output()
-        .expect("the rerun tool runs");
-    let text = String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr);
-    (output.status.success(), text)
-}
-
-/// Rows per (entity path, data columns) in the recording, from `rerun rrd print`.
-fn rows(file: &Path, home: &Path) -> BTreeMap<(String, String), usize> {
-    let (ok, text) = rrd("print", file, home);
-    assert!(ok, "rerun rrd print failed: {text}");
-    let mut out = BTreeMap::new();
-    for line in text.lines().filter(|l| l.starts_with("Chunk(")) {
-        // Chunk(ID) with N rows (SIZE) - ENTITY - data columns: [COLUMNS]
-        let n: usize = line.split(" with ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.replace(' ', "").parse().ok()).unwrap_or(0);
-        let mut parts = line.split(" - ");
-        let (_, entity, columns) = (parts.next(), parts.next().unwrap_or(""), parts.next().unwrap_or(""));
-        *out.entry((entity.to_string(), columns.to_string())).or_default() += n;
-    }
-    out
-}
-
-fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &str) -> usize {
-    rows.iter().filter(|((e, c), _)| e == entity && c.contains(column)).map(|(_, n)| n).sum()
-}
+use common::{count, feedlab, generate, rows, rrd, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 
 #[test]
 fn view_writes_a_recording_the_pinned_viewer_reads() {

@@ -128,6 +128,16 @@ pub fn roc_of(sweep: &[SweepPoint]) -> Vec<RocPoint> {
     points
 }
 
+/// Whether `o` is a failure at constant `c`: a missed anomaly or a false alarm.
+pub fn failure(o: &Outcome, c: f64, min_steps: usize) -> Option<&'static str> {
+    let from = o.anomaly_type.as_ref().and(o.onset_s);
+    match (&o.anomaly_type, alarm_time_s(&o.margins, c, min_steps, from)) {
+        (None, Some(_)) => Some("false alarm"),
+        (Some(_), None) => Some("missed anomaly"),
+        _ => None,
+    }
+}
+
 /// What one method scored on one input.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
@@ -141,6 +151,10 @@ pub struct Summary {
     pub delay_median_s: Option<f64>,
     /// 90th percentile of those delays, s.
     pub delay_p90_s: Option<f64>,
+    /// The constant c of the operating point at `delay_at_fpr` (where delays and
+    /// failures are reported).
+    #[serde(default)]
+    pub operating_c: Option<f64>,
     /// The pooled ROC curve.
     pub roc: Vec<RocPoint>,
     /// Normal and anomalous test executions.
@@ -179,7 +193,8 @@ pub fn summarise(outcomes: &[Outcome], config: &EvaluationConfig) -> Summary {
     };
     let tpr_at_low_fpr = best_under(config.tpr_at_fpr).map_or(0.0, |p| p.roc().tpr);
     let mut delays: Vec<f64> = Vec::new();
-    if let Some(p) = best_under(config.delay_at_fpr) {
+    let operating = best_under(config.delay_at_fpr);
+    if let Some(p) = operating {
         for o in outcomes.iter().filter(|o| o.anomaly_type.is_some()) {
             if let Some(t) = alarm_time_s(&o.margins, p.c, config.min_alarm_steps, o.onset_s) {
                 // Onsets before the feeding window count from its start.
@@ -195,6 +210,7 @@ pub fn summarise(outcomes: &[Outcome], config: &EvaluationConfig) -> Summary {
         tpr_at_low_fpr,
         delay_median_s: percentile(&delays, 0.5),
         delay_p90_s: percentile(&delays, 0.9),
+        operating_c: operating.map(|p| p.c).filter(|c| c.is_finite()),
         roc,
         counts: (normal.len(), outcomes.len() - normal.len()),
     }

@@ -15,7 +15,7 @@ use std::time::Instant;
 
 /// Runs the experiment at `path` into `out` (default `out/experiments/NAME`); returns the
 /// results.
-pub fn run(path: &Path, out: Option<&Path>, jobs: usize) -> Result<(Results, PathBuf)> {
+pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
     let started = Instant::now();
     let exp = Experiment::load(path)?;
     let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
@@ -89,12 +89,20 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize) -> Result<(Results, Pat
         duration_secs: started.elapsed().as_secs_f64(),
     };
     report::write(&out, &results)?;
+    let inputs: Vec<String> = exp.inputs.iter().map(|i| i.label.clone()).collect();
+    if let Some(recording) = record.open(crate::recording::results::blueprint(&inputs))? {
+        crate::recording::results::log(&recording.stream, &results, &pooled, &set)?;
+        recording.finish()?;
+        if let Some(path) = &record.save {
+            println!("recording: {}", path.display());
+        }
+    }
     std::fs::copy(&exp.path, out.join("experiment.toml")).with_context(|| format!("copying {}", exp.path.display()))?;
     Ok((results, out))
 }
 
-pub fn command(path: &Path, out: Option<&Path>, jobs: usize) -> Result<()> {
-    let (results, out) = run(path, out, jobs)?;
+pub fn command(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
+    let (results, out) = run(path, out, jobs, record)?;
     print!("{}", report::markdown(&results));
     println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());
     Ok(())

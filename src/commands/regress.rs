@@ -13,7 +13,7 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
     let base = read(baseline)?;
     let current = match (results, experiment) {
         (Some(path), _) => read(path)?,
-        (None, Some(path)) => super::experiment::run(path, out, jobs)?.0,
+        (None, Some(path)) => super::experiment::run(path, out, jobs, &crate::recording::RecordArgs::default())?.0,
         (None, None) => anyhow::bail!("give --experiment FILE to re-run, or --results FILE to compare"),
     };
     let fallen = drops(&base, &current, tolerance);

@@ -5,15 +5,26 @@ use anyhow::{Context, Result};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::metrics::{auc, roc};
 use feedlab_detector::threshold::ThresholdKind;
+use crate::recording::{RecordArgs, execution as rec_execution};
 use std::path::Path;
 
-pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>) -> Result<()> {
+pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>, record: &RecordArgs) -> Result<()> {
     let detector = LstmVaeDetector::load(model, None)?;
     let executions = executions_of_set(data, set)?;
     let scores = detector.score(&executions)?;
     feedlab_detector::scores_file::write(out, &detector, &executions, &scores)
         .with_context(|| format!("writing {}", out.display()))?;
 
+    if let Some(recording) = record.open(rec_execution::blueprint(executions[0].info.execution_id, true))? {
+        for (e, s) in executions.iter().zip(&scores) {
+            rec_execution::log(&recording.stream, e)?;
+            crate::recording::detector::log(&recording.stream, &detector, s)?;
+        }
+        recording.finish()?;
+        if let Some(path) = &record.save {
+            println!("recording: {} (every scored execution's signals and the detector's view)", path.display());
+        }
+    }
     let min_steps = detector.config.threshold.min_alarm_steps;
     println!("scores: {} ({} executions)", out.display(), executions.len());
     let mut curves = Vec::new();

@@ -3,6 +3,7 @@
 
 pub mod detector;
 pub mod execution;
+pub mod results;
 pub mod scene3d;
 
 use anyhow::{Context, Result};

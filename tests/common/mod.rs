@@ -1,6 +1,7 @@
 //! Helpers shared by the end-to-end tests of the `feedlab` binary.
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -95,3 +96,42 @@ normal = {executions}
         people.join(", ")
     )
 }
+
+pub fn rerun_cli() -> PathBuf {
+    let bin = root().join(".deps/rerun/rerun");
+    assert!(bin.exists(), "{} is missing: run `make setup` (scripts/setup-rerun.sh)", bin.display());
+    bin
+}
+
+/// Runs `rerun rrd SUBCOMMAND FILE` with its settings kept in a temporary folder.
+pub fn rrd(subcommand: &str, file: &Path, home: &Path) -> (bool, String) {
+    let output = Command::new(rerun_cli())
+        .args(["rrd", subcommand])
+        .arg(file)
+        .env("XDG_CONFIG_HOME", home.join("config"))
+        .env("XDG_DATA_HOME", home.join("data"))
+        .output()
+        .expect("the rerun tool runs");
+    let text = String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr);
+    (output.status.success(), text)
+}
+
+/// Rows per (entity path, data columns) in the recording, from `rerun rrd print`.
+pub fn rows(file: &Path, home: &Path) -> BTreeMap<(String, String), usize> {
+    let (ok, text) = rrd("print", file, home);
+    assert!(ok, "rerun rrd print failed: {text}");
+    let mut out = BTreeMap::new();
+    for line in text.lines().filter(|l| l.starts_with("Chunk(")) {
+        // Chunk(ID) with N rows (SIZE) - ENTITY - data columns: [COLUMNS]
+        let n: usize = line.split(" with ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.replace(' ', "").parse().ok()).unwrap_or(0);
+        let mut parts = line.split(" - ");
+        let (_, entity, columns) = (parts.next(), parts.next().unwrap_or(""), parts.next().unwrap_or(""));
+        *out.entry((entity.to_string(), columns.to_string())).or_default() += n;
+    }
+    out
+}
+
+pub fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &str) -> usize {
+    rows.iter().filter(|((e, c), _)| e == entity && c.contains(column)).map(|(_, n)| n).sum()
+}
+
