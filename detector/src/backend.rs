@@ -9,6 +9,8 @@ use std::sync::Mutex;
 pub fn device() -> Device {
     #[cfg(feature = "ndarray")]
     {
+        // Deprecated upstream in favour of flex; kept as the project's chosen alternative.
+        #[allow(deprecated)]
         Device::ndarray()
     }
     #[cfg(not(feature = "ndarray"))]
