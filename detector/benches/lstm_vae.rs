@@ -149,13 +149,18 @@ fn streaming(c: &mut Criterion) {
     group.finish();
 }
 
-/// The PyTorch comparison, when its environment exists (`make bench` creates it).
+/// The PyTorch comparison, in the environment `scripts/setup-torch.sh` makes (run here
+/// when it is missing).
 fn pytorch(_c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let python = root.join(".deps/torch-venv/bin/python");
     if !python.is_file() {
-        eprintln!("pytorch comparison skipped: run scripts/setup-torch.sh (or make bench) first");
-        return;
+        // Its own environment, made once (several GB): never part of the tests.
+        let status = Command::new(root.join("scripts/setup-torch.sh")).status();
+        if !status.is_ok_and(|s| s.success()) || !python.is_file() {
+            eprintln!("pytorch comparison skipped: scripts/setup-torch.sh failed");
+            return;
+        }
     }
     for threads in [1, 2] {
         let output = Command::new(&python)
