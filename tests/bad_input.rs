@@ -82,3 +82,32 @@ fn a_truncated_dataset_file_is_reported_by_name() {
     let message = stderr(&output);
     assert!(message.contains("steps.parquet") && message.contains("truncated"), "{message}");
 }
+
+#[test]
+fn bad_detector_configs_and_inputs_are_named_and_nothing_is_written() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let model = tmp.path().join("model");
+    let (m, d) = (model.display().to_string(), tmp.path().join("no-data").display().to_string());
+    let cases: [(&str, &[&str]); 3] = [
+        ("[model]\nhiden = 8\n", &["det.toml", "hiden"]),
+        ("[training]\nvalidation_fraction = 1.5\n", &["training.validation_fraction", "(0, 1)"]),
+        ("[model]\nlatent = 2\n", &["model.prior_start", "2 values"]),
+    ];
+    for (text, expect) in cases {
+        let config = tmp.path().join("det.toml");
+        std::fs::write(&config, text).expect("config");
+        let output = feedlab(&["train", "--data", &d, "--config", &config.display().to_string(), "--out", &m]);
+        assert!(!output.status.success(), "accepted {text:?}");
+        for e in expect {
+            assert!(stderr(&output).contains(e), "the error should mention `{e}`: {}", stderr(&output));
+        }
+    }
+    let output = feedlab(&["train", "--data", &d, "--channels", "raw17,no_such_channel", "--out", &m]);
+    assert!(!output.status.success() && stderr(&output).contains("unknown channel `no_such_channel`"), "{}", stderr(&output));
+    let output = feedlab(&["train", "--data", &d, "--out", &m]);
+    assert!(!output.status.success() && stderr(&output).contains("no-data"), "{}", stderr(&output));
+    let output = feedlab(&["score", "--model", &d, "--data", &d, "--out", &tmp.path().join("s.parquet").display().to_string()]);
+    assert!(!output.status.success() && stderr(&output).contains("not a detector checkpoint"), "{}", stderr(&output));
+    let left: Vec<_> = std::fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("det.toml")], "nothing else is written");
+}

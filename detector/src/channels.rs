@@ -45,7 +45,8 @@ impl ChannelSet {
         }
     }
 
-    /// Parses `raw17`, `features4` or comma-separated channel names.
+    /// Parses `raw17`, `features4` or comma-separated channel names (where `raw17` and
+    /// `features4` stand for their channels).
     ///
     /// # Examples
     /// ```
@@ -53,6 +54,7 @@ impl ChannelSet {
     /// assert_eq!(ChannelSet::parse("raw17").unwrap().len(), 17);
     /// let some = ChannelSet::parse("sound_energy,feat_accumulated_force_ns").unwrap();
     /// assert_eq!(some.len(), 2);
+    /// assert_eq!(ChannelSet::parse("raw17,feat_accumulated_force_ns").unwrap().len(), 18);
     /// assert!(ChannelSet::parse("no_such_channel").is_err());
     /// ```
     pub fn parse(spec: &str) -> Result<ChannelSet, DetectorError> {
@@ -63,7 +65,13 @@ impl ChannelSet {
         }
         let mut names = Vec::new();
         let mut sources = Vec::new();
-        for name in spec.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        // A group name inside a list stands for its channels: `raw17,feat_accumulated_force_ns`.
+        let items = spec.split(',').map(str::trim).filter(|n| !n.is_empty()).flat_map(|item| match item {
+            "raw17" => SIGNALS.iter().map(|c| c.name).collect::<Vec<_>>(),
+            "features4" => FEATURES.iter().map(|c| c.name).collect(),
+            name => vec![name],
+        });
+        for name in items {
             let source = if let Some(i) = SIGNALS.iter().position(|c| c.name == name) {
                 Source::Signal(i)
             } else if let Some(i) = FEATURES.iter().position(|c| c.name == name) {
