@@ -2,7 +2,9 @@
 //! CPU backend by default, `burn-ndarray` with `--features ndarray`.
 
 use burn::module::Module;
-use burn::prelude::Device;
+use burn::prelude::{Device, Tensor};
+
+use crate::error::DetectorError;
 use std::sync::Mutex;
 
 /// The inference device (no autodiff).
@@ -36,4 +38,9 @@ pub fn seeded<M: Module + Clone>(device: &Device, seed: u64, init: impl FnOnce()
     // Clones share the lazy state: reading them all initialises the original's too.
     let _ = module.clone().into_record();
     module
+}
+
+/// A tensor's values, read back to the host.
+pub fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, DetectorError> {
+    t.into_data().try_to_vec::<f32>().map_err(|e| DetectorError::Backend(format!("{e:?}")))
 }

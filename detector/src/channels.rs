@@ -141,6 +141,13 @@ impl ChannelSet {
     }
 }
 
+impl ChannelSet {
+    /// The feeding windows of the non-anomalous executions among `executions`.
+    pub fn normal_windows(&self, executions: &[Execution]) -> Result<Vec<RawWindow>, DetectorError> {
+        executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| self.window(e)).collect()
+    }
+}
+
 /// One execution's feeding window before preprocessing.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RawWindow {

@@ -28,6 +28,14 @@ pub struct Outcome {
     pub margins: StepMargins,
 }
 
+impl Outcome {
+    /// When the alarm is raised at constant `c`: for an anomalous execution counting only
+    /// the steps from its onset on, for a normal one all steps.
+    pub fn alarm_time_s(&self, c: f64, min_steps: usize) -> Option<f64> {
+        alarm_time_s(&self.margins, c, min_steps, self.anomaly_type.as_ref().and(self.onset_s))
+    }
+}
+
 /// Protocol settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -88,8 +96,7 @@ pub fn alarm_time_s(m: &StepMargins, c: f64, min_steps: usize, from_s: Option<f6
 fn count(outcomes: &[&Outcome], c: f64, min_steps: usize) -> SweepPoint {
     let mut p = SweepPoint { c, tp: 0, fp: 0, tn: 0, fn_: 0 };
     for o in outcomes {
-        let from = o.anomaly_type.as_ref().and(o.onset_s);
-        match (&o.anomaly_type, alarm_time_s(&o.margins, c, min_steps, from)) {
+        match (&o.anomaly_type, o.alarm_time_s(c, min_steps)) {
             (None, Some(_)) => p.fp += 1,
             (None, None) => p.tn += 1,
             (Some(_), Some(_)) => p.tp += 1,
@@ -130,8 +137,7 @@ pub fn roc_of(sweep: &[SweepPoint]) -> Vec<RocPoint> {
 
 /// Whether `o` is a failure at constant `c`: a missed anomaly or a false alarm.
 pub fn failure(o: &Outcome, c: f64, min_steps: usize) -> Option<&'static str> {
-    let from = o.anomaly_type.as_ref().and(o.onset_s);
-    match (&o.anomaly_type, alarm_time_s(&o.margins, c, min_steps, from)) {
+    match (&o.anomaly_type, o.alarm_time_s(c, min_steps)) {
         (None, Some(_)) => Some("false alarm"),
         (Some(_), None) => Some("missed anomaly"),
         _ => None,
@@ -196,7 +202,7 @@ pub fn summarise(outcomes: &[Outcome], config: &EvaluationConfig) -> Summary {
     let operating = best_under(config.delay_at_fpr);
     if let Some(p) = operating {
         for o in outcomes.iter().filter(|o| o.anomaly_type.is_some()) {
-            if let Some(t) = alarm_time_s(&o.margins, p.c, config.min_alarm_steps, o.onset_s) {
+            if let Some(t) = o.alarm_time_s(p.c, config.min_alarm_steps) {
                 // Onsets before the feeding window count from its start.
                 let onset = o.onset_s.unwrap_or(o.margins.time_s[0]).max(o.margins.time_s[0]);
                 delays.push(t - onset);

@@ -11,6 +11,7 @@ pub mod lstm_vae;
 pub mod method;
 pub mod metrics;
 pub mod preprocess;
+pub mod sampling;
 pub mod scores_file;
 pub mod threshold;
 

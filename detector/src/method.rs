@@ -110,11 +110,7 @@ impl Fitted {
     /// Per-step margins of `executions`.
     pub fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
         match self {
-            Fitted::LstmVae(detector, kind) => Ok(detector
-                .score(executions)?
-                .into_iter()
-                .map(|s| StepMargins { execution_id: s.execution_id, margin: s.margins(*kind), time_s: s.time_s })
-                .collect()),
+            Fitted::LstmVae(detector, kind) => Ok(detector.score(executions)?.iter().map(|s| s.step_margins(*kind)).collect()),
             Fitted::Baseline(b) => b.margins(executions),
         }
     }

@@ -95,6 +95,12 @@ impl Preprocessor {
             .collect()
     }
 
+    /// The times, s, of the `steps` resampled steps of `window`.
+    pub fn step_times(&self, window: &RawWindow) -> Vec<f64> {
+        let (t0, t1) = (window.times_s[0], window.times_s[window.times_s.len() - 1]);
+        (0..self.steps).map(|k| grid_time(t0, t1, k, self.steps)).collect()
+    }
+
     /// A whole window: resampled to `steps` evenly spaced times, offsets removed, scaled.
     /// Returns `steps` rows of `width` values.
     pub fn window(&self, window: &RawWindow) -> Result<Vec<Vec<f32>>, DetectorError> {
@@ -105,6 +111,11 @@ impl Preprocessor {
             .map(|row| self.row(row, first))
             .collect())
     }
+}
+
+/// The `k`-th of `steps` evenly spaced times from `t0` to `t1`.
+fn grid_time(t0: f64, t1: f64, k: usize, steps: usize) -> f64 {
+    t0 + (t1 - t0) * k as f64 / (steps - 1) as f64
 }
 
 fn remove_offset(offset: Offset, v: f64, first: f64) -> f64 {
@@ -140,7 +151,7 @@ pub fn resample(times_s: &[f64], values: &[Vec<f64>], steps: usize) -> Vec<Vec<f
             out.push(values[n - 1].clone());
             continue;
         }
-        let t = t0 + (t1 - t0) * k as f64 / (steps - 1) as f64;
+        let t = grid_time(t0, t1, k, steps);
         while j + 2 < n && times_s[j + 1] <= t {
             j += 1;
         }

@@ -5,14 +5,12 @@
 use linfa::Dataset;
 use linfa::traits::{Fit, Predict};
 use linfa_svm::Svm;
-use ndarray::{Array1, Array2, ArrayView1};
-use rand::SeedableRng;
-use rand::seq::index::sample;
-use rand_chacha::ChaCha8Rng;
+use ndarray::{Array1, ArrayView1};
 use serde::{Deserialize, Serialize};
 
 use crate::error::DetectorError;
 use crate::lstm_vae::ThresholdConfig;
+use crate::sampling::{records, subsample};
 
 /// The expected score as a function of the latent state.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,21 +33,9 @@ impl StateThreshold {
             return Err(DetectorError::NotEnoughData("the state-based threshold needs at least 2 normal steps".into()));
         }
         let latent = z[0].len();
-        let chosen: Vec<usize> = if n > config.svr_max_points {
-            let mut idx = sample(&mut ChaCha8Rng::seed_from_u64(seed), n, config.svr_max_points).into_vec();
-            idx.sort_unstable();
-            idx
-        } else {
-            (0..n).collect()
-        };
-        let mut records = Array2::<f64>::zeros((chosen.len(), latent));
-        let mut targets = Array1::<f64>::zeros(chosen.len());
-        for (row, &i) in chosen.iter().enumerate() {
-            for d in 0..latent {
-                records[(row, d)] = z[i][d] as f64;
-            }
-            targets[row] = scores[i] as f64;
-        }
+        let chosen = subsample(n, config.svr_max_points, seed);
+        let records = records(z, &chosen, latent);
+        let targets: Array1<f64> = chosen.iter().map(|&i| scores[i] as f64).collect();
         let svr = Svm::<f64, f64>::params()
             .c_svr(config.svr_c, Some(config.svr_epsilon))
             // linfa's Gaussian kernel is exp(-|a - b|^2 / eps): eps = 1 / gamma.
@@ -74,6 +60,15 @@ pub enum ThresholdKind {
     StateBased,
     /// eta = c.
     Fixed,
+}
+
+/// Per-step margins: the score minus its threshold without the constant c (SVR(z_t) for
+/// the state-based threshold, nothing for the fixed one).
+pub fn margins(kind: ThresholdKind, score: &[f64], expected: &[f64]) -> Vec<f64> {
+    match kind {
+        ThresholdKind::StateBased => score.iter().zip(expected).map(|(s, e)| s - e).collect(),
+        ThresholdKind::Fixed => score.to_vec(),
+    }
 }
 
 /// Counts over-threshold steps and raises the alarm at the `min_steps`-th.

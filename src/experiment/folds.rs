@@ -79,11 +79,7 @@ fn run_job(job: &Job, train: &[Execution], test: &[Execution], pretrain: &[Execu
             let scores = detector.score(test)?;
             for &m in &job.methods {
                 let kind = if m == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
-                let margins = scores
-                    .iter()
-                    .map(|s| feedlab_detector::method::StepMargins { execution_id: s.execution_id, time_s: s.time_s.clone(), margin: s.margins(kind) })
-                    .collect();
-                out.insert(m, outcomes(test, margins));
+                out.insert(m, outcomes(test, scores.iter().map(|s| s.step_margins(kind)).collect()));
             }
         }
         Fitted::Baseline(_) => {

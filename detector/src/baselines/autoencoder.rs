@@ -8,10 +8,9 @@ use feedlab_dataset::Execution;
 
 use super::nn::{batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
-use crate::backend;
+use crate::backend::{self, to_vec};
 use crate::channels::ChannelSet;
 use crate::error::DetectorError;
-use crate::lstm_vae::inference::to_vec;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
 

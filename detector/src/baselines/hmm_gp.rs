@@ -9,9 +9,6 @@
 //! (they did in the paper).
 
 use feedlab_dataset::Execution;
-use rand::SeedableRng;
-use rand::seq::index::sample;
-use rand_chacha::ChaCha8Rng;
 
 use super::{Baseline, BaselineConfig, prepare, sequences};
 use crate::channels::ChannelSet;
@@ -19,6 +16,7 @@ use crate::error::DetectorError;
 use crate::lstm_vae::training::split;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
+use crate::sampling::subsample;
 
 const MIN_VARIANCE: f64 = 1e-4;
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
@@ -91,12 +89,17 @@ impl Hmm {
     /// log-likelihood per step.
     fn filter(&self, s: &Sequence) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
         let (b, offsets) = self.scaled_emissions(s);
+        self.filter_emissions(&b, &offsets)
+    }
+
+    /// [`Hmm::filter`] from emissions already scaled by [`Hmm::scaled_emissions`].
+    fn filter_emissions(&self, b: &[Vec<f64>], offsets: &[f64]) -> (Vec<Vec<f64>>, Vec<f64>, Vec<f64>) {
         let k = self.states();
-        let mut alphas = Vec::with_capacity(s.len());
-        let mut scales = Vec::with_capacity(s.len());
-        let mut cumulative = Vec::with_capacity(s.len());
+        let mut alphas: Vec<Vec<f64>> = Vec::with_capacity(b.len());
+        let mut scales = Vec::with_capacity(b.len());
+        let mut cumulative = Vec::with_capacity(b.len());
         let mut log_likelihood = 0.0;
-        for t in 0..s.len() {
+        for t in 0..b.len() {
             let mut a: Vec<f64> = if t == 0 {
                 (0..k).map(|j| self.initial[j] * b[t][j]).collect()
             } else {
@@ -118,13 +121,12 @@ impl Hmm {
         let (k, d) = (self.states(), self.mean[0].len());
         let mut initial = vec![0.0; k];
         let mut xi_sum = vec![vec![0.0; k]; k];
-        let mut gamma_from = vec![0.0; k];
         let mut weight = vec![0.0; k];
         let mut first = vec![vec![0.0; d]; k];
         let mut second = vec![vec![0.0; d]; k];
         for s in sequences {
-            let (b, _) = self.scaled_emissions(s);
-            let (alphas, scales, _) = self.filter(s);
+            let (b, offsets) = self.scaled_emissions(s);
+            let (alphas, scales, _) = self.filter_emissions(&b, &offsets);
             let n = s.len();
             let mut beta = vec![vec![1.0; k]; n];
             for t in (0..n - 1).rev() {
@@ -146,7 +148,6 @@ impl Hmm {
                         second[i][c] += g[i] * s[t][c] * s[t][c];
                     }
                     if t + 1 < n {
-                        gamma_from[i] += g[i];
                         for j in 0..k {
                             xi_sum[i][j] += alphas[t][i] * self.transition[i][j] * b[t + 1][j] * beta[t + 1][j] / scales[t + 1];
                         }
@@ -203,8 +204,7 @@ impl HmmGp {
             points.extend(alphas.into_iter().zip(cumulative));
         }
         if points.len() > config.hmm_regression_points {
-            let idx = sample(&mut ChaCha8Rng::seed_from_u64(config.seed), points.len(), config.hmm_regression_points).into_vec();
-            points = idx.into_iter().map(|i| points[i].clone()).collect();
+            points = subsample(points.len(), config.hmm_regression_points, config.seed).into_iter().map(|i| points[i].clone()).collect();
         }
         Ok(HmmGp { preprocessor: prepared.preprocessor, hmm, points, bandwidth: config.hmm_bandwidth })
     }

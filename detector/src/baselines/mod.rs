@@ -101,19 +101,15 @@ pub(crate) struct Prepared {
     pub pretrain: Vec<Vec<Vec<f32>>>,
 }
 
-fn normal_windows(executions: &[Execution], channels: &ChannelSet) -> Result<Vec<RawWindow>, DetectorError> {
-    executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| channels.window(e)).collect()
-}
-
 pub(crate) fn prepare(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
-    let train_windows = normal_windows(train, channels)?;
+    let train_windows = channels.normal_windows(train)?;
     if train_windows.len() < 2 {
         return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal executions, got {}", train_windows.len())));
     }
     let preprocessor = Preprocessor::fit(channels, &train_windows, steps)?;
     let apply = |ws: &[RawWindow]| ws.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>();
     let train = apply(&train_windows)?;
-    let pretrain = apply(&normal_windows(pretrain, channels)?)?;
+    let pretrain = apply(&channels.normal_windows(pretrain)?)?;
     Ok(Prepared { preprocessor, train, pretrain })
 }
 
@@ -126,10 +122,7 @@ pub(crate) fn sequences(preprocessor: &Preprocessor, executions: &[Execution]) -
         .iter()
         .map(|e| {
             let w = preprocessor.channels.window(e)?;
-            let steps = preprocessor.steps;
-            let (t0, t1) = (w.times_s[0], w.times_s[w.times_s.len() - 1]);
-            let times = (0..steps).map(|k| t0 + (t1 - t0) * k as f64 / (steps - 1) as f64).collect();
-            Ok((times, preprocessor.window(&w)?))
+            Ok((preprocessor.step_times(&w), preprocessor.window(&w)?))
         })
         .collect()
 }

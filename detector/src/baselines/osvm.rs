@@ -6,16 +6,14 @@ use feedlab_dataset::Execution;
 use linfa::Dataset;
 use linfa::traits::Fit;
 use linfa_svm::Svm;
-use ndarray::{Array1, Array2, ArrayView1};
-use rand::SeedableRng;
-use rand::seq::index::sample;
-use rand_chacha::ChaCha8Rng;
+use ndarray::{Array1, ArrayView1};
 
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows};
 use crate::channels::ChannelSet;
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
+use crate::sampling::{records, subsample};
 
 /// A fitted OSVM.
 pub struct Osvm {
@@ -31,20 +29,9 @@ impl Osvm {
         let prepared = prepare(train, pretrain, channels, config.steps)?;
         let source = if prepared.pretrain.is_empty() { &prepared.train } else { &prepared.pretrain };
         let windows: Vec<Vec<f32>> = source.iter().flat_map(|s| sliding_windows(s, config.window)).collect();
-        let chosen: Vec<usize> = if windows.len() > config.osvm_max_points {
-            let mut idx = sample(&mut ChaCha8Rng::seed_from_u64(config.seed), windows.len(), config.osvm_max_points).into_vec();
-            idx.sort_unstable();
-            idx
-        } else {
-            (0..windows.len()).collect()
-        };
+        let chosen = subsample(windows.len(), config.osvm_max_points, config.seed);
         let width = windows[0].len();
-        let mut records = Array2::<f64>::zeros((chosen.len(), width));
-        for (r, &i) in chosen.iter().enumerate() {
-            for (c, v) in windows[i].iter().enumerate() {
-                records[(r, c)] = *v as f64;
-            }
-        }
+        let records = records(&windows, &chosen, width);
         let gamma = if config.osvm_gamma > 0.0 { config.osvm_gamma } else { 1.0 / width as f64 };
         let targets = Array1::from_elem(chosen.len(), ());
         let svm = Svm::<f64, linfa::dataset::Pr>::params()

@@ -17,7 +17,8 @@ use crate::backend;
 use crate::channels::ChannelSet;
 use crate::error::DetectorError;
 use crate::preprocess::Preprocessor;
-use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate};
+use crate::method::StepMargins;
+use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate, margins};
 
 /// The constants c chosen on the normal validation executions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,10 +92,12 @@ pub struct ExecutionScores {
 impl ExecutionScores {
     /// Score minus the threshold without its constant c.
     pub fn margins(&self, kind: ThresholdKind) -> Vec<f64> {
-        match kind {
-            ThresholdKind::StateBased => self.score.iter().zip(&self.expected).map(|(s, e)| s - e).collect(),
-            ThresholdKind::Fixed => self.score.clone(),
-        }
+        crate::threshold::margins(kind, &self.score, &self.expected)
+    }
+
+    /// The margins of `kind` with their step times, as every method reports them.
+    pub fn step_margins(&self, kind: ThresholdKind) -> StepMargins {
+        StepMargins { execution_id: self.execution_id, time_s: self.time_s.clone(), margin: self.margins(kind) }
     }
 
     /// The threshold eta_t of each step.
@@ -120,10 +123,6 @@ impl ExecutionScores {
     }
 }
 
-fn normal_windows(executions: &[Execution], channels: &ChannelSet) -> Result<Vec<crate::channels::RawWindow>, DetectorError> {
-    executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| channels.window(e)).collect()
-}
-
 impl LstmVaeDetector {
     /// Fits the detector on the normal executions of `train` (after pre-training on the
     /// normal executions of `pretrain`, when given). Anomalous executions are ignored.
@@ -137,7 +136,7 @@ impl LstmVaeDetector {
         let started = Instant::now();
         let config = config.check()?;
         let t = &config.training;
-        let train_windows = normal_windows(train, channels)?;
+        let train_windows = channels.normal_windows(train)?;
         if train_windows.len() < 2 {
             return Err(DetectorError::NotEnoughData(format!(
                 "training needs at least 2 normal executions, the training data has {}",
@@ -160,7 +159,7 @@ impl LstmVaeDetector {
         let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
         let mut stages = Vec::new();
 
-        let pretrain_windows = normal_windows(pretrain, channels)?;
+        let pretrain_windows = channels.normal_windows(pretrain)?;
         if pretrain_windows.len() >= 2 {
             let all = sequences(&pretrain_windows)?;
             let (tr, va) = split(all.len(), t.validation_fraction, t.seed.wrapping_add(1));
@@ -183,17 +182,12 @@ impl LstmVaeDetector {
         let threshold = StateThreshold::fit(&z, &scores, &config.threshold, t.seed)?;
         let min_steps = config.threshold.min_alarm_steps;
         let rate = config.threshold.target_false_alarm_rate;
+        let valid_scores: Vec<(Vec<f64>, Vec<f64>)> = scored
+            .iter()
+            .map(|s| (s.score.iter().map(|&v| v as f64).collect(), s.z.iter().map(|z| threshold.expected(z)).collect()))
+            .collect();
         let stats = |kind: ThresholdKind| -> Vec<f64> {
-            scored
-                .iter()
-                .map(|s| {
-                    let margins: Vec<f64> = match kind {
-                        ThresholdKind::StateBased => s.score.iter().zip(&s.z).map(|(&v, z)| v as f64 - threshold.expected(z)).collect(),
-                        ThresholdKind::Fixed => s.score.iter().map(|&v| v as f64).collect(),
-                    };
-                    alarm_statistic(&margins, min_steps)
-                })
-                .collect()
+            valid_scores.iter().map(|(score, expected)| alarm_statistic(&margins(kind, score, expected), min_steps)).collect()
         };
         let calibration = Calibration {
             c_state_based: c_for_false_alarm_rate(&stats(ThresholdKind::StateBased), rate),
@@ -238,15 +232,12 @@ impl LstmVaeDetector {
             .iter()
             .zip(windows)
             .zip(scored)
-            .map(|((e, w), s)| {
-                let (t0, t1) = (w.times_s[0], w.times_s[w.times_s.len() - 1]);
-                ExecutionScores {
-                    execution_id: e.info.execution_id,
-                    time_s: (0..steps).map(|k| t0 + (t1 - t0) * k as f64 / (steps - 1) as f64).collect(),
-                    score: s.score.iter().map(|&v| v as f64).collect(),
-                    expected: s.z.iter().map(|z| self.threshold.expected(z)).collect(),
-                    z: s.z,
-                }
+            .map(|((e, w), s)| ExecutionScores {
+                execution_id: e.info.execution_id,
+                time_s: self.preprocessor.step_times(&w),
+                score: s.score.iter().map(|&v| v as f64).collect(),
+                expected: s.z.iter().map(|z| self.threshold.expected(z)).collect(),
+                z: s.z,
             })
             .collect())
     }

@@ -6,6 +6,7 @@ use burn::prelude::*;
 use super::data::Sequences;
 use super::detector::LstmVaeDetector;
 use super::model::{LstmVae, StepState, gaussian_nll};
+use crate::backend::to_vec;
 use crate::channels::check_finite;
 use crate::error::DetectorError;
 use crate::threshold::{AlarmCounter, ThresholdKind};
@@ -17,10 +18,6 @@ pub struct SequenceScores {
     pub score: Vec<f32>,
     /// Latent mean per step.
     pub z: Vec<Vec<f32>>,
-}
-
-pub(crate) fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, DetectorError> {
-    t.into_data().try_to_vec::<f32>().map_err(|e| DetectorError::Backend(format!("{e:?}")))
 }
 
 /// Scores sequences in batches of `batch_size` with `model` (inference mode).

@@ -177,8 +177,3 @@ pub fn split(n: usize, fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
     let valid = order.split_off(n - n_valid);
     (order, valid)
 }
-
-/// Makes `module` trainable on `device` (an autodiff device).
-pub fn to_training_device(module: LstmVae, device: &Device) -> LstmVae {
-    module.to_device(device).train()
-}
