@@ -70,21 +70,13 @@ impl Canvas {
 
     /// Saves the canvas as a PNG, through a temporary file renamed into place.
     pub fn save_png(&self, path: &Path) -> Result<()> {
-        let tmp = path.with_extension(format!("png.partial-{}", std::process::id()));
-        let write = || -> Result<()> {
-            let file = std::fs::File::create(&tmp)?;
-            let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), self.width as u32, self.height as u32);
-            encoder.set_color(png::ColorType::Rgb);
-            encoder.set_depth(png::BitDepth::Eight);
-            let mut writer = encoder.write_header()?;
-            writer.write_image_data(&self.pixels)?;
-            writer.finish()?;
-            Ok(())
-        };
-        if let Err(e) = write() {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e).with_context(|| format!("writing {}", path.display()));
-        }
-        std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+        let mut bytes = Vec::new();
+        let mut encoder = png::Encoder::new(&mut bytes, self.width as u32, self.height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().with_context(|| format!("encoding {}", path.display()))?;
+        writer.write_image_data(&self.pixels).with_context(|| format!("encoding {}", path.display()))?;
+        writer.finish().with_context(|| format!("encoding {}", path.display()))?;
+        Ok(feedlab_dataset::atomic::write_file(path, &bytes)?)
     }
 }

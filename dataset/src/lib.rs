@@ -13,6 +13,7 @@
 //!
 //! `pandas.read_parquet("DIR/steps.parquet")` reads it as is.
 
+pub mod atomic;
 pub mod channels;
 pub mod error;
 pub mod features;

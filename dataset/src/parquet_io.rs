@@ -13,7 +13,7 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use std::collections::BTreeMap;
-use std::fs::{self, File};
+use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -53,16 +53,7 @@ fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatc
 /// first, renamed into place only once complete (for result tables such as scores).
 pub fn write_columns(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<(), DatasetError> {
     let batch = make_batch(path, columns)?;
-    let name = path.file_name().ok_or_else(|| DatasetError::invalid(path, "the output path has no file name"))?;
-    let mut partial = name.to_os_string();
-    partial.push(format!(".partial-{}", std::process::id()));
-    let partial = path.with_file_name(partial);
-    let result = write_batch(&partial, &batch).and_then(|()| fs::rename(&partial, path).map_err(DatasetError::io(path)));
-    if result.is_err() {
-        // Best effort: the name marks it as incomplete either way.
-        let _ = fs::remove_file(&partial);
-    }
-    result
+    crate::atomic::write_with(path, |partial| write_batch(partial, &batch))
 }
 
 /// Writes `steps.parquet`: one row per sample of every execution.

@@ -1,5 +1,6 @@
 //! Writing a dataset folder atomically and reading it back with its checks.
 
+use crate::atomic::write_dir;
 use crate::channels::{FEATURES, SIGNALS};
 use crate::error::DatasetError;
 use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
@@ -27,33 +28,9 @@ pub struct Dataset {
     pub executions: Vec<Execution>,
 }
 
-/// Removes a half-written folder unless it was handed over.
-struct Staging {
-    dir: PathBuf,
-    keep: bool,
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        if !self.keep {
-            // Best effort: the folder's name marks it as incomplete either way.
-            let _ = fs::remove_dir_all(&self.dir);
-        }
-    }
-}
-
 fn sha256_hex(path: &Path) -> Result<String, DatasetError> {
     let bytes = fs::read(path).map_err(DatasetError::io(path))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
-}
-
-fn sibling(dir: &Path, suffix: &str) -> Result<PathBuf, DatasetError> {
-    let name = dir
-        .file_name()
-        .ok_or_else(|| DatasetError::invalid(dir, "the output path has no folder name"))?;
-    let mut name = name.to_os_string();
-    name.push(format!(".{suffix}-{}", std::process::id()));
-    Ok(dir.with_file_name(name))
 }
 
 /// Writes `executions` as a dataset folder at `dir`.
@@ -70,38 +47,19 @@ pub fn write(
     if dir.exists() && !replace {
         return Err(DatasetError::Exists { path: dir.to_path_buf() });
     }
-    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
-        fs::create_dir_all(parent).map_err(DatasetError::io(parent))?;
-    }
-    let staging = Staging { dir: sibling(dir, "partial")?, keep: false };
-    if staging.dir.exists() {
-        fs::remove_dir_all(&staging.dir).map_err(DatasetError::io(&staging.dir))?;
-    }
-    fs::create_dir(&staging.dir).map_err(DatasetError::io(&staging.dir))?;
-
-    let steps = staging.dir.join(STEPS_FILE);
-    let table = staging.dir.join(EXECUTIONS_FILE);
-    parquet_io::write_steps(&steps, executions)?;
-    parquet_io::write_executions(&table, executions)?;
     let mut manifest = manifest;
-    manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
-    manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
-    let manifest_path = staging.dir.join(MANIFEST_FILE);
-    let json = serde_json::to_string_pretty(&manifest)
-        .map_err(|error| DatasetError::Manifest { path: manifest_path.clone(), error })?;
-    fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))?;
-
-    let mut staging = staging;
-    if dir.exists() {
-        let old = sibling(dir, "old")?;
-        fs::rename(dir, &old).map_err(DatasetError::io(dir))?;
-        fs::rename(&staging.dir, dir).map_err(DatasetError::io(dir))?;
-        staging.keep = true;
-        fs::remove_dir_all(&old).map_err(DatasetError::io(&old))?;
-    } else {
-        fs::rename(&staging.dir, dir).map_err(DatasetError::io(dir))?;
-        staging.keep = true;
-    }
+    write_dir(dir, |staging: &Path| -> Result<(), DatasetError> {
+        let steps = staging.join(STEPS_FILE);
+        let table = staging.join(EXECUTIONS_FILE);
+        parquet_io::write_steps(&steps, executions)?;
+        parquet_io::write_executions(&table, executions)?;
+        manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
+        manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
+        let manifest_path = staging.join(MANIFEST_FILE);
+        let json = serde_json::to_string_pretty(&manifest)
+            .map_err(|error| DatasetError::Manifest { path: manifest_path.clone(), error })?;
+        fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))
+    })?;
     Ok(manifest)
 }
 

@@ -212,8 +212,6 @@ fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, cache: &Path)
     let outcomes = run_job(job, &train, &test, pretrain, settings)?;
     let result = FoldResult { key, participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };
     std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
-    let partial = cache.join(format!("{name}.json.partial-{}", std::process::id()));
-    std::fs::write(&partial, serde_json::to_vec(&result)?).with_context(|| format!("writing {}", partial.display()))?;
-    std::fs::rename(&partial, &path).with_context(|| format!("writing {}", path.display()))?;
+    feedlab_dataset::atomic::write_file(&path, &serde_json::to_vec(&result)?)?;
     Ok(result)
 }

@@ -157,12 +157,7 @@ pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Canvas
 /// Writes table.md, results.csv, results.json and the pictures into `dir`.
 pub fn write(dir: &Path, results: &Results) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let put = |name: &str, bytes: &[u8]| -> Result<()> {
-        let path = dir.join(name);
-        let partial = dir.join(format!("{name}.partial-{}", std::process::id()));
-        std::fs::write(&partial, bytes).with_context(|| format!("writing {}", partial.display()))?;
-        std::fs::rename(&partial, &path).with_context(|| format!("writing {}", path.display()))
-    };
+    let put = |name: &str, bytes: &[u8]| -> Result<()> { Ok(feedlab_dataset::atomic::write_file(&dir.join(name), bytes)?) };
     put("results.json", &serde_json::to_vec_pretty(results)?)?;
     put("table.md", markdown(results).as_bytes())?;
     put("results.csv", csv(results).as_bytes())?;

@@ -3,7 +3,9 @@
 //! temporary sibling and renamed, so a failed save leaves nothing half-written.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use feedlab_dataset::atomic::write_dir;
 
 use burn::module::Module;
 use serde::{Deserialize, Serialize};
@@ -54,13 +56,6 @@ fn read_json<T: DeserializeOwned>(dir: &Path, name: &str) -> Result<T, DetectorE
     serde_json::from_str(&text).map_err(|e| DetectorError::checkpoint(&path, format!("malformed ({e})")))
 }
 
-fn sibling(dir: &Path, tag: &str) -> Result<PathBuf, DetectorError> {
-    let name = dir.file_name().ok_or_else(|| DetectorError::checkpoint(dir, "the path has no folder name"))?;
-    let mut name = name.to_os_string();
-    name.push(format!(".{tag}-{}", std::process::id()));
-    Ok(dir.with_file_name(name))
-}
-
 impl LstmVaeDetector {
     /// Writes the checkpoint folder `dir`; an existing folder is replaced only with
     /// `force`.
@@ -68,39 +63,21 @@ impl LstmVaeDetector {
         if dir.exists() && !force {
             return Err(DetectorError::checkpoint(dir, "already exists (pass --force to replace it)"));
         }
-        let staging = sibling(dir, "partial")?;
-        let result = (|| {
-            if staging.exists() {
-                fs::remove_dir_all(&staging).map_err(DetectorError::io(&staging))?;
-            }
-            fs::create_dir_all(&staging).map_err(DetectorError::io(&staging))?;
+        write_dir(dir, |staging: &Path| -> Result<(), DetectorError> {
             let header = Header {
                 format_version: FORMAT_VERSION,
                 detector: "lstm_vae".into(),
                 channels: self.channels().clone(),
                 written_by: format!("feedlab-detector {}", env!("CARGO_PKG_VERSION")),
             };
-            write_json(&staging, HEADER, &header)?;
-            write_json(&staging, CONFIG, &*self.config)?;
-            write_json(&staging, PREPROCESS, &self.preprocessor)?;
-            write_json(&staging, THRESHOLD, &ThresholdFile { svr: self.threshold.clone(), calibration: self.calibration.clone() })?;
-            write_json(&staging, REPORT, &self.report)?;
+            write_json(staging, HEADER, &header)?;
+            write_json(staging, CONFIG, &*self.config)?;
+            write_json(staging, PREPROCESS, &self.preprocessor)?;
+            write_json(staging, THRESHOLD, &ThresholdFile { svr: self.threshold.clone(), calibration: self.calibration.clone() })?;
+            write_json(staging, REPORT, &self.report)?;
             let weights = staging.join(WEIGHTS);
-            self.model.clone().save_file(&weights).map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))?;
-            if dir.exists() {
-                let old = sibling(dir, "old")?;
-                fs::rename(dir, &old).map_err(DetectorError::io(dir))?;
-                fs::rename(&staging, dir).map_err(DetectorError::io(dir))?;
-                fs::remove_dir_all(&old).map_err(DetectorError::io(&old))
-            } else {
-                fs::rename(&staging, dir).map_err(DetectorError::io(dir))
-            }
-        })();
-        if result.is_err() {
-            // Best effort: the folder's name marks it as incomplete either way.
-            let _ = fs::remove_dir_all(&staging);
-        }
-        result
+            self.model.clone().save_file(&weights).map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))
+        })
     }
 
     /// Reads a checkpoint folder. With `channels`, also refuses a checkpoint trained on
