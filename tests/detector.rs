@@ -230,7 +230,8 @@ fn train_score_and_detect_commands_work_together() {
         assert_eq!(common::count(&rows, &format!("{root}/detector/score/score"), "Scalars:scalars"), 140, "{root}");
         assert_eq!(common::count(&rows, &format!("{root}/signals/force/force_z_n"), "Scalars:scalars"), e.samples.len(), "{root}");
     }
-    assert!(String::from_utf8_lossy(&out.stdout).contains("execution AUC"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("execution AUC") && stdout.contains("s after the onset"), "{stdout}");
     assert!(scores.is_file());
 
     // Two executions of three steps each, columns in another order plus an extra one.

@@ -1,5 +1,6 @@
 //! The per-step scores file that `feedlab score` writes: one row per resampled step of
-//! every execution, with its labels, so pandas or the experiment code can read it as is.
+//! every execution, with its labels and the time its alarm was raised (`detection_time_s`,
+//! null when it was not), so pandas or the experiment code can read it as is.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -32,6 +33,7 @@ pub fn write(path: &Path, detector: &LstmVaeDetector, executions: &[Execution], 
     let mut expected = Vec::with_capacity(rows);
     let mut eta_state = Vec::with_capacity(rows);
     let mut alarm_state = Vec::with_capacity(rows);
+    let mut detection_time = Vec::with_capacity(rows);
     let mut alarm_fixed = Vec::with_capacity(rows);
     let mut z: Vec<Vec<f64>> = (0..latent).map(|_| Vec::with_capacity(rows)).collect();
     for (e, s) in executions.iter().zip(scores) {
@@ -50,6 +52,7 @@ pub fn write(path: &Path, detector: &LstmVaeDetector, executions: &[Execution], 
             expected.push(s.expected[k]);
             eta_state.push(s.expected[k] + c_state);
             alarm_state.push(first_state.is_some_and(|a| k >= a));
+            detection_time.push(first_state.map(|a| s.time_s[a]));
             alarm_fixed.push(first_fixed.is_some_and(|a| k >= a));
             for (column, v) in z.iter_mut().zip(&s.z[k]) {
                 column.push(*v as f64);
@@ -70,6 +73,7 @@ pub fn write(path: &Path, detector: &LstmVaeDetector, executions: &[Execution], 
         (Field::new("expected_score", DataType::Float64, false), f64s(expected)),
         (Field::new("threshold", DataType::Float64, false), f64s(eta_state)),
         (Field::new("alarm", DataType::Boolean, false), Arc::new(BooleanArray::from(alarm_state))),
+        (Field::new("detection_time_s", DataType::Float64, true), Arc::new(Float64Array::from(detection_time))),
         (Field::new("alarm_fixed_threshold", DataType::Boolean, false), Arc::new(BooleanArray::from(alarm_fixed))),
     ];
     for (d, values) in z.into_iter().enumerate() {

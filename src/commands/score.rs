@@ -32,11 +32,18 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
         let c = detector.calibration.c(kind);
         let (mut pos, mut neg) = (Vec::new(), Vec::new());
         let (mut flagged_pos, mut flagged_neg) = (0, 0);
+        let mut delays = Vec::new();
         for (e, s) in executions.iter().zip(&scores) {
-            let flagged = s.alarm_step(kind, c, min_steps).is_some();
+            let alarm = s.alarm_step(kind, c, min_steps);
+            let flagged = alarm.is_some();
             if e.label.is_anomalous() {
                 pos.push(s.statistic(kind, min_steps));
                 flagged_pos += usize::from(flagged);
+                // Detection time after the onset (or the window's start, if it came earlier).
+                if let Some(k) = alarm {
+                    let onset = e.label.onset_s.unwrap_or(s.time_s[0]).max(s.time_s[0]);
+                    delays.push(s.time_s[k] - onset);
+                }
             } else {
                 neg.push(s.statistic(kind, min_steps));
                 flagged_neg += usize::from(flagged);
@@ -51,8 +58,15 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
         if both {
             curves.push((name, roc(&pos, &neg)));
         }
+        let early = delays.iter().filter(|d| **d < 0.0).count();
+        let mut after: Vec<f64> = delays.into_iter().filter(|d| *d >= 0.0).collect();
+        after.sort_by(f64::total_cmp);
+        let timing = match after.get(after.len() / 2) {
+            Some(median) => format!("; alarms {median:.2} s after the onset (median of {}), {early} before it", after.len()),
+            None => String::new(),
+        };
         println!(
-            "{name} threshold (c {c:.3}): {flagged_pos}/{} anomalous and {flagged_neg}/{} normal executions flagged{area}",
+            "{name} threshold (c {c:.3}): {flagged_pos}/{} anomalous and {flagged_neg}/{} normal executions flagged{area}{timing}",
             pos.len(),
             neg.len()
         );
