@@ -55,6 +55,21 @@ pub enum DatasetError {
         /// What is wrong.
         problem: String,
     },
+    /// A value of an imported file is missing or malformed.
+    #[error("{path}: {location}, column `{column}`: {problem}")]
+    Cell {
+        /// The file.
+        path: PathBuf,
+        /// Where in it: `line 7` (CSV) or `row 7` (Parquet).
+        location: String,
+        /// The column name.
+        column: String,
+        /// What is wrong.
+        problem: String,
+    },
+    /// Import options that cannot work together or with the files.
+    #[error("{0}")]
+    Options(String),
     /// The output folder exists and replacing it was not asked for.
     #[error("{path} already exists (pass --force to replace it)")]
     Exists {

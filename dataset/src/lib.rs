@@ -12,6 +12,10 @@
 //!   SHA-256 of both tables.
 //!
 //! `pandas.read_parquet("DIR/steps.parquet")` reads it as is.
+//!
+//! Imported data (`feedlab import`: CSV or Parquet files of any channels, labelled per
+//! row) is a second kind of dataset folder, described in [`series`]; [`import`] reads
+//! the files and [`series_store`] writes and reads the folder.
 
 pub mod atomic;
 pub mod channels;
@@ -20,7 +24,10 @@ pub mod features;
 pub mod manifest;
 pub mod parquet_io;
 pub mod record;
+pub mod series;
+pub mod series_store;
 pub mod store;
+pub mod import;
 
 pub use error::DatasetError;
 pub use manifest::{Manifest, Source};

@@ -25,7 +25,7 @@ fn writer_properties() -> WriterProperties {
         .build()
 }
 
-fn write_batch(path: &Path, batch: &RecordBatch) -> Result<(), DatasetError> {
+pub(crate) fn write_batch(path: &Path, batch: &RecordBatch) -> Result<(), DatasetError> {
     let file = File::create(path).map_err(DatasetError::io(path))?;
     let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
     let mut writer =
@@ -43,7 +43,7 @@ fn opt_f64_column(values: Vec<Option<f64>>) -> ArrayRef {
     Arc::new(Float64Array::from(values))
 }
 
-fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatch, DatasetError> {
+pub(crate) fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatch, DatasetError> {
     let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = columns.into_iter().unzip();
     RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
         .map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })
@@ -151,13 +151,13 @@ pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), Dat
 }
 
 /// Typed access to the columns of one file, with errors that name the file and column.
-struct Columns<'a> {
-    path: &'a Path,
-    batch: RecordBatch,
+pub(crate) struct Columns<'a> {
+    pub(crate) path: &'a Path,
+    pub(crate) batch: RecordBatch,
 }
 
 impl<'a> Columns<'a> {
-    fn read(path: &'a Path) -> Result<Self, DatasetError> {
+    pub(crate) fn read(path: &'a Path) -> Result<Self, DatasetError> {
         let file = File::open(path).map_err(DatasetError::io(path))?;
         let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
         let reader = ParquetRecordBatchReaderBuilder::try_new(file)
@@ -194,16 +194,16 @@ impl<'a> Columns<'a> {
             .ok_or_else(|| problem(format!("expected {expected}, found {}", array.data_type())))
     }
 
-    fn f64s(&self, name: &str) -> Result<&Float64Array, DatasetError> {
+    pub(crate) fn f64s(&self, name: &str) -> Result<&Float64Array, DatasetError> {
         self.column(name, "float64")
     }
-    fn u32s(&self, name: &str) -> Result<&UInt32Array, DatasetError> {
+    pub(crate) fn u32s(&self, name: &str) -> Result<&UInt32Array, DatasetError> {
         self.column(name, "uint32")
     }
-    fn strs(&self, name: &str) -> Result<&StringArray, DatasetError> {
+    pub(crate) fn strs(&self, name: &str) -> Result<&StringArray, DatasetError> {
         self.column(name, "utf8")
     }
-    fn bools(&self, name: &str) -> Result<&BooleanArray, DatasetError> {
+    pub(crate) fn bools(&self, name: &str) -> Result<&BooleanArray, DatasetError> {
         self.column(name, "boolean")
     }
 }

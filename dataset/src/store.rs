@@ -28,7 +28,7 @@ pub struct Dataset {
     pub executions: Vec<Execution>,
 }
 
-fn sha256_hex(path: &Path) -> Result<String, DatasetError> {
+pub(crate) fn sha256_hex(path: &Path) -> Result<String, DatasetError> {
     let bytes = fs::read(path).map_err(DatasetError::io(path))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
@@ -63,10 +63,42 @@ pub fn write(
     Ok(manifest)
 }
 
+/// What a dataset folder holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Simulated feeding executions (17 signals, 4 features, phases).
+    Feeding,
+    /// Imported labelled time series of any channels.
+    Series,
+}
+
+fn kind_of(path: &Path, text: &str) -> Result<Kind, DatasetError> {
+    let value: serde_json::Value =
+        serde_json::from_str(text).map_err(|error| DatasetError::Manifest { path: path.to_path_buf(), error })?;
+    match value.get("kind").and_then(|k| k.as_str()) {
+        None | Some("feeding") => Ok(Kind::Feeding),
+        Some(crate::series::SERIES_KIND) => Ok(Kind::Series),
+        Some(other) => Err(DatasetError::invalid(path, format!("unknown dataset kind `{other}`"))),
+    }
+}
+
+/// Tells a feeding dataset from an imported series dataset by its manifest.
+pub fn kind(dir: &Path) -> Result<Kind, DatasetError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
+    kind_of(&path, &text)
+}
+
 /// Reads the manifest of the dataset at `dir`, checking its version and channels.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
     let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
+    if kind_of(&path, &text)? == Kind::Series {
+        return Err(DatasetError::invalid(
+            &path,
+            "an imported series dataset, not simulated feeding executions (this command reads feeding datasets)",
+        ));
+    }
     let manifest: Manifest =
         serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
     if manifest.format_version != FORMAT_VERSION {

@@ -1,5 +1,6 @@
 //! Which channels a detector sees: the 17 raw signals, the 4 hand-engineered features,
-//! or a subset by name, and how to read them out of an execution's feeding window.
+//! a subset by name, or the columns of an imported series, and how to read them out of
+//! an execution's feeding window.
 
 use crate::error::DetectorError;
 use feedlab_dataset::channels::{FEATURES, SIGNALS};
@@ -13,6 +14,8 @@ pub enum Source {
     Signal(usize),
     /// Index into the 4 features.
     Feature(usize),
+    /// Index into the channels of an imported series.
+    Column(usize),
 }
 
 /// An ordered set of named channels.
@@ -91,6 +94,54 @@ impl ChannelSet {
         Ok(ChannelSet { label: spec.trim().to_string(), names, sources })
     }
 
+    /// Channels of an imported series: `all` (or empty) for every one of `available`,
+    /// else comma-separated names among them.
+    ///
+    /// # Examples
+    /// ```
+    /// use feedlab_detector::channels::ChannelSet;
+    /// let available = vec!["a".to_string(), "b".to_string()];
+    /// assert_eq!(ChannelSet::of_columns("all", &available).unwrap().len(), 2);
+    /// assert_eq!(ChannelSet::of_columns("b", &available).unwrap().names, vec!["b"]);
+    /// assert!(ChannelSet::of_columns("c", &available).is_err());
+    /// ```
+    pub fn of_columns(spec: &str, available: &[String]) -> Result<ChannelSet, DetectorError> {
+        let spec = spec.trim();
+        let names: Vec<&str> = if spec.is_empty() || spec == "all" {
+            available.iter().map(String::as_str).collect()
+        } else {
+            spec.split(',').map(str::trim).filter(|n| !n.is_empty()).collect()
+        };
+        let mut set = ChannelSet { label: if spec.is_empty() { "all".into() } else { spec.to_string() }, names: Vec::new(), sources: Vec::new() };
+        for name in names {
+            let i = available.iter().position(|a| a == name).ok_or_else(|| {
+                DetectorError::param("channels", format!("`{name}` is not a channel of the dataset (channels: {})", available.join(",")))
+            })?;
+            if set.names.iter().any(|n| n == name) {
+                return Err(DetectorError::param("channels", format!("`{name}` is named twice")));
+            }
+            set.names.push(name.to_string());
+            set.sources.push(Source::Column(i));
+        }
+        if set.names.is_empty() {
+            return Err(DetectorError::param("channels", "no channel named"));
+        }
+        Ok(set)
+    }
+
+    /// Whether the set reads imported series columns (rather than feeding executions).
+    pub fn is_series(&self) -> bool {
+        self.sources.iter().any(|s| matches!(s, Source::Column(_)))
+    }
+
+    /// Reads this set's values from a row of series channels.
+    pub fn read_columns(&self, row: &[f64]) -> Vec<f64> {
+        self.sources.iter().map(|s| match *s {
+            Source::Column(i) => row[i],
+            Source::Signal(_) | Source::Feature(_) => f64::NAN,
+        }).collect()
+    }
+
     /// Number of channels.
     pub fn len(&self) -> usize {
         self.names.len()
@@ -113,6 +164,7 @@ impl ChannelSet {
             .map(|s| match *s {
                 Source::Signal(i) => Some(sample.signals[i]),
                 Source::Feature(i) => sample.features.map(|f| f[i]),
+                Source::Column(_) => None,
             })
             .collect()
     }
@@ -121,6 +173,9 @@ impl ChannelSet {
     /// values, checked for missing and non-finite values.
     pub fn window(&self, execution: &Execution) -> Result<RawWindow, DetectorError> {
         let what = format!("execution {}", execution.info.execution_id);
+        if self.is_series() {
+            return Err(DetectorError::param("channels", format!("{what}: `{}` names imported series columns, not feeding signals", self.label)));
+        }
         let mut times_s = Vec::new();
         let mut values = Vec::new();
         for (step, sample) in execution.feeding_window().enumerate() {
@@ -137,7 +192,12 @@ impl ChannelSet {
                 values.len()
             )));
         }
-        Ok(RawWindow { times_s, values })
+        Ok(RawWindow { id: execution.info.execution_id, times_s, values })
+    }
+
+    /// The feeding windows of `executions`.
+    pub fn windows(&self, executions: &[Execution]) -> Result<Vec<RawWindow>, DetectorError> {
+        executions.iter().map(|e| self.window(e)).collect()
     }
 }
 
@@ -148,9 +208,12 @@ impl ChannelSet {
     }
 }
 
-/// One execution's feeding window before preprocessing.
+/// One sequence before preprocessing: an execution's feeding window, or a chunk of an
+/// imported series.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RawWindow {
+    /// Execution id, or chunk id (see [`crate::series`]).
+    pub id: u32,
     /// Sample times, s.
     pub times_s: Vec<f64>,
     /// One row per sample, one value per channel.

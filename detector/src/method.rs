@@ -8,7 +8,7 @@ use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
 use crate::baselines;
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
 use crate::threshold::ThresholdKind;
@@ -107,12 +107,17 @@ pub enum Fitted {
 }
 
 impl Fitted {
-    /// Per-step margins of `executions`.
-    pub fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+    /// Per-step margins of `inputs` (feeding windows, or chunks of a series).
+    pub fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
         match self {
-            Fitted::LstmVae(detector, kind) => Ok(detector.score(executions)?.iter().map(|s| s.step_margins(*kind)).collect()),
-            Fitted::Baseline(b) => b.margins(executions),
+            Fitted::LstmVae(detector, kind) => Ok(detector.score_windows(inputs)?.iter().map(|s| s.step_margins(*kind)).collect()),
+            Fitted::Baseline(b) => b.margins(inputs),
         }
+    }
+
+    /// Per-step margins of the feeding windows of `executions`.
+    pub fn margins_of(&self, executions: &[Execution], channels: &ChannelSet) -> Result<Vec<StepMargins>, DetectorError> {
+        self.margins(&channels.windows(executions)?)
     }
 }
 
@@ -125,14 +130,26 @@ pub fn fit(
     channels: &ChannelSet,
     settings: &MethodSettings,
 ) -> Result<Fitted, DetectorError> {
+    fit_windows(method, &channels.normal_windows(train)?, &channels.normal_windows(pretrain)?, channels, settings)
+}
+
+/// Fits `method` on normal sequences (and pre-trains on `pretrain`, for the methods that
+/// do).
+pub fn fit_windows(
+    method: Method,
+    train: &[RawWindow],
+    pretrain: &[RawWindow],
+    channels: &ChannelSet,
+    settings: &MethodSettings,
+) -> Result<Fitted, DetectorError> {
     let b = &settings.baselines;
     Ok(match method {
         Method::LstmVae | Method::LstmVaeFixed => {
             let kind = if method == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
-            let detector = LstmVaeDetector::fit(train, pretrain, channels, settings.lstm_vae.clone(), &mut |_| {})?;
+            let detector = LstmVaeDetector::fit_windows(train, pretrain, channels, settings.lstm_vae.clone(), &mut |_| {})?;
             Fitted::LstmVae(Box::new(detector), kind)
         }
-        Method::Random => Fitted::Baseline(Box::new(baselines::random::Random::new(b.seed, b.min_alarm_steps))),
+        Method::Random => Fitted::Baseline(Box::new(baselines::random::Random::new(b.seed, b.min_alarm_steps, b.random_per_step))),
         Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, pretrain, channels, b)?)),
         Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, pretrain, channels, b)?)),
         Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, pretrain, channels, b)?)),

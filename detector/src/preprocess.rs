@@ -26,6 +26,7 @@ pub enum Offset {
 
 impl Offset {
     fn for_source(source: Source) -> Offset {
+        // Imported columns have no known offset (`Column` falls through to `None`).
         match source {
             Source::Signal(i) if (index::FORCE..index::FORCE + 3).contains(&i) => Offset::FirstSample,
             Source::Signal(i) if i >= index::SPOON => Offset::FirstSample,

@@ -83,7 +83,7 @@ fn run_job(job: &Job, train: &[Execution], test: &[Execution], pretrain: &[Execu
             }
         }
         Fitted::Baseline(_) => {
-            out.insert(job.methods[0], outcomes(test, fitted.margins(test)?));
+            out.insert(job.methods[0], outcomes(test, fitted.margins_of(test, job.input)?));
         }
     }
     Ok(out)

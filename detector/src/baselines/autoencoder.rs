@@ -4,12 +4,11 @@
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use feedlab_dataset::Execution;
 
 use super::nn::{batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
 use crate::backend::{self, to_vec};
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
@@ -55,7 +54,7 @@ pub struct Autoencoder {
 
 impl Autoencoder {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
+    pub fn fit(train_set: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config.steps)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let width = train_w[0].len();
@@ -71,10 +70,10 @@ impl Autoencoder {
 }
 
 impl Baseline for Autoencoder {
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
         let device = backend::device();
-        let mut out = Vec::with_capacity(executions.len());
-        for ((time_s, rows), e) in sequences(&self.preprocessor, executions)?.into_iter().zip(executions) {
+        let mut out = Vec::with_capacity(inputs.len());
+        for ((time_s, rows), e) in sequences(&self.preprocessor, inputs)?.into_iter().zip(inputs) {
             let windows = sliding_windows(&rows, self.window);
             let width = windows[0].len();
             let idx: Vec<usize> = (0..windows.len()).collect();
@@ -83,7 +82,7 @@ impl Baseline for Autoencoder {
                 .chunks(width)
                 .map(|row| row.iter().zip(&self.scale).map(|(&e, s)| e as f64 / s).sum::<f64>() / width as f64)
                 .collect();
-            out.push(StepMargins { execution_id: e.info.execution_id, time_s, margin });
+            out.push(StepMargins { execution_id: e.id, time_s, margin });
         }
         Ok(out)
     }

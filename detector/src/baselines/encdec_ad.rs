@@ -5,12 +5,11 @@
 
 use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
 use burn::prelude::*;
-use feedlab_dataset::Execution;
 
 use super::nn::{batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
 use crate::backend::{self, to_vec};
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
@@ -59,7 +58,7 @@ pub struct EncDecAd {
 
 impl EncDecAd {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
+    pub fn fit(train_set: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config.steps)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let d = channels.len();
@@ -91,16 +90,16 @@ fn newest_errors(net: &Net, windows: &[Vec<f32>], device: &Device) -> Result<Vec
 }
 
 impl Baseline for EncDecAd {
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
         let device = backend::device();
-        let mut out = Vec::with_capacity(executions.len());
-        for ((time_s, rows), e) in sequences(&self.preprocessor, executions)?.into_iter().zip(executions) {
+        let mut out = Vec::with_capacity(inputs.len());
+        for ((time_s, rows), e) in sequences(&self.preprocessor, inputs)?.into_iter().zip(inputs) {
             let errors = newest_errors(&self.net, &sliding_windows(&rows, self.net.window), &device)?;
             let margin = errors
                 .iter()
                 .map(|v| v.iter().enumerate().map(|(c, x)| (x - self.mean[c]).powi(2) / self.variance[c]).sum())
                 .collect();
-            out.push(StepMargins { execution_id: e.info.execution_id, time_s, margin });
+            out.push(StepMargins { execution_id: e.id, time_s, margin });
         }
         Ok(out)
     }

@@ -8,10 +8,9 @@
 //! Everything is in log space with per-step offsets, so 17 signals do not underflow
 //! (they did in the paper).
 
-use feedlab_dataset::Execution;
 
 use super::{Baseline, BaselineConfig, prepare, sequences};
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm_vae::training::split;
 use crate::method::StepMargins;
@@ -189,7 +188,7 @@ fn to_f64(rows: &[Vec<f32>]) -> Sequence {
 impl HmmGp {
     /// Fits the HMM on 70% of the normal training and pre-training executions and the
     /// threshold regression on the other 30%.
-    pub fn fit(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
+    pub fn fit(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config.steps)?;
         let all: Vec<Sequence> = prepared.train.iter().chain(&prepared.pretrain).map(|s| to_f64(s)).collect();
         let (tr, va) = split(all.len(), config.validation_fraction, config.seed);
@@ -230,10 +229,10 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl Baseline for HmmGp {
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
-        Ok(sequences(&self.preprocessor, executions)?
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
+        Ok(sequences(&self.preprocessor, inputs)?
             .into_iter()
-            .zip(executions)
+            .zip(inputs)
             .map(|((time_s, rows), e)| {
                 let (alphas, _, cumulative) = self.hmm.filter(&to_f64(&rows));
                 let margin = alphas
@@ -244,7 +243,7 @@ impl Baseline for HmmGp {
                         (mean - l) / spread
                     })
                     .collect();
-                StepMargins { execution_id: e.info.execution_id, time_s, margin }
+                StepMargins { execution_id: e.id, time_s, margin }
             })
             .collect())
     }

@@ -9,7 +9,6 @@ pub mod nn;
 pub mod osvm;
 pub mod random;
 
-use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
 use crate::channels::{ChannelSet, RawWindow};
@@ -19,8 +18,8 @@ use crate::preprocess::Preprocessor;
 
 /// A fitted baseline.
 pub trait Baseline: Send + Sync {
-    /// Per-step margins of `executions`' feeding windows.
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError>;
+    /// Per-step margins of each window (a feeding window, or a chunk of a series).
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError>;
 }
 
 /// The baselines' hyperparameters.
@@ -35,6 +34,8 @@ pub struct BaselineConfig {
     pub seed: u64,
     /// Over-threshold steps that raise the alarm (RANDOM flags at the end of the window).
     pub min_alarm_steps: usize,
+    /// RANDOM: one uniform draw per step instead of one per window (point-wise studies).
+    pub random_per_step: bool,
     /// OSVM: nu (the sweep moves the decision offset instead of refitting per nu).
     pub osvm_nu: f64,
     /// OSVM: RBF gamma; 0 means 1 / (window * channels).
@@ -74,6 +75,7 @@ impl Default for BaselineConfig {
             window: 3,
             seed: 0,
             min_alarm_steps: 2,
+            random_per_step: false,
             osvm_nu: 0.05,
             osvm_gamma: 0.0,
             osvm_max_points: 2000,
@@ -101,30 +103,24 @@ pub(crate) struct Prepared {
     pub pretrain: Vec<Vec<Vec<f32>>>,
 }
 
-pub(crate) fn prepare(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
-    let train_windows = channels.normal_windows(train)?;
-    if train_windows.len() < 2 {
-        return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal executions, got {}", train_windows.len())));
+/// `train` and `pretrain` are the normal windows (anomalous ones already left out).
+pub(crate) fn prepare(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
+    if train.len() < 2 {
+        return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal sequences, got {}", train.len())));
     }
-    let preprocessor = Preprocessor::fit(channels, &train_windows, steps)?;
+    let preprocessor = Preprocessor::fit(channels, train, steps)?;
     let apply = |ws: &[RawWindow]| ws.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>();
-    let train = apply(&train_windows)?;
-    let pretrain = apply(&channels.normal_windows(pretrain)?)?;
+    let train = apply(train)?;
+    let pretrain = apply(pretrain)?;
     Ok(Prepared { preprocessor, train, pretrain })
 }
 
-/// Step times and preprocessed rows of one execution.
+/// Step times and preprocessed rows of one window.
 pub(crate) type Scaled = (Vec<f64>, Vec<Vec<f32>>);
 
-/// Preprocessed sequences of any executions, with their step times.
-pub(crate) fn sequences(preprocessor: &Preprocessor, executions: &[Execution]) -> Result<Vec<Scaled>, DetectorError> {
-    executions
-        .iter()
-        .map(|e| {
-            let w = preprocessor.channels.window(e)?;
-            Ok((preprocessor.step_times(&w), preprocessor.window(&w)?))
-        })
-        .collect()
+/// Preprocessed sequences of any windows, with their step times.
+pub(crate) fn sequences(preprocessor: &Preprocessor, inputs: &[RawWindow]) -> Result<Vec<Scaled>, DetectorError> {
+    inputs.iter().map(|w| Ok((preprocessor.step_times(w), preprocessor.window(w)?))).collect()
 }
 
 /// The sliding window of `length` steps ending at each step, flattened; steps before the

@@ -2,14 +2,13 @@
 //! decision function, so outliers are positive. The paper swept nu; refitting per point of
 //! the sweep is costly, so this sweeps the decision offset of one fit at `osvm_nu`.
 
-use feedlab_dataset::Execution;
 use linfa::Dataset;
 use linfa::traits::Fit;
 use linfa_svm::Svm;
 use ndarray::{Array1, ArrayView1};
 
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows};
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
@@ -25,7 +24,7 @@ pub struct Osvm {
 impl Osvm {
     /// Fits on the pre-training set's normal windows when there is one (as the paper did
     /// for the 17 signals), otherwise on the training set's.
-    pub fn fit(train: &[Execution], pretrain: &[Execution], channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
+    pub fn fit(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config.steps)?;
         let source = if prepared.pretrain.is_empty() { &prepared.train } else { &prepared.pretrain };
         let windows: Vec<Vec<f32>> = source.iter().flat_map(|s| sliding_windows(s, config.window)).collect();
@@ -44,10 +43,10 @@ impl Osvm {
 }
 
 impl Baseline for Osvm {
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
-        Ok(sequences(&self.preprocessor, executions)?
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
+        Ok(sequences(&self.preprocessor, inputs)?
             .into_iter()
-            .zip(executions)
+            .zip(inputs)
             .map(|((time_s, rows), e)| {
                 let margin = sliding_windows(&rows, self.window)
                     .iter()
@@ -56,7 +55,7 @@ impl Baseline for Osvm {
                         self.svm.rho - self.svm.weighted_sum(&ArrayView1::from(&x[..]))
                     })
                     .collect();
-                StepMargins { execution_id: e.info.execution_id, time_s, margin }
+                StepMargins { execution_id: e.id, time_s, margin }
             })
             .collect())
     }

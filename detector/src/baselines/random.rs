@@ -1,38 +1,42 @@
-//! RANDOM: flags a random share of executions; its sensitivity is that share.
+//! RANDOM: flags a random share of executions (or of steps); its sensitivity is that share.
 
-use feedlab_dataset::Execution;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::Baseline;
+use crate::channels::RawWindow;
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 
-/// Draws one uniform number per execution; the alarm is placed at the end of the feeding
-/// window, so that onset timing neither helps nor hurts it.
+/// Draws one uniform number per window, placing the alarm at its end so that onset
+/// timing neither helps nor hurts it; or, for point-wise studies, one per step.
 pub struct Random {
     seed: u64,
     min_alarm_steps: usize,
+    per_step: bool,
 }
 
 impl Random {
     /// A RANDOM detector drawing from `seed`.
-    pub fn new(seed: u64, min_alarm_steps: usize) -> Random {
-        Random { seed, min_alarm_steps }
+    pub fn new(seed: u64, min_alarm_steps: usize, per_step: bool) -> Random {
+        Random { seed, min_alarm_steps, per_step }
     }
 }
 
 impl Baseline for Random {
-    fn margins(&self, executions: &[Execution]) -> Result<Vec<StepMargins>, DetectorError> {
-        Ok(executions
+    fn margins(&self, inputs: &[RawWindow]) -> Result<Vec<StepMargins>, DetectorError> {
+        Ok(inputs
             .iter()
-            .map(|e| {
-                let id = e.info.execution_id;
-                let u: f64 = ChaCha8Rng::seed_from_u64(self.seed ^ (u64::from(id) << 20)).random();
-                let times: Vec<f64> = e.feeding_window().map(|s| s.time_s).collect();
-                let n = times.len();
-                let margin = (0..n).map(|k| if k + self.min_alarm_steps >= n { u } else { f64::NEG_INFINITY }).collect();
-                StepMargins { execution_id: id, time_s: times, margin }
+            .map(|w| {
+                let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ (u64::from(w.id) << 20));
+                let n = w.times_s.len();
+                let margin = if self.per_step {
+                    (0..n).map(|_| rng.random()).collect()
+                } else {
+                    let u: f64 = rng.random();
+                    (0..n).map(|k| if k + self.min_alarm_steps >= n { u } else { f64::NEG_INFINITY }).collect()
+                };
+                StepMargins { execution_id: w.id, time_s: w.times_s.clone(), margin }
             })
             .collect())
     }

@@ -14,7 +14,7 @@ use super::inference::{StreamingDetector, score_sequences};
 use super::model::LstmVae;
 use super::training::{EpochReport, StageReport, split, train_stage};
 use crate::backend;
-use crate::channels::ChannelSet;
+use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::preprocess::Preprocessor;
 use crate::method::StepMargins;
@@ -133,18 +133,29 @@ impl LstmVaeDetector {
         config: LstmVaeConfig,
         on_epoch: &mut dyn FnMut(&EpochReport),
     ) -> Result<LstmVaeDetector, DetectorError> {
+        Self::fit_windows(&channels.normal_windows(train)?, &channels.normal_windows(pretrain)?, channels, config, on_epoch)
+    }
+
+    /// Fits the detector on normal sequences: feeding windows of non-anomalous
+    /// executions, or anomaly-free chunks of imported series.
+    pub fn fit_windows(
+        train_windows: &[RawWindow],
+        pretrain_windows: &[RawWindow],
+        channels: &ChannelSet,
+        config: LstmVaeConfig,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> Result<LstmVaeDetector, DetectorError> {
         let started = Instant::now();
         let config = config.check()?;
         let t = &config.training;
-        let train_windows = channels.normal_windows(train)?;
         if train_windows.len() < 2 {
             return Err(DetectorError::NotEnoughData(format!(
-                "training needs at least 2 normal executions, the training data has {}",
+                "training needs at least 2 normal sequences, the training data has {}",
                 train_windows.len()
             )));
         }
-        let preprocessor = Preprocessor::fit(channels, &train_windows, config.model.steps)?;
-        let sequences = |windows: &[crate::channels::RawWindow]| -> Result<Sequences, DetectorError> {
+        let preprocessor = Preprocessor::fit(channels, train_windows, config.model.steps)?;
+        let sequences = |windows: &[RawWindow]| -> Result<Sequences, DetectorError> {
             let rows = windows.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
             Ok(Sequences::from_rows(config.model.steps, channels.len(), rows))
         };
@@ -159,15 +170,14 @@ impl LstmVaeDetector {
         let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
         let mut stages = Vec::new();
 
-        let pretrain_windows = channels.normal_windows(pretrain)?;
         if pretrain_windows.len() >= 2 {
-            let all = sequences(&pretrain_windows)?;
+            let all = sequences(pretrain_windows)?;
             let (tr, va) = split(all.len(), t.validation_fraction, t.seed.wrapping_add(1));
             let (m, report) = train_stage(model, &subset(&all, &tr), &subset(&all, &va), &config, "pretrain", &train_device, on_epoch);
             model = m;
             stages.push(report);
         }
-        let all = sequences(&train_windows)?;
+        let all = sequences(train_windows)?;
         let (tr, va) = split(all.len(), t.validation_fraction, t.seed);
         let valid = subset(&all, &va);
         let (model, report) = train_stage(model, &subset(&all, &tr), &valid, &config, "train", &train_device, on_epoch);
@@ -222,19 +232,22 @@ impl LstmVaeDetector {
 
     /// Scores the feeding windows of `executions` (batch mode).
     pub fn score(&self, executions: &[Execution]) -> Result<Vec<ExecutionScores>, DetectorError> {
+        self.score_windows(&self.channels().windows(executions)?)
+    }
+
+    /// Scores windows (batch mode): feeding windows or chunks of a series.
+    pub fn score_windows(&self, windows: &[RawWindow]) -> Result<Vec<ExecutionScores>, DetectorError> {
         let channels = self.channels();
-        let windows = executions.iter().map(|e| channels.window(e)).collect::<Result<Vec<_>, _>>()?;
         let rows = windows.iter().map(|w| self.preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
         let steps = self.preprocessor.steps;
         let sequences = Sequences::from_rows(steps, channels.len(), rows);
         let scored = score_sequences(&self.model, &sequences, self.config.training.batch_size, &self.device)?;
-        Ok(executions
+        Ok(windows
             .iter()
-            .zip(windows)
             .zip(scored)
-            .map(|((e, w), s)| ExecutionScores {
-                execution_id: e.info.execution_id,
-                time_s: self.preprocessor.step_times(&w),
+            .map(|(w, s)| ExecutionScores {
+                execution_id: w.id,
+                time_s: self.preprocessor.step_times(w),
                 score: s.score.iter().map(|&v| v as f64).collect(),
                 expected: s.z.iter().map(|z| self.threshold.expected(z)).collect(),
                 z: s.z,
