@@ -1,5 +1,5 @@
-//! `feedlab`: generate simulated feeding datasets, inspect them, and train and run
-//! anomaly detectors on them.
+//! `feedlab`: generate simulated feeding datasets or import labelled time series,
+//! inspect them, and train, run and compare anomaly detectors on them.
 
 mod canvas;
 mod commands;
@@ -119,9 +119,24 @@ enum Command {
     },
     /// Run a study (e.g. the paper's Table I): every leave-one-person-out fold of every
     /// method on every input; writes tables, ROC pictures and results.json.
+    ///
+    /// On an imported series dataset the study is point-wise: every method is fitted on
+    /// the training rows and every test step is scored.
     Experiment {
         /// Experiment TOML file.
-        file: PathBuf,
+        #[arg(required_unless_present = "dataset", conflicts_with = "dataset")]
+        file: Option<PathBuf>,
+        /// Run on this existing dataset instead (e.g. one `feedlab import` wrote), with
+        /// default settings.
+        #[arg(long, requires = "methods")]
+        dataset: Option<PathBuf>,
+        /// With --dataset: comma-separated methods (random, osvm, hmm_gp, ae, encdec_ad,
+        /// lstm_vae, lstm_vae_fixed).
+        #[arg(long, value_delimiter = ',')]
+        methods: Vec<String>,
+        /// With --dataset: inputs (`all`, or channel lists separated by `;`).
+        #[arg(long, value_delimiter = ';')]
+        inputs: Vec<String>,
         /// Results folder (default out/experiments/NAME); finished folds there are reused.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -152,6 +167,46 @@ enum Command {
         #[arg(long, default_value_t = default_jobs())]
         jobs: usize,
     },
+    /// Import labelled time series (CSV with any delimiter, or Parquet; one execution or
+    /// one continuous series per file) as a dataset every detector command reads.
+    Import {
+        /// Input files (`.parquet`/`.pq` read as Parquet, anything else as CSV).
+        #[arg(long, num_args = 1.., required = true)]
+        input: Vec<PathBuf>,
+        /// Output dataset folder (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// CSV delimiter (default: sniffed from the header line among , ; tab |).
+        #[arg(long)]
+        delimiter: Option<char>,
+        /// Time column: seconds, or ISO 8601 datetimes (default: rows 1/rate apart).
+        #[arg(long)]
+        time_column: Option<String>,
+        /// Signal columns, comma-separated (default: every numeric column other than
+        /// time, label and change point).
+        #[arg(long)]
+        signals: Option<String>,
+        /// Label column, 0/1 per row (anomaly-free training files may lack it).
+        #[arg(long, default_value = "label")]
+        label_column: String,
+        /// Change-point column, 0/1 per row.
+        #[arg(long)]
+        change_point_column: Option<String>,
+        /// Sampling rate, Hz (default: the first file's median rate; 1 Hz without a time
+        /// column). Unevenly sampled files are resampled to it.
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Glob of anomaly-free training files (matched against the path and the file
+        /// name); the other files are test data.
+        #[arg(long, conflicts_with = "train_rows")]
+        train_files: Option<String>,
+        /// The first N rows of every file are training data, the rest test data.
+        #[arg(long)]
+        train_rows: Option<usize>,
+        /// Replace an existing output folder.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print counts per participant and label, and per-channel ranges, of a dataset.
     Inspect {
         /// Dataset folder.
@@ -163,6 +218,22 @@ enum Command {
         #[arg(long, requires = "plot")]
         raw: bool,
     },
+}
+
+fn experiment_target<'a>(
+    file: Option<&'a std::path::Path>,
+    dataset: Option<&'a std::path::Path>,
+    methods: &[String],
+    inputs: Vec<String>,
+) -> anyhow::Result<commands::experiment::Target<'a>> {
+    match (file, dataset) {
+        (Some(f), _) => Ok(commands::experiment::Target::File(f)),
+        (None, Some(dir)) => {
+            let methods = methods.iter().map(|m| m.trim().parse()).collect::<Result<Vec<_>, _>>()?;
+            Ok(commands::experiment::Target::Dataset { dir, methods, inputs })
+        }
+        (None, None) => anyhow::bail!("give an experiment file or --dataset"),
+    }
 }
 
 fn default_jobs() -> usize {
@@ -192,9 +263,27 @@ fn main() -> ExitCode {
         }
         Command::Score { model, data, set, out, plot, record } => commands::score::run(&model, &data, &set, &out, plot.as_deref(), &record),
         Command::Detect { model, fixed, c } => commands::detect::run(&model, fixed, c),
-        Command::Experiment { file, out, jobs, record } => commands::experiment::command(&file, out.as_deref(), jobs, &record),
+        Command::Experiment { file, dataset, methods, inputs, out, jobs, record } => {
+            experiment_target(file.as_deref(), dataset.as_deref(), &methods, inputs)
+                .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, &record))
+        }
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
             commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)
+        }
+        Command::Import { input, out, delimiter, time_column, signals, label_column, change_point_column, rate_hz, train_files, train_rows, force } => {
+            commands::import::run(&commands::import::ImportArgs {
+                inputs: &input,
+                out: &out,
+                delimiter,
+                time_column: time_column.as_deref(),
+                signals: signals.as_deref(),
+                label_column: &label_column,
+                change_point_column: change_point_column.as_deref(),
+                rate_hz,
+                train_files: train_files.as_deref(),
+                train_rows,
+                force,
+            })
         }
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };

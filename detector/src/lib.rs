@@ -1,6 +1,7 @@
 //! The feedlab anomaly detectors. They read datasets through `feedlab-dataset` and
 //! never link MuJoCo: the LSTM-VAE of Park, Hoshi & Kemp (2018) with its state-based
-//! threshold and online scoring, and the metrics to compare detectors.
+//! threshold and online scoring, its baselines, and the metrics to compare detectors:
+//! per execution (the study's protocol) and per step (imported continuous series).
 
 pub mod backend;
 pub mod baselines;
@@ -10,8 +11,10 @@ pub mod evaluation;
 pub mod lstm_vae;
 pub mod method;
 pub mod metrics;
+pub mod pointwise;
 pub mod preprocess;
 pub mod sampling;
+pub mod series;
 pub mod scores_file;
 pub mod threshold;
 

@@ -3,12 +3,13 @@
 
 use crate::experiment::config::Experiment;
 use crate::experiment::results::{DatasetInfo, Results, Row};
-use crate::experiment::{folds, report};
+use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::store::Kind;
 use feedlab_detector::evaluation::summarise;
-use feedlab_detector::method::MethodSettings;
+use feedlab_detector::method::{Method, MethodSettings};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,27 +17,47 @@ use std::time::Instant;
 /// Runs the experiment at `path` into `out` (default `out/experiments/NAME`); returns the
 /// results.
 pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
-    let started = Instant::now();
     let exp = Experiment::load(path)?;
     let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
+    if exp.kind == Kind::Series {
+        anyhow::bail!("{} is an imported series dataset: its results are point-wise, and the regression gate reads feeding studies", exp.dataset.display());
+    }
+    run_feeding(&exp, &out, jobs, record)
+}
+
+/// The point-wise study of an imported series dataset; returns the results folder.
+fn run_series(exp: &Experiment, out: &Path, jobs: usize) -> Result<()> {
+    let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+    let (results, scores) = series_study::run(exp, &dataset, jobs)?;
+    series_report::write(out, &results, &scores)?;
+    feedlab_dataset::atomic::write_file(&out.join("experiment.toml"), exp.toml()?.as_bytes())?;
+    print!("{}", series_report::markdown(&results));
+    println!("\nresults: {} (table.md, results.csv, results.json, scores.parquet, roc_*.png, pr_*.png)", out.display());
+    Ok(())
+}
+
+/// The leave-one-person-out study of a simulated feeding dataset.
+fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
+    let started = Instant::now();
+    let scenario = exp.scenario.as_deref().context("a simulated dataset needs its scenario")?;
     if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
-        println!("generating {} from {}", exp.dataset.display(), exp.scenario.display());
-        super::generate::run(&exp.scenario, &exp.dataset, None, jobs, false, &RecordArgs::default())?;
+        println!("generating {} from {}", exp.dataset.display(), scenario.display());
+        super::generate::run(scenario, &exp.dataset, None, jobs, false, &RecordArgs::default())?;
     }
     let dataset = feedlab_dataset::store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
-    let scenario_text = std::fs::read_to_string(&exp.scenario).with_context(|| format!("reading {}", exp.scenario.display()))?;
+    let scenario_text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
     if dataset.manifest.source.scenario_toml != scenario_text {
         anyhow::bail!(
             "{} was generated from another version of {} (delete the dataset to regenerate it)",
             exp.dataset.display(),
-            exp.scenario.display()
+            scenario.display()
         );
     }
     let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
     let set = of_set(&exp.file.set);
     let pretrain = of_set(&exp.file.pretrain_set);
     if set.is_empty() {
-        anyhow::bail!("{}: the dataset has no execution in set `{}`", path.display(), exp.file.set);
+        anyhow::bail!("{}: the dataset has no execution in set `{}`", exp.dataset.display(), exp.file.set);
     }
     let k = exp.file.evaluation.min_alarm_steps;
     let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
@@ -88,7 +109,7 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
         rows,
         duration_secs: started.elapsed().as_secs_f64(),
     };
-    report::write(&out, &results)?;
+    report::write(out, &results)?;
     let inputs: Vec<String> = exp.inputs.iter().map(|i| i.label.clone()).collect();
     if let Some(recording) = record.open(crate::recording::results::blueprint(&inputs))? {
         crate::recording::results::log(&recording.stream, &results, &pooled, &set)?;
@@ -97,12 +118,28 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
             println!("recording: {}", path.display());
         }
     }
-    std::fs::copy(&exp.path, out.join("experiment.toml")).with_context(|| format!("copying {}", exp.path.display()))?;
-    Ok((results, out))
+    feedlab_dataset::atomic::write_file(&out.join("experiment.toml"), exp.toml()?.as_bytes())?;
+    Ok((results, out.to_path_buf()))
 }
 
-pub fn command(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
-    let (results, out) = run(path, out, jobs, record)?;
+/// What `feedlab experiment` was asked to run.
+pub enum Target<'a> {
+    /// An experiment file.
+    File(&'a Path),
+    /// An existing dataset with these methods on every channel (`all`) or `inputs`.
+    Dataset { dir: &'a Path, methods: Vec<Method>, inputs: Vec<String> },
+}
+
+pub fn command(target: Target, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
+    let exp = match target {
+        Target::File(path) => Experiment::load(path)?,
+        Target::Dataset { dir, methods, inputs } => Experiment::for_dataset(dir, methods, inputs)?,
+    };
+    let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
+    if exp.kind == Kind::Series {
+        return run_series(&exp, &out, jobs);
+    }
+    let (results, out) = run_feeding(&exp, &out, jobs, record)?;
     print!("{}", report::markdown(&results));
     println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());
     Ok(())

@@ -4,6 +4,7 @@ pub mod anomaly_grid;
 pub mod detect;
 pub mod experiment;
 pub mod generate;
+pub mod import;
 pub mod inspect;
 pub mod regress;
 pub mod score;

@@ -1,5 +1,6 @@
-//! The experiment file: which dataset (generated from a scenario when missing), which
-//! inputs and methods, and every setting of the protocol and the detectors.
+//! The experiment file: which dataset (generated from a scenario when missing, or an
+//! imported series dataset), which inputs and methods, and every setting of the
+//! protocol and the detectors.
 
 use anyhow::{Context, Result};
 use feedlab_detector::baselines::BaselineConfig;
@@ -7,6 +8,8 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::EvaluationConfig;
 use feedlab_detector::lstm_vae::LstmVaeConfig;
 use feedlab_detector::method::Method;
+use feedlab_detector::pointwise::PointwiseConfig;
+use feedlab_dataset::store::Kind;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -15,6 +18,9 @@ fn train_set() -> String {
 }
 fn pretrain_set() -> String {
     "pretrain".into()
+}
+fn all_inputs() -> Vec<String> {
+    vec!["all".into()]
 }
 fn pretrain_inputs() -> Vec<String> {
     vec!["raw17".into()]
@@ -26,8 +32,10 @@ fn pretrain_inputs() -> Vec<String> {
 pub struct ExperimentFile {
     /// Name, used in reports.
     pub name: String,
-    /// Scenario to generate the dataset from (relative to the experiment file).
-    pub scenario: PathBuf,
+    /// Scenario to generate the dataset from (relative to the experiment file); none for
+    /// an imported dataset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<PathBuf>,
     /// Dataset folder (relative to the experiment file), generated when missing.
     pub dataset: PathBuf,
     /// The set whose participants are left out one at a time.
@@ -36,7 +44,9 @@ pub struct ExperimentFile {
     /// The pre-training set.
     #[serde(default = "pretrain_set")]
     pub pretrain_set: String,
-    /// Inputs: `raw17`, `features4` or channel lists.
+    /// Inputs: `raw17`, `features4` or channel lists; for an imported dataset `all` or
+    /// lists of its columns.
+    #[serde(default = "all_inputs")]
     pub inputs: Vec<String>,
     /// Inputs for which methods pre-train on the pre-training set (the paper: 17 signals).
     #[serde(default = "pretrain_inputs")]
@@ -52,6 +62,9 @@ pub struct ExperimentFile {
     /// Baseline hyperparameters.
     #[serde(default)]
     pub baselines: BaselineConfig,
+    /// The point-wise protocol (imported series datasets).
+    #[serde(default)]
+    pub pointwise: PointwiseConfig,
 }
 
 /// A loaded, checked experiment.
@@ -59,13 +72,16 @@ pub struct ExperimentFile {
 pub struct Experiment {
     /// The file's contents.
     pub file: ExperimentFile,
-    /// Where it was read from.
-    pub path: PathBuf,
+    /// Where it was read from (`None`: made on the command line).
+    pub path: Option<PathBuf>,
     /// Scenario path, resolved.
-    pub scenario: PathBuf,
+    pub scenario: Option<PathBuf>,
     /// Dataset path, resolved.
     pub dataset: PathBuf,
-    /// Parsed inputs.
+    /// Simulated feeding executions or an imported series dataset.
+    pub kind: Kind,
+    /// Parsed inputs (feeding datasets; series inputs are parsed against the dataset's
+    /// columns when it is read).
     pub inputs: Vec<ChannelSet>,
 }
 
@@ -75,18 +91,62 @@ impl Experiment {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
         let file: ExperimentFile = toml::from_str(&text).with_context(|| format!("{}: malformed experiment", path.display()))?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let inputs = file
-            .inputs
-            .iter()
-            .map(|i| ChannelSet::parse(i).with_context(|| format!("{}: inputs", path.display())))
-            .collect::<Result<Vec<_>>>()?;
-        if inputs.is_empty() || file.methods.is_empty() {
-            anyhow::bail!("{}: needs at least one input and one method", path.display());
+        Experiment::check(file, Some(path), base).with_context(|| format!("{}", path.display()))
+    }
+
+    /// An experiment on an existing (typically imported) dataset, from the command line.
+    pub fn for_dataset(dataset: &Path, methods: Vec<Method>, inputs: Vec<String>) -> Result<Experiment> {
+        let name = dataset.file_name().map_or_else(|| "dataset".to_string(), |n| n.to_string_lossy().into_owned());
+        let file = ExperimentFile {
+            name,
+            scenario: None,
+            dataset: dataset.to_path_buf(),
+            set: train_set(),
+            pretrain_set: pretrain_set(),
+            inputs: if inputs.is_empty() { all_inputs() } else { inputs },
+            pretrain_inputs: pretrain_inputs(),
+            methods,
+            evaluation: EvaluationConfig::default(),
+            lstm_vae: LstmVaeConfig::default(),
+            baselines: BaselineConfig::default(),
+            pointwise: PointwiseConfig::default(),
+        };
+        Experiment::check(file, None, Path::new(""))
+    }
+
+    fn check(file: ExperimentFile, path: Option<&Path>, base: &Path) -> Result<Experiment> {
+        let dataset = base.join(&file.dataset);
+        let scenario = file.scenario.as_ref().map(|s| base.join(s));
+        let kind = if dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
+            feedlab_dataset::store::kind(&dataset)?
+        } else if scenario.is_some() {
+            Kind::Feeding
+        } else {
+            anyhow::bail!("dataset {} does not exist and no scenario is given to generate it", dataset.display());
+        };
+        if kind == Kind::Feeding && scenario.is_none() {
+            anyhow::bail!("a simulated dataset needs its `scenario` (to check it is current)");
         }
-        file.lstm_vae.clone().check().with_context(|| format!("{}: [lstm_vae]", path.display()))?;
+        let inputs = match kind {
+            Kind::Feeding => file.inputs.iter().map(|i| ChannelSet::parse(i).context("inputs")).collect::<Result<Vec<_>>>()?,
+            Kind::Series => Vec::new(),
+        };
+        if file.inputs.is_empty() || file.methods.is_empty() {
+            anyhow::bail!("needs at least one input and one method");
+        }
+        file.lstm_vae.clone().check().context("[lstm_vae]")?;
+        file.pointwise.check().context("[pointwise]")?;
         if file.evaluation.min_alarm_steps == 0 {
-            anyhow::bail!("{}: evaluation.min_alarm_steps must be at least 1", path.display());
+            anyhow::bail!("evaluation.min_alarm_steps must be at least 1");
         }
-        Ok(Experiment { scenario: base.join(&file.scenario), dataset: base.join(&file.dataset), inputs, path: path.to_path_buf(), file })
+        Ok(Experiment { scenario, dataset, kind, inputs, path: path.map(Path::to_path_buf), file })
+    }
+
+    /// The experiment as TOML, for the results folder.
+    pub fn toml(&self) -> Result<String> {
+        match &self.path {
+            Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display())),
+            None => toml::to_string(&self.file).context("writing the experiment as TOML"),
+        }
     }
 }

@@ -7,13 +7,10 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::Outcome;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings};
 use feedlab_detector::threshold::ThresholdKind;
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// One fold's result for one method.
@@ -46,7 +43,7 @@ impl Job<'_> {
 }
 
 /// Groups methods into jobs: both LSTM-VAE variants come from one fit.
-fn method_groups(methods: &[Method]) -> Vec<Vec<Method>> {
+pub(crate) fn method_groups(methods: &[Method]) -> Vec<Vec<Method>> {
     let mut groups: Vec<Vec<Method>> = Vec::new();
     let vae: Vec<Method> = methods.iter().copied().filter(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed)).collect();
     for &m in methods {
@@ -128,58 +125,9 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
             }
         }
     }
-    let bar = ProgressBar::new(work.len() as u64).with_style(
-        ProgressStyle::with_template("{spinner} folds [{bar:30}] {pos}/{len}, {elapsed} elapsed, ETA {eta}: {msg}")
-            .context("progress bar template")?
-            .progress_chars("=> "),
-    );
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<(usize, FoldResult)>> = Mutex::new(Vec::new());
-    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let running: Mutex<BTreeMap<usize, String>> = Mutex::new(BTreeMap::new());
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.max(1).min(work.len()) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                if i >= work.len() || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
-                    break;
-                }
-                let job = &work[i];
-                let name = job.name();
-                if let Ok(mut r) = running.lock() {
-                    r.insert(i, name.clone());
-                    bar.set_message(r.values().cloned().collect::<Vec<_>>().join(", "));
-                }
-                let result = fold(job, &name, study, &settings_json, cache);
-                if let Ok(mut r) = running.lock() {
-                    r.remove(&i);
-                    bar.set_message(r.values().cloned().collect::<Vec<_>>().join(", "));
-                }
-                match result {
-                    Ok(r) => {
-                        if let Ok(mut all) = results.lock() {
-                            all.push((i, r));
-                        }
-                        bar.inc(1);
-                    }
-                    Err(e) => {
-                        if let Ok(mut f) = failure.lock() {
-                            *f = Some(e.context(format!("fold {name}")));
-                        }
-                    }
-                }
-            });
-        }
-    });
-    bar.finish_and_clear();
-    if let Some(e) = failure.into_inner().ok().flatten() {
-        return Err(e);
-    }
-    let mut done = results.into_inner().map_err(|_| anyhow::anyhow!("a fold thread panicked"))?;
-    done.sort_by_key(|(i, _)| *i);
+    let done = super::pool::run_all(&work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, cache))?;
     let mut pooled = Pooled::new();
-    for (i, r) in done {
-        let job = &work[i];
+    for (job, r) in work.iter().zip(done) {
         let share = r.duration_secs / r.outcomes.len().max(1) as f64;
         for (m, o) in r.outcomes {
             let entry = pooled.entry((job.input.label.clone(), m)).or_default();

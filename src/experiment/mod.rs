@@ -1,7 +1,11 @@
 //! Studies: leave-one-person-out comparisons of detectors on a simulated dataset (the
-//! paper's Table I), their report, and the regression gate on their results.
+//! paper's Table I) and point-wise comparisons on imported series, their reports, and
+//! the regression gate on their results.
 
 pub mod config;
 pub mod folds;
+pub mod pool;
 pub mod report;
 pub mod results;
+pub mod series_report;
+pub mod series_study;

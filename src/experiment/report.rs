@@ -129,28 +129,39 @@ pub fn csv(results: &Results) -> String {
 
 const COLOURS: [Rgb; 7] = [[127, 127, 127], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [31, 119, 180], [214, 39, 40]];
 
-fn colour(m: Method) -> Rgb {
+pub(crate) fn colour(m: Method) -> Rgb {
     COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]
 }
 
 /// ROC curves of `curves` in one picture.
 pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Canvas {
+    let xy: Vec<(String, Rgb, Vec<(f64, f64)>)> =
+        curves.iter().map(|(l, c, pts)| (l.clone(), *c, pts.iter().map(|p| (p.fpr, p.tpr)).collect())).collect();
+    curve_picture(title, ("false-positive rate", "true-positive rate"), &xy, true)
+}
+
+/// Curves on the unit square (with the chance diagonal when `diagonal`), and a legend.
+pub fn curve_picture(title: &str, (x_label, y_label): (&str, &str), curves: &[(String, Rgb, Vec<(f64, f64)>)], diagonal: bool) -> Canvas {
     let (x0, y0, size) = (70.0, 60.0, 520.0);
     let mut c = Canvas::new(900, 640);
     c.text(20, 16, title, [20, 20, 20], 2);
-    let at = |p: &RocPoint| (x0 + p.fpr * size, y0 + size - p.tpr * size);
-    for (a, b) in [((x0, y0), (x0 + size, y0)), ((x0 + size, y0), (x0 + size, y0 + size)), ((x0 + size, y0 + size), (x0, y0 + size)), ((x0, y0 + size), (x0, y0)), ((x0, y0 + size), (x0 + size, y0))] {
+    let at = |(x, y): (f64, f64)| (x0 + x * size, y0 + size - y * size);
+    let mut frame = vec![((x0, y0), (x0 + size, y0)), ((x0 + size, y0), (x0 + size, y0 + size)), ((x0 + size, y0 + size), (x0, y0 + size)), ((x0, y0 + size), (x0, y0))];
+    if diagonal {
+        frame.push(((x0, y0 + size), (x0 + size, y0)));
+    }
+    for (a, b) in frame {
         c.line(a, b, [170, 170, 170], 1);
     }
     for (i, (label, col, points)) in curves.iter().enumerate() {
         for w in points.windows(2) {
-            c.line(at(&w[0]), at(&w[1]), *col, 3);
+            c.line(at(w[0]), at(w[1]), *col, 3);
         }
         c.fill(610, 80 + 24 * i as i64, 630, 92 + 24 * i as i64, *col, 1.0);
         c.text(640, 80 + 24 * i as i64, label, [20, 20, 20], 1);
     }
-    c.text(250, 600, "false-positive rate", [20, 20, 20], 1);
-    c.text(8, 44, "true-positive rate", [20, 20, 20], 1);
+    c.text(250, 600, x_label, [20, 20, 20], 1);
+    c.text(8, 44, y_label, [20, 20, 20], 1);
     c
 }
 

@@ -1,0 +1,371 @@
+//! Point-wise evaluation of continuous series, as public anomaly benchmarks report it:
+//! every step is a prediction. Precision, recall and F1 are point-wise (no point
+//! adjustment); the point-adjusted F1 is reported beside them under its own name,
+//! because it credits a whole segment for a single alarm and inflates scores.
+//!
+//! The alarm threshold is chosen on normal training data only ([`quantile`]), never on
+//! test labels.
+
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{RocPoint, auc, roc};
+
+/// The point-wise protocol's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PointwiseConfig {
+    /// Samples per chunk: the sequence length every detector reads (overrides the
+    /// LSTM-VAE's and the baselines' `steps`).
+    pub steps: usize,
+    /// The alarm constant c is this quantile of the margins on held-out normal
+    /// training chunks.
+    pub threshold_quantile: f64,
+    /// Share of the normal training chunks held out to choose c (never test data).
+    pub calibration_fraction: f64,
+    /// Seed of the held-out choice.
+    pub seed: u64,
+}
+
+impl Default for PointwiseConfig {
+    fn default() -> Self {
+        PointwiseConfig { steps: 64, threshold_quantile: 0.99, calibration_fraction: 0.3, seed: 0 }
+    }
+}
+
+impl PointwiseConfig {
+    /// Checks the settings; names the first one out of range.
+    pub fn check(&self) -> Result<(), crate::DetectorError> {
+        use crate::DetectorError;
+        if self.steps < 4 {
+            return Err(DetectorError::param("pointwise.steps", format!("must be at least 4, got {}", self.steps)));
+        }
+        if !(self.threshold_quantile > 0.0 && self.threshold_quantile <= 1.0) {
+            return Err(DetectorError::param("pointwise.threshold_quantile", format!("must be in (0, 1], got {}", self.threshold_quantile)));
+        }
+        if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
+            return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));
+        }
+        Ok(())
+    }
+}
+
+/// One step of a precision-recall curve.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PrPoint {
+    /// Recall.
+    pub recall: f64,
+    /// Precision.
+    pub precision: f64,
+}
+
+/// Confusion counts of per-step alarms.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepCounts {
+    /// Anomalous steps with an alarm.
+    pub tp: usize,
+    /// Normal steps with an alarm.
+    pub fp: usize,
+    /// Normal steps without an alarm.
+    pub tn: usize,
+    /// Anomalous steps without an alarm.
+    pub fn_: usize,
+}
+
+impl StepCounts {
+    /// Counts `alarms` against `labels`.
+    pub fn of(labels: &[bool], alarms: &[bool]) -> StepCounts {
+        let mut c = StepCounts::default();
+        for (&l, &a) in labels.iter().zip(alarms) {
+            match (l, a) {
+                (true, true) => c.tp += 1,
+                (false, true) => c.fp += 1,
+                (false, false) => c.tn += 1,
+                (true, false) => c.fn_ += 1,
+            }
+        }
+        c
+    }
+
+    fn add(&mut self, o: StepCounts) {
+        self.tp += o.tp;
+        self.fp += o.fp;
+        self.tn += o.tn;
+        self.fn_ += o.fn_;
+    }
+
+    /// TP / (TP + FP); 0 when nothing is flagged.
+    pub fn precision(&self) -> f64 {
+        ratio(self.tp, self.tp + self.fp)
+    }
+
+    /// TP / (TP + FN).
+    pub fn recall(&self) -> f64 {
+        ratio(self.tp, self.tp + self.fn_)
+    }
+
+    /// Harmonic mean of precision and recall (0 when both are 0).
+    pub fn f1(&self) -> f64 {
+        let (p, r) = (self.precision(), self.recall());
+        if p + r == 0.0 { 0.0 } else { 2.0 * p * r / (p + r) }
+    }
+
+    /// FP / (FP + TN): share of normal steps that raise an alarm.
+    pub fn false_alarm_rate(&self) -> f64 {
+        ratio(self.fp, self.fp + self.tn)
+    }
+
+    /// FN / (TP + FN): share of anomalous steps without an alarm.
+    pub fn missed_alarm_rate(&self) -> f64 {
+        ratio(self.fn_, self.tp + self.fn_)
+    }
+}
+
+fn ratio(a: usize, b: usize) -> f64 {
+    if b == 0 { 0.0 } else { a as f64 / b as f64 }
+}
+
+/// Alarms with every labelled segment that holds at least one alarm filled in whole: the
+/// "point adjustment" of the benchmark literature.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::pointwise::point_adjusted;
+/// let labels = [false, true, true, true, false];
+/// let alarms = [false, false, true, false, true];
+/// assert_eq!(point_adjusted(&labels, &alarms), vec![false, true, true, true, true]);
+/// ```
+pub fn point_adjusted(labels: &[bool], alarms: &[bool]) -> Vec<bool> {
+    let mut out = alarms.to_vec();
+    for seg in feedlab_dataset::series::segments(labels) {
+        if alarms[seg.clone()].iter().any(|&a| a) {
+            out[seg].iter_mut().for_each(|a| *a = true);
+        }
+    }
+    out
+}
+
+/// The precision-recall curve of per-step scores, one point per distinct threshold
+/// (highest first).
+pub fn pr_curve(positives: &[f64], negatives: &[f64]) -> Vec<PrPoint> {
+    let mut all: Vec<(f64, bool)> = positives.iter().map(|&s| (s, true)).chain(negatives.iter().map(|&s| (s, false))).collect();
+    all.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let np = positives.len().max(1) as f64;
+    let (mut tp, mut fp) = (0.0, 0.0);
+    let mut points = Vec::new();
+    let mut i = 0;
+    while i < all.len() {
+        let s = all[i].0;
+        while i < all.len() && all[i].0.total_cmp(&s).is_eq() {
+            if all[i].1 { tp += 1.0 } else { fp += 1.0 }
+            i += 1;
+        }
+        points.push(PrPoint { recall: tp / np, precision: tp / (tp + fp) });
+    }
+    points
+}
+
+/// Average precision: the sum over thresholds of the recall gained times the precision
+/// there (the step-wise area under the PR curve, without interpolation).
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::pointwise::{average_precision, pr_curve};
+/// assert_eq!(average_precision(&pr_curve(&[3.0, 2.0], &[1.0])), 1.0);
+/// // Scores 3 (normal), 2 (anomalous), 1 (anomalous): (1/2)(1/2) + (1/2)(2/3).
+/// let ap = average_precision(&pr_curve(&[2.0, 1.0], &[3.0]));
+/// assert!((ap - (0.25 + 1.0 / 3.0)).abs() < 1e-12);
+/// ```
+pub fn average_precision(points: &[PrPoint]) -> f64 {
+    let mut previous = 0.0;
+    let mut area = 0.0;
+    for p in points {
+        area += (p.recall - previous) * p.precision;
+        previous = p.recall;
+    }
+    area
+}
+
+/// The `q`-quantile of `values` (linear between order statistics); the threshold rule
+/// for point-wise alarms, applied to the margins of normal training data.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::pointwise::quantile;
+/// assert_eq!(quantile(&[3.0, 1.0, 2.0, 4.0, 5.0], 0.5), 3.0);
+/// assert_eq!(quantile(&[0.0, 10.0], 0.9), 9.0);
+/// ```
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::INFINITY;
+    }
+    v.sort_by(f64::total_cmp);
+    let pos = q.clamp(0.0, 1.0) * (v.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    if lo == hi { v[lo] } else { v[lo] + (v[hi] - v[lo]) * (pos - lo as f64) }
+}
+
+/// One series' per-step margins with its labels.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoredSeries {
+    /// Series id.
+    pub series_id: u32,
+    /// The file it came from.
+    pub file: String,
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// Per-step label.
+    pub anomalous: Vec<bool>,
+    /// Per-step margin (score minus its c-free threshold; higher = more anomalous).
+    pub margin: Vec<f64>,
+}
+
+/// How one labelled segment was found.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentDelay {
+    /// Series id.
+    pub series_id: u32,
+    /// First and last-plus-one step of the segment.
+    pub steps: (usize, usize),
+    /// Segment start, s.
+    pub start_s: f64,
+    /// Seconds from the segment's first step to its first alarm; `None` when missed.
+    pub delay_s: Option<f64>,
+}
+
+/// Point-wise results of one method at one threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointwiseSummary {
+    /// The constant c: a step alarms when its margin exceeds it.
+    pub threshold_c: f64,
+    /// Confusion counts over every test step.
+    pub counts: StepCounts,
+    /// Point-wise precision.
+    pub precision: f64,
+    /// Point-wise recall.
+    pub recall: f64,
+    /// Point-wise F1.
+    pub f1: f64,
+    /// F1 after point adjustment (reported for comparison with the literature only).
+    pub f1_point_adjusted: f64,
+    /// FP / (FP + TN).
+    pub false_alarm_rate: f64,
+    /// FN / (TP + FN).
+    pub missed_alarm_rate: f64,
+    /// Area under the ROC curve of the per-step margin.
+    pub roc_auc: f64,
+    /// Average precision of the per-step margin.
+    pub pr_auc: f64,
+    /// Labelled segments, and how many drew an alarm.
+    pub segments: usize,
+    /// Segments with at least one alarm.
+    pub segments_detected: usize,
+    /// Median delay over the detected segments, s.
+    pub delay_median_s: Option<f64>,
+    /// Per segment.
+    pub delays: Vec<SegmentDelay>,
+    /// ROC curve (thinned to at most [`CURVE_POINTS`] points).
+    pub roc: Vec<RocPoint>,
+    /// PR curve (thinned likewise).
+    pub pr: Vec<PrPoint>,
+}
+
+/// Curves are thinned to this many points for reports.
+pub const CURVE_POINTS: usize = 200;
+
+fn thin<T: Copy>(points: &[T]) -> Vec<T> {
+    if points.len() <= CURVE_POINTS {
+        return points.to_vec();
+    }
+    let last = points.len() - 1;
+    (0..CURVE_POINTS).map(|k| points[k * last / (CURVE_POINTS - 1)]).collect()
+}
+
+/// Summarises `series` with alarms where the margin exceeds `c`.
+pub fn summarise(series: &[ScoredSeries], c: f64) -> PointwiseSummary {
+    let mut counts = StepCounts::default();
+    let mut adjusted = StepCounts::default();
+    let mut delays = Vec::new();
+    let (mut positives, mut negatives) = (Vec::new(), Vec::new());
+    for s in series {
+        let alarms: Vec<bool> = s.margin.iter().map(|&m| m > c).collect();
+        counts.add(StepCounts::of(&s.anomalous, &alarms));
+        adjusted.add(StepCounts::of(&s.anomalous, &point_adjusted(&s.anomalous, &alarms)));
+        for seg in feedlab_dataset::series::segments(&s.anomalous) {
+            let first = (seg.start..seg.end).find(|&t| alarms[t]);
+            delays.push(SegmentDelay {
+                series_id: s.series_id,
+                steps: (seg.start, seg.end),
+                start_s: s.time_s[seg.start],
+                delay_s: first.map(|t| s.time_s[t] - s.time_s[seg.start]),
+            });
+        }
+        for (&m, &l) in s.margin.iter().zip(&s.anomalous) {
+            if l { positives.push(m) } else { negatives.push(m) }
+        }
+    }
+    let roc_curve = roc(&positives, &negatives);
+    let pr = pr_curve(&positives, &negatives);
+    let mut detected: Vec<f64> = delays.iter().filter_map(|d| d.delay_s).collect();
+    detected.sort_by(f64::total_cmp);
+    PointwiseSummary {
+        threshold_c: c,
+        counts,
+        precision: counts.precision(),
+        recall: counts.recall(),
+        f1: counts.f1(),
+        f1_point_adjusted: adjusted.f1(),
+        false_alarm_rate: counts.false_alarm_rate(),
+        missed_alarm_rate: counts.missed_alarm_rate(),
+        roc_auc: auc(&roc_curve),
+        pr_auc: average_precision(&pr),
+        segments: delays.len(),
+        segments_detected: detected.len(),
+        delay_median_s: (!detected.is_empty()).then(|| quantile(&detected, 0.5)),
+        delays,
+        roc: thin(&roc_curve),
+        pr: thin(&pr),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Ten steps worked by hand: labels 0001111000, margins below; c = 0.5.
+    #[test]
+    fn a_small_example_matches_the_hand_computed_metrics() {
+        let anomalous: Vec<bool> = "0001111000".chars().map(|c| c == '1').collect();
+        let margin = vec![0.1, 0.6, 0.2, 0.3, 0.7, 0.9, 0.4, 0.2, 0.1, 0.0];
+        let s = ScoredSeries { series_id: 0, file: "x".into(), time_s: (0..10).map(|i| i as f64 * 0.5).collect(), anomalous, margin };
+        let r = summarise(&[s], 0.5);
+        // Alarms at steps 1, 4, 5: TP 2 (4, 5), FP 1 (1), FN 2 (3, 6), TN 5.
+        assert_eq!(r.counts, StepCounts { tp: 2, fp: 1, tn: 5, fn_: 2 });
+        assert!((r.precision - 2.0 / 3.0).abs() < 1e-12);
+        assert!((r.recall - 0.5).abs() < 1e-12);
+        assert!((r.f1 - 4.0 / 7.0).abs() < 1e-12, "2PR/(P+R) = (2/3)/(7/6)");
+        assert!((r.false_alarm_rate - 1.0 / 6.0).abs() < 1e-12);
+        assert!((r.missed_alarm_rate - 0.5).abs() < 1e-12);
+        // Point adjustment fills the segment 3..7: TP 4, FP 1 -> P 4/5, R 1, F1 8/9.
+        assert!((r.f1_point_adjusted - 8.0 / 9.0).abs() < 1e-12);
+        // ROC-AUC by pair counting: positives {0.3, 0.7, 0.9, 0.4} vs negatives
+        // {0.1, 0.6, 0.2, 0.2, 0.1, 0.0}: 0.3 beats 5, 0.7 and 0.9 beat 6, 0.4 beats 5 -> 22/24.
+        assert!((r.roc_auc - 22.0 / 24.0).abs() < 1e-12, "{}", r.roc_auc);
+        // AP: ranks 0.9 (P), 0.7 (P), 0.6 (N), 0.4 (P), 0.3 (P):
+        // 1/4 * (1 + 1 + 3/4 + 4/5).
+        assert!((r.pr_auc - (1.0 + 1.0 + 0.75 + 0.8) / 4.0).abs() < 1e-12, "{}", r.pr_auc);
+        // First alarm of the segment at step 4, which starts at step 3: 0.5 s.
+        assert_eq!(r.segments, 1);
+        assert_eq!(r.delays[0].delay_s, Some(0.5));
+        assert_eq!(r.delay_median_s, Some(0.5));
+    }
+
+    #[test]
+    fn a_missed_segment_has_no_delay() {
+        let s = ScoredSeries { series_id: 3, file: "x".into(), time_s: vec![0.0, 1.0, 2.0], anomalous: vec![false, true, false], margin: vec![0.0, 0.1, 0.0] };
+        let r = summarise(&[s], 1.0);
+        assert_eq!((r.segments, r.segments_detected, r.delay_median_s), (1, 0, None));
+        assert_eq!(r.recall, 0.0);
+        assert_eq!(r.precision, 0.0);
+    }
+}

@@ -1,0 +1,152 @@
+//! The point-wise study's report: table.md, results.csv, results.json, scores.parquet
+//! (every test step's margin and alarm per method) and ROC/PR pictures per input.
+
+use super::report::{colour, curve_picture};
+use super::series_study::{SeriesResults, StepScores};
+use anyhow::{Context, Result};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
+use arrow_schema::{DataType, Field};
+use feedlab_detector::method::Method;
+use std::path::Path;
+use std::sync::Arc;
+
+fn opt(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), |v| format!("{v:.2}"))
+}
+
+/// The results as a Markdown table per input.
+pub fn markdown(results: &SeriesResults) -> String {
+    let d = &results.dataset;
+    let p = &results.config.pointwise;
+    let mut out = format!(
+        "# {}: point-wise evaluation\n\nDataset `{}`: {} channels at {} Hz; {} training series ({} samples), {} test series ({} samples, {} anomalous in {} segments). Run time {:.1} s.\n\n\
+         Every step is a prediction. Precision, recall and F1 are point-wise; F1-PA is the point-adjusted F1 (a segment counts whole once any of its steps alarms), shown for comparison with the literature only. \
+         The alarm constant c is the {} quantile of each method's margins on held-out normal training chunks ({} samples each); test labels choose nothing.\n",
+        results.experiment,
+        d.path,
+        d.channels.len(),
+        d.sample_rate_hz,
+        d.series.0,
+        d.samples.0,
+        d.series.1,
+        d.samples.1,
+        d.anomalous_samples,
+        d.segments,
+        results.duration_secs,
+        p.threshold_quantile,
+        p.steps,
+    );
+    let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
+    inputs.dedup();
+    for input in inputs {
+        out += &format!(
+            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC | PR-AUC | Segments found | Median delay (s) | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+        );
+        for r in results.rows.iter().filter(|r| r.input == input) {
+            let s = &r.summary;
+            out += &format!(
+                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {}/{} | {} | {:.3} |\n",
+                r.method.title(),
+                s.precision,
+                s.recall,
+                s.f1,
+                s.f1_point_adjusted,
+                s.false_alarm_rate,
+                s.missed_alarm_rate,
+                s.roc_auc,
+                s.pr_auc,
+                s.segments_detected,
+                s.segments,
+                opt(s.delay_median_s),
+                s.threshold_c,
+            );
+        }
+    }
+    out
+}
+
+/// The results as CSV, one row per (input, method).
+pub fn csv(results: &SeriesResults) -> String {
+    let mut out = String::from(
+        "input,method,precision,recall,f1,f1_point_adjusted,false_alarm_rate,missed_alarm_rate,roc_auc,pr_auc,segments,segments_detected,delay_median_s,threshold_c,duration_secs\n",
+    );
+    for r in &results.rows {
+        let s = &r.summary;
+        out += &format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.input,
+            r.method.name(),
+            s.precision,
+            s.recall,
+            s.f1,
+            s.f1_point_adjusted,
+            s.false_alarm_rate,
+            s.missed_alarm_rate,
+            s.roc_auc,
+            s.pr_auc,
+            s.segments,
+            s.segments_detected,
+            s.delay_median_s.map_or_else(String::new, |v| v.to_string()),
+            s.threshold_c,
+            r.duration_secs
+        );
+    }
+    out
+}
+
+fn write_scores(path: &Path, scores: &[StepScores]) -> Result<()> {
+    let (mut input, mut method, mut series, mut time, mut label, mut margin, mut alarm) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for s in scores {
+        for ser in &s.series {
+            for k in 0..ser.margin.len() {
+                input.push(s.input.clone());
+                method.push(s.method.name());
+                series.push(ser.series_id);
+                time.push(ser.time_s[k]);
+                label.push(ser.anomalous[k]);
+                margin.push(ser.margin[k]);
+                alarm.push(ser.margin[k] > s.c);
+            }
+        }
+    }
+    let columns: Vec<(Field, ArrayRef)> = vec![
+        (Field::new("input", DataType::Utf8, false), Arc::new(StringArray::from(input))),
+        (Field::new("method", DataType::Utf8, false), Arc::new(StringArray::from(method))),
+        (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from(series))),
+        (Field::new("time_s", DataType::Float64, false), Arc::new(Float64Array::from(time))),
+        (Field::new("anomalous", DataType::Boolean, false), Arc::new(BooleanArray::from(label))),
+        (Field::new("margin", DataType::Float64, false), Arc::new(Float64Array::from(margin))),
+        (Field::new("alarm", DataType::Boolean, false), Arc::new(BooleanArray::from(alarm))),
+    ];
+    Ok(feedlab_dataset::parquet_io::write_columns(path, columns)?)
+}
+
+/// Writes the report into `dir`.
+pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let put = |name: &str, bytes: &[u8]| -> Result<()> { Ok(feedlab_dataset::atomic::write_file(&dir.join(name), bytes)?) };
+    put("results.json", &serde_json::to_vec_pretty(results)?)?;
+    put("table.md", markdown(results).as_bytes())?;
+    put("results.csv", csv(results).as_bytes())?;
+    write_scores(&dir.join("scores.parquet"), scores)?;
+    let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
+    inputs.dedup();
+    for input in inputs {
+        let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && r.method != Method::LstmVaeFixed).collect();
+        let roc: Vec<_> = rows
+            .iter()
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.roc_auc), colour(r.method), r.summary.roc.iter().map(|p| (p.fpr, p.tpr)).collect()))
+            .collect();
+        let pr: Vec<_> = rows
+            .iter()
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.pr_auc), colour(r.method), r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect()))
+            .collect();
+        let safe: String = input.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
+        curve_picture(&format!("{}: per-step ROC, {input}", results.experiment), ("false-alarm rate", "recall"), &roc, true)
+            .save_png(&dir.join(format!("roc_{safe}.png")))?;
+        curve_picture(&format!("{}: per-step precision-recall, {input}", results.experiment), ("recall", "precision"), &pr, false)
+            .save_png(&dir.join(format!("pr_{safe}.png")))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,200 @@
+//! The point-wise study of an imported series dataset: every method fitted on the
+//! anomaly-free training chunks, its alarm constant chosen on held-out training chunks,
+//! then every test step scored and counted.
+
+use super::config::Experiment;
+use anyhow::{Context, Result};
+use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
+use feedlab_detector::channels::ChannelSet;
+use feedlab_detector::lstm_vae::training::split;
+use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
+use feedlab_detector::pointwise::{PointwiseSummary, ScoredSeries, quantile, summarise};
+use feedlab_detector::series::{chunks, normal_chunks, stitch};
+use feedlab_detector::threshold::ThresholdKind;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+/// One method on one input.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeriesRow {
+    /// Input label (`all`, or the channel list).
+    pub input: String,
+    /// Method.
+    pub method: Method,
+    /// Point-wise metrics on the test set.
+    pub summary: PointwiseSummary,
+    /// Normal training chunks fitted on, and held out to choose c.
+    pub chunks: (usize, usize),
+    /// Wall time of fitting and scoring, s.
+    pub duration_secs: f64,
+}
+
+/// What the dataset was.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeriesDatasetInfo {
+    /// Folder.
+    pub path: String,
+    /// Channels.
+    pub channels: Vec<String>,
+    /// Sampling rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Training and test series.
+    pub series: (usize, usize),
+    /// Training and test samples.
+    pub samples: (usize, usize),
+    /// Anomalous test samples and segments.
+    pub anomalous_samples: usize,
+    /// Labelled segments in the test set.
+    pub segments: usize,
+    /// SHA-256 of the dataset's table.
+    pub content_sha256: BTreeMap<String, String>,
+}
+
+/// The results of a point-wise study.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeriesResults {
+    /// Experiment name.
+    pub experiment: String,
+    /// Versions of feedlab and its detector stack.
+    pub versions: BTreeMap<String, String>,
+    /// The dataset.
+    pub dataset: SeriesDatasetInfo,
+    /// The experiment's settings.
+    pub config: super::config::ExperimentFile,
+    /// One row per (input, method).
+    pub rows: Vec<SeriesRow>,
+    /// Wall time of the whole run, s.
+    pub duration_secs: f64,
+}
+
+/// Per-step margins and alarms of one method on one input, for the scores table.
+pub struct StepScores {
+    /// Input label.
+    pub input: String,
+    /// Method.
+    pub method: Method,
+    /// Its alarm constant.
+    pub c: f64,
+    /// Every test series.
+    pub series: Vec<ScoredSeries>,
+}
+
+struct Job {
+    input: ChannelSet,
+    methods: Vec<Method>,
+}
+
+impl Job {
+    fn name(&self) -> String {
+        let methods: Vec<&str> = self.methods.iter().map(|m| m.name()).collect();
+        format!("{}-{}", self.input.label, methods.join("+"))
+    }
+}
+
+/// Margins of each method of a job (both LSTM-VAE thresholds come from one model).
+fn margins_of(fitted: &Fitted, methods: &[Method], windows: &[feedlab_detector::channels::RawWindow]) -> Result<Vec<(Method, Vec<StepMargins>)>> {
+    Ok(match fitted {
+        Fitted::LstmVae(detector, _) => {
+            let scores = detector.score_windows(windows)?;
+            methods
+                .iter()
+                .map(|&m| {
+                    let kind = if m == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
+                    (m, scores.iter().map(|s| s.step_margins(kind)).collect())
+                })
+                .collect()
+        }
+        Fitted::Baseline(_) => vec![(methods[0], fitted.margins(windows)?)],
+    })
+}
+
+fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, settings: &MethodSettings) -> Result<Vec<(SeriesRow, StepScores)>> {
+    let started = Instant::now();
+    let p = &exp.file.pointwise;
+    let normal = normal_chunks(train, &job.input, p.steps, 0)?;
+    let (fit_idx, calibration_idx) = split(normal.len(), p.calibration_fraction, p.seed);
+    let pick = |idx: &[usize]| idx.iter().map(|&i| normal[i].clone()).collect::<Vec<_>>();
+    let (fit_chunks, calibration) = (pick(&fit_idx), pick(&calibration_idx));
+    if fit_chunks.len() < 2 || calibration.is_empty() {
+        anyhow::bail!(
+            "{} anomaly-free training chunks of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
+            normal.len(),
+            p.steps
+        );
+    }
+    let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, settings)?;
+    let (test_windows, places) = chunks(test, &job.input, p.steps, 1 << 20)?;
+    let calibration_margins = margins_of(&fitted, &job.methods, &calibration)?;
+    let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
+    let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
+    let mut out = Vec::new();
+    for ((method, calibration), (_, margins)) in calibration_margins.into_iter().zip(test_margins) {
+        // c comes from normal training data the model was not fitted on, never from test labels.
+        let normal_margins: Vec<f64> = calibration.iter().flat_map(|m| m.margin.iter().copied()).collect();
+        let c = quantile(&normal_margins, p.threshold_quantile);
+        let stitched = stitch(test, &places, &margins)?;
+        let scored: Vec<ScoredSeries> = test
+            .iter()
+            .zip(stitched)
+            .map(|(s, margin)| ScoredSeries { series_id: s.series_id, file: s.file.clone(), time_s: s.time_s.clone(), anomalous: s.anomalous.clone(), margin })
+            .collect();
+        let summary = summarise(&scored, c);
+        out.push((
+            SeriesRow { input: job.input.label.clone(), method, summary, chunks: (fit_chunks.len(), calibration.len()), duration_secs: secs },
+            StepScores { input: job.input.label.clone(), method, c, series: scored },
+        ));
+    }
+    Ok(out)
+}
+
+/// Runs every method on every input of `exp` over `dataset`.
+pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(SeriesResults, Vec<StepScores>)> {
+    let started = Instant::now();
+    let names = dataset.manifest.channel_names();
+    let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
+    let test: Vec<&Series> = dataset.of_set(TEST_SET).collect();
+    if train.is_empty() || test.is_empty() {
+        anyhow::bail!("{}: needs both training and test series ({} and {})", dataset.dir.display(), train.len(), test.len());
+    }
+    let p = &exp.file.pointwise;
+    let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
+    settings.lstm_vae.model.steps = p.steps;
+    settings.baselines.steps = p.steps;
+    settings.baselines.random_per_step = true;
+    let mut work = Vec::new();
+    for spec in &exp.file.inputs {
+        let input = ChannelSet::of_columns(spec, &names).context("inputs")?;
+        for methods in super::folds::method_groups(&exp.file.methods) {
+            work.push(Job { input: input.clone(), methods });
+        }
+    }
+    let done = super::pool::run_all(&work, jobs, "methods", Job::name, |job, _| run_job(job, &train, &test, exp, &settings))?;
+    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = done.into_iter().flatten().unzip();
+    let versions = BTreeMap::from([
+        ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("burn".to_string(), "0.22.1".to_string()),
+        ("burn_backend".to_string(), feedlab_detector::backend::name().to_string()),
+        ("linfa-svm".to_string(), "0.8.1".to_string()),
+        ("dataset_generator".to_string(), dataset.manifest.generator.clone()),
+    ]);
+    let samples = |ss: &[&Series]| ss.iter().map(|s| s.len()).sum::<usize>();
+    let results = SeriesResults {
+        experiment: exp.file.name.clone(),
+        versions,
+        dataset: SeriesDatasetInfo {
+            path: exp.dataset.display().to_string(),
+            channels: names,
+            sample_rate_hz: dataset.manifest.sample_rate_hz,
+            series: (train.len(), test.len()),
+            samples: (samples(&train), samples(&test)),
+            anomalous_samples: test.iter().map(|s| s.anomalous.iter().filter(|&&a| a).count()).sum(),
+            segments: test.iter().map(|s| s.segments().len()).sum(),
+            content_sha256: dataset.manifest.content_sha256.clone(),
+        },
+        config: exp.file.clone(),
+        rows,
+        duration_secs: started.elapsed().as_secs_f64(),
+    };
+    Ok((results, scores))
+}
