@@ -7,6 +7,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 pub fn run(dir: &Path, plot: Option<&Path>, raw: bool) -> Result<()> {
+    if store::kind(dir)? == store::Kind::Series {
+        return super::inspect_series::run(dir, plot);
+    }
     let dataset = store::read(dir)?;
     let m = &dataset.manifest;
     println!("dataset {} — scenario `{}`, seed {}, {}", dir.display(), m.source.scenario, m.source.seed, m.source.generator);

@@ -10,6 +10,9 @@ use std::path::Path;
 
 pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>, record: &RecordArgs) -> Result<()> {
     let detector = LstmVaeDetector::load(model, None)?;
+    if feedlab_dataset::store::kind(data).with_context(|| format!("reading the dataset {}", data.display()))? == feedlab_dataset::store::Kind::Series {
+        return super::score_series::run(&detector, data, set, out);
+    }
     let executions = executions_of_set(data, set)?;
     let scores = detector.score(&executions)?;
     feedlab_detector::scores_file::write(out, &detector, &executions, &scores)

@@ -1,8 +1,12 @@
-//! `feedlab train`: dataset → fitted LSTM-VAE checkpoint.
+//! `feedlab train`: dataset (simulated or imported) → fitted LSTM-VAE checkpoint.
 
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
-use feedlab_detector::channels::ChannelSet;
+use feedlab_dataset::series::TRAIN_SET;
+use feedlab_dataset::series_store;
+use feedlab_dataset::store::{self, Kind};
+use feedlab_detector::channels::{ChannelSet, RawWindow};
+use feedlab_detector::series::normal_chunks;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
@@ -34,8 +38,38 @@ pub struct TrainArgs<'a> {
     pub force: bool,
 }
 
-pub fn run(args: &TrainArgs) -> Result<()> {
+/// The normal training (and pre-training) sequences of `args`, and their channels: the
+/// feeding windows of a simulated dataset, or anomaly-free chunks of `steps` samples of
+/// an imported one's training series.
+fn training_windows(args: &TrainArgs, steps: usize) -> Result<(Vec<RawWindow>, Vec<RawWindow>, ChannelSet)> {
+    let kind = store::kind(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
+    if kind == Kind::Series {
+        if args.pretrain.is_some() {
+            anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
+        }
+        let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
+        // The feeding default `raw17` means "every channel" on imported data.
+        let spec = if args.channels == "raw17" { "all" } else { args.channels };
+        let channels = ChannelSet::of_columns(spec, &dataset.manifest.channel_names())?;
+        let set = if args.set == "all" { TRAIN_SET } else { args.set };
+        let series: Vec<_> = dataset.of_set(set).collect();
+        if series.is_empty() {
+            anyhow::bail!("{}: no series in set `{set}`", args.data.display());
+        }
+        let train = normal_chunks(&series, &channels, steps, 0)?;
+        println!("{} anomaly-free chunks of {steps} samples from {} training series", train.len(), series.len());
+        return Ok((train, Vec::new(), channels));
+    }
     let channels = ChannelSet::parse(args.channels)?;
+    let train = channels.normal_windows(&executions_of_set(args.data, args.set)?)?;
+    let pretrain = match args.pretrain {
+        Some(dir) => channels.normal_windows(&executions_of_set(dir, args.pretrain_set)?)?,
+        None => Vec::new(),
+    };
+    Ok((train, pretrain, channels))
+}
+
+pub fn run(args: &TrainArgs) -> Result<()> {
     let config = match args.config {
         Some(path) => read_config(path)?,
         None => LstmVaeConfig::default(),
@@ -44,11 +78,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if args.out.exists() && !args.force {
         anyhow::bail!("{} already exists (pass --force to replace it)", args.out.display());
     }
-    let train = executions_of_set(args.data, args.set)?;
-    let pretrain = match args.pretrain {
-        Some(dir) => executions_of_set(dir, args.pretrain_set)?,
-        None => Vec::new(),
-    };
+    let (train, pretrain, channels) = training_windows(args, config.model.steps)?;
     let bar = ProgressBar::new(config.training.max_epochs as u64).with_style(
         ProgressStyle::with_template("{spinner} {prefix} epoch {pos} (at most {len}), {msg}, {elapsed}")
             .context("progress bar template")?,
@@ -62,7 +92,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         bar.set_position(e.epoch as u64);
         bar.set_message(format!("loss {:.1} train / {:.1} valid, {:.2} s/epoch", e.train_loss, e.valid_loss, e.duration_secs));
     };
-    let detector = LstmVaeDetector::fit(&train, &pretrain, &channels, (*config).clone(), &mut on_epoch)?;
+    let detector = LstmVaeDetector::fit_windows(&train, &pretrain, &channels, (*config).clone(), &mut on_epoch)?;
     bar.finish_and_clear();
     detector.save(args.out, args.force)?;
 
@@ -87,7 +117,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     }
     let c = &detector.calibration;
     println!(
-        "calibrated c: {:.3} (state-based), {:.3} (fixed), for at most {:.0}% false alarms on {} validation executions",
+        "calibrated c: {:.3} (state-based), {:.3} (fixed), for at most {:.0}% false alarms on {} validation sequences",
         c.c_state_based,
         c.c_fixed,
         c.target_false_alarm_rate * 100.0,

@@ -23,14 +23,15 @@ pub fn is_even(time_s: &[f64], rate_hz: f64) -> bool {
     time_s.windows(2).all(|w| ((w[1] - w[0]) - dt).abs() <= EVEN_TOLERANCE * dt)
 }
 
-/// The median interval of `time_s` as a rate, Hz (`None` for fewer than 2 samples).
+/// The median interval of `time_s` as a rate, Hz, rounded to a microhertz so that
+/// decimal timestamps give round rates (`None` for fewer than 2 samples).
 pub fn median_rate_hz(time_s: &[f64]) -> Option<f64> {
     let mut dts: Vec<f64> = time_s.windows(2).map(|w| w[1] - w[0]).collect();
     if dts.is_empty() {
         return None;
     }
     dts.sort_by(f64::total_cmp);
-    Some(1.0 / dts[dts.len() / 2])
+    Some((1e6 / dts[dts.len() / 2]).round() / 1e6)
 }
 
 /// `rows` on the grid `t0 + k / rate_hz` up to the last sample.

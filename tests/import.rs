@@ -1,0 +1,274 @@
+//! `feedlab import` and the point-wise study, end to end, on CSV and Parquet files
+//! written here: a few correlated channels with injected level shifts, spikes and drifts.
+
+mod common;
+
+use common::{feedlab, stderr};
+use feedlab_dataset::series::{Series, TEST_SET, TRAIN_SET};
+use feedlab_dataset::series_store;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A small deterministic generator (the tests must not depend on a crate's stream).
+struct Lcg(u64);
+
+impl Lcg {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Roughly normal (sum of uniforms), mean 0, s.d. 1.
+    fn normal(&mut self) -> f64 {
+        (0..12).map(|_| self.uniform()).sum::<f64>() - 6.0
+    }
+}
+
+/// Which anomaly a test file carries.
+#[derive(Clone, Copy)]
+enum Injected {
+    LevelShift,
+    Spike,
+    Drift,
+}
+
+/// Rows of a file: time (s, 10 Hz), three correlated channels, label.
+fn rows(n: usize, seed: u64, injected: &[(Injected, usize, usize)]) -> Vec<(f64, [f64; 3], u8)> {
+    let mut rng = Lcg(seed);
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / 10.0;
+            let phase = 2.0 * std::f64::consts::PI * t / 6.4;
+            let s = phase.sin();
+            let mut v = [s + 0.05 * rng.normal(), 0.8 * s + 0.3 * phase.cos() + 0.05 * rng.normal(), -0.5 * s + 0.05 * rng.normal()];
+            let mut label = 0;
+            for &(kind, start, len) in injected {
+                if (start..start + len).contains(&i) {
+                    label = 1;
+                    match kind {
+                        Injected::LevelShift => v[0] += 1.0,
+                        Injected::Spike => v[1] += 3.0,
+                        Injected::Drift => v[2] += 1.5 * (i - start) as f64 / len as f64,
+                    }
+                }
+            }
+            (t, v, label)
+        })
+        .collect()
+}
+
+/// Writes `rows` as CSV with `delimiter`; values in Rust's shortest round-trip form.
+fn write_csv(path: &Path, delimiter: char, rows: &[(f64, [f64; 3], u8)]) {
+    let d = delimiter;
+    let mut text = format!("time{d}a{d}b{d}c{d}label\n");
+    for (t, v, l) in rows {
+        let _ = writeln!(text, "{t}{d}{}{d}{}{d}{}{d}{l}", v[0], v[1], v[2]);
+    }
+    std::fs::write(path, text).expect("csv written");
+}
+
+fn import(args: &[&str]) -> std::process::Output {
+    let mut all = vec!["import"];
+    all.extend_from_slice(args);
+    feedlab(&all)
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Three normal training files and three test files, one anomaly type each (twice).
+fn write_study_files(dir: &Path) -> Vec<PathBuf> {
+    let mut paths = Vec::new();
+    for k in 0..3 {
+        let p = dir.join(format!("normal_{k}.csv"));
+        write_csv(&p, ';', &rows(1200, 10 + k, &[]));
+        paths.push(p);
+    }
+    let kinds = [Injected::LevelShift, Injected::Spike, Injected::Drift];
+    for (k, kind) in kinds.into_iter().enumerate() {
+        let p = dir.join(format!("test_{k}.csv"));
+        let len = if matches!(kind, Injected::Spike) { 4 } else { 40 };
+        write_csv(&p, ';', &rows(600, 20 + k as u64, &[(kind, 150, len), (kind, 420, len)]));
+        paths.push(p);
+    }
+    paths
+}
+
+#[test]
+fn csv_values_round_trip_exactly_and_the_files_split_by_glob() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let paths = write_study_files(tmp.path());
+    let out = tmp.path().join("ds");
+    let mut args = vec!["--input".to_string()];
+    args.extend(paths.iter().map(|p| s(p)));
+    args.extend(["--out", &s(&out), "--time-column", "time", "--train-files", "normal_*"].map(String::from));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let output = import(&refs);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let ds = series_store::read(&out).expect("dataset reads back");
+    assert_eq!(ds.manifest.channel_names(), vec!["a", "b", "c"], "the delimiter `;` was sniffed; label and time are not signals");
+    assert_eq!(ds.manifest.sample_rate_hz, 10.0);
+    assert_eq!(ds.series.len(), 6);
+    let train: Vec<&Series> = ds.of_set(TRAIN_SET).collect();
+    assert_eq!(train.len(), 3);
+    assert_eq!(ds.of_set(TEST_SET).count(), 3);
+    // Bit for bit: evenly sampled files are not resampled.
+    for (k, series) in ds.series.iter().enumerate() {
+        let expected = if k < 3 {
+            rows(1200, 10 + k as u64, &[])
+        } else {
+            let kind = [Injected::LevelShift, Injected::Spike, Injected::Drift][k - 3];
+            let len = if matches!(kind, Injected::Spike) { 4 } else { 40 };
+            rows(600, 20 + k as u64 - 3, &[(kind, 150, len), (kind, 420, len)])
+        };
+        assert_eq!(series.len(), expected.len());
+        for (i, (t, v, l)) in expected.iter().enumerate() {
+            assert_eq!(series.time_s[i].to_bits(), t.to_bits(), "series {k} row {i} time");
+            for c in 0..3 {
+                assert_eq!(series.values[i][c].to_bits(), v[c].to_bits(), "series {k} row {i} channel {c}");
+            }
+            assert_eq!(series.anomalous[i], *l == 1);
+        }
+    }
+    assert_eq!(ds.manifest.counts.segments, 6);
+    // The same import again is refused without --force, and the data is untouched.
+    let again = import(&refs);
+    assert!(!again.status.success());
+    assert!(stderr(&again).contains("already exists"), "{}", stderr(&again));
+}
+
+#[test]
+fn parquet_iso_times_uneven_sampling_and_a_row_split() {
+    use arrow_array::{ArrayRef, Float64Array, Int64Array, StringArray};
+    use arrow_schema::{DataType, Field};
+    use std::sync::Arc;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    // Parquet: ISO datetimes at 2 Hz, an integer label, a float signal.
+    let n = 20;
+    let times: Vec<String> = (0..n).map(|i| format!("2020-03-09 10:14:{:02}.{}", 10 + i / 2, if i % 2 == 0 { "000" } else { "500" })).collect();
+    let signal: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let label: Vec<i64> = (0..n).map(|i| i64::from((12..15).contains(&i))).collect();
+    let parquet = tmp.path().join("run.parquet");
+    let columns: Vec<(Field, ArrayRef)> = vec![
+        (Field::new("stamp", DataType::Utf8, false), Arc::new(StringArray::from(times))),
+        (Field::new("x", DataType::Float64, false), Arc::new(Float64Array::from(signal.clone()))),
+        (Field::new("anomaly", DataType::Int64, false), Arc::new(Int64Array::from(label))),
+    ];
+    feedlab_dataset::parquet_io::write_columns(&parquet, columns).expect("parquet written");
+    let out = tmp.path().join("pq");
+    let output = import(&["--input", &s(&parquet), "--out", &s(&out), "--time-column", "stamp", "--label-column", "anomaly", "--train-rows", "8"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let ds = series_store::read(&out).expect("read back");
+    assert_eq!(ds.manifest.sample_rate_hz, 2.0);
+    let (train, test) = (&ds.series[0], &ds.series[1]);
+    assert_eq!((train.set.as_str(), train.len(), test.set.as_str(), test.len()), ("train", 8, "test", 12));
+    assert_eq!(test.time_s[0], 4.0, "datetimes count from the file's first row");
+    assert_eq!(test.values[3][0].to_bits(), signal[11].to_bits());
+    assert_eq!(test.segments(), vec![4..7]);
+
+    // Uneven sampling of a linear signal: resampled onto the median rate, values exact.
+    let mut text = String::from("t,y,label\n");
+    let jittered = [0.0, 0.1, 0.21, 0.3, 0.38, 0.5, 0.6, 0.7, 0.83, 0.9, 1.0];
+    for (i, t) in jittered.iter().enumerate() {
+        let _ = writeln!(text, "{t},{},{}", 3.0 * t, u8::from(i == 6));
+    }
+    let uneven = tmp.path().join("uneven.csv");
+    std::fs::write(&uneven, text).expect("written");
+    let out = tmp.path().join("uneven");
+    let output = import(&["--input", &s(&uneven), "--out", &s(&out), "--time-column", "t", "--train-rows", "4"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let ds = series_store::read(&out).expect("read back");
+    assert_eq!(ds.manifest.sample_rate_hz, 10.0, "the median interval is 0.1 s");
+    let test = &ds.series[1];
+    for (t, v) in test.time_s.iter().zip(&test.values) {
+        assert!((v[0] - 3.0 * t).abs() < 1e-12, "y({t}) = {}", v[0]);
+    }
+    assert!(test.time_s.windows(2).all(|w| (w[1] - w[0] - 0.1).abs() < 1e-12), "evenly spaced: {:?}", test.time_s);
+    assert!(test.anomalous.iter().any(|&a| a));
+}
+
+/// Each malformed file: non-zero exit, a message naming file, line and column, and no
+/// output (nor a staging folder) left behind.
+#[test]
+fn malformed_files_are_named_by_file_line_and_column_and_nothing_is_written() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let cases: [(&str, &str, &[&str]); 9] = [
+        ("ragged.csv", "time,a,label\n0,1,0\n1,2\n2,3,0\n", &["ragged.csv", "line 3", "ragged"]),
+        ("text.csv", "time,a,label\n0,1,0\n1,abc,0\n2,3,0\n", &["text.csv", "line 3", "column `a`", "not a number: `abc`"]),
+        ("nan.csv", "time,a,label\n0,1,0\n1,NaN,0\n2,3,0\n", &["nan.csv", "line 3", "column `a`", "not a finite"]),
+        ("nolabel.csv", "time,a\n0,1\n1,2\n2,3\n", &["nolabel.csv", "no label column `label`"]),
+        ("empty.csv", "", &["empty.csv", "empty file"]),
+        ("header.csv", "time,a,label\n", &["header.csv", "no data rows"]),
+        ("twice.csv", "time,a,label\n0,1,0\n0,2,0\n2,3,0\n", &["twice.csv", "line 3", "column `time`", "does not increase"]),
+        ("label2.csv", "time,a,label\n0,1,0\n1,2,2\n2,3,0\n", &["label2.csv", "line 3", "column `label`", "0 or 1"]),
+        ("missing.csv", "time,a,label\n0,1,0\n1,,0\n2,3,0\n", &["missing.csv", "line 3", "column `a`", "empty cell"]),
+    ];
+    for (name, text, expect) in cases {
+        let path = tmp.path().join(name);
+        std::fs::write(&path, text).expect("written");
+        let out = tmp.path().join(format!("out-{name}"));
+        let output = import(&["--input", &s(&path), "--out", &s(&out), "--time-column", "time", "--train-rows", "1"]);
+        let message = stderr(&output);
+        assert!(!output.status.success(), "{name} was accepted");
+        for e in expect {
+            assert!(message.contains(e), "{name}: `{e}` not in: {message}");
+        }
+        assert!(!out.exists(), "{name}: output written");
+    }
+    // Anomalous rows where training rows must be normal, and a glob that matches nothing.
+    let labelled = tmp.path().join("normal_x.csv");
+    std::fs::write(&labelled, "time,a,label\n0,1,0\n1,2,1\n2,3,0\n").expect("written");
+    let other = tmp.path().join("other.csv");
+    std::fs::write(&other, "time,a,label\n0,1,0\n1,2,0\n2,3,0\n").expect("written");
+    let out = tmp.path().join("never");
+    let output = import(&["--input", &s(&labelled), &s(&other), "--out", &s(&out), "--time-column", "time", "--train-files", "normal_*"]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("normal_x.csv: line 3, column `label`: labelled anomalous"), "{}", stderr(&output));
+    let output = import(&["--input", &s(&other), "--out", &s(&out), "--train-files", "nothing_*"]);
+    assert!(stderr(&output).contains("no training data"), "{}", stderr(&output));
+    let output = import(&["--input", &s(&other), "--out", &s(&out)]);
+    assert!(stderr(&output).contains("--train-files GLOB or --train-rows N"), "{}", stderr(&output));
+    let left: Vec<String> =
+        std::fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name().to_string_lossy().into_owned()).collect();
+    assert!(left.iter().all(|n| !n.contains("partial") && !n.starts_with("out-") && n != "never"), "left behind: {left:?}");
+}
+
+#[test]
+fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let paths = write_study_files(tmp.path());
+    let ds = tmp.path().join("ds");
+    let mut args = vec!["import".to_string(), "--input".to_string()];
+    args.extend(paths.iter().map(|p| s(p)));
+    args.extend(["--out", &s(&ds), "--time-column", "time", "--train-files", "normal_*"].map(String::from));
+    let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(output.status.success(), "{}", stderr(&output));
+    let experiment = tmp.path().join("study.toml");
+    std::fs::write(
+        &experiment,
+        "name = \"series\"\ndataset = \"ds\"\nmethods = [\"random\", \"lstm_vae\", \"lstm_vae_fixed\"]\n\n\
+         [pointwise]\nsteps = 64\n\n[lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = 40\n",
+    )
+    .expect("written");
+    let out = tmp.path().join("results");
+    let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
+    let row = |method: &str| results["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).expect("row").clone();
+    let metric = |method: &str, key: &str| row(method)["summary"][key].as_f64().unwrap_or(f64::NAN);
+    let (vae_auc, random_auc) = (metric("lstm_vae", "roc_auc"), metric("random", "roc_auc"));
+    let (vae_ap, random_ap) = (metric("lstm_vae", "pr_auc"), metric("random", "pr_auc"));
+    let (vae_f1, random_f1) = (metric("lstm_vae", "f1"), metric("random", "f1"));
+    eprintln!("ROC-AUC {vae_auc:.3} vs {random_auc:.3}, PR-AUC {vae_ap:.3} vs {random_ap:.3}, F1 {vae_f1:.3} vs {random_f1:.3}");
+    assert!((random_auc - 0.5).abs() < 0.1, "RANDOM is at chance: {random_auc}");
+    assert!(vae_auc > random_auc + 0.2, "ROC-AUC {vae_auc} vs RANDOM {random_auc}");
+    assert!(vae_ap > 2.0 * random_ap, "PR-AUC {vae_ap} vs RANDOM {random_ap}");
+    assert!(vae_f1 > random_f1, "F1 {vae_f1} vs RANDOM {random_f1}");
+    let found = row("lstm_vae")["summary"]["segments_detected"].as_u64().unwrap_or(0);
+    assert!(found >= 4, "the LSTM-VAE alarms in {found} of 6 segments");
+    for name in ["table.md", "results.csv", "scores.parquet", "roc_all.png", "pr_all.png", "experiment.toml"] {
+        assert!(out.join(name).is_file(), "{name} missing");
+    }
+    let table = std::fs::read_to_string(out.join("table.md")).expect("table");
+    assert!(table.contains("F1-PA") && table.contains("LSTM-VAE"), "{table}");
+}
