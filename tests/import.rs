@@ -272,3 +272,36 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     let table = std::fs::read_to_string(out.join("table.md")).expect("table");
     assert!(table.contains("F1-PA") && table.contains("LSTM-VAE"), "{table}");
 }
+
+#[test]
+fn train_score_and_inspect_work_on_an_imported_dataset() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let train = tmp.path().join("normal.csv");
+    write_csv(&train, ',', &rows(800, 3, &[]));
+    let test = tmp.path().join("run.csv");
+    write_csv(&test, ',', &rows(400, 4, &[(Injected::LevelShift, 200, 40)]));
+    let ds = tmp.path().join("ds");
+    let output = import(&["--input", &s(&train), &s(&test), "--out", &s(&ds), "--time-column", "time", "--train-files", "normal.csv", "--signals", "c,a"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let config = tmp.path().join("cfg.toml");
+    std::fs::write(&config, "[model]\nsteps = 50\nhidden = 8\n[training]\nbatch_size = 4\nmax_epochs = 5\n").expect("written");
+    let model = tmp.path().join("model");
+    let output = feedlab(&["train", "--data", &s(&ds), "--config", &s(&config), "--out", &s(&model)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("16 anomaly-free chunks of 50 samples"), "{}", String::from_utf8_lossy(&output.stdout));
+    let scores = tmp.path().join("scores.parquet");
+    let output = feedlab(&["score", "--model", &s(&model), "--data", &s(&ds), "--set", "test", "--out", &s(&scores)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("400 samples") && stdout.contains("point-wise precision") && stdout.contains("PR-AUC"), "{stdout}");
+    assert!(scores.is_file());
+    let picture = tmp.path().join("signals.png");
+    let output = feedlab(&["inspect", &s(&ds), "--plot", &s(&picture)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("1200 samples, 40 anomalous in 1 segments"), "counts listed");
+    assert!(std::fs::read(&picture).expect("png").starts_with(b"\x89PNG"));
+    // The simulator's commands say clearly that this is not a feeding dataset.
+    let output = feedlab(&["view", &s(&ds), "--execution", "0", "--save", &s(&tmp.path().join("x.rrd"))]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("imported series dataset"), "{}", stderr(&output));
+}
