@@ -42,8 +42,8 @@ pub struct TrainArgs<'a> {
 /// feeding windows of a simulated dataset, or anomaly-free chunks of `steps` samples of
 /// an imported one's training series.
 fn training_windows(args: &TrainArgs, steps: usize) -> Result<(Vec<RawWindow>, Vec<RawWindow>, ChannelSet)> {
-    let kind = store::kind(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
-    if kind == Kind::Series {
+    // An unreadable folder takes the feeding path, whose errors name what is missing.
+    if store::kind(args.data).is_ok_and(|k| k == Kind::Series) {
         if args.pretrain.is_some() {
             anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
         }

@@ -150,21 +150,23 @@ fn flag(table: &Table, i: usize, c: usize, what: &str) -> Result<bool, DatasetEr
 fn parse(table: &Table, layout: &Layout, rate_hz: f64) -> Result<Rows, DatasetError> {
     let n = table.rows.len();
     let mut rows = Rows { time_s: Vec::with_capacity(n), values: Vec::with_capacity(n), anomalous: Vec::with_capacity(n), change_point: Vec::with_capacity(n) };
-    let datetimes = layout.time.is_some_and(|c| time::is_datetime(&table.rows[0][c]));
-    let mut t0 = None;
+    let datetimes = layout.time.is_some_and(|c| time::datetime_micros(&table.rows[0][c]).is_some());
+    let mut t0_us = None;
     for i in 0..n {
         let row = &table.rows[i];
         let t = match layout.time {
             None => i as f64 / rate_hz,
             Some(c) => {
                 let cell = &row[c];
-                let ok = if datetimes { time::is_datetime(cell) } else { cell.number().is_some() };
-                let t = time::seconds(cell).filter(|_| ok).ok_or_else(|| {
-                    let kind = if datetimes { "an ISO datetime like the first row's" } else { "a number of seconds" };
-                    table.cell_error(i, c, format!("time must be {kind}, found {}", cell.shown()))
-                })?;
-                // Datetimes count from the file's first row; seconds are kept as given.
-                if datetimes { t - *t0.get_or_insert(t) } else { t }
+                let kind = if datetimes { "an ISO datetime like the first row's" } else { "a number of seconds" };
+                let bad = || table.cell_error(i, c, format!("time must be {kind}, found {}", cell.shown()));
+                if datetimes {
+                    // Datetimes count from the file's first row, in exact microseconds.
+                    let us = time::datetime_micros(cell).ok_or_else(bad)?;
+                    (us - *t0_us.get_or_insert(us)) as f64 / 1e6
+                } else {
+                    time::numeric_seconds(cell).ok_or_else(bad)?
+                }
             }
         };
         if let (Some(c), Some(&prev)) = (layout.time, rows.time_s.last())

@@ -31,15 +31,15 @@ fn cells(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<Cell>, Dataset
             (0..n).map(|i| if a.is_null(i) { Cell::Missing } else { Cell::Text(a.value(i).to_string()) }).collect()
         }
         DataType::Timestamp(unit, _) => {
-            let per_second = match unit {
-                TimeUnit::Second => 1.0,
-                TimeUnit::Millisecond => 1e3,
-                TimeUnit::Microsecond => 1e6,
-                TimeUnit::Nanosecond => 1e9,
+            let micros = |v: i64| match unit {
+                TimeUnit::Second => v.saturating_mul(1_000_000),
+                TimeUnit::Millisecond => v.saturating_mul(1_000),
+                TimeUnit::Microsecond => v,
+                TimeUnit::Nanosecond => v / 1_000,
             };
             let a = cast(&DataType::Int64)?;
             let a = a.as_primitive::<Int64Type>();
-            (0..n).map(|i| if a.is_null(i) { Cell::Missing } else { Cell::Number(a.value(i) as f64 / per_second) }).collect()
+            (0..n).map(|i| if a.is_null(i) { Cell::Missing } else { Cell::Timestamp(micros(a.value(i))) }).collect()
         }
         t if t.is_numeric() => {
             let a = cast(&DataType::Float64)?;

@@ -12,8 +12,10 @@ pub enum Cell {
     Missing,
     /// Text (every CSV cell, Parquet strings).
     Text(String),
-    /// A number (Parquet numeric columns; timestamps as seconds since 1970).
+    /// A number (Parquet numeric columns).
     Number(f64),
+    /// A Parquet timestamp, microseconds since 1970.
+    Timestamp(i64),
     /// A boolean (Parquet boolean columns).
     Bool(bool),
 }
@@ -25,7 +27,7 @@ impl Cell {
             Cell::Number(v) => Some(*v),
             Cell::Text(t) => t.trim().parse().ok(),
             Cell::Bool(b) => Some(f64::from(u8::from(*b))),
-            Cell::Missing => None,
+            Cell::Missing | Cell::Timestamp(_) => None,
         }
     }
 
@@ -36,6 +38,7 @@ impl Cell {
             Cell::Text(t) => format!("`{t}`"),
             Cell::Number(v) => format!("{v}"),
             Cell::Bool(b) => format!("{b}"),
+            Cell::Timestamp(us) => format!("timestamp {us} µs"),
         }
     }
 }
