@@ -72,6 +72,14 @@ fn import(args: &[&str]) -> std::process::Output {
     feedlab(&all)
 }
 
+/// Imports `inputs` into `out` with a time column `time` and `normal_*` training files.
+fn import_study(inputs: &[String], out: &Path) -> std::process::Output {
+    let mut args = vec!["--input".to_string()];
+    args.extend(inputs.iter().cloned());
+    args.extend(["--out", &s(out), "--time-column", "time", "--train-files", "normal_*"].map(String::from));
+    import(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
 fn s(p: &Path) -> String {
     p.display().to_string()
 }
@@ -99,11 +107,8 @@ fn csv_values_round_trip_exactly_and_the_files_split_by_glob() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let paths = write_study_files(tmp.path());
     let out = tmp.path().join("ds");
-    let mut args = vec!["--input".to_string()];
-    args.extend(paths.iter().map(|p| s(p)));
-    args.extend(["--out", &s(&out), "--time-column", "time", "--train-files", "normal_*"].map(String::from));
-    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-    let output = import(&refs);
+    let inputs: Vec<String> = paths.iter().map(|p| s(p)).collect();
+    let output = import_study(&inputs, &out);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("dataset reads back");
     assert_eq!(ds.manifest.channel_names(), vec!["a", "b", "c"], "the delimiter `;` was sniffed; label and time are not signals");
@@ -132,7 +137,7 @@ fn csv_values_round_trip_exactly_and_the_files_split_by_glob() {
     }
     assert_eq!(ds.manifest.counts.segments, 6);
     // The same import again is refused without --force, and the data is untouched.
-    let again = import(&refs);
+    let again = import_study(&inputs, &out);
     assert!(!again.status.success());
     assert!(stderr(&again).contains("already exists"), "{}", stderr(&again));
 }
@@ -238,10 +243,7 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let paths = write_study_files(tmp.path());
     let ds = tmp.path().join("ds");
-    let mut args = vec!["import".to_string(), "--input".to_string()];
-    args.extend(paths.iter().map(|p| s(p)));
-    args.extend(["--out", &s(&ds), "--time-column", "time", "--train-files", "normal_*"].map(String::from));
-    let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let output = import_study(&paths.iter().map(|p| s(p)).collect::<Vec<_>>(), &ds);
     assert!(output.status.success(), "{}", stderr(&output));
     let experiment = tmp.path().join("study.toml");
     std::fs::write(
@@ -271,6 +273,33 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     }
     let table = std::fs::read_to_string(out.join("table.md")).expect("table");
     assert!(table.contains("F1-PA") && table.contains("LSTM-VAE"), "{table}");
+
+    // c comes from training data alone: the same study with every test label cleared
+    // chooses the same constants.
+    let unlabelled = tmp.path().join("unlabelled");
+    std::fs::create_dir_all(&unlabelled).expect("dir");
+    let mut inputs = Vec::new();
+    for p in &paths {
+        let text = std::fs::read_to_string(p).expect("csv");
+        let cleared: String = text.lines().map(|l| if l.ends_with(";1") { format!("{};0\n", &l[..l.len() - 2]) } else { format!("{l}\n") }).collect();
+        let copy = unlabelled.join(p.file_name().expect("name"));
+        std::fs::write(&copy, cleared).expect("written");
+        inputs.push(s(&copy));
+    }
+    let ds2 = tmp.path().join("ds2");
+    let output = import_study(&inputs, &ds2);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let study2 = tmp.path().join("study2.toml");
+    std::fs::write(&study2, std::fs::read_to_string(&experiment).expect("study").replace("dataset = \"ds\"", "dataset = \"ds2\"")).expect("written");
+    let out2 = tmp.path().join("results2");
+    let output = feedlab(&["experiment", &s(&study2), "--out", &s(&out2)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let results2: serde_json::Value = serde_json::from_slice(&std::fs::read(out2.join("results.json")).expect("results")).expect("json");
+    for (a, b) in results["rows"].as_array().expect("rows").iter().zip(results2["rows"].as_array().expect("rows")) {
+        assert_eq!(a["method"], b["method"]);
+        assert_eq!(a["summary"]["threshold_c"], b["summary"]["threshold_c"], "{}: c moved with the test labels", a["method"]);
+    }
+    assert_eq!(results2["rows"][0]["summary"]["segments"], 0);
 }
 
 #[test]

@@ -262,6 +262,10 @@ pub struct PointwiseSummary {
     pub segments_detected: usize,
     /// Median delay over the detected segments, s.
     pub delay_median_s: Option<f64>,
+    /// When the test series hold both anomaly-free and anomalous ones (one execution per
+    /// file): the execution-level AUC of the study's statistic (the `min_alarm_steps`-th
+    /// highest margin of each series).
+    pub execution_auc: Option<f64>,
     /// Per segment.
     pub delays: Vec<SegmentDelay>,
     /// ROC curve (thinned to at most [`CURVE_POINTS`] points).
@@ -281,8 +285,9 @@ fn thin<T: Copy>(points: &[T]) -> Vec<T> {
     (0..CURVE_POINTS).map(|k| points[k * last / (CURVE_POINTS - 1)]).collect()
 }
 
-/// Summarises `series` with alarms where the margin exceeds `c`.
-pub fn summarise(series: &[ScoredSeries], c: f64) -> PointwiseSummary {
+/// Summarises `series` with alarms where the margin exceeds `c`; `min_alarm_steps` is the
+/// execution-level alarm rule for [`PointwiseSummary::execution_auc`].
+pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> PointwiseSummary {
     let mut counts = StepCounts::default();
     let mut adjusted = StepCounts::default();
     let mut delays = Vec::new();
@@ -306,6 +311,12 @@ pub fn summarise(series: &[ScoredSeries], c: f64) -> PointwiseSummary {
     }
     let roc_curve = roc(&positives, &negatives);
     let pr = pr_curve(&positives, &negatives);
+    let (mut anomalous_series, mut normal_series) = (Vec::new(), Vec::new());
+    for s in series {
+        let statistic = crate::threshold::alarm_statistic(&s.margin, min_alarm_steps);
+        if s.anomalous.iter().any(|&a| a) { anomalous_series.push(statistic) } else { normal_series.push(statistic) }
+    }
+    let execution_auc = (!anomalous_series.is_empty() && !normal_series.is_empty()).then(|| auc(&roc(&anomalous_series, &normal_series)));
     let mut detected: Vec<f64> = delays.iter().filter_map(|d| d.delay_s).collect();
     detected.sort_by(f64::total_cmp);
     PointwiseSummary {
@@ -322,6 +333,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64) -> PointwiseSummary {
         segments: delays.len(),
         segments_detected: detected.len(),
         delay_median_s: (!detected.is_empty()).then(|| quantile(&detected, 0.5)),
+        execution_auc,
         delays,
         roc: thin(&roc_curve),
         pr: thin(&pr),
@@ -338,7 +350,7 @@ mod tests {
         let anomalous: Vec<bool> = "0001111000".chars().map(|c| c == '1').collect();
         let margin = vec![0.1, 0.6, 0.2, 0.3, 0.7, 0.9, 0.4, 0.2, 0.1, 0.0];
         let s = ScoredSeries { series_id: 0, file: "x".into(), time_s: (0..10).map(|i| i as f64 * 0.5).collect(), anomalous, margin };
-        let r = summarise(&[s], 0.5);
+        let r = summarise(&[s], 0.5, 2);
         // Alarms at steps 1, 4, 5: TP 2 (4, 5), FP 1 (1), FN 2 (3, 6), TN 5.
         assert_eq!(r.counts, StepCounts { tp: 2, fp: 1, tn: 5, fn_: 2 });
         assert!((r.precision - 2.0 / 3.0).abs() < 1e-12);
@@ -358,12 +370,32 @@ mod tests {
         assert_eq!(r.segments, 1);
         assert_eq!(r.delays[0].delay_s, Some(0.5));
         assert_eq!(r.delay_median_s, Some(0.5));
+        assert_eq!(r.execution_auc, None, "one series: no execution-level AUC");
+    }
+
+    #[test]
+    fn whole_series_get_an_execution_level_auc() {
+        let series = |id, anomalous: bool, margin: Vec<f64>| ScoredSeries {
+            series_id: id,
+            file: "x".into(),
+            time_s: (0..margin.len()).map(|i| i as f64).collect(),
+            anomalous: vec![anomalous; margin.len()],
+            margin,
+        };
+        // Second-highest margins: normal 0.2 and 0.5, anomalous 0.4 and 0.9: 3 of 4 pairs.
+        let all = [
+            series(0, false, vec![0.1, 0.2, 0.3]),
+            series(1, false, vec![0.5, 0.9, 0.0]),
+            series(2, true, vec![0.4, 0.4, 0.1]),
+            series(3, true, vec![0.9, 1.0, 0.2]),
+        ];
+        assert_eq!(summarise(&all, 0.5, 2).execution_auc, Some(0.75));
     }
 
     #[test]
     fn a_missed_segment_has_no_delay() {
         let s = ScoredSeries { series_id: 3, file: "x".into(), time_s: vec![0.0, 1.0, 2.0], anomalous: vec![false, true, false], margin: vec![0.0, 0.1, 0.0] };
-        let r = summarise(&[s], 1.0);
+        let r = summarise(&[s], 1.0, 2);
         assert_eq!((r.segments, r.segments_detected, r.delay_median_s), (1, 0, None));
         assert_eq!(r.recall, 0.0);
         assert_eq!(r.precision, 0.0);

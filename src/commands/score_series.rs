@@ -83,7 +83,7 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
                 margin: feedlab_detector::threshold::margins(kind, sc, ex),
             })
             .collect();
-        let r = summarise(&scored, c);
+        let r = summarise(&scored, c, detector.config.threshold.min_alarm_steps);
         println!(
             "{name} threshold (c {c:.3}): point-wise precision {:.3}, recall {:.3}, F1 {:.3} (point-adjusted {:.3}), false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",
             r.precision, r.recall, r.f1, r.f1_point_adjusted, r.false_alarm_rate, r.roc_auc, r.pr_auc, r.segments_detected, r.segments

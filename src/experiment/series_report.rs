@@ -40,12 +40,12 @@ pub fn markdown(results: &SeriesResults) -> String {
     inputs.dedup();
     for input in inputs {
         out += &format!(
-            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC | PR-AUC | Segments found | Median delay (s) | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC | PR-AUC | Segments found | Median delay (s) | Execution AUC | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         );
         for r in results.rows.iter().filter(|r| r.input == input) {
             let s = &r.summary;
             out += &format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {}/{} | {} | {:.3} |\n",
+                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {}/{} | {} | {} | {:.3} |\n",
                 r.method.title(),
                 s.precision,
                 s.recall,
@@ -58,6 +58,7 @@ pub fn markdown(results: &SeriesResults) -> String {
                 s.segments_detected,
                 s.segments,
                 opt(s.delay_median_s),
+                s.execution_auc.map_or_else(|| "—".into(), |v| format!("{v:.3}")),
                 s.threshold_c,
             );
         }
@@ -68,12 +69,12 @@ pub fn markdown(results: &SeriesResults) -> String {
 /// The results as CSV, one row per (input, method).
 pub fn csv(results: &SeriesResults) -> String {
     let mut out = String::from(
-        "input,method,precision,recall,f1,f1_point_adjusted,false_alarm_rate,missed_alarm_rate,roc_auc,pr_auc,segments,segments_detected,delay_median_s,threshold_c,duration_secs\n",
+        "input,method,precision,recall,f1,f1_point_adjusted,false_alarm_rate,missed_alarm_rate,roc_auc,pr_auc,segments,segments_detected,delay_median_s,execution_auc,threshold_c,duration_secs\n",
     );
     for r in &results.rows {
         let s = &r.summary;
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.input,
             r.method.name(),
             s.precision,
@@ -87,6 +88,7 @@ pub fn csv(results: &SeriesResults) -> String {
             s.segments,
             s.segments_detected,
             s.delay_median_s.map_or_else(String::new, |v| v.to_string()),
+            s.execution_auc.map_or_else(String::new, |v| v.to_string()),
             s.threshold_c,
             r.duration_secs
         );

@@ -139,7 +139,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
             .zip(stitched)
             .map(|(s, margin)| ScoredSeries { series_id: s.series_id, file: s.file.clone(), time_s: s.time_s.clone(), anomalous: s.anomalous.clone(), margin })
             .collect();
-        let summary = summarise(&scored, c);
+        let summary = summarise(&scored, c, exp.file.evaluation.min_alarm_steps);
         out.push((
             SeriesRow { input: job.input.label.clone(), method, summary, chunks: (fit_chunks.len(), calibration.len()), duration_secs: secs },
             StepScores { input: job.input.label.clone(), method, c, series: scored },
