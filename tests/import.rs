@@ -253,8 +253,14 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     )
     .expect("written");
     let out = tmp.path().join("results");
-    let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2"]);
+    let recording = tmp.path().join("study.rrd");
+    let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2", "--save", &s(&recording)]);
     assert!(output.status.success(), "{}", stderr(&output));
+    // The recording holds each test series' signals and label, and every method's margin.
+    let rows = common::rows(&recording, tmp.path());
+    for entity in ["/series/0003/signals/a", "/series/0005/label", "/series/0004/methods/all/lstm_vae/margin", "/series/0004/methods/all/random/c"] {
+        assert_eq!(common::count(&rows, entity, "Scalars:scalars"), 600, "{entity}");
+    }
     let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
     let row = |method: &str| results["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).expect("row").clone();
     let metric = |method: &str, key: &str| row(method)["summary"][key].as_f64().unwrap_or(f64::NAN);

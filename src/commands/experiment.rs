@@ -26,10 +26,17 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
 }
 
 /// The point-wise study of an imported series dataset; returns the results folder.
-fn run_series(exp: &Experiment, out: &Path, jobs: usize) -> Result<()> {
+fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -> Result<()> {
     let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
     let (results, scores) = series_study::run(exp, &dataset, jobs)?;
     series_report::write(out, &results, &scores)?;
+    if let Some(recording) = record.open(crate::recording::series::blueprint(&dataset))? {
+        crate::recording::series::log(&recording.stream, &dataset, &scores)?;
+        recording.finish()?;
+        if let Some(path) = &record.save {
+            println!("recording: {} (test series, margins, c and alarms per method)", path.display());
+        }
+    }
     feedlab_dataset::atomic::write_file(&out.join("experiment.toml"), exp.toml()?.as_bytes())?;
     print!("{}", series_report::markdown(&results));
     println!("\nresults: {} (table.md, results.csv, results.json, scores.parquet, roc_*.png, pr_*.png)", out.display());
@@ -137,7 +144,7 @@ pub fn command(target: Target, out: Option<&Path>, jobs: usize, record: &RecordA
     };
     let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
     if exp.kind == Kind::Series {
-        return run_series(&exp, &out, jobs);
+        return run_series(&exp, &out, jobs, record);
     }
     let (results, out) = run_feeding(&exp, &out, jobs, record)?;
     print!("{}", report::markdown(&results));

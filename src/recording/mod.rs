@@ -5,6 +5,7 @@ pub mod detector;
 pub mod execution;
 pub mod results;
 pub mod scene3d;
+pub mod series;
 
 use anyhow::{Context, Result};
 use rerun::RecordingStream;
