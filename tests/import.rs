@@ -153,15 +153,17 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     let times: Vec<String> = (0..n).map(|i| format!("2020-03-09 10:14:{:02}.{}", 10 + i / 2, if i % 2 == 0 { "000" } else { "500" })).collect();
     let signal: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
     let label: Vec<i64> = (0..n).map(|i| i64::from((12..15).contains(&i))).collect();
+    let change_point: Vec<i64> = (0..n).map(|i| i64::from(i == 12)).collect();
     let parquet = tmp.path().join("run.parquet");
     let columns: Vec<(Field, ArrayRef)> = vec![
         (Field::new("stamp", DataType::Utf8, false), Arc::new(StringArray::from(times))),
         (Field::new("x", DataType::Float64, false), Arc::new(Float64Array::from(signal.clone()))),
         (Field::new("anomaly", DataType::Int64, false), Arc::new(Int64Array::from(label))),
+        (Field::new("cp", DataType::Int64, false), Arc::new(Int64Array::from(change_point))),
     ];
     feedlab_dataset::parquet_io::write_columns(&parquet, columns).expect("parquet written");
     let out = tmp.path().join("pq");
-    let output = import(&["--input", &s(&parquet), "--out", &s(&out), "--time-column", "stamp", "--label-column", "anomaly", "--train-rows", "8"]);
+    let output = import(&["--input", &s(&parquet), "--out", &s(&out), "--time-column", "stamp", "--label-column", "anomaly", "--change-point-column", "cp", "--train-rows", "8"]);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("read back");
     assert_eq!(ds.manifest.sample_rate_hz, 2.0);
@@ -170,17 +172,20 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     assert_eq!(test.time_s[0], 4.0, "datetimes count from the file's first row");
     assert_eq!(test.values[3][0].to_bits(), signal[11].to_bits());
     assert_eq!(test.segments(), vec![4..7]);
+    assert_eq!(ds.manifest.channel_names(), vec!["x"], "time, label and change point are not signals");
+    assert_eq!(test.change_point.iter().position(|&c| c), Some(4));
+    assert_eq!(test.change_point.iter().filter(|&&c| c).count(), 1);
 
     // Uneven sampling of a linear signal: resampled onto the median rate, values exact.
-    let mut text = String::from("t,y,label\n");
+    let mut text = String::from("t|y|label\n");
     let jittered = [0.0, 0.1, 0.21, 0.3, 0.38, 0.5, 0.6, 0.7, 0.83, 0.9, 1.0];
     for (i, t) in jittered.iter().enumerate() {
-        let _ = writeln!(text, "{t},{},{}", 3.0 * t, u8::from(i == 6));
+        let _ = writeln!(text, "{t}|{}|{}", 3.0 * t, u8::from(i == 6));
     }
     let uneven = tmp.path().join("uneven.csv");
     std::fs::write(&uneven, text).expect("written");
     let out = tmp.path().join("uneven");
-    let output = import(&["--input", &s(&uneven), "--out", &s(&out), "--time-column", "t", "--train-rows", "4"]);
+    let output = import(&["--input", &s(&uneven), "--out", &s(&out), "--time-column", "t", "--train-rows", "4", "--delimiter", "|"]);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("read back");
     assert_eq!(ds.manifest.sample_rate_hz, 10.0, "the median interval is 0.1 s");
