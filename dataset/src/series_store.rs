@@ -4,7 +4,7 @@ use crate::atomic::write_dir;
 use crate::error::DatasetError;
 use crate::parquet_io::{Columns, make_batch, write_batch};
 use crate::series::{SERIES_FORMAT_VERSION, SERIES_KIND, Series, SeriesCounts, SeriesDataset, SeriesManifest};
-use crate::store::{MANIFEST_FILE, STEPS_FILE, sha256_hex};
+use crate::store::{MANIFEST_FILE, STEPS_FILE, sha256_hex, write_manifest};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use std::fs;
@@ -23,10 +23,7 @@ pub fn write(dir: &Path, dataset: &SeriesDataset, replace: bool) -> Result<Serie
         let steps = staging.join(STEPS_FILE);
         write_steps(&steps, &manifest.channel_names(), &dataset.series)?;
         manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
-        let manifest_path = staging.join(MANIFEST_FILE);
-        let json = serde_json::to_string_pretty(&manifest)
-            .map_err(|error| DatasetError::Manifest { path: manifest_path.clone(), error })?;
-        fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))
+        write_manifest(staging, &manifest)
     })?;
     Ok(manifest)
 }

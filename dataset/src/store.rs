@@ -55,12 +55,16 @@ pub fn write(
         parquet_io::write_executions(&table, executions)?;
         manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
         manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
-        let manifest_path = staging.join(MANIFEST_FILE);
-        let json = serde_json::to_string_pretty(&manifest)
-            .map_err(|error| DatasetError::Manifest { path: manifest_path.clone(), error })?;
-        fs::write(&manifest_path, json + "\n").map_err(DatasetError::io(&manifest_path))
+        write_manifest(staging, &manifest)
     })?;
     Ok(manifest)
+}
+
+/// Writes `manifest` as `manifest.json` into `dir` (a staging folder).
+pub(crate) fn write_manifest(dir: &Path, manifest: &impl serde::Serialize) -> Result<(), DatasetError> {
+    let path = dir.join(MANIFEST_FILE);
+    let json = serde_json::to_string_pretty(manifest).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
+    fs::write(&path, json + "\n").map_err(DatasetError::io(&path))
 }
 
 /// What a dataset folder holds.

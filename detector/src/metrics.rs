@@ -11,14 +11,13 @@ pub struct RocPoint {
     pub tpr: f64,
 }
 
-/// The ROC curve of an execution-level statistic (higher = more anomalous), from
-/// (0, 0) to (1, 1), one point per distinct threshold.
-pub fn roc(positives: &[f64], negatives: &[f64]) -> Vec<RocPoint> {
+/// Cumulative (true positives, false positives) at each distinct threshold of the
+/// scores, highest first (ties move together).
+pub fn threshold_sweep(positives: &[f64], negatives: &[f64]) -> Vec<(f64, f64)> {
     let mut all: Vec<(f64, bool)> = positives.iter().map(|&s| (s, true)).chain(negatives.iter().map(|&s| (s, false))).collect();
     all.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let (np, nn) = (positives.len().max(1) as f64, negatives.len().max(1) as f64);
-    let mut points = vec![RocPoint { fpr: 0.0, tpr: 0.0 }];
     let (mut tp, mut fp) = (0.0, 0.0);
+    let mut out = Vec::new();
     let mut i = 0;
     while i < all.len() {
         let s = all[i].0;
@@ -26,9 +25,18 @@ pub fn roc(positives: &[f64], negatives: &[f64]) -> Vec<RocPoint> {
             if all[i].1 { tp += 1.0 } else { fp += 1.0 }
             i += 1;
         }
-        points.push(RocPoint { fpr: fp / nn, tpr: tp / np });
+        out.push((tp, fp));
     }
-    points
+    out
+}
+
+/// The ROC curve of an execution-level statistic (higher = more anomalous), from
+/// (0, 0) to (1, 1), one point per distinct threshold.
+pub fn roc(positives: &[f64], negatives: &[f64]) -> Vec<RocPoint> {
+    let (np, nn) = (positives.len().max(1) as f64, negatives.len().max(1) as f64);
+    std::iter::once(RocPoint { fpr: 0.0, tpr: 0.0 })
+        .chain(threshold_sweep(positives, negatives).into_iter().map(|(tp, fp)| RocPoint { fpr: fp / nn, tpr: tp / np }))
+        .collect()
 }
 
 /// Area under a ROC curve by the trapezoid rule.

@@ -8,7 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::metrics::{RocPoint, auc, roc};
+use crate::metrics::{RocPoint, auc, roc, threshold_sweep};
 
 /// The point-wise protocol's settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -147,21 +147,8 @@ pub fn point_adjusted(labels: &[bool], alarms: &[bool]) -> Vec<bool> {
 /// The precision-recall curve of per-step scores, one point per distinct threshold
 /// (highest first).
 pub fn pr_curve(positives: &[f64], negatives: &[f64]) -> Vec<PrPoint> {
-    let mut all: Vec<(f64, bool)> = positives.iter().map(|&s| (s, true)).chain(negatives.iter().map(|&s| (s, false))).collect();
-    all.sort_by(|a, b| b.0.total_cmp(&a.0));
     let np = positives.len().max(1) as f64;
-    let (mut tp, mut fp) = (0.0, 0.0);
-    let mut points = Vec::new();
-    let mut i = 0;
-    while i < all.len() {
-        let s = all[i].0;
-        while i < all.len() && all[i].0.total_cmp(&s).is_eq() {
-            if all[i].1 { tp += 1.0 } else { fp += 1.0 }
-            i += 1;
-        }
-        points.push(PrPoint { recall: tp / np, precision: tp / (tp + fp) });
-    }
-    points
+    threshold_sweep(positives, negatives).into_iter().map(|(tp, fp)| PrPoint { recall: tp / np, precision: tp / (tp + fp) }).collect()
 }
 
 /// Average precision: the sum over thresholds of the recall gained times the precision
