@@ -129,8 +129,8 @@ fn csv_values_round_trip_exactly_and_the_files_split_by_glob() {
         assert_eq!(series.len(), expected.len());
         for (i, (t, v, l)) in expected.iter().enumerate() {
             assert_eq!(series.time_s[i].to_bits(), t.to_bits(), "series {k} row {i} time");
-            for c in 0..3 {
-                assert_eq!(series.values[i][c].to_bits(), v[c].to_bits(), "series {k} row {i} channel {c}");
+            for (c, (got, want)) in series.values[i].iter().zip(v).enumerate() {
+                assert_eq!(got.to_bits(), want.to_bits(), "series {k} row {i} channel {c}");
             }
             assert_eq!(series.anomalous[i], *l == 1);
         }
@@ -305,7 +305,7 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     let mut inputs = Vec::new();
     for p in &paths {
         let text = std::fs::read_to_string(p).expect("csv");
-        let cleared: String = text.lines().map(|l| if l.ends_with(";1") { format!("{};0\n", &l[..l.len() - 2]) } else { format!("{l}\n") }).collect();
+        let cleared: String = text.lines().map(|l| l.strip_suffix(";1").map_or_else(|| format!("{l}\n"), |rest| format!("{rest};0\n"))).collect();
         let copy = unlabelled.join(p.file_name().expect("name"));
         std::fs::write(&copy, cleared).expect("written");
         inputs.push(s(&copy));

@@ -16,6 +16,9 @@ use feedlab_detector::threshold::ThresholdKind;
 use std::path::Path;
 use std::sync::Arc;
 
+/// One row of the scores table: (series, step, score, expected score).
+type Step<'a> = (&'a Series, usize, f64, f64);
+
 pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Result<()> {
     let dataset = series_store::read(data).with_context(|| format!("reading the dataset {}", data.display()))?;
     let model_channels = detector.channels();
@@ -41,32 +44,25 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
     let c_state = detector.calibration.c(ThresholdKind::StateBased);
     let c_fixed = detector.calibration.c(ThresholdKind::Fixed);
 
-    let mut cols: (Vec<u32>, Vec<String>, Vec<String>, Vec<f64>, Vec<bool>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<bool>, Vec<bool>) = Default::default();
-    for ((s, sc), ex) in series.iter().zip(&score).zip(&expected) {
-        for k in 0..s.len() {
-            cols.0.push(s.series_id);
-            cols.1.push(s.file.clone());
-            cols.2.push(s.set.clone());
-            cols.3.push(s.time_s[k]);
-            cols.4.push(s.anomalous[k]);
-            cols.5.push(sc[k]);
-            cols.6.push(ex[k]);
-            cols.7.push(ex[k] + c_state);
-            cols.8.push(sc[k] > ex[k] + c_state);
-            cols.9.push(sc[k] > c_fixed);
-        }
-    }
+    let steps: Vec<Step> = series
+        .iter()
+        .zip(score.iter().zip(&expected))
+        .flat_map(|(s, (sc, ex))| (0..s.len()).map(move |k| (*s, k, sc[k], ex[k])))
+        .collect();
+    let f64s = |f: &dyn Fn(&Step) -> f64| -> ArrayRef { Arc::new(Float64Array::from_iter_values(steps.iter().map(f))) };
+    let bools = |f: &dyn Fn(&Step) -> bool| -> ArrayRef { Arc::new(steps.iter().map(|r| Some(f(r))).collect::<BooleanArray>()) };
+    let strs = |f: &dyn Fn(&Series) -> &str| -> ArrayRef { Arc::new(StringArray::from_iter_values(steps.iter().map(|r| f(r.0)))) };
     let columns: Vec<(Field, ArrayRef)> = vec![
-        (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from(cols.0))),
-        (Field::new("file", DataType::Utf8, false), Arc::new(StringArray::from(cols.1))),
-        (Field::new("set", DataType::Utf8, false), Arc::new(StringArray::from(cols.2))),
-        (Field::new("time_s", DataType::Float64, false), Arc::new(Float64Array::from(cols.3))),
-        (Field::new("anomalous", DataType::Boolean, false), Arc::new(BooleanArray::from(cols.4))),
-        (Field::new("score", DataType::Float64, false), Arc::new(Float64Array::from(cols.5))),
-        (Field::new("expected_score", DataType::Float64, false), Arc::new(Float64Array::from(cols.6))),
-        (Field::new("threshold_state_based", DataType::Float64, false), Arc::new(Float64Array::from(cols.7))),
-        (Field::new("alarm_state_based", DataType::Boolean, false), Arc::new(BooleanArray::from(cols.8))),
-        (Field::new("alarm_fixed", DataType::Boolean, false), Arc::new(BooleanArray::from(cols.9))),
+        (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from_iter_values(steps.iter().map(|r| r.0.series_id)))),
+        (Field::new("file", DataType::Utf8, false), strs(&|s| s.file.as_str())),
+        (Field::new("set", DataType::Utf8, false), strs(&|s| s.set.as_str())),
+        (Field::new("time_s", DataType::Float64, false), f64s(&|r| r.0.time_s[r.1])),
+        (Field::new("anomalous", DataType::Boolean, false), bools(&|r| r.0.anomalous[r.1])),
+        (Field::new("score", DataType::Float64, false), f64s(&|r| r.2)),
+        (Field::new("expected_score", DataType::Float64, false), f64s(&|r| r.3)),
+        (Field::new("threshold_state_based", DataType::Float64, false), f64s(&|r| r.3 + c_state)),
+        (Field::new("alarm_state_based", DataType::Boolean, false), bools(&|r| r.2 > r.3 + c_state)),
+        (Field::new("alarm_fixed", DataType::Boolean, false), bools(&|r| r.2 > c_fixed)),
     ];
     feedlab_dataset::parquet_io::write_columns(out, columns).with_context(|| format!("writing {}", out.display()))?;
     let samples: usize = series.iter().map(|s| s.len()).sum();

@@ -133,15 +133,18 @@ pub(crate) fn colour(m: Method) -> Rgb {
     COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]
 }
 
+/// A labelled, coloured curve of (x, y) points on the unit square.
+pub type Curve = (String, Rgb, Vec<(f64, f64)>);
+
 /// ROC curves of `curves` in one picture.
 pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Canvas {
-    let xy: Vec<(String, Rgb, Vec<(f64, f64)>)> =
+    let xy: Vec<Curve> =
         curves.iter().map(|(l, c, pts)| (l.clone(), *c, pts.iter().map(|p| (p.fpr, p.tpr)).collect())).collect();
     curve_picture(title, ("false-positive rate", "true-positive rate"), &xy, true)
 }
 
 /// Curves on the unit square (with the chance diagonal when `diagonal`), and a legend.
-pub fn curve_picture(title: &str, (x_label, y_label): (&str, &str), curves: &[(String, Rgb, Vec<(f64, f64)>)], diagonal: bool) -> Canvas {
+pub fn curve_picture(title: &str, (x_label, y_label): (&str, &str), curves: &[Curve], diagonal: bool) -> Canvas {
     let (x0, y0, size) = (70.0, 60.0, 520.0);
     let mut c = Canvas::new(900, 640);
     c.text(20, 16, title, [20, 20, 20], 2);

@@ -138,8 +138,8 @@ fn flag(table: &Table, i: usize, c: usize, what: &str) -> Result<bool, DatasetEr
         Cell::Text(t) if t.eq_ignore_ascii_case("true") => Ok(true),
         Cell::Text(t) if t.eq_ignore_ascii_case("false") => Ok(false),
         cell => match cell.number() {
-            Some(v) if v == 0.0 => Ok(false),
-            Some(v) if v == 1.0 => Ok(true),
+            Some(0.0) => Ok(false),
+            Some(1.0) => Ok(true),
             _ => Err(table.cell_error(i, c, format!("{what} must be 0 or 1, found {}", cell.shown()))),
         },
     }
