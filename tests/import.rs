@@ -353,8 +353,14 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
     assert!(output.status.success(), "{}", stderr(&output));
     assert!(String::from_utf8_lossy(&output.stdout).contains("1200 samples, 40 anomalous in 1 segments"), "counts listed");
     assert!(std::fs::read(&picture).expect("png").starts_with(b"\x89PNG"));
-    // The simulator's commands say clearly that this is not a feeding dataset.
-    let output = feedlab(&["view", &s(&ds), "--execution", "0", "--save", &s(&tmp.path().join("x.rrd"))]);
-    assert!(!output.status.success());
-    assert!(stderr(&output).contains("imported series dataset"), "{}", stderr(&output));
+    // `view` records one series with the model's margin (no 3D scene to re-simulate).
+    let recording = tmp.path().join("series.rrd");
+    let output = feedlab(&["view", &s(&ds), "--execution", "1", "--model", &s(&model), "--save", &s(&recording)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let rows = common::rows(&recording, tmp.path());
+    for entity in ["/series/0001/signals/c", "/series/0001/signals/a", "/series/0001/label", "/series/0001/methods/all/lstm_vae/margin"] {
+        assert_eq!(common::count(&rows, entity, "Scalars:scalars"), 400, "{entity}");
+    }
+    let output = feedlab(&["view", &s(&ds), "--execution", "7", "--save", &s(&recording)]);
+    assert!(!output.status.success() && stderr(&output).contains("no series 7"), "{}", stderr(&output));
 }

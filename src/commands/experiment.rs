@@ -30,7 +30,7 @@ fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) ->
     let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
     let (results, scores) = series_study::run(exp, &dataset, jobs)?;
     series_report::write(out, &results, &scores)?;
-    if let Some(recording) = record.open(crate::recording::series::blueprint(&dataset))? {
+    if let Some(recording) = record.open(crate::recording::series::blueprint(dataset.of_set(feedlab_dataset::series::TEST_SET)))? {
         crate::recording::series::log(&recording.stream, &dataset, &scores)?;
         recording.finish()?;
         if let Some(path) = &record.save {

@@ -5,10 +5,10 @@
 use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
-use feedlab_dataset::series::Series;
+use feedlab_dataset::series::{Series, SeriesDataset};
 use feedlab_dataset::series_store;
 use feedlab_detector::channels::ChannelSet;
-use feedlab_detector::lstm_vae::LstmVaeDetector;
+use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
 use feedlab_detector::method::StepMargins;
 use feedlab_detector::pointwise::{ScoredSeries, summarise};
 use feedlab_detector::series::{chunks, stitch};
@@ -19,28 +19,36 @@ use std::sync::Arc;
 /// One row of the scores table: (series, step, score, expected score).
 type Step<'a> = (&'a Series, usize, f64, f64);
 
-pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Result<()> {
-    let dataset = series_store::read(data).with_context(|| format!("reading the dataset {}", data.display()))?;
+/// One value per sample of each series.
+pub type PerSample = Vec<Vec<f64>>;
+
+/// Per-sample scores and expected scores (SVR(z)) of each of `series`, scored in chunks
+/// of the model's sequence length; the model's channels are matched by name.
+pub fn scores(detector: &LstmVaeDetector, dataset: &SeriesDataset, series: &[&Series]) -> Result<(PerSample, PerSample)> {
     let model_channels = detector.channels();
     if !model_channels.is_series() {
-        anyhow::bail!("the model reads feeding signals ({}); {} is an imported series dataset", model_channels.label, data.display());
+        anyhow::bail!("the model reads feeding signals ({}); {} is an imported series dataset", model_channels.label, dataset.dir.display());
     }
     // Column positions may differ from the training dataset's: match by name.
     let channels = ChannelSet::of_columns(&model_channels.joined(), &dataset.manifest.channel_names())
-        .with_context(|| format!("{}: the model's channels", data.display()))?;
+        .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
+    let (windows, places) = chunks(series, &channels, detector.preprocessor.steps, 0)?;
+    let scored = detector.score_windows(&windows)?;
+    let per_step = |f: &dyn Fn(&ExecutionScores) -> Vec<f64>| -> Result<PerSample> {
+        let m: Vec<StepMargins> =
+            scored.iter().map(|s| StepMargins { execution_id: s.execution_id, time_s: s.time_s.clone(), margin: f(s) }).collect();
+        Ok(stitch(series, &places, &m)?)
+    };
+    Ok((per_step(&|s| s.score.clone())?, per_step(&|s| s.expected.clone())?))
+}
+
+pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Result<()> {
+    let dataset = series_store::read(data).with_context(|| format!("reading the dataset {}", data.display()))?;
     let series: Vec<&Series> = dataset.series.iter().filter(|s| set == "all" || s.set == set).collect();
     if series.is_empty() {
         anyhow::bail!("{}: no series in set `{set}`", data.display());
     }
-    let (windows, places) = chunks(&series, &channels, detector.preprocessor.steps, 0)?;
-    let scores = detector.score_windows(&windows)?;
-    let per_step = |f: &dyn Fn(&feedlab_detector::lstm_vae::ExecutionScores) -> Vec<f64>| -> Result<Vec<Vec<f64>>> {
-        let m: Vec<StepMargins> =
-            scores.iter().map(|s| StepMargins { execution_id: s.execution_id, time_s: s.time_s.clone(), margin: f(s) }).collect();
-        Ok(stitch(&series, &places, &m)?)
-    };
-    let score = per_step(&|s| s.score.clone())?;
-    let expected = per_step(&|s| s.expected.clone())?;
+    let (score, expected) = scores(detector, &dataset, &series)?;
     let c_state = detector.calibration.c(ThresholdKind::StateBased);
     let c_fixed = detector.calibration.c(ThresholdKind::Fixed);
 

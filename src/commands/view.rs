@@ -1,16 +1,63 @@
 //! `feedlab view`: replay one execution of a stored dataset into a Rerun recording,
 //! re-simulating it from its seed for the 3D scene, with a detector's view of it when
-//! `--model` names one.
+//! `--model` names one. On an imported series dataset, `--execution` names a series.
 
 use crate::recording::{RecordArgs, execution as rec_execution, scene3d::SceneLogger};
 use anyhow::{Context, Result, bail};
+use crate::experiment::series_study::StepScores;
 use feedlab_detector::lstm_vae::LstmVaeDetector;
+use feedlab_detector::method::Method;
+use feedlab_detector::pointwise::ScoredSeries;
+use feedlab_detector::threshold::{ThresholdKind, margins};
 use feedlab_dataset::store;
 use feedlab_sim::execution::{self, TaskTiming};
 use feedlab_sim::{Scenario, Scene, population};
 use std::path::{Path, PathBuf};
 
+/// With no destination given, open a viewer, as `rerun::clap::RerunArgs` does.
+fn destination(args: &RecordArgs) -> RecordArgs {
+    if args.save.is_none() && args.connect.is_none() { RecordArgs { spawn: true, ..args.clone() } } else { args.clone() }
+}
+
+/// One series of an imported dataset: its signals and label, and the detector's margin
+/// against its calibrated c when `--model` names one (no 3D scene: nothing to re-simulate).
+fn run_series(dir: &Path, series_id: u32, model: Option<&Path>, args: &RecordArgs) -> Result<()> {
+    let dataset = feedlab_dataset::series_store::read(dir)?;
+    let detector = model.map(|m| LstmVaeDetector::load(m, None)).transpose()?;
+    let series = dataset
+        .series
+        .iter()
+        .find(|s| s.series_id == series_id)
+        .with_context(|| format!("{}: no series {series_id} (it holds {})", dir.display(), dataset.series.len()))?;
+    let args = destination(args);
+    let Some(recording) = args.open(crate::recording::series::blueprint(std::iter::once(series)))? else {
+        bail!("no recording destination");
+    };
+    crate::recording::series::log_series(&recording.stream, series, &dataset.manifest.channel_names())?;
+    if let Some(detector) = &detector {
+        let (score, expected) = super::score_series::scores(detector, &dataset, &[series])?;
+        let c = detector.calibration.c(ThresholdKind::StateBased);
+        let scored = ScoredSeries {
+            series_id,
+            file: series.file.clone(),
+            time_s: series.time_s.clone(),
+            anomalous: series.anomalous.clone(),
+            margin: margins(ThresholdKind::StateBased, &score[0], &expected[0]),
+        };
+        let m = StepScores { input: detector.channels().label.clone(), method: Method::LstmVae, c, series: vec![scored] };
+        crate::recording::series::log_margins(&recording.stream, &m)?;
+    }
+    recording.finish()?;
+    if let Some(path) = &args.save {
+        println!("recording: {} (series {series_id}; open it with the Rerun 0.36.3 viewer)", path.display());
+    }
+    Ok(())
+}
+
 pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, model: Option<&Path>, args: &RecordArgs) -> Result<()> {
+    if store::kind(dir).is_ok_and(|k| k == store::Kind::Series) {
+        return run_series(dir, execution_id, model, args);
+    }
     let dataset = store::read(dir)?;
     let detector = model.map(|m| LstmVaeDetector::load(m, None)).transpose()?;
     let stored = dataset
@@ -31,8 +78,7 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
         .with_context(|| format!("the scenario has no execution {execution_id}"))?;
     let scene = Scene::for_scenario(&scenario)?;
 
-    // With no destination given, open a viewer, as `rerun::clap::RerunArgs` does.
-    let args = if args.save.is_none() && args.connect.is_none() { RecordArgs { spawn: true, ..args.clone() } } else { args.clone() };
+    let args = destination(args);
     let Some(recording) = args.open(rec_execution::blueprint(execution_id, detector.is_some()))? else {
         bail!("no recording destination");
     };

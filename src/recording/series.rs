@@ -13,11 +13,10 @@ pub fn prefix(series_id: u32) -> String {
     format!("series/{series_id:04}")
 }
 
-/// A tab per test series: its signals above, the methods' margins below.
-pub fn blueprint(dataset: &SeriesDataset) -> rerun::blueprint::Blueprint {
+/// A tab per series: its signals above, the methods' margins below.
+pub fn blueprint<'a>(series: impl Iterator<Item = &'a Series>) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{Blueprint, Tabs, TimeSeriesView, Vertical};
-    let tabs: Vec<rerun::blueprint::ContainerLike> = dataset
-        .of_set(TEST_SET)
+    let tabs: Vec<rerun::blueprint::ContainerLike> = series
         .map(|s| {
             let p = prefix(s.series_id);
             Vertical::new([
@@ -31,7 +30,8 @@ pub fn blueprint(dataset: &SeriesDataset) -> rerun::blueprint::Blueprint {
     Blueprint::new(Tabs::new(tabs))
 }
 
-fn log_series(stream: &RecordingStream, s: &Series, channels: &[String]) -> Result<()> {
+/// Logs one series' signals, label and segment starts.
+pub fn log_series(stream: &RecordingStream, s: &Series, channels: &[String]) -> Result<()> {
     let p = prefix(s.series_id);
     for name in channels {
         stream.log_static(format!("{p}/signals/{name}"), &rerun::SeriesLines::new().with_names([name.as_str()]))?;
@@ -58,21 +58,27 @@ pub fn log(stream: &RecordingStream, dataset: &SeriesDataset, scores: &[StepScor
         log_series(stream, s, &channels)?;
     }
     for m in scores {
-        for scored in &m.series {
-            let root = format!("{}/methods/{}/{}", prefix(scored.series_id), m.input, m.method.name());
-            stream.log_static(format!("{root}/margin"), &rerun::SeriesLines::new().with_names([format!("{} margin", m.method.title())]))?;
-            stream.log_static(format!("{root}/c"), &rerun::SeriesLines::new().with_names([format!("c {:.3}", m.c)]))?;
-            stream.log_static(format!("{root}/alarm"), &rerun::SeriesPoints::new().with_names([format!("{} alarm", m.method.title())]))?;
-            for (k, t) in scored.time_s.iter().enumerate() {
-                stream.set_duration_secs(TIMELINE, *t);
-                // Margins of -inf (nothing to say at this step) would break the plot's scale.
-                if scored.margin[k].is_finite() {
-                    stream.log(format!("{root}/margin"), &rerun::Scalars::new([scored.margin[k]]))?;
-                }
-                stream.log(format!("{root}/c"), &rerun::Scalars::new([m.c]))?;
-                if scored.margin[k] > m.c {
-                    stream.log(format!("{root}/alarm"), &rerun::Scalars::new([scored.margin[k]]))?;
-                }
+        log_margins(stream, m)?;
+    }
+    Ok(())
+}
+
+/// Logs one method's margins, c and alarms on each of its series.
+pub fn log_margins(stream: &RecordingStream, m: &StepScores) -> Result<()> {
+    for scored in &m.series {
+        let root = format!("{}/methods/{}/{}", prefix(scored.series_id), m.input, m.method.name());
+        stream.log_static(format!("{root}/margin"), &rerun::SeriesLines::new().with_names([format!("{} margin", m.method.title())]))?;
+        stream.log_static(format!("{root}/c"), &rerun::SeriesLines::new().with_names([format!("c {:.3}", m.c)]))?;
+        stream.log_static(format!("{root}/alarm"), &rerun::SeriesPoints::new().with_names([format!("{} alarm", m.method.title())]))?;
+        for (k, t) in scored.time_s.iter().enumerate() {
+            stream.set_duration_secs(TIMELINE, *t);
+            // Margins of -inf (nothing to say at this step) would break the plot's scale.
+            if scored.margin[k].is_finite() {
+                stream.log(format!("{root}/margin"), &rerun::Scalars::new([scored.margin[k]]))?;
+            }
+            stream.log(format!("{root}/c"), &rerun::Scalars::new([m.c]))?;
+            if scored.margin[k] > m.c {
+                stream.log(format!("{root}/alarm"), &rerun::Scalars::new([scored.margin[k]]))?;
             }
         }
     }
