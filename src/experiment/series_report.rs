@@ -14,6 +14,12 @@ fn opt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), |v| format!("{v:.2}"))
 }
 
+/// Precision, recall, F1, F1-PA, false- and missed-alarm rates, ROC-AUC, PR-AUC: the
+/// columns both tables share, in order.
+fn rates(s: &feedlab_detector::pointwise::PointwiseSummary) -> [f64; 8] {
+    [s.precision, s.recall, s.f1, s.f1_point_adjusted, s.false_alarm_rate, s.missed_alarm_rate, s.roc_auc, s.pr_auc]
+}
+
 /// The results as a Markdown table per input.
 pub fn markdown(results: &SeriesResults) -> String {
     let d = &results.dataset;
@@ -44,17 +50,11 @@ pub fn markdown(results: &SeriesResults) -> String {
         );
         for r in results.rows.iter().filter(|r| r.input == input) {
             let s = &r.summary;
+            let rates: Vec<String> = rates(s).iter().map(|v| format!("{v:.3}")).collect();
             out += &format!(
-                "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {}/{} | {} | {} | {:.3} |\n",
+                "| {} | {} | {}/{} | {} | {} | {:.3} |\n",
                 r.method.title(),
-                s.precision,
-                s.recall,
-                s.f1,
-                s.f1_point_adjusted,
-                s.false_alarm_rate,
-                s.missed_alarm_rate,
-                s.roc_auc,
-                s.pr_auc,
+                rates.join(" | "),
                 s.segments_detected,
                 s.segments,
                 opt(s.delay_median_s),
@@ -73,18 +73,12 @@ pub fn csv(results: &SeriesResults) -> String {
     );
     for r in &results.rows {
         let s = &r.summary;
+        let rates: Vec<String> = rates(s).iter().map(f64::to_string).collect();
         out += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             r.input,
             r.method.name(),
-            s.precision,
-            s.recall,
-            s.f1,
-            s.f1_point_adjusted,
-            s.false_alarm_rate,
-            s.missed_alarm_rate,
-            s.roc_auc,
-            s.pr_auc,
+            rates.join(","),
             s.segments,
             s.segments_detected,
             s.delay_median_s.map_or_else(String::new, |v| v.to_string()),
