@@ -196,18 +196,20 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     assert!(test.time_s.windows(2).all(|w| (w[1] - w[0] - 0.1).abs() < 1e-12), "evenly spaced: {:?}", test.time_s);
     assert!(test.anomalous.iter().any(|&a| a));
 
-    // An anomaly-free training file may come without a label column; a test file may not.
+    // An anomaly-free training file may come without label and change-point columns; a
+    // test file may not.
     let normal = tmp.path().join("normal_plain.csv");
     std::fs::write(&normal, "t,y\n0,1\n1,2\n2,3\n").expect("written");
     let labelled = tmp.path().join("run_labelled.csv");
-    std::fs::write(&labelled, "t,y,label\n0,1,0\n1,5,1\n2,3,0\n").expect("written");
+    std::fs::write(&labelled, "t,y,label,cp\n0,1,0,0\n1,5,1,1\n2,3,0,0\n").expect("written");
     let out = tmp.path().join("mixed");
-    let output = import(&["--input", &s(&normal), &s(&labelled), "--out", &s(&out), "--time-column", "t", "--train-files", "normal_*"]);
+    let output = import(&["--input", &s(&normal), &s(&labelled), "--out", &s(&out), "--time-column", "t", "--change-point-column", "cp", "--train-files", "normal_*"]);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("read back");
     assert_eq!(ds.manifest.channel_names(), vec!["y"]);
     assert_eq!((ds.series[0].set.as_str(), ds.series[0].anomalous.iter().any(|&a| a)), ("train", false));
     assert_eq!(ds.series[1].segments(), vec![1..2]);
+    assert_eq!(ds.series[1].change_point, vec![false, true, false]);
 }
 
 /// Each malformed file: non-zero exit, a message naming file, line and column, and no

@@ -49,7 +49,7 @@ pub struct ImportParams {
     /// Label column: 0/1 (or false/true) per row. Training files matched by
     /// [`Split::TrainFiles`] may lack it (all normal).
     pub label_column: String,
-    /// Change-point column (0/1 per row), if any.
+    /// Change-point column (0/1 per row), if any (training files may lack it).
     pub change_point_column: Option<String>,
     /// Sampling rate, Hz; `None`: the first file's median rate (1 Hz without a time
     /// column). Files sampled unevenly or at another rate are resampled to it.
@@ -115,9 +115,13 @@ fn layout(table: &Table, params: &ImportParams, train_file: bool) -> Result<Layo
         })
     };
     let time = params.time_column.as_deref().map(|n| find(n, "time")).transpose()?;
-    // Anomaly-free training files may come without labels.
+    // Anomaly-free training files may come without labels or change points.
     let label = if train_file { table.column(&params.label_column) } else { Some(find(&params.label_column, "label")?) };
-    let change_point = params.change_point_column.as_deref().map(|n| find(n, "change-point")).transpose()?;
+    let change_point = match params.change_point_column.as_deref() {
+        Some(n) if train_file => table.column(n),
+        Some(n) => Some(find(n, "change-point")?),
+        None => None,
+    };
     let roles = [time, label, change_point];
     let signals = match &params.signals {
         Some(names) => names.iter().map(|n| find(n, "signal")).collect::<Result<Vec<_>, _>>()?,
