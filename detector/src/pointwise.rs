@@ -207,6 +207,18 @@ pub struct ScoredSeries {
     pub margin: Vec<f64>,
 }
 
+impl ScoredSeries {
+    /// `series` with its per-step `margin`.
+    pub fn of(series: &feedlab_dataset::series::Series, margin: Vec<f64>) -> ScoredSeries {
+        ScoredSeries { series_id: series.series_id, file: series.file.clone(), time_s: series.time_s.clone(), anomalous: series.anomalous.clone(), margin }
+    }
+
+    /// The point-wise alarm of each step: its margin exceeds `c`.
+    pub fn alarms(&self, c: f64) -> Vec<bool> {
+        self.margin.iter().map(|&m| m > c).collect()
+    }
+}
+
 /// How one labelled segment was found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SegmentDelay {
@@ -280,7 +292,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
     let mut delays = Vec::new();
     let (mut positives, mut negatives) = (Vec::new(), Vec::new());
     for s in series {
-        let alarms: Vec<bool> = s.margin.iter().map(|&m| m > c).collect();
+        let alarms = s.alarms(c);
         counts.add(StepCounts::of(&s.anomalous, &alarms));
         adjusted.add(StepCounts::of(&s.anomalous, &point_adjusted(&s.anomalous, &alarms)));
         for seg in feedlab_dataset::series::segments(&s.anomalous) {

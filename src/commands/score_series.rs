@@ -12,7 +12,7 @@ use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
 use feedlab_detector::method::StepMargins;
 use feedlab_detector::pointwise::{ScoredSeries, summarise};
 use feedlab_detector::series::{chunks, stitch};
-use feedlab_detector::threshold::ThresholdKind;
+use feedlab_detector::threshold::{ThresholdKind, margins};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -51,6 +51,12 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
     let (score, expected) = scores(detector, &dataset, &series)?;
     let c_state = detector.calibration.c(ThresholdKind::StateBased);
     let c_fixed = detector.calibration.c(ThresholdKind::Fixed);
+    // Alarms come from the margins the summaries count, so the table and the printout agree.
+    let scored = |kind: ThresholdKind| -> Vec<ScoredSeries> {
+        series.iter().zip(score.iter().zip(&expected)).map(|(s, (sc, ex))| ScoredSeries::of(s, margins(kind, sc, ex))).collect()
+    };
+    let (state, fixed) = (scored(ThresholdKind::StateBased), scored(ThresholdKind::Fixed));
+    let flat = |v: Vec<Vec<bool>>| -> ArrayRef { Arc::new(v.into_iter().flatten().map(Some).collect::<BooleanArray>()) };
 
     let steps: Vec<Step> = series
         .iter()
@@ -58,36 +64,24 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
         .flat_map(|(s, (sc, ex))| (0..s.len()).map(move |k| (*s, k, sc[k], ex[k])))
         .collect();
     let f64s = |f: &dyn Fn(&Step) -> f64| -> ArrayRef { Arc::new(Float64Array::from_iter_values(steps.iter().map(f))) };
-    let bools = |f: &dyn Fn(&Step) -> bool| -> ArrayRef { Arc::new(steps.iter().map(|r| Some(f(r))).collect::<BooleanArray>()) };
     let strs = |f: &dyn Fn(&Series) -> &str| -> ArrayRef { Arc::new(StringArray::from_iter_values(steps.iter().map(|r| f(r.0)))) };
     let columns: Vec<(Field, ArrayRef)> = vec![
         (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from_iter_values(steps.iter().map(|r| r.0.series_id)))),
         (Field::new("file", DataType::Utf8, false), strs(&|s| s.file.as_str())),
         (Field::new("set", DataType::Utf8, false), strs(&|s| s.set.as_str())),
         (Field::new("time_s", DataType::Float64, false), f64s(&|r| r.0.time_s[r.1])),
-        (Field::new("anomalous", DataType::Boolean, false), bools(&|r| r.0.anomalous[r.1])),
+        (Field::new("anomalous", DataType::Boolean, false), flat(series.iter().map(|s| s.anomalous.clone()).collect())),
         (Field::new("score", DataType::Float64, false), f64s(&|r| r.2)),
         (Field::new("expected_score", DataType::Float64, false), f64s(&|r| r.3)),
         (Field::new("threshold_state_based", DataType::Float64, false), f64s(&|r| r.3 + c_state)),
-        (Field::new("alarm_state_based", DataType::Boolean, false), bools(&|r| r.2 > r.3 + c_state)),
-        (Field::new("alarm_fixed", DataType::Boolean, false), bools(&|r| r.2 > c_fixed)),
+        (Field::new("alarm_state_based", DataType::Boolean, false), flat(state.iter().map(|s| s.alarms(c_state)).collect())),
+        (Field::new("alarm_fixed", DataType::Boolean, false), flat(fixed.iter().map(|s| s.alarms(c_fixed)).collect())),
     ];
     feedlab_dataset::parquet_io::write_columns(out, columns).with_context(|| format!("writing {}", out.display()))?;
     let samples: usize = series.iter().map(|s| s.len()).sum();
     println!("scores: {} ({} series, {samples} samples, per-step alarms)", out.display(), series.len());
-    for (name, kind, c) in [("state-based", ThresholdKind::StateBased, c_state), ("fixed", ThresholdKind::Fixed, c_fixed)] {
-        let scored: Vec<ScoredSeries> = series
-            .iter()
-            .zip(score.iter().zip(&expected))
-            .map(|(s, (sc, ex))| ScoredSeries {
-                series_id: s.series_id,
-                file: s.file.clone(),
-                time_s: s.time_s.clone(),
-                anomalous: s.anomalous.clone(),
-                margin: feedlab_detector::threshold::margins(kind, sc, ex),
-            })
-            .collect();
-        let r = summarise(&scored, c, detector.config.threshold.min_alarm_steps);
+    for (name, scored, c) in [("state-based", &state, c_state), ("fixed", &fixed, c_fixed)] {
+        let r = summarise(scored, c, detector.config.threshold.min_alarm_steps);
         println!(
             "{name} threshold (c {c:.3}): point-wise precision {:.3}, recall {:.3}, F1 {:.3} (point-adjusted {:.3}), false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",
             r.precision, r.recall, r.f1, r.f1_point_adjusted, r.false_alarm_rate, r.roc_auc, r.pr_auc, r.segments_detected, r.segments

@@ -95,15 +95,14 @@ fn write_scores(path: &Path, scores: &[StepScores]) -> Result<()> {
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for s in scores {
         for ser in &s.series {
-            for k in 0..ser.margin.len() {
-                input.push(s.input.clone());
-                method.push(s.method.name());
-                series.push(ser.series_id);
-                time.push(ser.time_s[k]);
-                label.push(ser.anomalous[k]);
-                margin.push(ser.margin[k]);
-                alarm.push(ser.margin[k] > s.c);
-            }
+            let n = ser.margin.len();
+            input.extend(std::iter::repeat_n(s.input.clone(), n));
+            method.extend(std::iter::repeat_n(s.method.name(), n));
+            series.extend(std::iter::repeat_n(ser.series_id, n));
+            time.extend_from_slice(&ser.time_s);
+            label.extend_from_slice(&ser.anomalous);
+            margin.extend_from_slice(&ser.margin);
+            alarm.extend(ser.alarms(s.c));
         }
     }
     let columns: Vec<(Field, ArrayRef)> = vec![

@@ -137,7 +137,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         let scored: Vec<ScoredSeries> = test
             .iter()
             .zip(stitched)
-            .map(|(s, margin)| ScoredSeries { series_id: s.series_id, file: s.file.clone(), time_s: s.time_s.clone(), anomalous: s.anomalous.clone(), margin })
+            .map(|(s, margin)| ScoredSeries::of(s, margin))
             .collect();
         let summary = summarise(&scored, c, exp.file.evaluation.min_alarm_steps);
         out.push((

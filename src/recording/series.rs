@@ -70,6 +70,7 @@ pub fn log_margins(stream: &RecordingStream, m: &StepScores) -> Result<()> {
         stream.log_static(format!("{root}/margin"), &rerun::SeriesLines::new().with_names([format!("{} margin", m.method.title())]))?;
         stream.log_static(format!("{root}/c"), &rerun::SeriesLines::new().with_names([format!("c {:.3}", m.c)]))?;
         stream.log_static(format!("{root}/alarm"), &rerun::SeriesPoints::new().with_names([format!("{} alarm", m.method.title())]))?;
+        let alarms = scored.alarms(m.c);
         for (k, t) in scored.time_s.iter().enumerate() {
             stream.set_duration_secs(TIMELINE, *t);
             // Margins of -inf (nothing to say at this step) would break the plot's scale.
@@ -77,7 +78,7 @@ pub fn log_margins(stream: &RecordingStream, m: &StepScores) -> Result<()> {
                 stream.log(format!("{root}/margin"), &rerun::Scalars::new([scored.margin[k]]))?;
             }
             stream.log(format!("{root}/c"), &rerun::Scalars::new([m.c]))?;
-            if scored.margin[k] > m.c {
+            if alarms[k] {
                 stream.log(format!("{root}/alarm"), &rerun::Scalars::new([scored.margin[k]]))?;
             }
         }
