@@ -129,12 +129,14 @@ impl ChannelSet {
         Ok(set)
     }
 
-    /// Whether the set reads imported series columns (rather than feeding executions).
+    /// Whether the set reads imported series columns (rather than feeding executions);
+    /// [`ChannelSet::of_columns`] makes such sets, and nothing mixes the two.
     pub fn is_series(&self) -> bool {
-        self.sources.iter().any(|s| matches!(s, Source::Column(_)))
+        self.sources.iter().all(|s| matches!(s, Source::Column(_)))
     }
 
-    /// Reads this set's values from a row of series channels.
+    /// Reads this set's values from a row of series channels (a series set only:
+    /// [`crate::series::chunks`] checks that once for all rows).
     pub fn read_columns(&self, row: &[f64]) -> Vec<f64> {
         self.sources.iter().map(|s| match *s {
             Source::Column(i) => row[i],

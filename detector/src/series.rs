@@ -26,6 +26,9 @@ pub struct ChunkPlace {
 /// Chunks of `series` in `channels`, `steps` samples long, with ids from `first_id` on.
 /// Series shorter than `steps` are an error naming the series and its file.
 pub fn chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+    if !channels.is_series() {
+        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
+    }
     let mut windows = Vec::new();
     let mut places = Vec::new();
     for (k, s) in series.iter().enumerate() {
@@ -119,5 +122,6 @@ mod tests {
         let normal = normal_chunks(&[&s], &channels, 4, 0).expect("normal");
         assert_eq!(normal.len(), 1, "chunks holding sample 7 are left out");
         assert!(chunks(&[&s], &channels, 12, 0).is_err());
+        assert!(chunks(&[&s], &ChannelSet::raw17(), 4, 0).is_err(), "feeding channels cannot read a series");
     }
 }
