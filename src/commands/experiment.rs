@@ -18,7 +18,7 @@ use std::time::Instant;
 /// results.
 pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
     let exp = Experiment::load(path)?;
-    let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
+    let out = exp.out_dir(out);
     if exp.kind == Kind::Series {
         anyhow::bail!("{} is an imported series dataset: its results are point-wise, and the regression gate reads feeding studies", exp.dataset.display());
     }
@@ -142,7 +142,7 @@ pub fn command(target: Target, out: Option<&Path>, jobs: usize, record: &RecordA
         Target::File(path) => Experiment::load(path)?,
         Target::Dataset { dir, methods, inputs } => Experiment::for_dataset(dir, methods, inputs)?,
     };
-    let out = out.map_or_else(|| PathBuf::from("out/experiments").join(&exp.file.name), Path::to_path_buf);
+    let out = exp.out_dir(out);
     if exp.kind == Kind::Series {
         return run_series(&exp, &out, jobs, record);
     }

@@ -142,6 +142,11 @@ impl Experiment {
         Ok(Experiment { scenario, dataset, kind, inputs, path: path.map(Path::to_path_buf), file })
     }
 
+    /// The results folder: `out` if given, else `out/experiments/NAME`.
+    pub fn out_dir(&self, out: Option<&Path>) -> PathBuf {
+        out.map_or_else(|| PathBuf::from("out/experiments").join(&self.file.name), Path::to_path_buf)
+    }
+
     /// The experiment as TOML, for the results folder.
     pub fn toml(&self) -> Result<String> {
         match &self.path {
