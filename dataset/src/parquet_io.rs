@@ -157,10 +157,10 @@ pub(crate) struct Columns<'a> {
 }
 
 impl<'a> Columns<'a> {
-    pub(crate) fn read(path: &'a Path) -> Result<Self, DatasetError> {
-        let file = File::open(path).map_err(DatasetError::io(path))?;
+    /// Decodes `bytes`, the content of `path` (named in errors).
+    pub(crate) fn from_bytes(path: &'a Path, bytes: bytes::Bytes) -> Result<Self, DatasetError> {
         let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
-        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+        let reader = ParquetRecordBatchReaderBuilder::try_new(bytes)
             .map_err(parquet_err)?
             .build()
             .map_err(parquet_err)?;
@@ -213,8 +213,8 @@ fn opt(array: &Float64Array, i: usize) -> Option<f64> {
 }
 
 /// Reads both tables back into executions, checking that they agree.
-pub fn read(steps_path: &Path, executions_path: &Path) -> Result<Vec<Execution>, DatasetError> {
-    let table = Columns::read(executions_path)?;
+pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, DatasetError> {
+    let (steps_path, executions_path) = (steps.path, table.path);
     let ids = table.u32s("execution_id")?;
     let participants = table.u32s("participant_id")?;
     let sets = table.strs("set")?;
@@ -264,7 +264,6 @@ pub fn read(steps_path: &Path, executions_path: &Path) -> Result<Vec<Execution>,
         });
     }
 
-    let steps = Columns::read(steps_path)?;
     let step_ids = steps.u32s("execution_id")?;
     let times = steps.f64s("time_s")?;
     let phases = steps.strs("phase")?;

@@ -4,7 +4,7 @@ use crate::atomic::write_dir;
 use crate::error::DatasetError;
 use crate::parquet_io::{Columns, make_batch, write_batch};
 use crate::series::{SERIES_FORMAT_VERSION, SERIES_KIND, Series, SeriesCounts, SeriesDataset, SeriesManifest};
-use crate::store::{MANIFEST_FILE, STEPS_FILE, sha256_hex, write_manifest};
+use crate::store::{MANIFEST_FILE, STEPS_FILE, read_verified, sha256_hex, take, write_manifest};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use std::fs;
@@ -85,14 +85,9 @@ pub fn read_manifest(dir: &Path) -> Result<SeriesManifest, DatasetError> {
 /// Reads the series dataset at `dir`: manifest, content hash, table, counts.
 pub fn read(dir: &Path) -> Result<SeriesDataset, DatasetError> {
     let manifest = read_manifest(dir)?;
-    for (file, expected) in &manifest.content_sha256 {
-        let path = dir.join(file);
-        if &sha256_hex(&path)? != expected {
-            return Err(DatasetError::invalid(&path, "content hash differs from manifest.json: the file is truncated or was changed"));
-        }
-    }
+    let mut files = read_verified(dir, &manifest.content_sha256)?;
     let path = dir.join(STEPS_FILE);
-    let table = Columns::read(&path)?;
+    let table = Columns::from_bytes(&path, take(&mut files, &path)?)?;
     let ids = table.u32s("series_id")?;
     let files = table.strs("file")?;
     let sets = table.strs("set")?;

@@ -4,7 +4,9 @@ use crate::atomic::write_dir;
 use crate::channels::{FEATURES, SIGNALS};
 use crate::error::DatasetError;
 use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
-use crate::parquet_io;
+use crate::parquet_io::{self, Columns};
+use bytes::Bytes;
+use std::collections::BTreeMap;
 use crate::record::Execution;
 use sha2::{Digest, Sha256};
 use std::fs;
@@ -30,7 +32,35 @@ pub struct Dataset {
 
 pub(crate) fn sha256_hex(path: &Path) -> Result<String, DatasetError> {
     let bytes = fs::read(path).map_err(DatasetError::io(path))?;
-    Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+    Ok(hex_digest(&bytes))
+}
+
+/// SHA-256 of `bytes`, hex.
+pub(crate) fn hex_digest(bytes: &[u8]) -> String {
+    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Reads every file of `dir` that `hashes` lists and checks its SHA-256; returns the
+/// checked bytes by path, so the tables are decoded from what was checked, read once.
+pub(crate) fn read_verified(dir: &Path, hashes: &BTreeMap<String, String>) -> Result<BTreeMap<PathBuf, Bytes>, DatasetError> {
+    let mut files = BTreeMap::new();
+    for (file, expected) in hashes {
+        let path = dir.join(file);
+        let bytes = fs::read(&path).map_err(DatasetError::io(&path))?;
+        if &hex_digest(&bytes) != expected {
+            return Err(DatasetError::invalid(&path, "content hash differs from manifest.json: the file is truncated or was changed"));
+        }
+        files.insert(path, Bytes::from(bytes));
+    }
+    Ok(files)
+}
+
+/// The checked bytes of `path`, or (a file the manifest has no hash for) its bytes now.
+pub(crate) fn take(files: &mut BTreeMap<PathBuf, Bytes>, path: &Path) -> Result<Bytes, DatasetError> {
+    match files.remove(path) {
+        Some(bytes) => Ok(bytes),
+        None => Ok(Bytes::from(fs::read(path).map_err(DatasetError::io(path))?)),
+    }
 }
 
 /// Writes `executions` as a dataset folder at `dir`.
@@ -129,17 +159,11 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
 /// Reads the dataset at `dir`: manifest, content hashes, both tables, counts.
 pub fn read(dir: &Path) -> Result<Dataset, DatasetError> {
     let manifest = read_manifest(dir)?;
-    for (file, expected) in &manifest.content_sha256 {
-        let path = dir.join(file);
-        let actual = sha256_hex(&path)?;
-        if &actual != expected {
-            return Err(DatasetError::invalid(
-                &path,
-                "content hash differs from manifest.json: the file is truncated or was changed",
-            ));
-        }
-    }
-    let executions = parquet_io::read(&dir.join(STEPS_FILE), &dir.join(EXECUTIONS_FILE))?;
+    let mut files = read_verified(dir, &manifest.content_sha256)?;
+    let (steps_path, table_path) = (dir.join(STEPS_FILE), dir.join(EXECUTIONS_FILE));
+    let steps = Columns::from_bytes(&steps_path, take(&mut files, &steps_path)?)?;
+    let table = Columns::from_bytes(&table_path, take(&mut files, &table_path)?)?;
+    let executions = parquet_io::read(&steps, &table)?;
     if Counts::of(&executions) != manifest.counts {
         return Err(DatasetError::invalid(dir, "the tables' counts differ from manifest.json"));
     }

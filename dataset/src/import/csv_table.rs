@@ -22,10 +22,9 @@ pub fn sniff(header_line: &str) -> u8 {
     CANDIDATES.into_iter().fold(b',', |best, d| if count(d) > count(best) { d } else { best })
 }
 
-/// Reads a CSV file whose first line is the header.
-pub fn read(path: &Path, delimiter: Option<u8>) -> Result<Table, DatasetError> {
-    let bytes = std::fs::read(path).map_err(DatasetError::io(path))?;
-    let text = std::str::from_utf8(&bytes).map_err(|e| DatasetError::invalid(path, format!("not UTF-8 text ({e})")))?;
+/// Parses `bytes`, the content of the CSV file `path`, whose first line is the header.
+pub fn read(path: &Path, bytes: &[u8], delimiter: Option<u8>) -> Result<Table, DatasetError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| DatasetError::invalid(path, format!("not UTF-8 text ({e})")))?;
     let first_line = text.lines().next().unwrap_or("");
     if first_line.trim().is_empty() {
         return Err(DatasetError::invalid(path, "empty file (no header line)"));
@@ -59,5 +58,5 @@ pub fn read(path: &Path, delimiter: Option<u8>) -> Result<Table, DatasetError> {
         );
         numbers.push(line);
     }
-    Ok(Table { path: path.to_path_buf(), header, rows, numbers, numbering: Numbering::Line })
+    Ok(Table { path: path.to_path_buf(), header, rows, numbers, numbering: Numbering::Line, sha256: String::new() })
 }

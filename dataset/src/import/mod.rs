@@ -15,7 +15,6 @@ pub mod time;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::error::DatasetError;
 use crate::manifest::ChannelSpec;
@@ -210,10 +209,6 @@ fn part(rows: &Rows, range: std::ops::Range<usize>) -> Rows {
     }
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// Reads, checks and splits every input file into a series dataset (not yet written;
 /// see [`crate::series_store::write`]).
 pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
@@ -283,8 +278,7 @@ pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
                 change_point: rows.change_point,
             });
         }
-        let bytes = std::fs::read(path).map_err(DatasetError::io(path))?;
-        inputs.push(ImportedFile { path: name, sha256: sha256_hex(&bytes), rows: table.rows.len(), sets: sets.join("+") });
+        inputs.push(ImportedFile { path: name, sha256: table.sha256.clone(), rows: table.rows.len(), sets: sets.join("+") });
     }
     if !series.iter().any(|s| s.set == TRAIN_SET) {
         return Err(DatasetError::Options(format!("no training data: no input matches --train-files {:?}", params.split)));

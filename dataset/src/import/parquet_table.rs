@@ -56,9 +56,9 @@ fn cells(path: &Path, name: &str, array: &ArrayRef) -> Result<Vec<Cell>, Dataset
     })
 }
 
-/// Reads a Parquet file whole.
-pub fn read(path: &Path) -> Result<Table, DatasetError> {
-    let columns = Columns::read(path)?;
+/// Decodes `bytes`, the content of the Parquet file `path`, whole.
+pub fn read(path: &Path, bytes: Vec<u8>) -> Result<Table, DatasetError> {
+    let columns = Columns::from_bytes(path, bytes::Bytes::from(bytes))?;
     let schema = columns.batch.schema();
     let header: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
     let by_column = header
@@ -69,5 +69,5 @@ pub fn read(path: &Path) -> Result<Table, DatasetError> {
     let n = columns.batch.num_rows();
     let mut by_column: Vec<std::vec::IntoIter<Cell>> = by_column.into_iter().map(Vec::into_iter).collect();
     let rows = (0..n).map(|_| by_column.iter_mut().map(|c| c.next().unwrap_or(Cell::Missing)).collect()).collect();
-    Ok(Table { path: path.to_path_buf(), header, rows, numbers: (1..=n as u64).collect(), numbering: Numbering::Row })
+    Ok(Table { path: path.to_path_buf(), header, rows, numbers: (1..=n as u64).collect(), numbering: Numbering::Row, sha256: String::new() })
 }

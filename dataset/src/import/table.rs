@@ -65,6 +65,8 @@ pub struct Table {
     pub numbers: Vec<u64>,
     /// What those numbers are.
     pub numbering: Numbering,
+    /// SHA-256 of the file's bytes, hex (for provenance).
+    pub sha256: String,
 }
 
 impl Table {
@@ -92,10 +94,14 @@ impl Table {
     }
 }
 
-/// Reads `path` as CSV or Parquet, by its extension (`.parquet`, `.pq`: Parquet).
+/// Reads `path` as CSV or Parquet, by its extension (`.parquet`, `.pq`: Parquet); the
+/// file is read once, for both its content and its hash.
 pub fn read(path: &Path, delimiter: Option<u8>) -> Result<Table, DatasetError> {
     let parquet = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("parquet") || e.eq_ignore_ascii_case("pq"));
-    let table = if parquet { super::parquet_table::read(path)? } else { super::csv_table::read(path, delimiter)? };
+    let bytes = std::fs::read(path).map_err(DatasetError::io(path))?;
+    let sha256 = crate::store::hex_digest(&bytes);
+    let mut table = if parquet { super::parquet_table::read(path, bytes)? } else { super::csv_table::read(path, &bytes, delimiter)? };
+    table.sha256 = sha256;
     if table.rows.is_empty() {
         return Err(table.error("no data rows (an empty file, or a header only)"));
     }
