@@ -242,6 +242,15 @@ fn default_jobs() -> usize {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // On SIGINT or SIGTERM destructors do not run: remove what this run was staging, so
+    // an interrupted run leaves nothing half-written behind.
+    if let Err(e) = ctrlc::set_handler(|| {
+        let removed = feedlab_dataset::staging::remove_active();
+        eprintln!("interrupted: removed {removed} half-written output(s)");
+        std::process::exit(130);
+    }) {
+        eprintln!("warning: no signal handler ({e}); an interrupted run may leave a staging folder, which the next run removes");
+    }
     let result = match cli.command {
         Command::Generate { scenario, out, seed, jobs, force, record } => {
             commands::generate::run(&scenario, &out, seed, jobs, force, &record)

@@ -9,6 +9,10 @@ fn generate(scenario: &Path, out: &Path) -> std::process::Output {
     feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string()])
 }
 
+fn generate_force(scenario: &Path, out: &Path) -> std::process::Output {
+    feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--force"])
+}
+
 fn assert_rejected(text: &str, expect: &[&str]) {
     let tmp = tempfile::tempdir().expect("temp dir");
     let scenario = write_scenario(tmp.path(), "bad.toml", text);
@@ -66,6 +70,42 @@ fn an_existing_dataset_is_not_overwritten_without_force() {
     assert!(!output.status.success());
     assert!(stderr(&output).contains("--force"), "{}", stderr(&output));
     assert_eq!(std::fs::read_to_string(out.join("keep.txt")).expect("kept"), "precious");
+}
+
+#[test]
+fn force_replaces_only_a_feedlab_dataset() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(1, 1));
+    // A user's own folder: --force refuses it, names what is there, and keeps it.
+    let thesis = tmp.path().join("thesis");
+    std::fs::create_dir_all(thesis.join("figures")).expect("mkdir");
+    std::fs::write(thesis.join("chapter1.tex"), "precious").expect("write");
+    let output = generate_force(&scenario, &thesis);
+    assert!(!output.status.success(), "--force replaced a folder feedlab did not write");
+    let message = stderr(&output);
+    assert!(message.contains("not a feedlab dataset") && message.contains("chapter1.tex"), "{message}");
+    assert_eq!(std::fs::read_to_string(thesis.join("chapter1.tex")).expect("kept"), "precious");
+    assert!(thesis.join("figures").is_dir());
+    let siblings: Vec<_> = std::fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
+    assert_eq!(siblings.len(), 2, "no staging debris: {siblings:?}");
+    // A file is refused too.
+    let file = tmp.path().join("notes.txt");
+    std::fs::write(&file, "notes").expect("write");
+    assert!(!generate_force(&scenario, &file).status.success());
+    assert_eq!(std::fs::read_to_string(&file).expect("kept"), "notes");
+    // Our own dataset is replaced, and so is an empty folder.
+    let out = tmp.path().join("out");
+    assert!(generate(&scenario, &out).status.success());
+    assert!(generate_force(&scenario, &out).status.success(), "a feedlab dataset is replaced with --force");
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).expect("mkdir");
+    assert!(generate_force(&scenario, &empty).status.success());
+    // A checkpoint folder is not a dataset: refused.
+    let model = tmp.path().join("model");
+    std::fs::create_dir(&model).expect("mkdir");
+    std::fs::write(model.join("checkpoint.json"), "{}").expect("write");
+    let output = generate_force(&scenario, &model);
+    assert!(!output.status.success() && stderr(&output).contains("checkpoint.json"), "{}", stderr(&output));
 }
 
 #[test]

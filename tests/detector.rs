@@ -67,7 +67,7 @@ fn statistics(f: &Fixture, kind: ThresholdKind) -> (Vec<f64>, Vec<f64>) {
     let min_steps = f.detector.config.threshold.min_alarm_steps;
     let (mut pos, mut neg) = (Vec::new(), Vec::new());
     for (e, s) in f.test.iter().zip(&scores) {
-        let v = s.statistic(kind, min_steps);
+        let v = s.statistic(kind, min_steps, e.label.onset_s.filter(|_| e.label.is_anomalous()));
         if e.label.is_anomalous() { pos.push(v) } else { neg.push(v) }
     }
     (pos, neg)
@@ -124,32 +124,40 @@ fn roc_of(f: &Fixture, kind: ThresholdKind) -> Vec<feedlab_detector::metrics::Ro
 }
 
 #[test]
-fn streaming_equals_batch_scoring() {
+fn streaming_equals_batch_scoring_on_every_window_alarms_included() {
     let f = fixture();
     let channels = f.detector.channels().clone();
-    let mut checked = 0;
-    for e in f.test.iter().take(6) {
-        let window = channels.window(e).expect("window");
-        // Streaming sees the raw 20 Hz samples; batch resamples to T, the same grid
-        // when the window has T samples.
-        if window.values.len() != f.detector.config.model.steps {
-            continue;
-        }
-        let batch = &f.detector.score(std::slice::from_ref(e)).expect("batch")[0];
-        let mut stream = f.detector.stream(ThresholdKind::StateBased);
-        for (k, row) in window.values.iter().enumerate() {
-            let step = stream.push(row).expect("step");
-            let tolerance = 1e-5 * batch.score[k].abs().max(1.0);
-            assert!((step.score - batch.score[k]).abs() <= tolerance, "step {k}: {} vs {}", step.score, batch.score[k]);
-            for (a, b) in step.z.iter().zip(&batch.z[k]) {
-                assert!((a - b).abs() <= 1e-5, "z at step {k}: {a} vs {b}");
+    let steps = f.detector.config.model.steps;
+    let batch = f.detector.score(&f.test).expect("batch");
+    for (kind, c) in [(ThresholdKind::StateBased, f.detector.calibration.c_state_based), (ThresholdKind::Fixed, f.detector.calibration.c_fixed)] {
+        let mut alarms = 0;
+        for (e, batch) in f.test.iter().zip(&batch) {
+            let window = channels.window(e).expect("window");
+            // Streaming sees the raw 20 Hz samples; batch resamples to T. They are one
+            // grid because every feeding window has T samples (the controller's timing
+            // is fixed): a window that has not must fail here, not be skipped.
+            assert_eq!(window.values.len(), steps, "execution {}: a feeding window of {} samples", e.info.execution_id, window.values.len());
+            let mut stream = f.detector.stream_with_c(kind, c);
+            let mut streamed_alarm = None;
+            for (k, row) in window.values.iter().enumerate() {
+                let step = stream.push(row).expect("step");
+                let tolerance = 1e-5 * batch.score[k].abs().max(1.0);
+                assert!((step.score - batch.score[k]).abs() <= tolerance, "step {k}: {} vs {}", step.score, batch.score[k]);
+                for (a, b) in step.z.iter().zip(&batch.z[k]) {
+                    assert!((a - b).abs() <= 1e-5, "z at step {k}: {a} vs {b}");
+                }
+                let expected = batch.thresholds(kind, c)[k];
+                assert!((step.threshold - expected).abs() <= 1e-4 * expected.abs().max(1.0));
+                if step.alarm && streamed_alarm.is_none() {
+                    streamed_alarm = Some(k);
+                }
             }
-            let expected = batch.expected[k] + f.detector.calibration.c_state_based;
-            assert!((step.threshold - expected).abs() <= 1e-4 * expected.abs().max(1.0));
+            let batch_alarm = batch.alarm_step(kind, c, f.detector.config.threshold.min_alarm_steps);
+            assert_eq!(streamed_alarm, batch_alarm, "execution {}: alarm step", e.info.execution_id);
+            alarms += usize::from(batch_alarm.is_some());
         }
-        checked += 1;
+        assert!(alarms > 0, "{kind:?}: no execution raised an alarm, so alarms were not compared");
     }
-    assert!(checked >= 3, "only {checked} executions had a {}-sample window", f.detector.config.model.steps);
 }
 
 #[test]
@@ -172,7 +180,10 @@ fn save_then_load_gives_identical_scores() {
     let err = LstmVaeDetector::load(&path, Some(&ChannelSet::features4())).expect_err("other channel set");
     assert!(err.to_string().contains("trained on channels `raw17`"), "{err}");
     let header = path.join("checkpoint.json");
-    let text = std::fs::read_to_string(&header).expect("header").replace("\"format_version\": 1", "\"format_version\": 99");
+    let text = std::fs::read_to_string(&header).expect("header").replace(
+        &format!("\"format_version\": {}", feedlab_detector::lstm_vae::checkpoint::FORMAT_VERSION),
+        "\"format_version\": 99",
+    );
     std::fs::write(&header, text).expect("written");
     let err = LstmVaeDetector::load(&path, None).expect_err("other format version");
     assert!(err.to_string().contains("format version 99"), "{err}");

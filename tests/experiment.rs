@@ -17,16 +17,20 @@ struct Run {
 }
 
 /// experiments/quick.toml with its scenario and dataset moved so the run writes only
-/// into a temporary folder.
-fn copy_experiment(dir: &Path) -> PathBuf {
+/// into `dir` (the dataset into `data`), with `edit` applied to its text.
+fn copy_experiment_as(dir: &Path, data: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
     let text = std::fs::read_to_string(root().join("experiments/quick.toml")).expect("quick experiment");
     let scenario = root().join("scenarios/quick.toml");
     let text = text
         .replace("scenario = \"../scenarios/quick.toml\"", &format!("scenario = {:?}", scenario.display().to_string()))
-        .replace("dataset = \"../out/quick\"", &format!("dataset = {:?}", dir.join("data").display().to_string()));
-    let path = dir.join("quick.toml");
-    std::fs::write(&path, text).expect("experiment written");
+        .replace("dataset = \"../out/quick\"", &format!("dataset = {:?}", data.display().to_string()));
+    let path = dir.join(name);
+    std::fs::write(&path, edit(text)).expect("experiment written");
     path
+}
+
+fn copy_experiment(dir: &Path) -> PathBuf {
+    copy_experiment_as(dir, &dir.join("data"), "quick.toml", |t| t)
 }
 
 /// The gate as the suite runs it: re-run the quick experiment against the baseline.
@@ -81,6 +85,21 @@ fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
     assert_eq!(rows.len(), 2 * 7, "every method on both inputs");
     let table = std::fs::read_to_string(run.out.join("table.md")).expect("table");
     assert!(table.contains("| features4 |") && table.contains("LSTM-VAE"));
+    for row in v["rows"].as_array().expect("rows") {
+        let (auc, lo, hi) = (
+            row["summary"]["auc"].as_f64().unwrap(),
+            row["summary"]["auc_interval"]["lo"].as_f64().unwrap(),
+            row["summary"]["auc_interval"]["hi"].as_f64().unwrap(),
+        );
+        assert!(lo <= auc && auc <= hi, "{}: {auc} outside [{lo}, {hi}]", row["method"]);
+        // The gate is sized so that the LSTM-VAE's interval on the 17 signals is at
+        // most +-0.03 (on the 4 features, where people differ more, it is wider).
+        if row["method"] == "lstm_vae" && row["input"] == "raw17" {
+            assert!((hi - lo) / 2.0 <= 0.03, "{}: interval [{lo}, {hi}] wider than +-0.03", row["input"]);
+        }
+    }
+    assert_eq!(v["comparisons"].as_array().expect("comparisons").len(), 2 * 21, "every pair of methods on both inputs");
+    assert!(table.contains("Paired AUC differences") && table.contains("test false-alarm rate"), "{table}");
     // RANDOM is chance, whatever the data; every learnt method must beat it.
     for (input, method, auc) in &rows {
         assert!((0.0..=1.0).contains(auc), "{input} {method}: {auc}");
@@ -130,29 +149,130 @@ fn the_study_can_be_looked_at_in_rerun() {
     assert_eq!(common::count(&rows, &format!("/executions/{id}/signals/force/force_z_n"), "Scalars:scalars"), n, "the failed execution's signals");
 }
 
+fn regress_results(baseline: &Value, current: &Value, dir: &Path) -> std::process::Output {
+    let (b, c) = (dir.join("baseline.json"), dir.join("current.json"));
+    std::fs::write(&b, serde_json::to_string(baseline).unwrap()).unwrap();
+    std::fs::write(&c, serde_json::to_string(current).unwrap()).unwrap();
+    feedlab(&["regress", "--baseline", &b.display().to_string(), "--results", &c.display().to_string()])
+}
+
+fn row_mut<'a>(v: &'a mut Value, input: &str, method: &str) -> &'a mut Value {
+    v["rows"].as_array_mut().expect("rows").iter_mut().find(|r| r["input"] == input && r["method"] == method).expect("row")
+}
+
 #[test]
-fn the_gate_fails_with_a_readable_diff_when_an_auc_falls() {
+fn the_gate_fails_with_a_readable_diff_when_an_auc_really_falls() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let mut better: Value = results(&root().join("experiments/baselines/quick.json"));
-    // A baseline 0.05 above the committed one: the committed results then look like a
-    // regression of every LSTM-VAE AUC on raw17.
-    for row in better["rows"].as_array_mut().expect("rows") {
-        if row["method"] == "lstm_vae" && row["input"] == "raw17" {
-            let auc = row["summary"]["auc"].as_f64().unwrap();
-            row["summary"]["auc"] = Value::from(auc + 0.05);
+    let baseline = results(&root().join("experiments/baselines/quick.json"));
+    let output = regress_results(&baseline, &baseline, dir.path());
+    assert!(output.status.success(), "the baseline against itself: {}", stderr(&output));
+    // Half of the anomalous executions of every participant lose their lead: a real
+    // fall, on every participant, that no resampling explains.
+    let mut weaker = baseline.clone();
+    let row = row_mut(&mut weaker, "raw17", "lstm_vae");
+    let mut i = 0;
+    for s in row["summary"]["statistics"].as_array_mut().expect("statistics") {
+        if !s["anomaly_type"].is_null() {
+            i += 1;
+            if i % 2 == 0 {
+                s["statistic"] = Value::from(-1e9);
+            }
         }
     }
-    let path = dir.path().join("better.json");
-    std::fs::write(&path, serde_json::to_string(&better).unwrap()).unwrap();
-    let output = feedlab(&["regress", "--baseline", &path.display().to_string(), "--results", "experiments/baselines/quick.json"]);
-    assert!(!output.status.success(), "a fall of 0.05 passed the gate");
+    let output = regress_results(&baseline, &weaker, dir.path());
+    assert!(!output.status.success(), "a real fall passed the gate");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(stdout.contains("raw17") && stdout.contains("lstm_vae") && stdout.contains("overall") && stdout.contains("-0.05"), "{stdout}");
-    assert!(stderr(&output).contains("1 of"), "{}", stderr(&output));
+    assert!(stdout.contains("raw17") && stdout.contains("lstm_vae") && stdout.contains("overall") && stdout.contains("interval"), "{stdout}");
+    assert!(stderr(&output).contains("fell below"), "{}", stderr(&output));
 
-    // Within the tolerance it passes.
-    let output = feedlab(&["regress", "--baseline", &path.display().to_string(), "--results", "experiments/baselines/quick.json", "--tolerance", "0.06"]);
+    // A NaN AUC fails.
+    let mut nan = baseline.clone();
+    row_mut(&mut nan, "features4", "ae")["summary"]["auc"] = Value::from("NaN");
+    let output = regress_results(&baseline, &nan, dir.path());
+    assert!(!output.status.success(), "a NaN AUC passed the gate");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("NaN"));
+
+    // A baseline of another protocol version is refused.
+    let mut old = baseline.clone();
+    old.as_object_mut().unwrap().remove("protocol_version");
+    let output = regress_results(&old, &baseline, dir.path());
+    assert!(!output.status.success() && stderr(&output).contains("protocol version 1"), "{}", stderr(&output));
+}
+
+/// The committed baseline restricted to the LSTM-VAE on raw17, for the re-runs below.
+fn lstm_vae_raw17_baseline() -> Value {
+    let mut v = results(&root().join("experiments/baselines/quick.json"));
+    v["rows"].as_array_mut().unwrap().retain(|r| r["input"] == "raw17" && r["method"] == "lstm_vae");
+    v
+}
+
+fn lstm_vae_raw17_only(text: String) -> String {
+    text.replace("inputs = [\"features4\", \"raw17\"]", "inputs = [\"raw17\"]")
+        .replace(
+            "methods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\", \"encdec_ad\", \"lstm_vae\", \"lstm_vae_fixed\"]",
+            "methods = [\"lstm_vae\"]",
+        )
+}
+
+fn regress_rerun(baseline: &Value, experiment: &Path, dir: &Path) -> std::process::Output {
+    let b = dir.join(format!("{}-baseline.json", experiment.file_stem().unwrap().to_string_lossy()));
+    std::fs::write(&b, serde_json::to_string(baseline).unwrap()).unwrap();
+    let out = dir.join(format!("{}-results", experiment.file_stem().unwrap().to_string_lossy()));
+    feedlab(&["regress", "--baseline", &b.display().to_string(), "--experiment", &experiment.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"])
+}
+
+#[test]
+fn the_gate_passes_another_training_seed_and_fails_a_model_trained_for_one_epoch() {
+    let run = gated_run();
+    let baseline = lstm_vae_raw17_baseline();
+    let data = run.dir.join("data");
+    // Noise: the same code with another training seed.
+    let reseeded = copy_experiment_as(&run.dir, &data, "reseeded.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 100\nseed = 99")));
+    let output = regress_rerun(&baseline, &reseeded, &run.dir);
+    assert!(output.status.success(), "another seed failed the gate:\n{}\n{}", String::from_utf8_lossy(&output.stdout), stderr(&output));
+    // A real fall: one epoch of training.
+    let weakened = copy_experiment_as(&run.dir, &data, "weakened.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 1")));
+    let output = regress_rerun(&baseline, &weakened, &run.dir);
+    assert!(!output.status.success(), "a model trained for one epoch passed the gate:\n{}", String::from_utf8_lossy(&output.stdout));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("lstm_vae"), "{}", String::from_utf8_lossy(&output.stdout));
+}
+
+#[test]
+fn a_study_that_would_pretrain_on_its_test_set_is_refused() {
+    let run = gated_run();
+    let overlapping = copy_experiment_as(&run.dir, &run.dir.join("data"), "overlap.toml", |t| t.replace("pretrain_set = \"pretrain\"", "pretrain_set = \"train\""));
+    let out = run.dir.join("overlap-results");
+    let output = feedlab(&["experiment", &overlapping.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(!output.status.success(), "a study pre-training on its evaluated set ran");
+    assert!(stderr(&output).contains("both `train`"), "{}", stderr(&output));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_fold_cached_by_another_build_is_recomputed_not_served() {
+    let run = gated_run();
+    let copy = run.dir.join("stale");
+    let folds = copy.join("folds");
+    std::fs::create_dir_all(&folds).unwrap();
+    for entry in std::fs::read_dir(run.out.join("folds")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), folds.join(entry.file_name())).unwrap();
+    }
+    // As another build would have left it: its own key and code, and other margins.
+    let path = folds.join("raw17-random-p0.json");
+    let mut cached: Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("the RANDOM fold is cached")).unwrap();
+    cached["key"] = Value::from("another build's key");
+    cached["code"] = Value::from("feedlab 0.0.0 build 000000000000");
+    for o in cached["outcomes"]["random"].as_array_mut().unwrap() {
+        for m in o["margins"]["margin"].as_array_mut().unwrap() {
+            *m = Value::from(0.0);
+        }
+    }
+    std::fs::write(&path, serde_json::to_string(&cached).unwrap()).unwrap();
+    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &copy.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("recomputed 1 cached fold"), "{}", String::from_utf8_lossy(&output.stdout));
+    assert_eq!(aucs(&results(&run.out.join("results.json"))), aucs(&results(&copy.join("results.json"))));
 }
 
 #[test]

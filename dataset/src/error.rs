@@ -76,6 +76,22 @@ pub enum DatasetError {
         /// The folder.
         path: PathBuf,
     },
+    /// Another run is writing the same output.
+    #[error("another feedlab run is writing {path} right now; wait for it or choose another --out")]
+    Busy {
+        /// The output.
+        path: PathBuf,
+    },
+    /// `--force` was given for a folder that feedlab did not write.
+    #[error("{path} is not {what}, so --force will not replace it ({found}); choose another --out or remove it yourself")]
+    NotOurs {
+        /// The folder.
+        path: PathBuf,
+        /// What would have replaced it.
+        what: &'static str,
+        /// What is there.
+        found: String,
+    },
 }
 
 impl DatasetError {

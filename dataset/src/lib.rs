@@ -26,6 +26,7 @@ pub mod parquet_io;
 pub mod record;
 pub mod series;
 pub mod series_store;
+pub mod staging;
 pub mod store;
 pub mod import;
 

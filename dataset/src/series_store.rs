@@ -4,7 +4,7 @@ use crate::atomic::write_dir;
 use crate::error::DatasetError;
 use crate::parquet_io::{Columns, make_batch, write_batch};
 use crate::series::{SERIES_FORMAT_VERSION, SERIES_KIND, Series, SeriesCounts, SeriesDataset, SeriesManifest};
-use crate::store::{MANIFEST_FILE, STEPS_FILE, read_verified, sha256_hex, take, write_manifest};
+use crate::store::{MANIFEST_FILE, SERIES_DATASET, STEPS_FILE, read_verified, sha256_hex, take, write_manifest};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use std::fs;
@@ -14,12 +14,9 @@ use std::sync::Arc;
 /// Writes `dataset` at `dir` (staged in a hidden sibling and renamed into place); an
 /// existing `dir` is an error unless `replace` is set. Returns the manifest with hashes.
 pub fn write(dir: &Path, dataset: &SeriesDataset, replace: bool) -> Result<SeriesManifest, DatasetError> {
-    if dir.exists() && !replace {
-        return Err(DatasetError::Exists { path: dir.to_path_buf() });
-    }
     let mut manifest = dataset.manifest.clone();
     manifest.counts = SeriesCounts::of(&dataset.series);
-    write_dir(dir, |staging: &Path| -> Result<(), DatasetError> {
+    write_dir(dir, replace, &SERIES_DATASET, |staging: &Path| -> Result<(), DatasetError> {
         let steps = staging.join(STEPS_FILE);
         write_steps(&steps, &manifest.channel_names(), &dataset.series)?;
         manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);

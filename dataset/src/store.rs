@@ -1,6 +1,6 @@
 //! Writing a dataset folder atomically and reading it back with its checks.
 
-use crate::atomic::write_dir;
+use crate::atomic::{Artifact, write_dir};
 use crate::channels::{FEATURES, SIGNALS};
 use crate::error::DatasetError;
 use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
@@ -63,6 +63,13 @@ pub(crate) fn take(files: &mut BTreeMap<PathBuf, Bytes>, path: &Path) -> Result<
     }
 }
 
+/// A dataset of simulated feeding executions: what `generate --force` may replace.
+pub const FEEDING_DATASET: Artifact =
+    Artifact { what: "a feedlab dataset of simulated executions", recognise: |dir| matches!(kind(dir), Ok(Kind::Feeding)) };
+
+/// An imported series dataset: what `import --force` may replace.
+pub const SERIES_DATASET: Artifact = Artifact { what: "an imported feedlab series dataset", recognise: |dir| matches!(kind(dir), Ok(Kind::Series)) };
+
 /// Writes `executions` as a dataset folder at `dir`.
 ///
 /// Everything is written to a hidden sibling folder first and renamed into place at
@@ -74,11 +81,8 @@ pub fn write(
     executions: &[Execution],
     replace: bool,
 ) -> Result<Manifest, DatasetError> {
-    if dir.exists() && !replace {
-        return Err(DatasetError::Exists { path: dir.to_path_buf() });
-    }
     let mut manifest = manifest;
-    write_dir(dir, |staging: &Path| -> Result<(), DatasetError> {
+    write_dir(dir, replace, &FEEDING_DATASET, |staging: &Path| -> Result<(), DatasetError> {
         let steps = staging.join(STEPS_FILE);
         let table = staging.join(EXECUTIONS_FILE);
         parquet_io::write_steps(&steps, executions)?;

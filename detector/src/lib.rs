@@ -5,9 +5,11 @@
 
 pub mod backend;
 pub mod baselines;
+pub mod bootstrap;
 pub mod channels;
 pub mod error;
 pub mod evaluation;
+pub mod json_f64;
 pub mod lstm_vae;
 pub mod method;
 pub mod metrics;

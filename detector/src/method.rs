@@ -143,6 +143,7 @@ pub fn fit_windows(
     settings: &MethodSettings,
 ) -> Result<Fitted, DetectorError> {
     let b = &settings.baselines;
+    b.check()?;
     Ok(match method {
         Method::LstmVae | Method::LstmVaeFixed => {
             let kind = if method == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };

@@ -55,3 +55,37 @@ pub fn auc(points: &[RocPoint]) -> f64 {
 pub fn fpr_at_tpr(points: &[RocPoint], tpr: f64) -> f64 {
     points.iter().filter(|p| p.tpr >= tpr).map(|p| p.fpr).fold(1.0, f64::min)
 }
+
+/// The exact AUC of an execution-level statistic (higher = more anomalous): the
+/// Mann–Whitney probability that a positive scores above a negative, ties counting ½.
+/// It equals the trapezoid area of [`roc`]. NaN when either side is empty or any value
+/// is NaN (a broken method must not look like a number).
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::metrics::mann_whitney_auc;
+/// assert_eq!(mann_whitney_auc(&[2.0, 3.0], &[0.0, 1.0]), 1.0);
+/// // One positive between two negatives, one tie: (1 + 0.5) / 2.
+/// assert_eq!(mann_whitney_auc(&[1.0], &[0.0, 1.0]), 0.75);
+/// assert!(mann_whitney_auc(&[f64::NAN], &[0.0]).is_nan());
+/// ```
+pub fn mann_whitney_auc(positives: &[f64], negatives: &[f64]) -> f64 {
+    if positives.is_empty() || negatives.is_empty() || positives.iter().chain(negatives).any(|v| v.is_nan()) {
+        return f64::NAN;
+    }
+    let mut all: Vec<(f64, bool)> = positives.iter().map(|&s| (s, true)).chain(negatives.iter().map(|&s| (s, false))).collect();
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (mut wins, mut negatives_below) = (0.0, 0.0);
+    let mut i = 0;
+    while i < all.len() {
+        let (mut p, mut n) = (0.0, 0.0);
+        let s = all[i].0;
+        while i < all.len() && all[i].0 == s {
+            if all[i].1 { p += 1.0 } else { n += 1.0 }
+            i += 1;
+        }
+        wins += p * negatives_below + 0.5 * p * n;
+        negatives_below += n;
+    }
+    wins / (positives.len() as f64 * negatives.len() as f64)
+}

@@ -312,10 +312,15 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
     let pr = pr_curve(&positives, &negatives);
     let (mut anomalous_series, mut normal_series) = (Vec::new(), Vec::new());
     for s in series {
-        let statistic = crate::threshold::alarm_statistic(&s.margin, min_alarm_steps);
-        if s.anomalous.iter().any(|&a| a) { anomalous_series.push(statistic) } else { normal_series.push(statistic) }
+        // The feeding protocol's statistic: an anomalous series counts from its first
+        // anomalous step on.
+        let onset = s.anomalous.iter().position(|&a| a).and_then(|t| s.time_s.get(t).copied());
+        let margins = crate::method::StepMargins { execution_id: s.series_id, time_s: s.time_s.clone(), margin: s.margin.clone() };
+        let statistic = crate::evaluation::execution_statistic(&margins, min_alarm_steps, onset);
+        if onset.is_some() { anomalous_series.push(statistic) } else { normal_series.push(statistic) }
     }
-    let execution_auc = (!anomalous_series.is_empty() && !normal_series.is_empty()).then(|| auc(&roc(&anomalous_series, &normal_series)));
+    let execution_auc =
+        (!anomalous_series.is_empty() && !normal_series.is_empty()).then(|| crate::metrics::mann_whitney_auc(&anomalous_series, &normal_series));
     let mut detected: Vec<f64> = delays.iter().filter_map(|d| d.delay_s).collect();
     detected.sort_by(f64::total_cmp);
     PointwiseSummary {

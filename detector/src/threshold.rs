@@ -12,10 +12,15 @@ use crate::error::DetectorError;
 use crate::lstm_vae::ThresholdConfig;
 use crate::sampling::{records, subsample};
 
-/// The expected score as a function of the latent state.
+/// The expected score as a function of the latent state. The SVR is fitted on
+/// standardised scores, so its epsilon and C mean the same for 4 channels as for 17.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StateThreshold {
     svr: Svm<f64, f64>,
+    /// Mean of the scores it was fitted on.
+    pub score_mean: f64,
+    /// Their standard deviation (1 when they are all equal).
+    pub score_std: f64,
     /// Latent dimensions it expects.
     pub latent: usize,
     /// Steps it was fitted on.
@@ -35,20 +40,27 @@ impl StateThreshold {
         let latent = z[0].len();
         let chosen = subsample(n, config.svr_max_points, seed);
         let records = records(z, &chosen, latent);
-        let targets: Array1<f64> = chosen.iter().map(|&i| scores[i] as f64).collect();
+        let raw: Vec<f64> = chosen.iter().map(|&i| scores[i] as f64).collect();
+        if raw.iter().any(|v| !v.is_finite()) {
+            return Err(DetectorError::NotEnoughData("the state-based threshold got non-finite scores of normal steps".into()));
+        }
+        let score_mean = raw.iter().sum::<f64>() / raw.len() as f64;
+        let variance = raw.iter().map(|v| (v - score_mean).powi(2)).sum::<f64>() / raw.len() as f64;
+        let score_std = if variance > 0.0 { variance.sqrt() } else { 1.0 };
+        let targets: Array1<f64> = raw.iter().map(|v| (v - score_mean) / score_std).collect();
         let svr = Svm::<f64, f64>::params()
             .c_svr(config.svr_c, Some(config.svr_epsilon))
             // linfa's Gaussian kernel is exp(-|a - b|^2 / eps): eps = 1 / gamma.
             .gaussian_kernel(1.0 / config.svr_gamma)
             .fit(&Dataset::new(records, targets))
             .map_err(|e| DetectorError::Svr(e.to_string()))?;
-        Ok(StateThreshold { svr, latent, fitted_points: chosen.len(), available_points: n })
+        Ok(StateThreshold { svr, score_mean, score_std, latent, fitted_points: chosen.len(), available_points: n })
     }
 
     /// The expected score at latent state `z`.
     pub fn expected(&self, z: &[f32]) -> f64 {
         let z: Vec<f64> = z.iter().map(|&v| v as f64).collect();
-        self.svr.predict(ArrayView1::from(&z[..]))
+        self.score_mean + self.score_std * self.svr.predict(ArrayView1::from(&z[..]))
     }
 }
 
@@ -113,8 +125,12 @@ impl AlarmCounter {
 /// use feedlab_detector::threshold::alarm_statistic;
 /// assert_eq!(alarm_statistic(&[1.0, 5.0, 3.0], 2), 3.0);
 /// assert_eq!(alarm_statistic(&[1.0], 2), f64::NEG_INFINITY);
+/// assert!(alarm_statistic(&[f64::NAN, 1.0, 2.0], 2).is_nan());
 /// ```
 pub fn alarm_statistic(margins: &[f64], min_steps: usize) -> f64 {
+    if margins.iter().any(|v| v.is_nan()) {
+        return f64::NAN;
+    }
     let mut sorted = margins.to_vec();
     sorted.sort_by(|a, b| b.total_cmp(a));
     sorted.get(min_steps.saturating_sub(1)).copied().unwrap_or(f64::NEG_INFINITY)

@@ -2,13 +2,13 @@
 //! every input, and write the report.
 
 use crate::experiment::config::Experiment;
-use crate::experiment::results::{DatasetInfo, Results, Row};
+use crate::experiment::results::{Comparison, DatasetInfo, Results, Row};
 use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::store::Kind;
-use feedlab_detector::evaluation::summarise;
+use feedlab_detector::evaluation::{EvaluationConfig, PROTOCOL_VERSION, Positives, paired_difference, summarise};
 use feedlab_detector::method::{Method, MethodSettings};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -61,6 +61,12 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         );
     }
     let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
+    if exp.file.set == exp.file.pretrain_set {
+        anyhow::bail!(
+            "the evaluated set and the pre-training set are both `{}`: a fold would pre-train on its own test executions (name another pretrain_set)",
+            exp.file.set
+        );
+    }
     let set = of_set(&exp.file.set);
     let pretrain = of_set(&exp.file.pretrain_set);
     if set.is_empty() {
@@ -77,6 +83,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         methods: &exp.file.methods,
         set: &set,
         pretrain: &pretrain,
+        pretrain_set: &exp.file.pretrain_set,
         settings: &settings,
         dataset_key: &dataset_key,
     };
@@ -92,8 +99,10 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
     let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
     participants.sort_unstable();
     participants.dedup();
+    let comparisons = comparisons(&rows, &exp.file.evaluation);
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("code".to_string(), crate::experiment::code::identity()?.to_string()),
         ("burn".to_string(), "0.22.1".to_string()),
         ("burn_backend".to_string(), feedlab_detector::backend::name().to_string()),
         ("linfa-svm".to_string(), "0.8.1".to_string()),
@@ -101,6 +110,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         ("mujoco".to_string(), dataset.manifest.source.mujoco_version.clone()),
     ]);
     let results = Results {
+        protocol_version: PROTOCOL_VERSION,
         experiment: exp.file.name.clone(),
         versions,
         dataset: DatasetInfo {
@@ -114,6 +124,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         },
         config: exp.file.clone(),
         rows,
+        comparisons,
         duration_secs: started.elapsed().as_secs_f64(),
     };
     report::write(out, &results)?;
@@ -127,6 +138,19 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
     }
     feedlab_dataset::atomic::write_file(&out.join("experiment.toml"), exp.toml()?.as_bytes())?;
     Ok((results, out.to_path_buf()))
+}
+
+/// Every pair of methods on each input: the AUC difference with its paired bootstrap
+/// interval over participants.
+fn comparisons(rows: &[Row], evaluation: &EvaluationConfig) -> Vec<Comparison> {
+    let mut out = Vec::new();
+    for (i, a) in rows.iter().enumerate() {
+        for b in rows[i + 1..].iter().filter(|b| b.input == a.input) {
+            let d = paired_difference(&a.summary.statistics, &b.summary.statistics, Positives::All, &evaluation.bootstrap);
+            out.push(Comparison { input: a.input.clone(), first: a.method, second: b.method, difference: d });
+        }
+    }
+    out
 }
 
 /// What `feedlab experiment` was asked to run.

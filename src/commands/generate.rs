@@ -14,9 +14,9 @@ pub fn run(scenario_path: &Path, out: &Path, seed: Option<u64>, jobs: usize, for
     if let Some(seed) = seed {
         scenario.file.seed = seed;
     }
-    if out.exists() && !force {
-        anyhow::bail!("{} already exists (pass --force to replace it)", out.display());
-    }
+    // Refused before any work: an existing folder is replaced only with --force, and
+    // only when it is one of ours.
+    feedlab_dataset::atomic::check_target(out, force, &feedlab_dataset::store::FEEDING_DATASET)?;
     let scene = Scene::for_scenario(&scenario)?;
     let total = scenario.execution_count();
     let bar = ProgressBar::new(total as u64).with_style(

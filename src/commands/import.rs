@@ -26,9 +26,9 @@ pub fn run(args: &ImportArgs) -> Result<()> {
         (None, Some(n)) => Split::TrainRows(n),
         _ => anyhow::bail!("say which rows are normal training data: --train-files GLOB or --train-rows N (one of them)"),
     };
-    if args.out.exists() && !args.force {
-        anyhow::bail!("{} already exists (pass --force to replace it)", args.out.display());
-    }
+    // Refused before any work: an existing folder is replaced only with --force, and
+    // only when it is one of ours.
+    feedlab_dataset::atomic::check_target(args.out, args.force, &feedlab_dataset::store::SERIES_DATASET)?;
     let params = ImportParams {
         inputs: args.inputs.to_vec(),
         delimiter: args.delimiter,

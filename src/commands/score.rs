@@ -3,7 +3,7 @@
 use super::train::executions_of_set;
 use anyhow::{Context, Result};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
-use feedlab_detector::metrics::{auc, roc};
+use feedlab_detector::metrics::{mann_whitney_auc, roc};
 use feedlab_detector::threshold::ThresholdKind;
 use crate::recording::{RecordArgs, execution as rec_execution};
 use std::path::Path;
@@ -34,30 +34,29 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
     for kind in [ThresholdKind::StateBased, ThresholdKind::Fixed] {
         let c = detector.calibration.c(kind);
         let (mut pos, mut neg) = (Vec::new(), Vec::new());
-        let (mut flagged_pos, mut flagged_neg) = (0, 0);
         let mut delays = Vec::new();
         for (e, s) in executions.iter().zip(&scores) {
-            let alarm = s.alarm_step(kind, c, min_steps);
-            let flagged = alarm.is_some();
+            // The study's protocol: an anomalous execution counts from its onset on.
+            let onset = e.label.onset_s.filter(|_| e.label.is_anomalous());
+            let statistic = s.statistic(kind, min_steps, onset);
             if e.label.is_anomalous() {
-                pos.push(s.statistic(kind, min_steps));
-                flagged_pos += usize::from(flagged);
-                // Detection time after the onset (or the window's start, if it came earlier).
-                if let Some(k) = alarm {
-                    let onset = e.label.onset_s.unwrap_or(s.time_s[0]).max(s.time_s[0]);
-                    delays.push(s.time_s[k] - onset);
+                pos.push(statistic);
+                // When the online alarm came, relative to the onset (or the window's
+                // start, if it came earlier); negative: before the anomaly.
+                if let (Some(k), Some(&first)) = (s.alarm_step(kind, c, min_steps), s.time_s.first()) {
+                    delays.push(s.time_s[k] - e.label.onset_s.unwrap_or(first).max(first));
                 }
             } else {
-                neg.push(s.statistic(kind, min_steps));
-                flagged_neg += usize::from(flagged);
+                neg.push(statistic);
             }
         }
+        let flagged = |v: &[f64]| v.iter().filter(|s| **s > c).count();
         let name = match kind {
             ThresholdKind::StateBased => "state-based",
             ThresholdKind::Fixed => "fixed",
         };
         let both = !pos.is_empty() && !neg.is_empty();
-        let area = if both { format!(", execution AUC {:.3}", auc(&roc(&pos, &neg))) } else { String::new() };
+        let area = if both { format!(", execution AUC {:.3}", mann_whitney_auc(&pos, &neg)) } else { String::new() };
         if both {
             curves.push((name, roc(&pos, &neg)));
         }
@@ -68,9 +67,13 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
             Some(median) => format!("; alarms {median:.2} s after the onset (median of {}), {early} before it", after.len()),
             None => String::new(),
         };
+        let target = detector.calibration.target_false_alarm_rate;
+        let rate = if neg.is_empty() { String::new() } else { format!(" (false-alarm rate {:.1}%, target {:.1}%)", 100.0 * flagged(&neg) as f64 / neg.len() as f64, 100.0 * target) };
         println!(
-            "{name} threshold (c {c:.3}): {flagged_pos}/{} anomalous and {flagged_neg}/{} normal executions flagged{area}{timing}",
+            "{name} threshold (c {c:.3}): {}/{} anomalous executions detected from their onset, {}/{} normal executions flagged{rate}{area}{timing}",
+            flagged(&pos),
             pos.len(),
+            flagged(&neg),
             neg.len()
         );
     }

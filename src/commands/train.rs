@@ -75,9 +75,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         None => LstmVaeConfig::default(),
     };
     let config = config.check()?;
-    if args.out.exists() && !args.force {
-        anyhow::bail!("{} already exists (pass --force to replace it)", args.out.display());
-    }
+    // Refused before any work: an existing folder is replaced only with --force, and
+    // only when it is one of ours.
+    feedlab_dataset::atomic::check_target(args.out, args.force, &feedlab_detector::lstm_vae::checkpoint::CHECKPOINT)?;
     let (train, pretrain, channels) = training_windows(args, config.model.steps)?;
     let bar = ProgressBar::new(config.training.max_epochs as u64).with_style(
         ProgressStyle::with_template("{spinner} {prefix} epoch {pos} (at most {len}), {msg}, {elapsed}")
@@ -109,15 +109,17 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             if s.stopped_early { ", stopped early" } else { ", reached max_epochs" }
         );
     }
+    let (weights, early, svr, calibration) = r.split;
+    println!("normal training sequences: {weights} for the weights, {early} for early stopping, {svr} for the SVR, {calibration} for c (disjoint)");
     let (fitted, available) = r.svr_points;
     if fitted < available {
-        println!("state-based threshold: SVR fitted on {fitted} of {available} validation steps (subsampled; threshold.svr_max_points)");
+        println!("state-based threshold: SVR fitted on {fitted} of {available} held-out steps (subsampled; threshold.svr_max_points)");
     } else {
-        println!("state-based threshold: SVR fitted on {fitted} validation steps");
+        println!("state-based threshold: SVR fitted on {fitted} held-out steps");
     }
     let c = &detector.calibration;
     println!(
-        "calibrated c: {:.3} (state-based), {:.3} (fixed), for at most {:.0}% false alarms on {} validation sequences",
+        "calibrated c: {:.3} (state-based), {:.3} (fixed), for at most {:.0}% false alarms on {} held-out calibration sequences",
         c.c_state_based,
         c.c_fixed,
         c.target_false_alarm_rate * 100.0,

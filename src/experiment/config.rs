@@ -136,9 +136,8 @@ impl Experiment {
         }
         file.lstm_vae.clone().check().context("[lstm_vae]")?;
         file.pointwise.check().context("[pointwise]")?;
-        if file.evaluation.min_alarm_steps == 0 {
-            anyhow::bail!("evaluation.min_alarm_steps must be at least 1");
-        }
+        file.evaluation.check().context("[evaluation]")?;
+        file.baselines.check().context("[baselines]")?;
         Ok(Experiment { scenario, dataset, kind, inputs, path: path.map(Path::to_path_buf), file })
     }
 

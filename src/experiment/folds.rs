@@ -1,23 +1,29 @@
 //! Leave-one-person-out folds: each (input, method, held-out participant) is one job,
-//! run in parallel and cached on disk, so an interrupted experiment resumes.
+//! run in parallel and cached on disk, so an interrupted experiment resumes. A fold
+//! never sees its held-out participant in any data it learns from ([`Fold`]), and a
+//! cached fold is served only to the build that computed it ([`super::code`]).
 
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_detector::channels::ChannelSet;
-use feedlab_detector::evaluation::Outcome;
+use feedlab_detector::evaluation::{CalibratedC, Outcome};
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// One fold's result for one method.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FoldResult {
-    /// What the cache entry was computed from.
+    /// What the cache entry was computed from (settings, data, code).
     pub key: String,
+    /// The build that computed it.
+    #[serde(default)]
+    pub code: String,
     /// Held-out participant.
     pub participant_id: u32,
     /// Wall time of fitting and scoring, s.
@@ -63,20 +69,69 @@ fn outcomes(executions: &[Execution], margins: Vec<feedlab_detector::method::Ste
     executions
         .iter()
         .zip(margins)
-        .map(|(e, m)| Outcome { participant_id: e.info.participant_id, anomaly_type: e.label.anomaly_type.clone(), onset_s: e.label.onset_s, margins: m })
+        .map(|(e, m)| Outcome {
+            participant_id: e.info.participant_id,
+            anomaly_type: e.label.anomaly_type.clone(),
+            onset_s: e.label.onset_s,
+            margins: m,
+            calibrated: None,
+        })
         .collect()
 }
 
-fn run_job(job: &Job, train: &[Execution], test: &[Execution], pretrain: &[Execution], settings: &MethodSettings) -> Result<BTreeMap<Method, Vec<Outcome>>> {
-    let pretrain = if job.pretrain { pretrain } else { &[] };
-    let fitted = method::fit(job.methods[0], train, pretrain, job.input, settings)?;
+/// The executions one fold learns from and tests on. Built only by [`Fold::new`], which
+/// removes the held-out participant from everything the methods fit on.
+pub struct Fold {
+    train: Vec<Execution>,
+    test: Vec<Execution>,
+    pretrain: Vec<Execution>,
+}
+
+impl Fold {
+    /// The fold holding out `participant_id` of `set`, pre-training (when `pretrain` is
+    /// set) on the pre-training set without that participant. Refused when nothing of
+    /// the pre-training set would be left.
+    pub fn new(set: &[Execution], pretrain: &[Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold> {
+        let (test, train): (Vec<Execution>, Vec<Execution>) = set.iter().cloned().partition(|e| e.info.participant_id == participant_id);
+        let kept: Vec<Execution> = pretrain.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
+        if !pretrain.is_empty() && kept.is_empty() {
+            anyhow::bail!(
+                "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
+            );
+        }
+        Ok(Fold { train, test, pretrain: kept })
+    }
+
+    /// The executions methods fit on.
+    pub fn train(&self) -> &[Execution] {
+        &self.train
+    }
+
+    /// The executions of the held-out participant.
+    pub fn test(&self) -> &[Execution] {
+        &self.test
+    }
+
+    /// The pre-training executions, without the held-out participant.
+    pub fn pretrain(&self) -> &[Execution] {
+        &self.pretrain
+    }
+}
+
+fn run_job(job: &Job, fold: &Fold, settings: &MethodSettings) -> Result<BTreeMap<Method, Vec<Outcome>>> {
+    let pretrain = if job.pretrain { fold.pretrain() } else { &[] };
+    let test = fold.test();
+    let fitted = method::fit(job.methods[0], fold.train(), pretrain, job.input, settings)?;
     let mut out = BTreeMap::new();
     match &fitted {
         Fitted::LstmVae(detector, _) => {
             let scores = detector.score(test)?;
             for &m in &job.methods {
                 let kind = if m == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
-                out.insert(m, outcomes(test, scores.iter().map(|s| s.step_margins(kind)).collect()));
+                let calibrated = CalibratedC { c: detector.calibration.c(kind), target_false_alarm_rate: detector.calibration.target_false_alarm_rate };
+                let mut o = outcomes(test, scores.iter().map(|s| s.step_margins(kind)).collect());
+                o.iter_mut().for_each(|o| o.calibrated = Some(calibrated));
+                out.insert(m, o);
             }
         }
         Fitted::Baseline(_) => {
@@ -98,6 +153,8 @@ pub struct Study<'a> {
     pub set: &'a [Execution],
     /// The pre-training set.
     pub pretrain: &'a [Execution],
+    /// Its name, for messages.
+    pub pretrain_set: &'a str,
     /// Method settings.
     pub settings: &'a MethodSettings,
     /// Identifies the dataset's content, for the cache.
@@ -125,7 +182,13 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
             }
         }
     }
-    let done = super::pool::run_all(&work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, cache))?;
+    let code = super::code::identity()?;
+    let stale = AtomicUsize::new(0);
+    let done = super::pool::run_all(&work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, code, cache, &stale))?;
+    let stale = stale.into_inner();
+    if stale > 0 {
+        println!("recomputed {stale} cached fold(s) that another build of feedlab had computed");
+    }
     let mut pooled = Pooled::new();
     for (job, r) in work.iter().zip(done) {
         let share = r.duration_secs / r.outcomes.len().max(1) as f64;
@@ -138,11 +201,11 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
     Ok(pooled)
 }
 
-fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, cache: &Path) -> Result<FoldResult> {
-    let Study { set, pretrain, settings, dataset_key, .. } = *study;
+fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, cache: &Path, stale: &AtomicUsize) -> Result<FoldResult> {
+    let Study { set, pretrain, pretrain_set, settings, dataset_key, .. } = *study;
     let key = {
         let mut h = Sha256::new();
-        for part in [name, settings_json, dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string()] {
+        for part in [name, settings_json, dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), code] {
             h.update(part.as_bytes());
             h.update([0]);
         }
@@ -151,15 +214,64 @@ fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, cache: &Path)
     let path: PathBuf = cache.join(format!("{name}.json"));
     if let Ok(text) = std::fs::read_to_string(&path)
         && let Ok(cached) = serde_json::from_str::<FoldResult>(&text)
-        && cached.key == key
     {
-        return Ok(cached);
+        if cached.key == key {
+            return Ok(cached);
+        }
+        if cached.code != code {
+            stale.fetch_add(1, Ordering::Relaxed);
+        }
     }
     let started = Instant::now();
-    let (test, train): (Vec<Execution>, Vec<Execution>) = set.iter().cloned().partition(|e| e.info.participant_id == job.participant_id);
-    let outcomes = run_job(job, &train, &test, pretrain, settings)?;
-    let result = FoldResult { key, participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };
+    let data = Fold::new(set, pretrain, job.participant_id, pretrain_set)?;
+    let outcomes = run_job(job, &data, settings)?;
+    let result = FoldResult { key, code: code.to_string(), participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };
     std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
     feedlab_dataset::atomic::write_file(&path, &serde_json::to_vec(&result)?)?;
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use feedlab_dataset::record::{ExecutionInfo, Label};
+
+    fn execution(id: u32, participant: u32, set: &str) -> Execution {
+        let info = ExecutionInfo {
+            execution_id: id,
+            participant_id: participant,
+            set: set.into(),
+            food: "yogurt".into(),
+            utensil: "spoon".into(),
+            min_tip_mouth_distance_m: 0.0,
+            max_contact_force_n: 0.0,
+            lip_contact: true,
+            max_ik_residual_m: 0.0,
+            mujoco_warnings: 0,
+        };
+        Execution { info, label: Label::default(), samples: Vec::new() }
+    }
+
+    #[test]
+    fn a_fold_never_learns_from_its_held_out_participant() {
+        let set: Vec<Execution> = (0..12).map(|i| execution(i, i % 3, "train")).collect();
+        // The pre-training set shares participants 1 and 2 with the evaluated set.
+        let pretrain: Vec<Execution> = (12..20).map(|i| execution(i, 1 + i % 3, "pretrain")).collect();
+        for p in 0..3 {
+            let fold = Fold::new(&set, &pretrain, p, "pretrain").expect("fold");
+            assert!(fold.test().iter().all(|e| e.info.participant_id == p));
+            assert_eq!(fold.test().len(), 4);
+            assert!(fold.train().iter().chain(fold.pretrain()).all(|e| e.info.participant_id != p), "fold {p} learns from its test participant");
+            assert_eq!(fold.train().len() + fold.test().len(), set.len());
+        }
+    }
+
+    #[test]
+    fn a_pretraining_set_of_only_the_held_out_participant_is_refused() {
+        let set: Vec<Execution> = (0..4).map(|i| execution(i, i % 2, "train")).collect();
+        let pretrain: Vec<Execution> = (4..6).map(|i| execution(i, 1, "pretrain")).collect();
+        let err = Fold::new(&set, &pretrain, 1, "pretrain").err().expect("refused").to_string();
+        assert!(err.contains("`pretrain`") && err.contains("participant 1"), "{err}");
+        assert!(Fold::new(&set, &pretrain, 0, "pretrain").is_ok());
+    }
 }

@@ -67,20 +67,41 @@ pub fn markdown(results: &Results) -> String {
         let _ = writeln!(s, "| {first} | {} |", ms.iter().map(|m| m.title()).collect::<Vec<_>>().join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(ms.len()));
     };
-    let _ = writeln!(s, "## AUC (simulated; the paper's in parentheses)\n");
+    let confidence = 100.0 * results.config.evaluation.bootstrap.confidence;
+    let _ = writeln!(
+        s,
+        "## AUC with its {confidence:.0}% interval (bootstrap over participants, {} resamples; the paper's in parentheses)\n",
+        results.config.evaluation.bootstrap.resamples
+    );
     header(&mut s, "input");
     for input in inputs(results) {
         let cells: Vec<String> = ms
             .iter()
             .map(|&m| {
-                let ours = cell(results.row(&input, m).map(|r| r.summary.auc));
+                let ours = results.row(&input, m).map_or("–".into(), |r| format!("{:.3} {}", r.summary.auc, r.summary.auc_interval));
                 match paper_auc(&input, m) {
-                    Some(p) => format!("{ours} ({p:.4})"),
+                    Some(p) => format!("{ours} ({p:.3})"),
                     None => ours,
                 }
             })
             .collect();
         let _ = writeln!(s, "| {input} | {} |", cells.join(" | "));
+    }
+    let calibrated: Vec<_> = results.rows.iter().filter_map(|r| r.summary.calibration.map(|c| (r, c))).collect();
+    if !calibrated.is_empty() {
+        let _ = writeln!(s, "\n## At the c each fold calibrated on held-out normal training data\n");
+        let _ = writeln!(s, "| input | method | target false-alarm rate | test false-alarm rate | test detection rate |\n|---|---|---|---|---|");
+        for (r, c) in calibrated {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1}% | {:.1}% | {:.1}% |",
+                r.input,
+                r.method.title(),
+                100.0 * c.target_false_alarm_rate,
+                100.0 * c.false_alarm_rate,
+                100.0 * c.detection_rate
+            );
+        }
     }
     for (title, f) in [
         ("True-positive rate at 5% false positives", (|r: &super::results::Row| Some(r.summary.tpr_at_low_fpr)) as fn(&super::results::Row) -> Option<f64>),
@@ -96,13 +117,30 @@ pub fn markdown(results: &Results) -> String {
         }
     }
     for input in inputs(results) {
+        let _ = writeln!(s, "\n## Paired AUC differences, {input} (row minus column, {confidence:.0}% interval)\n");
+        let _ = writeln!(s, "| first | second | difference | interval |\n|---|---|---|---|");
+        for c in results.comparisons.iter().filter(|c| c.input == input) {
+            let d = &c.difference;
+            let sure = if d.interval.lo > 0.0 || d.interval.hi < 0.0 { " *" } else { "" };
+            let _ = writeln!(s, "| {} | {} | {:+.3}{sure} | [{:+.3}, {:+.3}] |", c.first.title(), c.second.title(), d.difference, d.interval.lo, d.interval.hi);
+        }
+        let _ = writeln!(s, "\n\\* the interval excludes 0.");
+    }
+    for input in inputs(results) {
         let _ = writeln!(s, "\n## AUC per anomaly type, {input}\n");
         header(&mut s, "anomaly type");
         let mut types: Vec<String> = results.rows.iter().flat_map(|r| r.summary.auc_per_type.keys().cloned()).collect();
         types.sort();
         types.dedup();
         for t in types {
-            let cells: Vec<String> = ms.iter().map(|&m| cell(results.row(&input, m).and_then(|r| r.summary.auc_per_type.get(&t).copied()))).collect();
+            let cells: Vec<String> = ms
+                .iter()
+                .map(|&m| {
+                    let Some(r) = results.row(&input, m) else { return "–".into() };
+                    let interval = r.summary.auc_per_type_interval.get(&t).map_or(String::new(), |i| format!(" {i}"));
+                    format!("{}{interval}", cell(r.summary.auc_per_type.get(&t).copied()))
+                })
+                .collect();
             let _ = writeln!(s, "| {t} | {} |", cells.join(" | "));
         }
     }
@@ -115,6 +153,8 @@ pub fn csv(results: &Results) -> String {
     for r in &results.rows {
         let m = r.method.name();
         let _ = writeln!(s, "{},{m},auc,,{}", r.input, r.summary.auc);
+        let _ = writeln!(s, "{},{m},auc_lo,,{}", r.input, r.summary.auc_interval.lo);
+        let _ = writeln!(s, "{},{m},auc_hi,,{}", r.input, r.summary.auc_interval.hi);
         let _ = writeln!(s, "{},{m},tpr_at_5pct_fpr,,{}", r.input, r.summary.tpr_at_low_fpr);
         for (name, v) in [("delay_median_s", r.summary.delay_median_s), ("delay_p90_s", r.summary.delay_p90_s)] {
             let _ = writeln!(s, "{},{m},{name},,{}", r.input, v.map_or(String::new(), |x| x.to_string()));
@@ -122,6 +162,9 @@ pub fn csv(results: &Results) -> String {
         let _ = writeln!(s, "{},{m},duration_secs,,{}", r.input, r.duration_secs);
         for (t, v) in &r.summary.auc_per_type {
             let _ = writeln!(s, "{},{m},auc,{t},{v}", r.input);
+            if let Some(i) = r.summary.auc_per_type_interval.get(t) {
+                let _ = writeln!(s, "{},{m},auc_lo,{t},{}\n{},{m},auc_hi,{t},{}", r.input, i.lo, r.input, i.hi);
+            }
         }
     }
     s

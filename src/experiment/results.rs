@@ -1,7 +1,8 @@
 //! The results file of an experiment and the regression comparison between two of them.
 
 use super::config::ExperimentFile;
-use feedlab_detector::evaluation::Summary;
+use feedlab_detector::bootstrap::{BootstrapConfig, Interval};
+use feedlab_detector::evaluation::{Difference, Positives, Summary, paired_difference};
 use feedlab_detector::method::Method;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -38,9 +39,30 @@ pub struct DatasetInfo {
     pub content_sha256: BTreeMap<String, String>,
 }
 
+/// Two methods on one input: AUC of `first` minus AUC of `second`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// Input label.
+    pub input: String,
+    /// The first method.
+    pub first: Method,
+    /// The second method.
+    pub second: Method,
+    /// The difference and its paired interval.
+    pub difference: Difference,
+}
+
+fn protocol_1() -> u32 {
+    1
+}
+
 /// A results file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Results {
+    /// The evaluation protocol's version ([`feedlab_detector::evaluation::PROTOCOL_VERSION`];
+    /// files from before it was recorded are version 1).
+    #[serde(default = "protocol_1")]
+    pub protocol_version: u32,
     /// Experiment name.
     pub experiment: String,
     /// Versions of feedlab and of its detector stack.
@@ -51,6 +73,9 @@ pub struct Results {
     pub config: ExperimentFile,
     /// One row per (input, method).
     pub rows: Vec<Row>,
+    /// Every pair of methods on each input.
+    #[serde(default)]
+    pub comparisons: Vec<Comparison>,
     /// Wall time of the whole run, s.
     pub duration_secs: f64,
 }
@@ -62,9 +87,9 @@ impl Results {
     }
 }
 
-/// One AUC that fell.
+/// One AUC of the baseline checked against the current results.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Drop {
+pub struct Check {
     /// Input label.
     pub input: String,
     /// Method.
@@ -75,23 +100,43 @@ pub struct Drop {
     pub baseline: f64,
     /// Current AUC (`None`: missing from the current results).
     pub current: Option<f64>,
+    /// Current minus baseline, with its paired bootstrap interval over participants.
+    pub change: Option<Difference>,
+    /// Whether it counts as a fall.
+    pub fell: bool,
 }
 
-/// Every AUC (overall and per anomaly type) of `baseline` that `current` lacks or has
-/// lower by more than `tolerance`.
-pub fn drops(baseline: &Results, current: &Results, tolerance: f64) -> Vec<Drop> {
+/// Checks every AUC (overall and per anomaly type) of `baseline` against `current`: a
+/// fall is a missing or NaN AUC, or one whose paired interval of (current − baseline)
+/// lies wholly below −`tolerance` — a change the resampling of participants cannot
+/// explain, so noise passes and a real fall does not.
+pub fn check(baseline: &Results, current: &Results, tolerance: f64, bootstrap: &BootstrapConfig) -> Vec<Check> {
     let mut out = Vec::new();
     for b in &baseline.rows {
         let c = current.row(&b.input, b.method);
-        let mut check = |what: &str, base: f64, now: Option<f64>| {
-            if now.is_none_or(|v| v < base - tolerance) {
-                out.push(Drop { input: b.input.clone(), method: b.method, what: what.to_string(), baseline: base, current: now });
-            }
+        let mut push = |what: &str, base: f64, positives: Positives| {
+            let now = c.map(|r| match positives {
+                Positives::All => r.summary.auc,
+                Positives::OfType(t) => r.summary.auc_per_type.get(t).copied().unwrap_or(f64::NAN),
+            });
+            let change = c.map(|r| paired_difference(&r.summary.statistics, &b.summary.statistics, positives, bootstrap));
+            let fell = match (now, change) {
+                // An interval that cannot be computed (too few resamples hold the type)
+                // says nothing; a NaN AUC always fails.
+                (Some(v), Some(d)) => v.is_nan() || d.interval.hi < -tolerance,
+                _ => true,
+            };
+            out.push(Check { input: b.input.clone(), method: b.method, what: what.to_string(), baseline: base, current: now, change, fell });
         };
-        check("overall", b.summary.auc, c.map(|r| r.summary.auc));
+        push("overall", b.summary.auc, Positives::All);
         for (t, base) in &b.summary.auc_per_type {
-            check(t, *base, c.and_then(|r| r.summary.auc_per_type.get(t).copied()));
+            push(t, *base, Positives::OfType(t));
         }
     }
     out
+}
+
+/// The interval of a check, for printing.
+pub fn interval_text(i: Option<Interval>) -> String {
+    i.map_or(String::new(), |i| format!("[{:+.3}, {:+.3}]", i.lo, i.hi))
 }

@@ -95,6 +95,56 @@ impl Default for BaselineConfig {
     }
 }
 
+impl BaselineConfig {
+    /// Checks every value once, at the boundary (the experiment file, [`crate::method::fit`]).
+    ///
+    /// # Examples
+    /// ```
+    /// use feedlab_detector::baselines::BaselineConfig;
+    /// assert!(BaselineConfig::default().check().is_ok());
+    /// let err = BaselineConfig { batch_size: 0, ..BaselineConfig::default() }.check().unwrap_err();
+    /// assert!(err.to_string().contains("baselines.batch_size"));
+    /// ```
+    pub fn check(&self) -> Result<(), DetectorError> {
+        let at_least = |name, v: usize, min: usize| {
+            if v >= min { Ok(()) } else { Err(DetectorError::param(name, format!("must be at least {min}, got {v}"))) }
+        };
+        let positive = |name, v: f64| {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(DetectorError::param(name, format!("must be positive, got {v}"))) }
+        };
+        let fraction = |name, v: f64, closed_above: bool| {
+            if v > 0.0 && (v < 1.0 || (closed_above && v == 1.0)) {
+                Ok(())
+            } else {
+                Err(DetectorError::param(name, format!("must be in (0, 1{}, got {v}", if closed_above { "]" } else { ")" })))
+            }
+        };
+        at_least("baselines.steps", self.steps, 2)?;
+        at_least("baselines.window", self.window, 1)?;
+        if self.window > self.steps {
+            return Err(DetectorError::param("baselines.window", format!("must not exceed baselines.steps ({}), got {}", self.steps, self.window)));
+        }
+        at_least("baselines.min_alarm_steps", self.min_alarm_steps, 1)?;
+        fraction("baselines.osvm_nu", self.osvm_nu, true)?;
+        if !(self.osvm_gamma.is_finite() && self.osvm_gamma >= 0.0) {
+            return Err(DetectorError::param("baselines.osvm_gamma", format!("must be >= 0 (0: 1 / (window * channels)), got {}", self.osvm_gamma)));
+        }
+        at_least("baselines.osvm_max_points", self.osvm_max_points, 10)?;
+        at_least("baselines.hmm_states", self.hmm_states, 1)?;
+        at_least("baselines.hmm_iterations", self.hmm_iterations, 1)?;
+        at_least("baselines.hmm_regression_points", self.hmm_regression_points, 10)?;
+        positive("baselines.hmm_bandwidth", self.hmm_bandwidth)?;
+        at_least("baselines.ae_hidden", self.ae_hidden, 1)?;
+        at_least("baselines.ae_latent", self.ae_latent, 1)?;
+        at_least("baselines.encdec_hidden", self.encdec_hidden, 1)?;
+        positive("baselines.learning_rate", self.learning_rate)?;
+        at_least("baselines.batch_size", self.batch_size, 1)?;
+        at_least("baselines.max_epochs", self.max_epochs, 1)?;
+        at_least("baselines.patience", self.patience, 1)?;
+        fraction("baselines.validation_fraction", self.validation_fraction, false)
+    }
+}
+
 /// Preprocessed normal sequences of the training data (and of the pre-training data),
 /// with the preprocessing fitted on the normal training executions.
 pub(crate) struct Prepared {

@@ -5,7 +5,7 @@
 use std::fs;
 use std::path::Path;
 
-use feedlab_dataset::atomic::write_dir;
+use feedlab_dataset::atomic::{Artifact, write_dir};
 
 use burn::module::Module;
 use serde::{Deserialize, Serialize};
@@ -20,8 +20,9 @@ use crate::error::DetectorError;
 use crate::preprocess::Preprocessor;
 use crate::threshold::StateThreshold;
 
-/// Bumped whenever the files' meaning changes; other versions are refused.
-pub const FORMAT_VERSION: u32 = 1;
+/// Bumped whenever the files' meaning changes; other versions are refused. 2: the SVR
+/// acts on standardised scores and c is calibrated on executions the SVR did not see.
+pub const FORMAT_VERSION: u32 = 2;
 
 const HEADER: &str = "checkpoint.json";
 const CONFIG: &str = "config.json";
@@ -29,6 +30,9 @@ const PREPROCESS: &str = "preprocess.json";
 const THRESHOLD: &str = "threshold.json";
 const REPORT: &str = "training.json";
 const WEIGHTS: &str = "model.bpk";
+
+/// A detector checkpoint folder: what `train --force` may replace.
+pub const CHECKPOINT: Artifact = Artifact { what: "a feedlab detector checkpoint", recognise: |dir| read_json::<Header>(dir, HEADER).is_ok() };
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Header {
@@ -60,10 +64,7 @@ impl LstmVaeDetector {
     /// Writes the checkpoint folder `dir`; an existing folder is replaced only with
     /// `force`.
     pub fn save(&self, dir: &Path, force: bool) -> Result<(), DetectorError> {
-        if dir.exists() && !force {
-            return Err(DetectorError::checkpoint(dir, "already exists (pass --force to replace it)"));
-        }
-        write_dir(dir, |staging: &Path| -> Result<(), DetectorError> {
+        write_dir(dir, force, &CHECKPOINT, |staging: &Path| -> Result<(), DetectorError> {
             let header = Header {
                 format_version: FORMAT_VERSION,
                 detector: "lstm_vae".into(),
@@ -111,8 +112,8 @@ impl LstmVaeDetector {
             return Err(DetectorError::checkpoint(dir.join(PREPROCESS), "does not match the checkpoint's channels or steps"));
         }
         let threshold: ThresholdFile = read_json(dir, THRESHOLD)?;
-        if threshold.svr.latent != config.model.latent {
-            return Err(DetectorError::checkpoint(dir.join(THRESHOLD), "the SVR's latent size does not match the config"));
+        if threshold.svr.latent != config.model.latent || !(threshold.svr.score_std > 0.0 && threshold.svr.score_mean.is_finite()) {
+            return Err(DetectorError::checkpoint(dir.join(THRESHOLD), "the SVR's latent size does not match the config, or its score scale is not a positive number"));
         }
         let report: FitReport = read_json(dir, REPORT)?;
         let weights = dir.join(WEIGHTS);

@@ -52,7 +52,8 @@ pub struct TrainingConfig {
     pub max_epochs: usize,
     /// Stop when the validation loss has not improved for this many epochs.
     pub patience: usize,
-    /// Share of the normal training executions held out for validation.
+    /// Share of the normal training executions the network may use (those not held
+    /// out for the threshold) that is kept for early stopping.
     pub validation_fraction: f64,
     /// Seed of the split, the shuffling, the corruption and the latent samples.
     pub seed: u64,
@@ -65,7 +66,7 @@ impl Default for TrainingConfig {
             batch_size: 32,
             max_epochs: 200,
             patience: 4,
-            validation_fraction: 0.3,
+            validation_fraction: 0.2,
             seed: 0,
         }
     }
@@ -87,8 +88,11 @@ pub struct ThresholdConfig {
     /// Over-threshold steps (not necessarily consecutive) that raise the alarm.
     pub min_alarm_steps: usize,
     /// The default constant c is chosen so that at most this share of the normal
-    /// validation executions raise an alarm.
+    /// calibration executions raise an alarm.
     pub target_false_alarm_rate: f64,
+    /// Share of the normal training executions the network never sees: half of them fit
+    /// the SVR, the other half choose c, so neither is chosen on data it was fitted on.
+    pub holdout_fraction: f64,
 }
 
 impl Default for ThresholdConfig {
@@ -100,6 +104,7 @@ impl Default for ThresholdConfig {
             svr_max_points: 2000,
             min_alarm_steps: 2,
             target_false_alarm_rate: 0.05,
+            holdout_fraction: 0.3,
         }
     }
 }
@@ -179,6 +184,9 @@ impl LstmVaeConfig {
         at_least("threshold.min_alarm_steps", h.min_alarm_steps, 1)?;
         if !(h.target_false_alarm_rate >= 0.0 && h.target_false_alarm_rate < 1.0) {
             return Err(DetectorError::param("threshold.target_false_alarm_rate", format!("must be in [0, 1), got {}", h.target_false_alarm_rate)));
+        }
+        if !(h.holdout_fraction > 0.0 && h.holdout_fraction < 1.0) {
+            return Err(DetectorError::param("threshold.holdout_fraction", format!("must be in (0, 1), got {}", h.holdout_fraction)));
         }
         Ok(CheckedConfig(self))
     }

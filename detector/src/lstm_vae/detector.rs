@@ -3,6 +3,10 @@
 
 use std::time::Instant;
 
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+
 use burn::module::Module;
 use burn::prelude::*;
 use feedlab_dataset::Execution;
@@ -20,14 +24,15 @@ use crate::preprocess::Preprocessor;
 use crate::method::StepMargins;
 use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate, margins};
 
-/// The constants c chosen on the normal validation executions.
+/// The constants c chosen on normal calibration executions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
     /// c of the state-based threshold.
     pub c_state_based: f64,
     /// c of the fixed threshold.
     pub c_fixed: f64,
-    /// Normal validation executions they were chosen on.
+    /// Normal calibration executions they were chosen on (held out from the weights,
+    /// early stopping and the SVR).
     pub executions: usize,
     /// The false-alarm rate aimed at.
     pub target_false_alarm_rate: f64,
@@ -43,6 +48,35 @@ impl Calibration {
     }
 }
 
+/// The four disjoint parts of the normal training sequences.
+struct Parts {
+    weights: Vec<usize>,
+    early_stopping: Vec<usize>,
+    svr: Vec<usize>,
+    calibration: Vec<usize>,
+}
+
+impl Parts {
+    const MIN: usize = 4;
+
+    /// `holdout` of `n` (at least 2) for the threshold, split in half between the SVR
+    /// and c; of the rest, `validation` for early stopping (at least 1 of each).
+    fn new(n: usize, validation: f64, holdout: f64, seed: u64) -> Parts {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(seed.wrapping_add(2)));
+        let held = ((n as f64 * holdout).round() as usize).clamp(2, n - 2);
+        let threshold = order.split_off(n - held);
+        let (svr, calibration) = threshold.split_at(held / 2);
+        let (w, v) = split(order.len(), validation, seed);
+        Parts {
+            weights: w.iter().map(|&i| order[i]).collect(),
+            early_stopping: v.iter().map(|&i| order[i]).collect(),
+            svr: svr.to_vec(),
+            calibration: calibration.to_vec(),
+        }
+    }
+}
+
 /// How fitting went.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FitReport {
@@ -50,6 +84,9 @@ pub struct FitReport {
     pub stages: Vec<StageReport>,
     /// Steps the SVR was fitted on, and of how many.
     pub svr_points: (usize, usize),
+    /// Normal training sequences used for the weights, early stopping, the SVR and c.
+    #[serde(default)]
+    pub split: (usize, usize, usize, usize),
     /// The tensor backend.
     pub backend: String,
     /// Wall time of the whole fit.
@@ -117,9 +154,10 @@ impl ExecutionScores {
         counter.alarm_step()
     }
 
-    /// The execution-level statistic: alarm exactly when it exceeds c.
-    pub fn statistic(&self, kind: ThresholdKind, min_steps: usize) -> f64 {
-        alarm_statistic(&self.margins(kind), min_steps)
+    /// The protocol's execution statistic (counting steps from `onset_s` on, for an
+    /// anomalous execution): alarm exactly when it exceeds c.
+    pub fn statistic(&self, kind: ThresholdKind, min_steps: usize, onset_s: Option<f64>) -> f64 {
+        crate::evaluation::execution_statistic(&self.step_margins(kind), min_steps, onset_s)
     }
 }
 
@@ -148,9 +186,10 @@ impl LstmVaeDetector {
         let started = Instant::now();
         let config = config.check()?;
         let t = &config.training;
-        if train_windows.len() < 2 {
+        if train_windows.len() < Parts::MIN {
             return Err(DetectorError::NotEnoughData(format!(
-                "training needs at least 2 normal sequences, the training data has {}",
+                "training needs at least {} normal sequences (for the weights, early stopping, the SVR and c), the training data has {}",
+                Parts::MIN,
                 train_windows.len()
             )));
         }
@@ -178,26 +217,28 @@ impl LstmVaeDetector {
             stages.push(report);
         }
         let all = sequences(train_windows)?;
-        let (tr, va) = split(all.len(), t.validation_fraction, t.seed);
-        let valid = subset(&all, &va);
-        let (model, report) = train_stage(model, &subset(&all, &tr), &valid, &config, "train", &train_device, on_epoch);
+        let parts = Parts::new(all.len(), t.validation_fraction, config.threshold.holdout_fraction, t.seed);
+        let valid = subset(&all, &parts.early_stopping);
+        let (model, report) = train_stage(model, &subset(&all, &parts.weights), &valid, &config, "train", &train_device, on_epoch);
         stages.push(report);
         let model = model.valid();
 
-        // The state-based threshold and both constants come from the normal validation
-        // executions: data the weights were not fitted on.
-        let scored = score_sequences(&model, &valid, t.batch_size, &device)?;
-        let z: Vec<Vec<f32>> = scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
-        let scores: Vec<f32> = scored.iter().flat_map(|s| s.score.iter().copied()).collect();
+        // The SVR and c each come from normal executions of their own, which neither the
+        // weights nor early stopping saw, so the false-alarm rate c was chosen for is
+        // not optimistic.
+        let svr_scored = score_sequences(&model, &subset(&all, &parts.svr), t.batch_size, &device)?;
+        let z: Vec<Vec<f32>> = svr_scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
+        let scores: Vec<f32> = svr_scored.iter().flat_map(|s| s.score.iter().copied()).collect();
         let threshold = StateThreshold::fit(&z, &scores, &config.threshold, t.seed)?;
+        let scored = score_sequences(&model, &subset(&all, &parts.calibration), t.batch_size, &device)?;
         let min_steps = config.threshold.min_alarm_steps;
         let rate = config.threshold.target_false_alarm_rate;
-        let valid_scores: Vec<(Vec<f64>, Vec<f64>)> = scored
+        let calibration_scores: Vec<(Vec<f64>, Vec<f64>)> = scored
             .iter()
             .map(|s| (s.score.iter().map(|&v| v as f64).collect(), s.z.iter().map(|z| threshold.expected(z)).collect()))
             .collect();
         let stats = |kind: ThresholdKind| -> Vec<f64> {
-            valid_scores.iter().map(|(score, expected)| alarm_statistic(&margins(kind, score, expected), min_steps)).collect()
+            calibration_scores.iter().map(|(score, expected)| alarm_statistic(&margins(kind, score, expected), min_steps)).collect()
         };
         let calibration = Calibration {
             c_state_based: c_for_false_alarm_rate(&stats(ThresholdKind::StateBased), rate),
@@ -208,6 +249,7 @@ impl LstmVaeDetector {
         let report = FitReport {
             stages,
             svr_points: (threshold.fitted_points, threshold.available_points),
+            split: (parts.weights.len(), parts.early_stopping.len(), parts.svr.len(), parts.calibration.len()),
             backend: backend::name().to_string(),
             duration_secs: started.elapsed().as_secs_f64(),
         };

@@ -1,0 +1,194 @@
+//! Staging folders that say whose they are, and a lock per output. A staging folder
+//! holds a marker with its owner's PID and start time (PIDs are reused; the pair is
+//! not), so a later run can tell a crashed run's debris (owner gone: removed, and said
+//! so) from a live run's work (never touched), and two runs writing the same output at
+//! once get a clear error instead of a mixed folder.
+
+use crate::error::DatasetError;
+use std::fs::{self, File, TryLockError};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The marker file inside a staging folder.
+pub const MARKER: &str = ".feedlab-staging";
+
+/// Staging paths being written.
+struct Registry(Mutex<Vec<PathBuf>>);
+
+impl Registry {
+    const fn new() -> Registry {
+        Registry(Mutex::new(Vec::new()))
+    }
+
+    fn register(&self, path: &Path) {
+        if let Ok(mut active) = self.0.lock() {
+            active.push(path.to_path_buf());
+        }
+    }
+
+    fn unregister(&self, path: &Path) {
+        if let Ok(mut active) = self.0.lock() {
+            active.retain(|p| p != path);
+        }
+    }
+
+    fn remove_all(&self) -> usize {
+        let Ok(mut active) = self.0.lock() else { return 0 };
+        let mut removed = 0;
+        for path in active.drain(..) {
+            let gone = if path.is_dir() { fs::remove_dir_all(&path) } else { fs::remove_file(&path) };
+            removed += usize::from(gone.is_ok());
+        }
+        removed
+    }
+}
+
+/// The staging folders and files this process is writing now.
+static ACTIVE: Registry = Registry::new();
+
+/// Records that this process is writing the staging path `path`.
+pub(crate) fn register(path: &Path) {
+    ACTIVE.register(path);
+}
+
+/// Records that `path` was handed over or removed.
+pub(crate) fn unregister(path: &Path) {
+    ACTIVE.unregister(path);
+}
+
+/// Removes every staging folder and file this process is writing: for a SIGINT or
+/// SIGTERM handler, right before the process exits (destructors do not run then).
+/// Returns how many it removed.
+pub fn remove_active() -> usize {
+    ACTIVE.remove_all()
+}
+
+/// When process `pid` started (clock ticks since boot, field 22 of /proc/PID/stat), if
+/// it is running.
+fn start_time(pid: u32) -> Option<u64> {
+    let stat = fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) is in parentheses and may hold spaces.
+    let after = &stat[stat.rfind(')')? + 1..];
+    after.split_whitespace().nth(19)?.parse().ok()
+}
+
+/// Writes this process's marker into the staging folder `dir`.
+pub fn mark(dir: &Path) -> Result<(), DatasetError> {
+    let pid = std::process::id();
+    let start = start_time(pid).unwrap_or(0);
+    let path = dir.join(MARKER);
+    fs::write(&path, format!("{pid} {start}\n")).map_err(DatasetError::io(&path))
+}
+
+/// Whether the staging folder `dir` has a marker whose owner is no longer running.
+fn is_stale(dir: &Path) -> bool {
+    let Ok(text) = fs::read_to_string(dir.join(MARKER)) else { return false };
+    let mut parts = text.split_whitespace().map(str::parse::<u64>);
+    match (parts.next(), parts.next()) {
+        (Some(Ok(pid)), Some(Ok(start))) => u32::try_from(pid).map_or(true, |pid| start_time(pid) != Some(start)),
+        // Unreadable: not provably ours to remove.
+        _ => false,
+    }
+}
+
+/// Removes the staging siblings `NAME.partial-*` of `dir` left by runs that are gone;
+/// returns what it removed. Folders without a marker, or with a live owner, stay.
+pub fn remove_stale(dir: &Path) -> Vec<PathBuf> {
+    let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) else { return Vec::new() };
+    let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
+    let prefix = format!("{}.partial-", name.to_string_lossy());
+    let Ok(entries) = fs::read_dir(parent) else { return Vec::new() };
+    let mut removed = Vec::new();
+    for entry in entries.filter_map(Result::ok) {
+        let path = entry.path();
+        let ours = entry.file_name().to_string_lossy().starts_with(&prefix) && path.is_dir() && is_stale(&path);
+        if ours && fs::remove_dir_all(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
+}
+
+/// An exclusive advisory lock on writing one output, held until dropped (a hidden
+/// `.NAME.lock` sibling, removed on release).
+#[derive(Debug)]
+pub struct WriteLock {
+    _file: File,
+    path: PathBuf,
+}
+
+impl WriteLock {
+    /// Takes the lock on writing `dir`, or says that another run holds it.
+    pub fn acquire(dir: &Path) -> Result<WriteLock, DatasetError> {
+        let name = dir.file_name().ok_or_else(|| DatasetError::invalid(dir, "the output path has no file or folder name"))?;
+        let path = dir.with_file_name(format!(".{}.lock", name.to_string_lossy()));
+        let file = File::options().create(true).truncate(false).write(true).open(&path).map_err(DatasetError::io(&path))?;
+        match file.try_lock() {
+            Ok(()) => Ok(WriteLock { _file: file, path }),
+            Err(TryLockError::WouldBlock) => Err(DatasetError::Busy { path: dir.to_path_buf() }),
+            Err(TryLockError::Error(error)) => Err(DatasetError::Io { path, error }),
+        }
+    }
+}
+
+impl Drop for WriteLock {
+    fn drop(&mut self) {
+        // Best effort: a lock file left behind is empty and harmless.
+        let _ = fs::remove_file(&self.path);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_crashed_runs_staging_is_removed_and_a_live_one_is_kept() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        // A live owner: this process.
+        let live = tmp.path().join("out.partial-1");
+        fs::create_dir(&live).unwrap();
+        mark(&live).unwrap();
+        // A crashed run: a PID that cannot be running with that start time.
+        let dead = tmp.path().join("out.partial-2");
+        fs::create_dir(&dead).unwrap();
+        fs::write(dead.join(MARKER), format!("{} 1\n", std::process::id())).unwrap();
+        // Not ours to judge: no marker; another output's staging.
+        let unmarked = tmp.path().join("out.partial-3");
+        fs::create_dir(&unmarked).unwrap();
+        let other = tmp.path().join("other.partial-4");
+        fs::create_dir(&other).unwrap();
+        fs::write(other.join(MARKER), "4294967295 1\n").unwrap();
+        assert_eq!(remove_stale(&out), vec![dead.clone()]);
+        assert!(live.is_dir() && unmarked.is_dir() && other.is_dir() && !dead.exists());
+    }
+
+    #[test]
+    fn a_second_writer_of_the_same_output_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        let first = WriteLock::acquire(&out).unwrap();
+        let err = WriteLock::acquire(&out).unwrap_err();
+        assert!(matches!(err, DatasetError::Busy { .. }), "{err}");
+        drop(first);
+        assert!(WriteLock::acquire(&out).is_ok(), "released on drop");
+    }
+
+    #[test]
+    fn what_is_being_staged_is_removed_for_a_signal() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (dir, file) = (tmp.path().join("out.partial-9"), tmp.path().join("x.json.partial-9"));
+        fs::create_dir(&dir).unwrap();
+        fs::write(&file, "half").unwrap();
+        let registry = Registry::new();
+        registry.register(&dir);
+        registry.register(&file);
+        let done = tmp.path().join("handed-over");
+        fs::create_dir(&done).unwrap();
+        registry.register(&done);
+        registry.unregister(&done);
+        assert_eq!(registry.remove_all(), 2);
+        assert!(!dir.exists() && !file.exists() && done.exists());
+    }
+}

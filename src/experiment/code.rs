@@ -1,0 +1,19 @@
+//! The identity of the running code, for caches: results cached by another build are
+//! never served. The executable's own SHA-256 changes with any change to the code that
+//! went into it (ours or a dependency's), whatever the version number says.
+
+use anyhow::{Context, Result};
+use sha2::{Digest, Sha256};
+use std::sync::OnceLock;
+
+/// `feedlab VERSION build SHA256-PREFIX` of this executable (hashed once per process).
+pub fn identity() -> Result<&'static str> {
+    static ID: OnceLock<String> = OnceLock::new();
+    if let Some(id) = ID.get() {
+        return Ok(id);
+    }
+    let exe = std::env::current_exe().context("locating the running executable")?;
+    let bytes = std::fs::read(&exe).with_context(|| format!("reading {} to identify the build", exe.display()))?;
+    let hash: String = Sha256::digest(&bytes).iter().take(12).map(|b| format!("{b:02x}")).collect();
+    Ok(ID.get_or_init(|| format!("feedlab {} build {hash}", env!("CARGO_PKG_VERSION"))))
+}
