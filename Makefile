@@ -1,19 +1,30 @@
 # The two commands of the README. Both set up what is missing first.
 #   make demo   generate the quick scenario's dataset, train the LSTM-VAE on it, score it
 #   make test   run the whole test suite
+#
+# Both build through `cargo test --workspace`, so they share one build: a plain
+# `cargo build` resolves the dependencies' features without the dev-dependencies
+# (criterion, tempfile) and would compile burn, arrow and Rerun a second time. The demo
+# then runs the binary that build made.
 CARGO ?= cargo
+TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
+FEEDLAB := $(TARGET_DIR)/debug/feedlab
 
-.PHONY: demo test setup bench
+.PHONY: demo test setup build bench
 
 setup:
 	@./scripts/setup-mujoco.sh
 	@./scripts/setup-rerun.sh
 
-demo: setup
-	$(CARGO) run --quiet -- generate --scenario scenarios/quick.toml --out out/quick --force
-	$(CARGO) run --quiet -- inspect out/quick --plot out/quick-signals.png
-	$(CARGO) run --quiet -- train --data out/quick --pretrain out/quick --channels raw17 --out out/quick-model --force
-	$(CARGO) run --quiet -- score --model out/quick-model --data out/quick --set test --out out/quick-scores.parquet --plot out/quick-scores.png
+build: setup
+	@echo "make: building feedlab and its tests (the first build compiles Rerun, burn and arrow: tens of minutes on 2 cores)"
+	$(CARGO) test --workspace --no-run
+
+demo: build
+	$(FEEDLAB) generate --scenario scenarios/quick.toml --out out/quick --force
+	$(FEEDLAB) inspect out/quick --plot out/quick-signals.png
+	$(FEEDLAB) train --data out/quick --pretrain out/quick --channels raw17 --out out/quick-model --force
+	$(FEEDLAB) score --model out/quick-model --data out/quick --set test --out out/quick-scores.parquet --plot out/quick-scores.png
 
 test: setup
 	$(CARGO) test --workspace
