@@ -32,7 +32,7 @@ enum Command {
         #[arg(long)]
         seed: Option<u64>,
         /// Threads; the output is the same whatever the number.
-        #[arg(long, default_value_t = default_jobs())]
+        #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
         jobs: usize,
         /// Replace an existing output folder.
         #[arg(long)]
@@ -141,7 +141,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Folds run in parallel.
-        #[arg(long, default_value_t = default_jobs())]
+        #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
         jobs: usize,
         #[command(flatten)]
         record: recording::RecordArgs,
@@ -164,7 +164,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Folds run in parallel.
-        #[arg(long, default_value_t = default_jobs())]
+        #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
         jobs: usize,
     },
     /// Import labelled time series (CSV with any delimiter, or Parquet; one execution or
@@ -233,6 +233,15 @@ fn experiment_target<'a>(
             Ok(commands::experiment::Target::Dataset { dir, methods, inputs })
         }
         (None, None) => anyhow::bail!("give an experiment file or --dataset"),
+    }
+}
+
+/// `--jobs`: a whole number of threads, at least 1.
+fn parse_jobs(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("not a whole number of threads ({e})")),
     }
 }
 

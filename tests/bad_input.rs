@@ -151,3 +151,33 @@ fn bad_detector_configs_and_inputs_are_named_and_nothing_is_written() {
     let left: Vec<_> = std::fs::read_dir(tmp.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("det.toml")], "nothing else is written");
 }
+
+#[test]
+fn bad_experiment_settings_are_named_with_their_file_and_key() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 2));
+    let cases: [(&str, &str); 6] = [
+        ("[baselines]\nbatch_size = 0\n", "baselines.batch_size"),
+        ("[baselines]\nwindow = 0\n", "baselines.window"),
+        ("[baselines]\nhmm_bandwidth = 0.0\n", "baselines.hmm_bandwidth"),
+        ("[baselines]\nosvm_nu = 1.5\n", "baselines.osvm_nu"),
+        ("[evaluation]\ndelay_at_fpr = 0.0\n", "evaluation.delay_at_fpr"),
+        ("[evaluation.bootstrap]\nresamples = 3\n", "evaluation.bootstrap.resamples"),
+    ];
+    for (section, key) in cases {
+        let path = tmp.path().join("exp.toml");
+        let text = format!(
+            "name = \"e\"\nscenario = {:?}\ndataset = \"data\"\ninputs = [\"features4\"]\nmethods = [\"random\"]\n{section}",
+            scenario.display().to_string()
+        );
+        std::fs::write(&path, text).expect("experiment");
+        let out = tmp.path().join("results");
+        let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
+        assert!(!output.status.success(), "accepted {section:?}");
+        let message = stderr(&output);
+        assert!(message.contains("exp.toml") && message.contains(key), "{section:?}: {message}");
+        assert!(!out.exists() && !tmp.path().join("data").exists(), "{section:?}: something was written");
+    }
+    let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", "unused", "--jobs", "0"]);
+    assert!(!output.status.success() && stderr(&output).contains("--jobs"), "--jobs 0: {}", stderr(&output));
+}

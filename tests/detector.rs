@@ -189,6 +189,20 @@ fn save_then_load_gives_identical_scores() {
     assert!(err.to_string().contains("format version 99"), "{err}");
 }
 
+#[test]
+fn a_hand_edited_preprocessing_file_is_refused_by_name() {
+    let f = fixture();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("model");
+    f.detector.save(&path, false).expect("saved");
+    let file = path.join("preprocess.json");
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&file).expect("read")).expect("JSON");
+    v["min"].as_array_mut().expect("min").truncate(3);
+    std::fs::write(&file, v.to_string()).expect("written");
+    let err = LstmVaeDetector::load(&path, None).expect_err("short min array");
+    assert!(err.to_string().contains("preprocess.json") && err.to_string().contains("`min` has 3 values for 17 channels"), "{err}");
+}
+
 fn first_difference(a: &[f64], b: &[f64]) -> Option<(usize, f64, f64)> {
     a.iter().zip(b).enumerate().find(|(_, (x, y))| x != y).map(|(i, (x, y))| (i, *x, *y))
 }

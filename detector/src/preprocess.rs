@@ -77,6 +77,27 @@ impl Preprocessor {
         Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps })
     }
 
+    /// Checks what a hand-edited or damaged `preprocess.json` could get wrong: one
+    /// offset, minimum and maximum per channel, all finite, minimum not above maximum.
+    pub fn check(&self) -> Result<(), String> {
+        let d = self.channels.names.len();
+        if self.channels.sources.len() != d {
+            return Err(format!("{} channel names but {} sources", d, self.channels.sources.len()));
+        }
+        for (name, len) in [("offsets", self.offsets.len()), ("min", self.min.len()), ("max", self.max.len())] {
+            if len != d {
+                return Err(format!("`{name}` has {len} values for {d} channels"));
+            }
+        }
+        if let Some(c) = (0..d).find(|&c| !(self.min[c].is_finite() && self.max[c].is_finite() && self.min[c] <= self.max[c])) {
+            return Err(format!("channel `{}`: min {} and max {} are not a finite range", self.channels.names[c], self.min[c], self.max[c]));
+        }
+        if self.steps < 2 {
+            return Err(format!("`steps` must be at least 2, got {}", self.steps));
+        }
+        Ok(())
+    }
+
     /// Number of channels.
     pub fn width(&self) -> usize {
         self.channels.len()

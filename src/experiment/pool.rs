@@ -7,6 +7,10 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "(no message)".into())
+}
+
 /// Runs `run(job, name)` for every job on `threads` threads; results in job order.
 pub fn run_all<J: Sync, R: Send>(
     work: &[J],
@@ -37,7 +41,9 @@ pub fn run_all<J: Sync, R: Send>(
                     r.insert(i, job_name.clone());
                     show(&r);
                 }
-                let result = run(&work[i], &job_name);
+                // A panic in one job is that job's error, named, not the end of the run.
+                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&work[i], &job_name)))
+                    .unwrap_or_else(|panic| Err(anyhow::anyhow!("panicked: {}", panic_message(panic.as_ref()))));
                 if let Ok(mut r) = running.lock() {
                     r.remove(&i);
                     show(&r);

@@ -108,6 +108,7 @@ impl LstmVaeDetector {
         let config: LstmVaeConfig = read_json(dir, CONFIG)?;
         let config = config.check()?;
         let preprocessor: Preprocessor = read_json(dir, PREPROCESS)?;
+        preprocessor.check().map_err(|problem| DetectorError::checkpoint(dir.join(PREPROCESS), problem))?;
         if preprocessor.channels != header.channels || preprocessor.steps != config.model.steps {
             return Err(DetectorError::checkpoint(dir.join(PREPROCESS), "does not match the checkpoint's channels or steps"));
         }
