@@ -286,3 +286,65 @@ fn a_malformed_experiment_is_named_and_nothing_is_written() {
     assert!(stderr(&output).contains("bad.toml") && stderr(&output).contains("magic"), "{}", stderr(&output));
     assert!(!out.exists());
 }
+
+/// A small study of the fast methods, for killing and resuming.
+fn small_study(dir: &Path) -> PathBuf {
+    let types = ["system_freeze", "sound_from_user", "touch_by_user"];
+    let scenario = common::write_scenario(dir, "small.toml", &common::small_scenario_with_anomalies(3, 9, &types));
+    let path = dir.join("study.toml");
+    let text = format!(
+        "name = \"small\"\nscenario = {:?}\ndataset = {:?}\ninputs = [\"features4\", \"raw17\"]\nmethods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\"]\n\n[baselines]\nmax_epochs = 5\n",
+        scenario.display().to_string(),
+        dir.join("data").display().to_string()
+    );
+    std::fs::write(&path, text).expect("study written");
+    path
+}
+
+fn statistics(v: &Value) -> Vec<Value> {
+    v["rows"].as_array().expect("rows").iter().map(|r| r["summary"]["statistics"].clone()).collect()
+}
+
+#[test]
+fn a_study_killed_with_sigkill_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let study = small_study(dir.path());
+    let whole = dir.path().join("whole");
+    let output = feedlab(&["experiment", &study.display().to_string(), "--out", &whole.display().to_string(), "--jobs", "2"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let expected = results(&whole.join("results.json"));
+    let mut interrupted = 0;
+    // Killed once 1, 5 and 12 of its 24 folds are cached.
+    for (k, cached) in [1usize, 5, 12].into_iter().enumerate() {
+        let out = dir.path().join(format!("killed-{k}"));
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
+            .args(["experiment", &study.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"])
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("spawned");
+        let folds = out.join("folds");
+        let count = || std::fs::read_dir(&folds).map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".json")).count());
+        let started = std::time::Instant::now();
+        while count() < cached && !out.join("results.json").exists() && started.elapsed().as_secs() < 120 {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        child.kill().expect("SIGKILL");
+        child.wait().expect("reaped");
+        // Killed half-way: some folds cached, no report yet.
+        interrupted += usize::from(out.join("folds").is_dir() && !out.join("results.json").exists());
+        let output = feedlab(&["experiment", &study.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"]);
+        assert!(output.status.success(), "rerun after a kill at {cached} cached folds: {}", stderr(&output));
+        let again = results(&out.join("results.json"));
+        assert_eq!(aucs(&again), aucs(&expected), "killed at {cached} cached folds");
+        assert_eq!(statistics(&again), statistics(&expected), "killed at {cached} cached folds");
+        let debris: Vec<String> = std::fs::read_dir(out.join("folds"))
+            .expect("folds")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".partial-"))
+            .collect();
+        assert!(debris.is_empty(), "killed at {cached} cached folds, left {debris:?}");
+    }
+    assert!(interrupted > 0, "no kill landed half-way through the study");
+}

@@ -26,6 +26,9 @@ pub fn sibling(path: &Path, tag: &str) -> Result<PathBuf, DatasetError> {
 /// failure the temporary file is removed.
 pub fn write_with(path: &Path, write: impl FnOnce(&Path) -> Result<(), DatasetError>) -> Result<(), DatasetError> {
     let partial = sibling(path, "partial")?;
+    // A killed run's half-written copy of this file goes first (silently: the final
+    // name was never touched).
+    staging::remove_stale_files(path);
     staging::register(&partial);
     let result = write(&partial).and_then(|()| fs::rename(&partial, path).map_err(DatasetError::io(path)));
     if result.is_err() {

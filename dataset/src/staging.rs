@@ -109,6 +109,25 @@ pub fn remove_stale(dir: &Path) -> Vec<PathBuf> {
     removed
 }
 
+/// Removes the half-written files `NAME.partial-PID` beside `path` whose writing
+/// process is no longer running (a PID in use, even by another program, keeps its file).
+pub fn remove_stale_files(path: &Path) -> Vec<PathBuf> {
+    let (Some(parent), Some(name)) = (path.parent(), path.file_name()) else { return Vec::new() };
+    let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
+    let prefix = format!("{}.partial-", name.to_string_lossy());
+    let Ok(entries) = fs::read_dir(parent) else { return Vec::new() };
+    let mut removed = Vec::new();
+    for entry in entries.filter_map(Result::ok) {
+        let file_name = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file_name.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else { continue };
+        let path = entry.path();
+        if pid != std::process::id() && start_time(pid).is_none() && path.is_file() && fs::remove_file(&path).is_ok() {
+            removed.push(path);
+        }
+    }
+    removed
+}
+
 /// An exclusive advisory lock on writing one output, held until dropped (a hidden
 /// `.NAME.lock` sibling, removed on release).
 #[derive(Debug)]
