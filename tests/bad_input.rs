@@ -181,3 +181,49 @@ fn bad_experiment_settings_are_named_with_their_file_and_key() {
     let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", "unused", "--jobs", "0"]);
     assert!(!output.status.success() && stderr(&output).contains("--jobs"), "--jobs 0: {}", stderr(&output));
 }
+
+/// A small tmpfs mounted for one test, unmounted when dropped.
+struct Tmpfs {
+    dir: tempfile::TempDir,
+}
+
+impl Tmpfs {
+    /// `None` when this process may not mount (not root): the test then says so.
+    fn mount(size_kib: u32) -> Option<Tmpfs> {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let status = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size_kib}k"), "tmpfs", &dir.path().display().to_string()])
+            .status()
+            .ok()?;
+        status.success().then_some(Tmpfs { dir })
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(self.dir.path()).status();
+    }
+}
+
+#[test]
+fn a_full_disk_names_the_path_and_keeps_the_previous_output() {
+    let Some(disk) = Tmpfs::mount(256) else {
+        eprintln!("not run: mounting a tmpfs needs root (CI runs as root)");
+        return;
+    };
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let small = write_scenario(tmp.path(), "small.toml", &small_scenario(1, 1));
+    let large = write_scenario(tmp.path(), "large.toml", &small_scenario(2, 8));
+    let out = disk.dir.path().join("data");
+    assert!(generate(&small, &out).status.success(), "the small dataset fits");
+    let before = std::fs::read(out.join("steps.parquet")).expect("steps");
+    // About 400 KiB: does not fit beside the first one.
+    let output = generate_force(&large, &out);
+    assert!(!output.status.success(), "a write that could not fit succeeded");
+    let message = stderr(&output);
+    assert!(message.contains("No space left on device") && message.contains(&disk.dir.path().display().to_string()), "{message}");
+    assert_eq!(std::fs::read(out.join("steps.parquet")).expect("steps kept"), before, "the previous dataset changed");
+    let left: Vec<_> = std::fs::read_dir(disk.dir.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("data")], "staging debris on the full disk");
+    assert!(feedlab(&["inspect", &out.display().to_string()]).status.success(), "the previous dataset still reads");
+}
