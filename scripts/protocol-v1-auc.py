@@ -18,7 +18,16 @@ from pathlib import Path
 K = 2
 
 
+def num(v):
+    # Non-finite margins: null (older caches) or "inf", "-inf", "NaN"; -inf is what
+    # RANDOM uses where it never alarms.
+    if v is None:
+        return -math.inf
+    return float(v) if isinstance(v, str) else v
+
+
 def kth(values, k=K):
+    values = [num(v) for v in values]
     if any(math.isnan(v) for v in values):
         return math.nan
     s = sorted(values, reverse=True)
@@ -29,7 +38,7 @@ def alarm(o, c):
     from_s = o["onset_s"] if o["anomaly_type"] is not None else None
     over = 0
     for t, v in zip(o["margins"]["time_s"], o["margins"]["margin"]):
-        if (from_s is None or t >= from_s) and v > c:
+        if (from_s is None or t >= from_s) and num(v) > c:
             over += 1
             if over >= K:
                 return True

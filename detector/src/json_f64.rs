@@ -58,6 +58,24 @@ pub mod map {
     }
 }
 
+/// The same for a list of floats (per-step margins, which may be -inf).
+pub mod vec {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Serialize, Deserialize)]
+    struct F(#[serde(with = "super")] f64);
+
+    /// Serialises `v`.
+    pub fn serialize<S: Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter().map(|x| F(*x)))
+    }
+
+    /// Deserialises a list written by [`serialize`].
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<F>::deserialize(d)?.into_iter().map(|F(v)| v).collect())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use serde::{Deserialize, Serialize};

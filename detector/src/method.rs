@@ -21,7 +21,9 @@ pub struct StepMargins {
     pub execution_id: u32,
     /// Time of each step, s, on the execution's clock.
     pub time_s: Vec<f64>,
-    /// Margin per step (score minus its c-free threshold).
+    /// Margin per step (score minus its c-free threshold; -inf where a method never
+    /// alarms, kept as such in JSON so cached folds read back).
+    #[serde(with = "crate::json_f64::vec")]
     pub margin: Vec<f64>,
 }
 
