@@ -292,6 +292,10 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     assert!(vae_auc > random_auc + 0.2, "ROC-AUC {vae_auc} vs RANDOM {random_auc}");
     assert!(vae_ap > 2.0 * random_ap, "PR-AUC {vae_ap} vs RANDOM {random_ap}");
     assert!(vae_f1 > random_f1, "F1 {vae_f1} vs RANDOM {random_f1}");
+    // The ROC-AUC's interval over test series brackets it.
+    let interval = &row("lstm_vae")["summary"]["roc_auc_interval"];
+    let (lo, hi) = (interval["lo"].as_f64().unwrap_or(f64::NAN), interval["hi"].as_f64().unwrap_or(f64::NAN));
+    assert!(lo <= vae_auc && vae_auc <= hi && hi - lo > 0.0, "ROC-AUC {vae_auc} outside [{lo}, {hi}]");
     let found = row("lstm_vae")["summary"]["segments_detected"].as_u64().unwrap_or(0);
     assert!(found >= 4, "the LSTM-VAE alarms in {found} of 6 segments");
     for name in ["table.md", "results.csv", "scores.parquet", "roc_all.png", "pr_all.png", "experiment.toml"] {

@@ -253,6 +253,10 @@ pub struct PointwiseSummary {
     pub missed_alarm_rate: f64,
     /// Area under the ROC curve of the per-step margin.
     pub roc_auc: f64,
+    /// Its bootstrap interval over the test series (whole series resampled: steps of
+    /// one series are not independent); set by the study.
+    #[serde(default)]
+    pub roc_auc_interval: Option<crate::bootstrap::Interval>,
     /// Average precision of the per-step margin.
     pub pr_auc: f64,
     /// Labelled segments, and how many drew an alarm.
@@ -282,6 +286,20 @@ fn thin<T: Copy>(points: &[T]) -> Vec<T> {
     }
     let last = points.len() - 1;
     (0..CURVE_POINTS).map(|k| points[k * last / (CURVE_POINTS - 1)]).collect()
+}
+
+/// The bootstrap interval of the per-step ROC-AUC over `series`: each resample draws
+/// whole series with replacement and pools their steps.
+pub fn roc_auc_interval(series: &[ScoredSeries], config: &crate::bootstrap::BootstrapConfig) -> crate::bootstrap::Interval {
+    crate::bootstrap::interval(series.len(), config, |resample| {
+        let (mut pos, mut neg) = (Vec::new(), Vec::new());
+        for &i in resample {
+            for (&m, &l) in series[i].margin.iter().zip(&series[i].anomalous) {
+                if l { pos.push(m) } else { neg.push(m) }
+            }
+        }
+        crate::metrics::mann_whitney_auc(&pos, &neg)
+    })
 }
 
 /// Summarises `series` with alarms where the margin exceeds `c`; `min_alarm_steps` is the
@@ -333,6 +351,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
         false_alarm_rate: counts.false_alarm_rate(),
         missed_alarm_rate: counts.missed_alarm_rate(),
         roc_auc: auc(&roc_curve),
+        roc_auc_interval: None,
         pr_auc: average_precision(&pr),
         segments: delays.len(),
         segments_detected: detected.len(),

@@ -46,11 +46,14 @@ pub fn markdown(results: &SeriesResults) -> String {
     inputs.dedup();
     for input in inputs {
         out += &format!(
-            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC | PR-AUC | Segments found | Median delay (s) | Execution AUC | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC [95% interval over series] | PR-AUC | Segments found | Median delay (s) | Execution AUC | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
         );
         for r in results.rows.iter().filter(|r| r.input == input) {
             let s = &r.summary;
-            let rates: Vec<String> = rates(s).iter().map(|v| format!("{v:.3}")).collect();
+            let mut rates: Vec<String> = rates(s).iter().map(|v| format!("{v:.3}")).collect();
+            if let Some(i) = s.roc_auc_interval {
+                rates[6] += &format!(" {i}");
+            }
             out += &format!(
                 "| {} | {} | {}/{} | {} | {} | {:.3} |\n",
                 r.method.title(),

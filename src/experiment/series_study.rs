@@ -139,7 +139,8 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
             .zip(stitched)
             .map(|(s, margin)| ScoredSeries::of(s, margin))
             .collect();
-        let summary = summarise(&scored, c, exp.file.evaluation.min_alarm_steps);
+        let mut summary = summarise(&scored, c, exp.file.evaluation.min_alarm_steps);
+        summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&scored, &exp.file.evaluation.bootstrap));
         out.push((
             SeriesRow { input: job.input.label.clone(), method, summary, chunks: (fit_chunks.len(), calibration.len()), duration_secs: secs },
             StepScores { input: job.input.label.clone(), method, c, series: scored },
