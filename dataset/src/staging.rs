@@ -91,41 +91,42 @@ fn is_stale(dir: &Path) -> bool {
     }
 }
 
-/// Removes the staging siblings `NAME.partial-*` of `dir` left by runs that are gone;
-/// returns what it removed. Folders without a marker, or with a live owner, stay.
-pub fn remove_stale(dir: &Path) -> Vec<PathBuf> {
-    let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) else { return Vec::new() };
+/// The siblings `NAME.partial-SUFFIX` of `path`, with their suffixes.
+fn partial_siblings(path: &Path) -> Vec<(PathBuf, String)> {
+    let (Some(parent), Some(name)) = (path.parent(), path.file_name()) else { return Vec::new() };
     let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
     let prefix = format!("{}.partial-", name.to_string_lossy());
     let Ok(entries) = fs::read_dir(parent) else { return Vec::new() };
-    let mut removed = Vec::new();
-    for entry in entries.filter_map(Result::ok) {
-        let path = entry.path();
-        let ours = entry.file_name().to_string_lossy().starts_with(&prefix) && path.is_dir() && is_stale(&path);
-        if ours && fs::remove_dir_all(&path).is_ok() {
-            removed.push(path);
-        }
-    }
-    removed
+    entries
+        .filter_map(Result::ok)
+        .filter_map(|entry| {
+            let suffix = entry.file_name().to_string_lossy().strip_prefix(&prefix)?.to_string();
+            Some((entry.path(), suffix))
+        })
+        .collect()
+}
+
+/// Removes the staging siblings `NAME.partial-*` of `dir` left by runs that are gone;
+/// returns what it removed. Folders without a marker, or with a live owner, stay.
+pub fn remove_stale(dir: &Path) -> Vec<PathBuf> {
+    partial_siblings(dir)
+        .into_iter()
+        .map(|(path, _)| path)
+        .filter(|path| path.is_dir() && is_stale(path) && fs::remove_dir_all(path).is_ok())
+        .collect()
 }
 
 /// Removes the half-written files `NAME.partial-PID` beside `path` whose writing
 /// process is no longer running (a PID in use, even by another program, keeps its file).
 pub fn remove_stale_files(path: &Path) -> Vec<PathBuf> {
-    let (Some(parent), Some(name)) = (path.parent(), path.file_name()) else { return Vec::new() };
-    let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
-    let prefix = format!("{}.partial-", name.to_string_lossy());
-    let Ok(entries) = fs::read_dir(parent) else { return Vec::new() };
-    let mut removed = Vec::new();
-    for entry in entries.filter_map(Result::ok) {
-        let file_name = entry.file_name().to_string_lossy().into_owned();
-        let Some(pid) = file_name.strip_prefix(&prefix).and_then(|p| p.parse::<u32>().ok()) else { continue };
-        let path = entry.path();
-        if pid != std::process::id() && start_time(pid).is_none() && path.is_file() && fs::remove_file(&path).is_ok() {
-            removed.push(path);
-        }
-    }
-    removed
+    partial_siblings(path)
+        .into_iter()
+        .filter(|(path, suffix)| {
+            let gone = suffix.parse::<u32>().is_ok_and(|pid| pid != std::process::id() && start_time(pid).is_none());
+            gone && path.is_file() && fs::remove_file(path).is_ok()
+        })
+        .map(|(path, _)| path)
+        .collect()
 }
 
 /// An exclusive advisory lock on writing one output, held until dropped (a hidden

@@ -64,7 +64,7 @@ impl Outcome {
 
     /// The execution's statistic: flagged at c exactly when it exceeds c.
     pub fn statistic(&self, min_steps: usize) -> f64 {
-        execution_statistic(&self.margins, min_steps, self.counted_from_s())
+        execution_statistic(&self.margins.time_s, &self.margins.margin, min_steps, self.counted_from_s())
     }
 }
 
@@ -117,22 +117,22 @@ pub fn alarm_time_s(m: &StepMargins, c: f64, min_steps: usize, from_s: Option<f6
     None
 }
 
-/// The `min_steps`-th largest margin over the steps from `from_s` on (all steps when
+/// The `min_steps`-th largest of the margins `margin` (at times `time_s`) over the steps
+/// from `from_s` on (all steps when
 /// `None`): the alarm at c is raised exactly when this exceeds c. -inf when fewer steps
 /// count (no c raises it), NaN when a counted margin is NaN.
 ///
 /// # Examples
 /// ```
 /// use feedlab_detector::evaluation::execution_statistic;
-/// use feedlab_detector::method::StepMargins;
-/// let m = StepMargins { execution_id: 0, time_s: vec![0.0, 1.0, 2.0, 3.0], margin: vec![9.0, 8.0, 1.0, 2.0] };
-/// assert_eq!(execution_statistic(&m, 2, None), 8.0);
+/// let (time_s, margin) = ([0.0, 1.0, 2.0, 3.0], [9.0, 8.0, 1.0, 2.0]);
+/// assert_eq!(execution_statistic(&time_s, &margin, 2, None), 8.0);
 /// // From an onset at 2 s the early peak does not count.
-/// assert_eq!(execution_statistic(&m, 2, Some(2.0)), 1.0);
-/// assert_eq!(execution_statistic(&m, 2, Some(3.0)), f64::NEG_INFINITY);
+/// assert_eq!(execution_statistic(&time_s, &margin, 2, Some(2.0)), 1.0);
+/// assert_eq!(execution_statistic(&time_s, &margin, 2, Some(3.0)), f64::NEG_INFINITY);
 /// ```
-pub fn execution_statistic(m: &StepMargins, min_steps: usize, from_s: Option<f64>) -> f64 {
-    let counted: Vec<f64> = m.time_s.iter().zip(&m.margin).filter(|(t, _)| from_s.is_none_or(|from| **t >= from)).map(|(_, v)| *v).collect();
+pub fn execution_statistic(time_s: &[f64], margin: &[f64], min_steps: usize, from_s: Option<f64>) -> f64 {
+    let counted: Vec<f64> = time_s.iter().zip(margin).filter(|(t, _)| from_s.is_none_or(|from| **t >= from)).map(|(_, v)| *v).collect();
     alarm_statistic(&counted, min_steps)
 }
 
@@ -327,9 +327,13 @@ fn operating_c(scored: &[Scored], fpr: f64) -> Option<f64> {
     values.sort_by(|a, b| b.total_cmp(a));
     values.dedup();
     let negatives = scored.iter().filter(|s| s.anomaly_type.is_none()).count().max(1) as f64;
+    // NaN is never at or above a value.
+    let mut normal: Vec<f64> = scored.iter().filter(|s| s.anomaly_type.is_none() && !s.statistic.is_nan()).map(|s| s.statistic).collect();
+    normal.sort_by(|a, b| b.total_cmp(a));
     let mut best = None;
     for (i, v) in values.iter().enumerate() {
-        let fp = scored.iter().filter(|s| s.anomaly_type.is_none() && s.statistic >= *v).count() as f64;
+        // Normals at or above v, counted in the descending list.
+        let fp = normal.partition_point(|s| s >= v) as f64;
         if fp / negatives > fpr + 1e-12 {
             break;
         }

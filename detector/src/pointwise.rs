@@ -333,8 +333,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
         // The feeding protocol's statistic: an anomalous series counts from its first
         // anomalous step on.
         let onset = s.anomalous.iter().position(|&a| a).and_then(|t| s.time_s.get(t).copied());
-        let margins = crate::method::StepMargins { execution_id: s.series_id, time_s: s.time_s.clone(), margin: s.margin.clone() };
-        let statistic = crate::evaluation::execution_statistic(&margins, min_alarm_steps, onset);
+        let statistic = crate::evaluation::execution_statistic(&s.time_s, &s.margin, min_alarm_steps, onset);
         if onset.is_some() { anomalous_series.push(statistic) } else { normal_series.push(statistic) }
     }
     let execution_auc =

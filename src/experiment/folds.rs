@@ -11,6 +11,7 @@ use feedlab_detector::method::{self, Fitted, Method, MethodSettings};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -81,25 +82,31 @@ fn outcomes(executions: &[Execution], margins: Vec<feedlab_detector::method::Ste
 
 /// The executions one fold learns from and tests on. Built only by [`Fold::new`], which
 /// removes the held-out participant from everything the methods fit on.
-pub struct Fold {
+pub struct Fold<'a> {
     train: Vec<Execution>,
     test: Vec<Execution>,
-    pretrain: Vec<Execution>,
+    /// Borrowed when the held-out participant is not in it (no copy of a large set).
+    pretrain: Cow<'a, [Execution]>,
 }
 
-impl Fold {
-    /// The fold holding out `participant_id` of `set`, pre-training (when `pretrain` is
-    /// set) on the pre-training set without that participant. Refused when nothing of
-    /// the pre-training set would be left.
-    pub fn new(set: &[Execution], pretrain: &[Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold> {
+impl<'a> Fold<'a> {
+    /// The fold holding out `participant_id` of `set`, pre-training on `pretrain` (empty
+    /// for methods that do not pre-train) without that participant. Refused when
+    /// nothing of the pre-training set would be left.
+    pub fn new(set: &[Execution], pretrain: &'a [Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold<'a>> {
         let (test, train): (Vec<Execution>, Vec<Execution>) = set.iter().cloned().partition(|e| e.info.participant_id == participant_id);
-        let kept: Vec<Execution> = pretrain.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
-        if !pretrain.is_empty() && kept.is_empty() {
-            anyhow::bail!(
-                "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
-            );
-        }
-        Ok(Fold { train, test, pretrain: kept })
+        let pretrain = if pretrain.iter().any(|e| e.info.participant_id == participant_id) {
+            let kept: Vec<Execution> = pretrain.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
+            if kept.is_empty() {
+                anyhow::bail!(
+                    "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
+                );
+            }
+            Cow::Owned(kept)
+        } else {
+            Cow::Borrowed(pretrain)
+        };
+        Ok(Fold { train, test, pretrain })
     }
 
     /// The executions methods fit on.
@@ -119,9 +126,8 @@ impl Fold {
 }
 
 fn run_job(job: &Job, fold: &Fold, settings: &MethodSettings) -> Result<BTreeMap<Method, Vec<Outcome>>> {
-    let pretrain = if job.pretrain { fold.pretrain() } else { &[] };
     let test = fold.test();
-    let fitted = method::fit(job.methods[0], fold.train(), pretrain, job.input, settings)?;
+    let fitted = method::fit(job.methods[0], fold.train(), fold.pretrain(), job.input, settings)?;
     let mut out = BTreeMap::new();
     match &fitted {
         Fitted::LstmVae(detector, _) => {
@@ -223,6 +229,7 @@ fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, c
         }
     }
     let started = Instant::now();
+    let pretrain = if job.pretrain { pretrain } else { &[] };
     let data = Fold::new(set, pretrain, job.participant_id, pretrain_set)?;
     let outcomes = run_job(job, &data, settings)?;
     let result = FoldResult { key, code: code.to_string(), participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };

@@ -122,7 +122,7 @@ pub fn markdown(results: &Results) -> String {
         for c in results.comparisons.iter().filter(|c| c.input == input) {
             let d = &c.difference;
             let sure = if d.interval.lo > 0.0 || d.interval.hi < 0.0 { " *" } else { "" };
-            let _ = writeln!(s, "| {} | {} | {:+.3}{sure} | [{:+.3}, {:+.3}] |", c.first.title(), c.second.title(), d.difference, d.interval.lo, d.interval.hi);
+            let _ = writeln!(s, "| {} | {} | {:+.3}{sure} | {} |", c.first.title(), c.second.title(), d.difference, super::results::interval_text(Some(d.interval)));
         }
         let _ = writeln!(s, "\n\\* the interval excludes 0.");
     }

@@ -157,7 +157,7 @@ impl ExecutionScores {
     /// The protocol's execution statistic (counting steps from `onset_s` on, for an
     /// anomalous execution): alarm exactly when it exceeds c.
     pub fn statistic(&self, kind: ThresholdKind, min_steps: usize, onset_s: Option<f64>) -> f64 {
-        crate::evaluation::execution_statistic(&self.step_margins(kind), min_steps, onset_s)
+        crate::evaluation::execution_statistic(&self.time_s, &self.margins(kind), min_steps, onset_s)
     }
 }
 
