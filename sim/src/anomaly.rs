@@ -5,6 +5,7 @@
 //! anomaly stream, so an execution with an injection is identical to the same
 //! execution without it until the onset.
 
+use crate::realism::AnomalyMagnitudes;
 use crate::scenario::Range;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -98,9 +99,42 @@ impl AnomalyKind {
         }
     }
 
-    /// Default ranges: onset in seconds after the start of the feeding motion
-    /// (approach), duration in seconds, and the magnitude.
+    /// Default ranges of the ideal simulator, every anomaly gross: onset in seconds
+    /// after the start of the feeding motion (approach), duration in seconds, and the
+    /// magnitude.
     pub fn default_ranges(self) -> AnomalyRanges {
+        self.ranges(AnomalyMagnitudes::Gross)
+    }
+
+    /// Default ranges under `magnitudes`. Graded ranges keep the gross ones' upper
+    /// bounds and reach down to where the signature is comparable to nominal variation:
+    /// a push or lunge of 1–3 mm, a voice or a bang at room level, a freeze of 0.1 s, a
+    /// system fault's offset scaled to a third.
+    pub fn ranges(self, magnitudes: AnomalyMagnitudes) -> AnomalyRanges {
+        let gross = self.gross_ranges();
+        let low = match self {
+            AnomalyKind::TouchByUser => 0.001,
+            AnomalyKind::AggressiveEating => 0.002,
+            AnomalyKind::UtensilCollisionByUser => 0.005,
+            AnomalyKind::SoundFromUser => 10.0,
+            AnomalyKind::FaceOcclusion => 0.0,
+            AnomalyKind::UtensilMissByUser => 0.01,
+            AnomalyKind::UnreachableLocation => 0.10,
+            AnomalyKind::EnvironmentalCollision => 0.001,
+            AnomalyKind::EnvironmentalNoise => 30.0,
+            AnomalyKind::UtensilMissBySystemFault | AnomalyKind::UtensilCollisionBySystemFault => 0.3,
+            AnomalyKind::SystemFreeze => 0.0,
+        };
+        match magnitudes {
+            AnomalyMagnitudes::Gross => gross,
+            AnomalyMagnitudes::Graded => {
+                let duration_s = if self == AnomalyKind::SystemFreeze { Range { lo: 0.1, hi: gross.duration_s.hi } } else { gross.duration_s };
+                AnomalyRanges { magnitude: Range { lo: low, hi: gross.magnitude.hi }, duration_s, ..gross }
+            }
+        }
+    }
+
+    fn gross_ranges(self) -> AnomalyRanges {
         let r = |lo, hi| Range { lo, hi };
         let (onset, duration, magnitude) = match self {
             AnomalyKind::TouchByUser => (r(0.5, 5.0), r(0.6, 1.6), r(0.004, 0.03)),
@@ -146,9 +180,9 @@ pub struct AnomalyOverrides {
 }
 
 impl AnomalyOverrides {
-    /// The defaults of `kind` with these overrides applied.
-    pub fn apply(&self, kind: AnomalyKind) -> AnomalyRanges {
-        let d = kind.default_ranges();
+    /// The defaults of `kind` under `magnitudes` with these overrides applied.
+    pub fn apply(&self, kind: AnomalyKind, magnitudes: AnomalyMagnitudes) -> AnomalyRanges {
+        let d = kind.ranges(magnitudes);
         AnomalyRanges {
             onset_s: self.onset_s.unwrap_or(d.onset_s),
             duration_s: self.duration_s.unwrap_or(d.duration_s),
@@ -238,7 +272,11 @@ impl Injection {
                 injection.direction = unit([0.0, side, up]);
                 injection.extra = if rng.random::<bool>() { 1.0 } else { 0.0 }; // 1: arm, 0: spoon
             }
-            AnomalyKind::AggressiveEating => injection.extra = rng.random_range(4.0..=9.0),
+            // Below the gross range's smallest lunge (15 mm) the bite weakens with the lunge.
+            AnomalyKind::AggressiveEating => {
+                let scale = (magnitude / 0.015).min(1.0);
+                injection.extra = rng.random_range(4.0..=9.0) * (0.25 + 0.75 * scale);
+            }
             AnomalyKind::UtensilCollisionByUser => {
                 let side = rng.random_range(-1.0..=1.0);
                 let up = sign(rng);

@@ -1,11 +1,16 @@
 //! One feeding execution: the scripted task, the person, the sensors, recorded at 20 Hz.
 
 use crate::anomaly::{AnomalyKind, Injection};
+use crate::behaviour::{Behaviour, Lean};
+use crate::clock::LoopClock;
+use crate::realism::ClockSpec;
+use crate::sensors::{force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera, mouth_camera::MouthCamera, room::Room};
 use crate::camera::{Camera, CameraParams};
 use crate::error::SimError;
 use crate::ik::{IkParams, IkSolver, Pose, site_rotation};
 use crate::microphone::{Microphone, Sound};
 use crate::person::{Lips, Person};
+use crate::behaviour::LEAN_S;
 use crate::population::{ExecutionSpec, stream_rng};
 use crate::scene::Scene;
 use crate::trajectory::{Profile, Segment};
@@ -14,6 +19,8 @@ use feedlab_dataset::{Execution, ExecutionInfo, Label, Phase, Sample, features};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
 use nalgebra::{UnitQuaternion, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 /// Durations of the task's phases, following the study's feeding motion.
@@ -37,6 +44,8 @@ pub struct TaskTiming {
     pub retreat_s: f64,
     /// Distance of the pre-feeding pose in front of the mouth, and of the retreat, m.
     pub standoff_m: f64,
+    /// Holding the spoon at the mouth before the retreat starts, s.
+    pub dwell_s: f64,
 }
 
 impl Default for TaskTiming {
@@ -51,6 +60,7 @@ impl Default for TaskTiming {
             approach_s: 3.0,
             retreat_s: 4.0,
             standoff_m: 0.15,
+            dwell_s: 0.0,
         }
     }
 }
@@ -63,7 +73,20 @@ impl TaskTiming {
 
     /// Duration of the whole execution, s.
     pub fn total_s(&self) -> f64 {
-        self.to_bowl_s + self.dip_s + self.drag_s + self.lift_s + self.transport_s + self.pause_s + self.approach_s + self.retreat_s
+        self.feeding_start_s() + self.approach_s + self.dwell_s + self.retreat_s
+    }
+
+    /// This timing with each motion started late by an action latency drawn from `rng`:
+    /// the first motion, the approach (after the pause) and the retreat (after a dwell).
+    fn with_latencies(&self, spec: &ClockSpec, rng: &mut ChaCha8Rng) -> TaskTiming {
+        let [lo, hi] = spec.action_latency_s;
+        let mut latency = || if hi > lo { rng.random_range(lo..=hi) } else { lo };
+        TaskTiming {
+            to_bowl_s: self.to_bowl_s + latency(),
+            pause_s: self.pause_s + latency(),
+            dwell_s: self.dwell_s + latency(),
+            ..*self
+        }
     }
 }
 
@@ -74,6 +97,8 @@ const RECORD_HZ: f64 = feedlab_dataset::channels::SAMPLE_RATE_HZ;
 const MIC_FLOOR_COUNTS: f64 = 90.0;
 /// Random streams of the anomaly injections.
 const ANOMALY_STREAM_BASE: u64 = 1 << 42;
+/// Random streams of the sensor and behaviour models, 8 per execution.
+const REALISM_STREAM_BASE: u64 = 1 << 43;
 
 /// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
 pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
@@ -234,22 +259,40 @@ pub fn simulate_with(
     // The anomaly's draws and effects have their own stream: before its onset, an
     // execution with an injection is the same execution without it.
     let mut anomaly_rng = stream_rng(spec.seed, ANOMALY_STREAM_BASE + u64::from(spec.execution_id));
+    let realism = &spec.realism;
+    let real_rng = |k: u64| stream_rng(spec.seed, REALISM_STREAM_BASE + 8 * u64::from(spec.execution_id) + k);
+    let timing = &if realism.ideal { *timing } else { timing.with_latencies(&realism.clock, &mut real_rng(5)) };
     let injection = spec.anomaly.map(|(kind, ranges)| {
         Injection::draw(kind, &ranges, timing.feeding_start_s(), timing.total_s(), &mut anomaly_rng)
     });
     let jitter = spec.participant.seating_jitter_m;
     let extra_seat = injection.as_ref().map_or([0.0; 3], Injection::seat_offset_m);
+    let session_seat = if realism.ideal { [0.0; 3] } else { spec.session.seat_m };
     let seating = [0, 1, 2].map(|i| {
         let n: f64 = StandardNormal.sample(&mut rng);
-        n * jitter + extra_seat[i]
+        n * jitter + extra_seat[i] + session_seat[i]
     });
-    let model = scene.configure(&spec.participant, seating, &spec.utensil)?;
+    let mut model = scene.configure(&spec.participant, seating, &spec.utensil)?;
+    if !realism.ideal {
+        for (&dof, mu) in scene.ids.arm_dof.iter().zip(realism.joint_effort.coulomb_nm) {
+            model.dof_frictionloss_mut()[dof] = mu;
+        }
+    }
     let ids = scene.ids.clone();
     let mut data = MjData::new(&model);
     let dt = model.opt().timestep;
     let control_every = (1.0 / (CONTROL_HZ * dt)).round() as usize;
     let record_every = (1.0 / (RECORD_HZ * dt)).round() as usize;
     let n_steps = (timing.total_s() / dt).round() as usize;
+    let (mut control_clock, mut record_clock) = if realism.ideal {
+        (LoopClock::exact(control_every, dt), LoopClock::exact(record_every, dt))
+    } else {
+        (
+            LoopClock::jittered(control_every, dt, realism.clock, real_rng(6)),
+            LoopClock::jittered(record_every, dt, realism.clock, real_rng(7)),
+        )
+    };
+    let mut last_control_step = 0;
 
     let mut ik = IkSolver::new(&model, ids.clone(), IkParams::default(), REST_POSTURE_RAD);
     data.forward();
@@ -294,9 +337,22 @@ pub fn simulate_with(
     let transport_end_s = scoop_end_s + timing.transport_s;
     let pause_end_s = transport_end_s + timing.pause_s;
 
-    let mut person = Person::new(spec.participant.clone(), &mut rng);
+    let mut real = (!realism.ideal).then(|| Real {
+        ft: ForceTorque::new(realism.force_torque, real_rng(0)),
+        effort: JointEffort::new(realism.joint_effort, real_rng(1)),
+        camera: MouthCamera::new(realism.camera, real_rng(2)),
+        room: Room::new(realism.microphone, &spec.session, RECORD_HZ, real_rng(3)),
+        behaviour: Behaviour::new(realism.person, spec.participant.head_motion_m, real_rng(4)),
+        sensitivity_dbfs: realism.microphone.sensitivity_dbfs,
+    });
+    let take = real.as_ref().map(|r| r.behaviour.take());
+    let participant = take.map_or_else(|| spec.participant.clone(), |take| take.participant(&spec.participant, &spec.session));
+    food.mass_kg *= take.map_or(1.0, |take| take.spoonful);
+    let mut person = Person::new(participant.clone(), &mut rng).with_retake(take.is_some_and(|take| take.retake));
     let mut camera = Camera::new(CameraParams::default());
-    let mut microphone = Microphone::new(MIC_FLOOR_COUNTS);
+    let mut microphone = Microphone::new(if real.is_some() { 0.0 } else { MIC_FLOOR_COUNTS });
+    let mut approach_end_s = None;
+    let mut retreat_start_s = f64::INFINITY;
     let nominal_mouth_m = Vector3::from(scene.nominal_mouth_m);
     let mut pause_observations: Vec<Vector3<f64>> = Vec::new();
     let mut mouth_target_m = None;
@@ -317,14 +373,14 @@ pub fn simulate_with(
         // Plan the later segments from what the camera has seen, as the robot did.
         if !transport_planned && t >= scoop_end_s {
             transport_planned = true;
-            let mouth = camera.estimate().unwrap_or(nominal_mouth_m);
+            let mouth = estimate(&camera, &real).unwrap_or(nominal_mouth_m);
             let pre = level(mouth - Vector3::x() * timing.standoff_m);
             plan.then(Phase::Transport, timing.transport_s, lift, pre, Profile::MinJerk);
             plan.then(Phase::Pause, timing.pause_s, pre, pre, Profile::Linear);
         }
         if mouth_target_m.is_none() && t >= pause_end_s {
             let mouth = if pause_observations.is_empty() {
-                camera.estimate().unwrap_or(nominal_mouth_m)
+                estimate(&camera, &real).unwrap_or(nominal_mouth_m)
             } else {
                 pause_observations.iter().sum::<Vector3<f64>>() / pause_observations.len() as f64
             };
@@ -334,11 +390,32 @@ pub fn simulate_with(
             let pre = plan.last_pose().unwrap_or(lift);
             let (target, back) = (level(mouth), level(mouth - Vector3::x() * timing.standoff_m));
             plan.then(Phase::Approach, timing.approach_s, pre, target, Profile::Linear);
+            approach_end_s = Some(plan.end_s());
+            if timing.dwell_s > 0.0 {
+                plan.then(Phase::Approach, timing.dwell_s, target, target, Profile::Linear);
+            }
+            retreat_start_s = plan.end_s();
             plan.then(Phase::Retreat, timing.retreat_s, target, back, Profile::Linear);
         }
         let segment = plan.at(t);
+        if let Some(real) = &mut real {
+            let frame = mouth_camera::Frame {
+                camera_m: Vector3::from(data.site_xpos()[ids.camera]),
+                axis: site_rotation(&data.site_xmat()[ids.camera]) * Vector3::x(),
+                mouth_m: true_mouth,
+                tip_m: tip,
+                occlusion: injection.as_ref().and_then(|i| i.occlusion(t)).map(|jump| jump.map(Vector3::from)),
+            };
+            if let (Some(obs), Phase::Pause) = (real.camera.step(t, &frame), phase) {
+                pause_observations.push(obs);
+            }
+            let adr = ids.ft_force_adr;
+            let force = &data.sensordata()[adr..adr + 3];
+            real.ft.step(t, [force[0], force[1], force[2]]);
+        }
 
-        if step % control_every == 0 {
+        if control_clock.due(step) {
+            last_control_step = step;
             let frozen = injection.as_ref().is_some_and(|i| i.freezes(t));
             if let Some(segment) = segment {
                 phase = segment.phase;
@@ -355,6 +432,16 @@ pub fn simulate_with(
             }
             let mut head = person.head_targets(t, 1.0 / CONTROL_HZ, &mut rng);
             let tip_to_mouth = (tip - true_mouth).norm();
+            if let Some(real) = &mut real {
+                let lean = match (approach_end_s, person.lips()) {
+                    (_, Lips::Arrived { .. } | Lips::Closed { .. }) => Lean::Hold,
+                    (Some(end_s), Lips::Waiting) if t >= end_s - LEAN_S && t < retreat_start_s => Lean::Toward,
+                    _ => Lean::Back,
+                };
+                for (h, o) in head.iter_mut().zip(real.behaviour.head_offset(t, 1.0 / CONTROL_HZ, lean)) {
+                    *h += o;
+                }
+            }
             let (mut lips, _) = person.lip_forces(t, tip_to_mouth, phase.is_feeding());
             if let Some(injection) = &injection {
                 for (h, o) in head.iter_mut().zip(injection.head_offset(t)) {
@@ -381,16 +468,18 @@ pub fn simulate_with(
             }
         }
 
-        if step % record_every == 0 {
-            let camera_m = Vector3::from(data.site_xpos()[ids.camera]);
-            let xmat = site_rotation(&data.site_xmat()[ids.camera]);
-            let occlusion = injection.as_ref().and_then(|i| i.occlusion(t));
-            let fresh = match occlusion {
-                None => camera.observe(camera_m, xmat * Vector3::x(), true_mouth, &mut rng),
-                Some(jump) => camera.occluded(jump.map(Vector3::from), true_mouth, &mut rng, &mut anomaly_rng),
-            };
-            if let (Some(obs), Phase::Pause) = (fresh, phase) {
-                pause_observations.push(obs);
+        if record_clock.due(step) {
+            if real.is_none() {
+                let camera_m = Vector3::from(data.site_xpos()[ids.camera]);
+                let xmat = site_rotation(&data.site_xmat()[ids.camera]);
+                let occlusion = injection.as_ref().and_then(|i| i.occlusion(t));
+                let fresh = match occlusion {
+                    None => camera.observe(camera_m, xmat * Vector3::x(), true_mouth, &mut rng),
+                    Some(jump) => camera.occluded(jump.map(Vector3::from), true_mouth, &mut rng, &mut anomaly_rng),
+                };
+                if let (Some(obs), Phase::Pause) = (fresh, phase) {
+                    pause_observations.push(obs);
+                }
             }
             let mut sounds = Vec::with_capacity(3);
             let rise = contact_since_sample_n - last_contact_n;
@@ -407,10 +496,21 @@ pub fn simulate_with(
                 sounds.push(Sound::Noise { rms: 4_000.0 * speed });
             }
             sounds.extend(injection.as_ref().and_then(|i| i.sounds(t)));
-            let sound = microphone.buffer_energy(&sounds, &mut rng);
+            let mut floor = 0.0;
+            if let Some(real) = &mut real {
+                sounds.extend(real.room.sounds(t));
+                sounds.extend(real.behaviour.sound(t, real.sensitivity_dbfs));
+                floor = real.room.floor_counts() / FULL_SCALE_COUNTS;
+            }
+            let sound = microphone.buffer_energy(&sounds, &mut rng) - floor;
 
-            let mouth_torso = camera.estimate().unwrap_or(nominal_mouth_m) - torso_m;
-            let signals = read_signals(&data, &ids, sound, tip - torso_m, mouth_torso);
+            let mouth_torso = estimate(&camera, &real).unwrap_or(nominal_mouth_m) - torso_m;
+            let mut signals = read_signals(&data, &ids, sound, tip - torso_m, mouth_torso);
+            if let Some(real) = &mut real {
+                signals[1..4].copy_from_slice(&real.ft.latest_n());
+                let motors: [f64; 7] = std::array::from_fn(|j| signals[4 + j]);
+                signals[4..11].copy_from_slice(&real.effort.measure(motors));
+            }
             if let Some(bad) = signals.iter().position(|v| !v.is_finite()) {
                 return Err(SimError::Diverged {
                     execution_id: spec.execution_id,
@@ -434,12 +534,12 @@ pub fn simulate_with(
             }
         }
 
-        let ramp = ((step % control_every) + 1) as f64 / control_every as f64;
+        let ramp = (((step - last_control_step) + 1) as f64 / control_every as f64).min(1.0);
         let ctrl = data.ctrl_mut();
         for ((a, from), to) in ids.arm_actuators.iter().zip(q_from).zip(q_cmd) {
             ctrl[*a] = from + (to - from) * ramp;
         }
-        apply_food_forces(&mut food, &mut data, &ids, person.lips(), spec.participant.take_duration_s, t);
+        apply_food_forces(&mut food, &mut data, &ids, person.lips(), participant.take_duration_s, t);
         if let Some(observer) = observer.as_deref_mut() {
             observer.physics_step(&data);
         }
@@ -469,6 +569,27 @@ pub fn simulate_with(
         }),
         samples,
     })
+}
+
+/// The sensor and behaviour models of one execution that is not ideal.
+struct Real {
+    ft: ForceTorque,
+    effort: JointEffort,
+    camera: MouthCamera,
+    room: Room,
+    behaviour: Behaviour,
+    sensitivity_dbfs: f64,
+}
+
+/// 16-bit full scale, the unit of `sound_energy`.
+const FULL_SCALE_COUNTS: f64 = 32_768.0;
+
+/// The robot's mouth estimate: the realistic camera's, or the ideal one's.
+fn estimate(ideal: &Camera, real: &Option<Real>) -> Option<Vector3<f64>> {
+    match real {
+        Some(real) => real.camera.estimate(),
+        None => ideal.estimate(),
+    }
 }
 
 struct UtensilContact {

@@ -7,7 +7,9 @@
 //! MuJoCo.
 
 pub mod anomaly;
+pub mod behaviour;
 pub mod camera;
+pub mod clock;
 pub mod error;
 pub mod execution;
 pub mod generate;
@@ -15,8 +17,11 @@ pub mod ik;
 pub mod microphone;
 pub mod person;
 pub mod population;
+pub mod realism;
 pub mod scenario;
 pub mod scene;
+pub mod sensors;
+pub mod session;
 pub mod trajectory;
 
 pub use error::SimError;

@@ -41,6 +41,7 @@ pub struct Person {
     sway_ratio: [f64; 3],
     tremor: [f64; 3],
     lips: Lips,
+    retakes: u32,
 }
 
 impl Person {
@@ -49,7 +50,13 @@ impl Person {
         let sway_phase = [rng.random::<f64>() * TAU, rng.random::<f64>() * TAU, rng.random::<f64>() * TAU];
         // Incommensurate frequencies per axis so that sway never repeats exactly.
         let sway_ratio = [1.0, 0.73 + 0.1 * rng.random::<f64>(), 1.31 + 0.1 * rng.random::<f64>()];
-        Person { participant, sway_phase, sway_ratio, tremor: [0.0; 3], lips: Lips::Waiting }
+        Person { participant, sway_phase, sway_ratio, tremor: [0.0; 3], lips: Lips::Waiting, retakes: 0 }
+    }
+
+    /// The same person, closing the lips on the spoon a second time if `retake`.
+    pub fn with_retake(mut self, retake: bool) -> Self {
+        self.retakes = u32::from(retake);
+        self
     }
 
     /// Head actuator targets at `t_s`: translation x, y, z (m), then yaw, pitch, roll (rad).
@@ -82,6 +89,11 @@ impl Person {
             Lips::Waiting if feeding && tip_to_mouth_m < TAKE_RADIUS_M => Lips::Arrived { since_s: t_s },
             Lips::Arrived { since_s } if t_s - since_s >= p.take_delay_s => Lips::Closed { since_s: t_s },
             Lips::Closed { since_s } if t_s - since_s >= p.take_duration_s => Lips::Done,
+            // A second go at a spoon still at the lips, after the usual delay.
+            Lips::Done if self.retakes > 0 && tip_to_mouth_m < TAKE_RADIUS_M => {
+                self.retakes -= 1;
+                Lips::Arrived { since_s: t_s }
+            }
             other => other,
         };
         match self.lips {

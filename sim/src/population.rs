@@ -2,7 +2,9 @@
 //! of executions a scenario asks for.
 
 use crate::anomaly::{AnomalyKind, AnomalyRanges};
+use crate::realism::RealismSpec;
 use crate::scenario::{FoodSpec, Range, Scenario, UtensilSpec};
+use crate::session::Session;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -38,6 +40,8 @@ pub struct Participant {
     pub take_delay_s: f64,
     /// Time the lips stay closed, s.
     pub take_duration_s: f64,
+    /// RMS of the head's wandering per axis, m (unused when ideal).
+    pub head_motion_m: f64,
 }
 
 fn draw(rng: &mut ChaCha8Rng, r: Range) -> f64 {
@@ -73,6 +77,11 @@ pub fn participants(scenario: &Scenario) -> Vec<Participant> {
                 lip_force_n: draw(&mut rng, p.lip_force_n),
                 take_delay_s: draw(&mut rng, p.take_delay_s),
                 take_duration_s: draw(&mut rng, p.take_duration_s),
+                // Drawn last, so that the ideal simulator's participants are unchanged.
+                head_motion_m: {
+                    let [lo, hi] = scenario.file.realism.person.head_motion_m;
+                    draw(&mut rng, Range { lo, hi })
+                },
             }
         })
         .collect()
@@ -95,6 +104,10 @@ pub struct ExecutionSpec {
     pub seed: u64,
     /// The anomaly to inject, with the ranges to draw it from.
     pub anomaly: Option<(AnomalyKind, AnomalyRanges)>,
+    /// How the sensors, clock and person depart from ideal.
+    pub realism: RealismSpec,
+    /// The session the execution belongs to.
+    pub session: Session,
 }
 
 /// Lists every execution of the scenario, in dataset order: sets in file order; within
@@ -116,6 +129,8 @@ pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
             let n_people = set.participants.len();
             let participant = people[set.participants[k % n_people] as usize].clone();
             let round = k / n_people;
+            let session_index = round as u32 / f.realism.session.executions;
+            let session = Session::draw(&f.realism, f.seed, set_index, participant.id, session_index);
             // Checked names: the scenario validation guarantees both exist.
             let (Some(food), Some(utensil)) = (
                 find_food(&set.foods[round % set.foods.len()]),
@@ -132,6 +147,8 @@ pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
                 utensil,
                 seed: f.seed,
                 anomaly: anomaly.map(|kind| (kind, scenario.anomaly_ranges(kind))),
+                realism: f.realism,
+                session,
             });
         }
     }

@@ -5,6 +5,7 @@
 
 use crate::anomaly::{AnomalyKind, AnomalyOverrides, AnomalyRanges};
 use crate::error::SimError;
+use crate::realism::RealismSpec;
 use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -155,6 +156,9 @@ pub struct ScenarioFile {
     /// Overrides of the anomaly types' default ranges, by type name.
     #[serde(default)]
     pub anomaly: BTreeMap<String, AnomalyOverrides>,
+    /// Sensors, clock and people as measured, or ideal (left out: the sourced defaults).
+    #[serde(default)]
+    pub realism: RealismSpec,
 }
 
 /// A checked scenario.
@@ -288,11 +292,14 @@ impl Scenario {
                 }
             }
         }
+        if let Err((key, problem)) = f.realism.check() {
+            return Err(self.error(format!("realism.{key}"), problem));
+        }
         for (name, overrides) in &f.anomaly {
             let Some(kind) = AnomalyKind::parse(name) else {
                 return Err(self.error(format!("anomaly.{name}"), "unknown anomaly type"));
             };
-            let r = overrides.apply(kind);
+            let r = overrides.apply(kind, f.realism.magnitudes());
             let checks = [("onset_s", r.onset_s, 0.0, 7.0), ("duration_s", r.duration_s, 0.0, 7.0)];
             for (k, range, lo, hi) in checks {
                 if range.lo < lo || range.hi > hi {
@@ -311,7 +318,7 @@ impl Scenario {
 
     /// The ranges an anomaly type is drawn from in this scenario.
     pub fn anomaly_ranges(&self, kind: AnomalyKind) -> AnomalyRanges {
-        self.file.anomaly.get(kind.name()).copied().unwrap_or_default().apply(kind)
+        self.file.anomaly.get(kind.name()).copied().unwrap_or_default().apply(kind, self.file.realism.magnitudes())
     }
 
     /// Total number of executions over all sets.
