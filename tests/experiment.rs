@@ -82,7 +82,7 @@ fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
     }
     let v = results(&run.out.join("results.json"));
     let rows = aucs(&v);
-    assert_eq!(rows.len(), 2 * 7, "every method on both inputs");
+    assert_eq!(rows.len(), 2 * 8, "every method on both inputs");
     let table = std::fs::read_to_string(run.out.join("table.md")).expect("table");
     assert!(table.contains("| features4 |") && table.contains("LSTM-VAE"));
     for row in v["rows"].as_array().expect("rows") {
@@ -98,7 +98,17 @@ fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
             assert!((hi - lo) / 2.0 <= 0.03, "{}: interval [{lo}, {hi}] wider than +-0.03", row["input"]);
         }
     }
-    assert_eq!(v["comparisons"].as_array().expect("comparisons").len(), 2 * 21, "every pair of methods on both inputs");
+    assert_eq!(v["comparisons"].as_array().expect("comparisons").len(), 2 * 28, "every pair of methods on both inputs");
+    // The difficulty report: a one-liner per anomaly type, the nuisance cues (3 + 17
+    // initial values), the ICC of each descriptor, and detection by size per method.
+    let d = &v["difficulty"];
+    assert_eq!(d["one_liner_per_type"].as_object().expect("one-liners").len(), 12);
+    assert_eq!(d["nuisance"].as_array().expect("nuisance").len(), 20);
+    assert_eq!(d["icc"].as_object().expect("icc").len(), 7);
+    for row in v["rows"].as_array().expect("rows") {
+        assert_eq!(row["by_severity"].as_object().expect("terciles").len(), 12, "{}", row["method"]);
+    }
+    assert!(table.contains("## Difficulty") && table.contains("Best one-liner per anomaly type"), "{table}");
     assert!(table.contains("Paired AUC differences") && table.contains("test false-alarm rate"), "{table}");
     // RANDOM is chance, whatever the data; every learnt method must beat it.
     for (input, method, auc) in &rows {

@@ -64,6 +64,32 @@ impl Label {
     pub fn is_anomalous(&self) -> bool {
         self.anomaly_type.is_some()
     }
+
+    /// The anomaly's size: the parameter its type is graded by (the freeze by its
+    /// duration), where the label has it.
+    pub fn severity(&self) -> Option<f64> {
+        let key = severity_key(self.anomaly_type.as_deref()?)?;
+        self.params.get(key).copied()
+    }
+}
+
+/// The label parameter an anomaly type's size is measured by (the simulator's
+/// `AnomalyKind::magnitude_meaning`, the freeze's duration where it has none).
+pub fn severity_key(anomaly_type: &str) -> Option<&'static str> {
+    Some(match anomaly_type {
+        "touch_by_user" => "push_depth_m",
+        "aggressive_eating" => "lunge_m",
+        "utensil_collision_by_user" => "head_shift_m",
+        "sound_from_user" => "voice_rms_counts",
+        "face_occlusion" => "estimate_jump_m",
+        "utensil_miss_by_user" => "head_withdrawal_m",
+        "unreachable_location" => "extra_distance_m",
+        "environmental_collision" => "obstacle_intrusion_m",
+        "environmental_noise" => "peak_counts",
+        "utensil_miss_by_system_fault" | "utensil_collision_by_system_fault" => "offset_scale",
+        "system_freeze" => "duration_s",
+        _ => return None,
+    })
 }
 
 /// One 20 Hz sample.

@@ -7,6 +7,7 @@ pub mod backend;
 pub mod baselines;
 pub mod bootstrap;
 pub mod channels;
+pub mod difficulty;
 pub mod error;
 pub mod evaluation;
 pub mod json_f64;

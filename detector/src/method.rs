@@ -33,6 +33,8 @@ pub struct StepMargins {
 pub enum Method {
     /// Flags a random share of executions.
     Random,
+    /// Per-step mean and spread of the normal training executions, largest |z|: the bar to clear.
+    NominalBand,
     /// One-class SVM on sliding windows.
     Osvm,
     /// Gaussian HMM with a state-dependent likelihood threshold.
@@ -50,13 +52,25 @@ pub enum Method {
 
 impl Method {
     /// All methods, in the paper's column order.
-    pub const ALL: [Method; 7] =
-        [Method::Random, Method::Osvm, Method::HmmGp, Method::Ae, Method::EncDecAd, Method::LstmVae, Method::LstmVaeFixed];
+    pub const ALL: [Method; 8] = [
+        Method::Random,
+        Method::NominalBand,
+        Method::Osvm,
+        Method::HmmGp,
+        Method::Ae,
+        Method::EncDecAd,
+        Method::LstmVae,
+        Method::LstmVaeFixed,
+    ];
+
+    /// The five learnt methods of the paper's comparison.
+    pub const LEARNT: [Method; 5] = [Method::Osvm, Method::HmmGp, Method::Ae, Method::EncDecAd, Method::LstmVae];
 
     /// The name used in configs and results.
     pub fn name(self) -> &'static str {
         match self {
             Method::Random => "random",
+            Method::NominalBand => "nominal_band",
             Method::Osvm => "osvm",
             Method::HmmGp => "hmm_gp",
             Method::Ae => "ae",
@@ -70,6 +84,7 @@ impl Method {
     pub fn title(self) -> &'static str {
         match self {
             Method::Random => "RANDOM",
+            Method::NominalBand => "Nominal band",
             Method::Osvm => "OSVM",
             Method::HmmGp => "HMM-GP",
             Method::Ae => "AE",
@@ -153,6 +168,7 @@ pub fn fit_windows(
             Fitted::LstmVae(Box::new(detector), kind)
         }
         Method::Random => Fitted::Baseline(Box::new(baselines::random::Random::new(b.seed, b.min_alarm_steps, b.random_per_step))),
+        Method::NominalBand => Fitted::Baseline(Box::new(baselines::nominal_band::NominalBand::fit(train, channels, b)?)),
         Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, pretrain, channels, b)?)),
         Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, pretrain, channels, b)?)),
         Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, pretrain, channels, b)?)),

@@ -37,8 +37,9 @@ impl LoopClock {
         let n: f64 = StandardNormal.sample(rng);
         let spike = if rng.random::<f64>() < spec.spike_chance { rng.random_range(spec.spike_s[0]..=spec.spike_s[1].max(spec.spike_s[0])) } else { 0.0 };
         let late_s = (n * spec.jitter_s).abs() + spike;
-        // Never later than the next nominal tick, so ticks stay in order.
-        let late_steps = ((late_s / self.dt_s).ceil() as usize).min(self.period_steps - 1);
+        // On the physics step nearest the late instant, never as late as the next
+        // nominal tick, so ticks stay in order.
+        let late_steps = ((late_s / self.dt_s).round() as usize).min(self.period_steps - 1);
         nominal + late_steps
     }
 
@@ -69,7 +70,7 @@ mod tests {
         let ticks: Vec<usize> = (0..2_500_000).filter(|&s| real.due(s)).collect();
         assert_eq!(ticks.len(), 100_000, "one tick per period");
         let late: Vec<usize> = ticks.iter().enumerate().map(|(k, &s)| s - k * 25).collect();
-        // Spikes of 10–20 ms are 5–10 steps late; jitter of 1 ms half-normal rounds up to 1 step mostly.
+        // Spikes of 10–20 ms are 5–10 steps late; half-normal jitter of 1 ms rounds to 0 or 1 step.
         let spikes = late.iter().filter(|&&l| l >= 5).count() as f64 / late.len() as f64;
         assert!((spikes - 0.02).abs() < 0.003, "spike share {spikes}");
         let small = late.iter().filter(|&&l| l <= 2).count() as f64 / late.len() as f64;

@@ -8,6 +8,8 @@ use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::store::Kind;
+use feedlab_detector::difficulty::assess;
+use feedlab_detector::difficulty::severity::terciles;
 use feedlab_detector::evaluation::{EvaluationConfig, PROTOCOL_VERSION, Positives, paired_difference, summarise};
 use feedlab_detector::method::{Method, MethodSettings};
 use std::collections::BTreeMap;
@@ -88,14 +90,18 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         dataset_key: &dataset_key,
     };
     let pooled = folds::run_all(&study, &out.join("folds"), jobs)?;
+    let severity: BTreeMap<u32, f64> = set.iter().filter_map(|e| e.label.severity().map(|s| (e.info.execution_id, s))).collect();
     let mut rows = Vec::new();
     for input in &exp.inputs {
         for &m in &exp.file.methods {
             if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m)) {
-                rows.push(Row { input: input.label.clone(), method: m, summary: summarise(outcomes, &exp.file.evaluation), duration_secs: *secs });
+                let summary = summarise(outcomes, &exp.file.evaluation);
+                let by_severity = terciles(outcomes, &summary, &severity, k);
+                rows.push(Row { input: input.label.clone(), method: m, summary, duration_secs: *secs, by_severity });
             }
         }
     }
+    let difficulty = Some(assess(&set, &exp.file.evaluation.bootstrap));
     let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
     participants.sort_unstable();
     participants.dedup();
@@ -125,6 +131,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
         config: exp.file.clone(),
         rows,
         comparisons,
+        difficulty,
         duration_secs: started.elapsed().as_secs_f64(),
     };
     report::write(out, &results)?;

@@ -4,6 +4,7 @@
 
 pub mod code;
 pub mod config;
+pub mod difficulty_report;
 pub mod folds;
 pub mod pool;
 pub mod report;

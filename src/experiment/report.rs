@@ -23,7 +23,7 @@ pub fn paper_auc(input: &str, method: Method) -> Option<f64> {
         Method::Ae => 3,
         Method::EncDecAd => 4,
         Method::LstmVae => 5,
-        Method::LstmVaeFixed => return None,
+        Method::LstmVaeFixed | Method::NominalBand => return None,
     };
     Some(row[i]).filter(|v| v.is_finite())
 }
@@ -144,6 +144,7 @@ pub fn markdown(results: &Results) -> String {
             let _ = writeln!(s, "| {t} | {} |", cells.join(" | "));
         }
     }
+    s.push_str(&super::difficulty_report::markdown(results));
     s
 }
 
@@ -170,7 +171,7 @@ pub fn csv(results: &Results) -> String {
     s
 }
 
-const COLOURS: [Rgb; 7] = [[127, 127, 127], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [31, 119, 180], [214, 39, 40]];
+const COLOURS: [Rgb; 8] = [[127, 127, 127], [23, 190, 207], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [31, 119, 180], [214, 39, 40]];
 
 pub(crate) fn colour(m: Method) -> Rgb {
     COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]

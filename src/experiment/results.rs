@@ -2,6 +2,8 @@
 
 use super::config::ExperimentFile;
 use feedlab_detector::bootstrap::{BootstrapConfig, Interval};
+use feedlab_detector::difficulty::Difficulty;
+use feedlab_detector::difficulty::severity::Tercile;
 use feedlab_detector::evaluation::{Difference, Positives, Summary, paired_difference};
 use feedlab_detector::method::Method;
 use serde::{Deserialize, Serialize};
@@ -18,6 +20,9 @@ pub struct Row {
     pub summary: Summary,
     /// Summed wall time of its folds (fit and score), s.
     pub duration_secs: f64,
+    /// Per anomaly type, detection by terciles of the anomaly's size.
+    #[serde(default)]
+    pub by_severity: BTreeMap<String, Vec<Tercile>>,
 }
 
 /// What the dataset was.
@@ -76,6 +81,9 @@ pub struct Results {
     /// Every pair of methods on each input.
     #[serde(default)]
     pub comparisons: Vec<Comparison>,
+    /// How hard the evaluated set is without any learnt detector.
+    #[serde(default)]
+    pub difficulty: Option<Difficulty>,
     /// Wall time of the whole run, s.
     pub duration_secs: f64,
 }

@@ -1,0 +1,138 @@
+//! The difficulty section of a study's report: how far the learnt methods spread, what
+//! a one-liner achieves per anomaly type beside the detectors, the nuisance cues, the
+//! between-participant share of nominal variation, and detection by anomaly size.
+
+use super::results::{Results, interval_text};
+use feedlab_detector::difficulty::{ChosenCue, Difficulty};
+use feedlab_detector::method::Method;
+use std::fmt::Write;
+
+/// A one-liner at or above this AUC solves its type (the bar).
+pub const SOLVED_AUC: f64 = 0.95;
+/// How far from 0.5 a nuisance cue may be before the report points at it.
+pub const NUISANCE_BAND: f64 = 0.1;
+
+/// The best and worst of the five learnt methods on `input`, and best minus worst with
+/// its paired interval.
+pub fn spread(results: &Results, input: &str) -> Option<(Method, Method, f64, feedlab_detector::bootstrap::Interval)> {
+    let learnt: Vec<_> = results.rows.iter().filter(|r| r.input == input && Method::LEARNT.contains(&r.method)).collect();
+    let best = learnt.iter().max_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
+    let worst = learnt.iter().min_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
+    let c = results.comparisons.iter().find(|c| {
+        c.input == input && ((c.first == best.method && c.second == worst.method) || (c.first == worst.method && c.second == best.method))
+    })?;
+    let d = &c.difference;
+    let (diff, interval) = if c.first == best.method {
+        (d.difference, d.interval)
+    } else {
+        (-d.difference, feedlab_detector::bootstrap::Interval { lo: -d.interval.hi, hi: -d.interval.lo })
+    };
+    Some((best.method, worst.method, diff, interval))
+}
+
+fn cue(c: &ChosenCue) -> String {
+    format!("`{}` ({} of {} folds)", c.cue, c.chosen_in, c.folds)
+}
+
+/// The Markdown section (empty for results without a difficulty report).
+pub fn markdown(results: &Results) -> String {
+    let mut s = String::new();
+    let Some(d) = &results.difficulty else { return s };
+    let inputs: Vec<String> = results.rows.iter().fold(Vec::new(), |mut v, r| {
+        if !v.contains(&r.input) {
+            v.push(r.input.clone());
+        }
+        v
+    });
+    let _ = writeln!(s, "\n## Difficulty\n");
+    let _ = writeln!(s, "### Spread of the five learnt methods (best minus worst, paired interval)\n");
+    let _ = writeln!(s, "| input | best | worst | difference | interval |\n|---|---|---|---|---|");
+    for input in &inputs {
+        if let Some((best, worst, diff, interval)) = spread(results, input) {
+            let _ = writeln!(s, "| {input} | {} | {} | {diff:.3} | {} |", best.title(), worst.title(), interval_text(Some(interval)));
+        }
+    }
+    one_liners(&mut s, results, d);
+    let _ = writeln!(s, "\n### Nuisance cues as detectors, scored as they are (near 0.5 when labels do not leak through them)\n");
+    let _ = writeln!(s, "| cue | AUC | interval |\n|---|---|---|");
+    for c in &d.nuisance {
+        let flag = if (c.auc - 0.5).abs() > NUISANCE_BAND { " (outside 0.5 ± 0.1)" } else { "" };
+        let _ = writeln!(s, "| {} | {:.3}{flag} | {} |", c.cue, c.auc, c.auc_interval);
+    }
+    let _ = writeln!(s, "\n### Between-participant share of nominal variance (ICC(1), normal executions)\n");
+    let _ = writeln!(s, "| descriptor | ICC |\n|---|---|");
+    for (name, v) in &d.icc {
+        let _ = writeln!(s, "| {name} | {} |", v.map_or("–".into(), |x| format!("{x:.2}")));
+    }
+    severity(&mut s, results, &inputs);
+    s
+}
+
+fn one_liners(s: &mut String, results: &Results, d: &Difficulty) {
+    let _ = writeln!(s, "\n### Best one-liner per anomaly type (Wu & Keogh), chosen on the training folds only\n");
+    let _ = writeln!(s, "| anomaly type | one-liner | AUC | interval | best detector | its AUC |\n|---|---|---|---|---|---|");
+    let best_detector = |t: Option<&str>| {
+        results
+            .rows
+            .iter()
+            .filter(|r| r.method != Method::Random)
+            .filter_map(|r| {
+                let auc = match t {
+                    Some(t) => *r.summary.auc_per_type.get(t)?,
+                    None => r.summary.auc,
+                };
+                Some((format!("{} ({})", r.method.title(), r.input), auc))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or_default()
+    };
+    for (t, c) in &d.one_liner_per_type {
+        let (name, auc) = best_detector(Some(t));
+        let _ = writeln!(s, "| {t} | {} | {:.3} | {} | {name} | {auc:.3} |", cue(c), c.auc, c.auc_interval);
+    }
+    let (name, auc) = best_detector(None);
+    let p = &d.one_liner_pooled;
+    let _ = writeln!(s, "| **all types** | {} | {:.3} | {} | {name} | {auc:.3} |", cue(p), p.auc, p.auc_interval);
+    let solved: Vec<&str> = d.one_liner_per_type.iter().filter(|(_, c)| c.auc >= SOLVED_AUC).map(|(t, _)| t.as_str()).collect();
+    let _ = writeln!(
+        s,
+        "\nSolved by a one-liner (AUC ≥ {SOLVED_AUC}): {} of {} types{}.",
+        solved.len(),
+        d.one_liner_per_type.len(),
+        if solved.is_empty() { String::new() } else { format!(" ({})", solved.join(", ")) }
+    );
+}
+
+fn severity(s: &mut String, results: &Results, inputs: &[String]) {
+    for input in inputs {
+        let rows: Vec<_> = results.rows.iter().filter(|r| &r.input == input && !r.by_severity.is_empty()).collect();
+        let Some(first) = rows.first() else { continue };
+        let _ = writeln!(s, "\n### AUC by anomaly size, {input}: smallest / middle / largest third of each type\n");
+        let _ = writeln!(s, "| anomaly type | size ranges | {} |", rows.iter().map(|r| r.method.title()).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(s, "|---|---|{}", "---|".repeat(rows.len()));
+        for (t, parts) in &first.by_severity {
+            let ranges: Vec<String> = parts.iter().map(|p| format!("{:.3}–{:.3}", p.severity[0], p.severity[1])).collect();
+            let cells: Vec<String> = rows
+                .iter()
+                .map(|r| {
+                    r.by_severity.get(t).map_or("–".into(), |ps| ps.iter().map(|p| format!("{:.2}", p.auc)).collect::<Vec<_>>().join(" / "))
+                })
+                .collect();
+            let _ = writeln!(s, "| {t} | {} | {} |", ranges.join(" / "), cells.join(" | "));
+        }
+        let _ = writeln!(s, "\nMedian detection delay (s) at the 10%-false-positive operating point, same thirds:\n");
+        let _ = writeln!(s, "| anomaly type | {} |", rows.iter().map(|r| r.method.title()).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(rows.len()));
+        for t in first.by_severity.keys() {
+            let cells: Vec<String> = rows
+                .iter()
+                .map(|r| {
+                    r.by_severity.get(t).map_or("–".into(), |ps| {
+                        ps.iter().map(|p| p.delay_median_s.map_or("–".into(), |d| format!("{d:.2}"))).collect::<Vec<_>>().join(" / ")
+                    })
+                })
+                .collect();
+            let _ = writeln!(s, "| {t} | {} |", cells.join(" | "));
+        }
+    }
+}
