@@ -130,8 +130,8 @@ enum Command {
         /// default settings.
         #[arg(long, requires = "methods")]
         dataset: Option<PathBuf>,
-        /// With --dataset: comma-separated methods (random, osvm, hmm_gp, ae, encdec_ad,
-        /// lstm_vae, lstm_vae_fixed).
+        /// With --dataset: comma-separated methods (random, nominal_band, osvm, hmm_gp, ae,
+        /// encdec_ad, lstm_vae, lstm_vae_fixed).
         #[arg(long, value_delimiter = ',')]
         methods: Vec<String>,
         /// With --dataset: inputs (`all`, or channel lists separated by `;`).
@@ -145,6 +145,15 @@ enum Command {
         jobs: usize,
         #[command(flatten)]
         record: recording::RecordArgs,
+    },
+    /// Re-draw a study's report (table.md, results.csv, pictures) from its results.json,
+    /// e.g. after a newer feedlab improved the report; nothing is re-run.
+    Report {
+        /// The study's results.json.
+        results: PathBuf,
+        /// Folder to write into (default: the results file's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Exit non-zero when any AUC of a results file fell below a baseline's.
     Regress {
@@ -285,6 +294,7 @@ fn main() -> ExitCode {
             experiment_target(file.as_deref(), dataset.as_deref(), &methods, inputs)
                 .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, &record))
         }
+        Command::Report { results, out } => commands::report::run(&results, out.as_deref()),
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
             commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)
         }

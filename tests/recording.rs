@@ -17,6 +17,7 @@ fn view_writes_a_recording_the_pinned_viewer_reads() {
     let anomalous = dataset.executions.iter().find(|e| e.label.is_anomalous()).expect("an anomalous execution");
     let id = anomalous.info.execution_id;
     let n = anomalous.samples.len();
+    let window = anomalous.feeding_window().count();
 
     let rrd_path = tmp.path().join("e.rrd");
     let out = feedlab(&["view", &data.display().to_string(), "--execution", &id.to_string(), "--save", &rrd_path.display().to_string()]);
@@ -41,7 +42,7 @@ fn view_writes_a_recording_the_pinned_viewer_reads() {
         assert_eq!(count(&rows, &entity, "SeriesLines:names"), 1, "{entity} has its series name and unit");
     }
     for f in &feedlab_dataset::channels::FEATURES {
-        assert_eq!(count(&rows, &format!("{root}/features/{}", f.name), "Scalars:scalars"), 140, "{}", f.name);
+        assert_eq!(count(&rows, &format!("{root}/features/{}", f.name), "Scalars:scalars"), window, "{}", f.name);
     }
     assert_eq!(count(&rows, &format!("{root}/labels/phase"), "StateChange"), 5, "one state per phase");
     assert_eq!(count(&rows, &format!("{root}/labels/anomaly"), "TextLog:text"), 2, "onset and end events");
@@ -65,10 +66,12 @@ fn generate_can_record_every_execution() {
     let rrd_path = tmp.path().join("all.rrd");
     generate(&scenario, &data, &["--save", &rrd_path.display().to_string()]);
     let rows = rows(&rrd_path, tmp.path());
-    for id in 0..2 {
+    let dataset = feedlab_dataset::store::read(&data).expect("dataset");
+    for (id, e) in dataset.executions.iter().enumerate() {
+        let n = e.samples.len();
         let entity = format!("/executions/{id:04}/signals/force/force_z_n");
-        assert_eq!(count(&rows, &entity, "Scalars:scalars"), 354, "{entity}");
-        assert!(count(&rows, &format!("/executions/{id:04}/world/bodies/utensil"), "Transform3D") >= 354);
+        assert_eq!(count(&rows, &entity, "Scalars:scalars"), n, "{entity}");
+        assert!(count(&rows, &format!("/executions/{id:04}/world/bodies/utensil"), "Transform3D") >= n);
     }
     // A recording costs nothing when not asked for: the same dataset bytes either way.
     let plain = tmp.path().join("p");

@@ -8,6 +8,7 @@ pub mod import;
 pub mod inspect;
 pub mod inspect_series;
 pub mod regress;
+pub mod report;
 pub mod score;
 pub mod score_series;
 pub mod score_plot;

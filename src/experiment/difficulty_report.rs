@@ -3,6 +3,7 @@
 //! between-participant share of nominal variation, and detection by anomaly size.
 
 use super::results::{Results, interval_text};
+use crate::canvas::Canvas;
 use feedlab_detector::difficulty::{ChosenCue, Difficulty};
 use feedlab_detector::method::Method;
 use std::fmt::Write;
@@ -135,4 +136,45 @@ fn severity(s: &mut String, results: &Results, inputs: &[String]) {
             let _ = writeln!(s, "| {t} | {} |", cells.join(" | "));
         }
     }
+}
+
+/// Per anomaly type of `input`: each method's AUC (coloured dots) beside the one-liner's
+/// (black bar), on an AUC axis from 0.3 to 1 with grid lines every 0.1.
+pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
+    let d = results.difficulty.as_ref()?;
+    let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && r.method != Method::Random).collect();
+    let types: Vec<&String> = d.one_liner_per_type.keys().collect();
+    let (x0, y0, width, height) = (250.0, 60.0, 560.0, 24.0 * (types.len() + 1) as f64);
+    let mut c = Canvas::new(1100, (y0 + height + 80.0) as usize);
+    c.text(20, 16, &format!("{}: AUC per anomaly type, {input}, beside the best one-liner", results.experiment), [20, 20, 20], 2);
+    let (lo, hi) = (0.3, 1.0);
+    let x_of = |auc: f64| x0 + (auc.clamp(lo, hi) - lo) / (hi - lo) * width;
+    for k in 0..=7 {
+        let auc = lo + 0.1 * f64::from(k);
+        c.line((x_of(auc), y0), (x_of(auc), y0 + height), [215, 215, 215], 1);
+        c.text(x_of(auc) as i64 - 12, (y0 + height + 8.0) as i64, &format!("{auc:.1}"), [60, 60, 60], 1);
+    }
+    c.text((x0 + width / 2.0 - 40.0) as i64, (y0 + height + 24.0) as i64, "execution AUC", [20, 20, 20], 1);
+    let all = std::iter::once("all types").chain(types.iter().map(|t| t.as_str()));
+    for (i, t) in all.enumerate() {
+        let y = y0 + 12.0 + 24.0 * i as f64;
+        c.text(10, y as i64 - 4, t, [20, 20, 20], 1);
+        let one = if i == 0 { d.one_liner_pooled.auc } else { d.one_liner_per_type[t].auc };
+        c.fill(x_of(one) as i64 - 1, y as i64 - 9, x_of(one) as i64 + 1, y as i64 + 9, [0, 0, 0], 1.0);
+        for r in &rows {
+            let auc = if i == 0 { Some(r.summary.auc) } else { r.summary.auc_per_type.get(t).copied() };
+            if let Some(auc) = auc.filter(|a| a.is_finite()) {
+                let x = x_of(auc) as i64;
+                c.fill(x - 3, y as i64 - 3, x + 3, y as i64 + 3, super::report::colour(r.method), 0.85);
+            }
+        }
+    }
+    c.fill(850, 70, 852, 84, [0, 0, 0], 1.0);
+    c.text(862, 72, "best one-liner", [20, 20, 20], 1);
+    for (k, r) in rows.iter().enumerate() {
+        let y = 96 + 20 * k as i64;
+        c.fill(846, y, 856, y + 10, super::report::colour(r.method), 1.0);
+        c.text(862, y + 1, r.method.title(), [20, 20, 20], 1);
+    }
+    Some(c)
 }

@@ -212,11 +212,17 @@ pub fn curve_picture(title: &str, (x_label, y_label): (&str, &str), curves: &[Cu
     c
 }
 
-/// Writes table.md, results.csv, results.json and the pictures into `dir`.
+/// Writes results.json, and the report drawn from it, into `dir`.
 pub fn write(dir: &Path, results: &Results) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    feedlab_dataset::atomic::write_file(&dir.join("results.json"), &serde_json::to_vec_pretty(results)?)?;
+    write_report(dir, results)
+}
+
+/// Writes table.md, results.csv and the pictures of `results` into `dir`.
+pub fn write_report(dir: &Path, results: &Results) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let put = |name: &str, bytes: &[u8]| -> Result<()> { Ok(feedlab_dataset::atomic::write_file(&dir.join(name), bytes)?) };
-    put("results.json", &serde_json::to_vec_pretty(results)?)?;
     put("table.md", markdown(results).as_bytes())?;
     put("results.csv", csv(results).as_bytes())?;
     for input in inputs(results) {
@@ -238,6 +244,9 @@ pub fn write(dir: &Path, results: &Results) -> Result<()> {
             .collect();
         if vae.len() == 2 {
             roc_picture(&format!("LSTM-VAE thresholds, {input}"), &vae).save_png(&dir.join(format!("thresholds_{input}.png")))?;
+        }
+        if let Some(picture) = super::difficulty_report::picture(results, &input) {
+            picture.save_png(&dir.join(format!("difficulty_{input}.png")))?;
         }
     }
     Ok(())
