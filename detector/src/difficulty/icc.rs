@@ -70,7 +70,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn icc_is_one_for_pure_group_effects_near_zero_for_none_and_matches_a_hand_computed_case() {
+    fn icc_is_one_for_pure_group_effects_below_zero_without_them_and_matches_a_hand_computed_case() {
         let pure: Vec<(u32, f64)> = (0..30).map(|i| (i % 3, (i % 3) as f64)).collect();
         assert_eq!(icc1(&pure), Some(1.0));
         // Two groups of two, {1, 3} and {5, 7}, grand mean 4: SSB = 2·2² + 2·2² = 16 over

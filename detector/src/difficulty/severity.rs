@@ -68,3 +68,43 @@ pub fn terciles(outcomes: &[Outcome], summary: &Summary, severity: &BTreeMap<u32
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bootstrap::BootstrapConfig;
+    use crate::evaluation::{EvaluationConfig, summarise};
+    use crate::method::StepMargins;
+
+    fn outcome(id: u32, anomaly: bool, level: f64) -> Outcome {
+        Outcome {
+            participant_id: id % 3,
+            anomaly_type: anomaly.then(|| "push".to_string()),
+            onset_s: anomaly.then_some(0.0),
+            margins: StepMargins { execution_id: id, time_s: vec![0.0, 1.0, 2.0], margin: vec![level; 3] },
+            calibrated: None,
+        }
+    }
+
+    #[test]
+    fn terciles_split_by_size_and_score_each_third_against_every_normal() {
+        // Normals at 1, 2, 3; anomalies of sizes 1..=6 scoring 0.5, 1.5, 2.5, 3.5, 4.5, 5.5.
+        let mut outcomes: Vec<Outcome> = (0..3).map(|i| outcome(i, false, f64::from(i) + 1.0)).collect();
+        let mut severity = BTreeMap::new();
+        for k in 0..6u32 {
+            outcomes.push(outcome(10 + k, true, f64::from(k) + 0.5));
+            severity.insert(10 + k, f64::from(k) + 1.0);
+        }
+        let config = EvaluationConfig { bootstrap: BootstrapConfig { resamples: 20, ..BootstrapConfig::default() }, ..EvaluationConfig::default() };
+        let summary = summarise(&outcomes, &config);
+        let t = terciles(&outcomes, &summary, &severity, config.min_alarm_steps);
+        let parts = &t["push"];
+        assert_eq!(parts.len(), 3);
+        assert_eq!(parts.iter().map(|p| p.severity).collect::<Vec<_>>(), vec![[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]);
+        // Smallest third {0.5, 1.5} against {1, 2, 3}: pairs won 0 + 1 of 6 → 1/6.
+        // Middle {2.5, 3.5}: 2 + 3 of 6 → 5/6. Largest {4.5, 5.5}: 6 of 6.
+        let aucs: Vec<f64> = parts.iter().map(|p| p.auc).collect();
+        assert!((aucs[0] - 1.0 / 6.0).abs() < 1e-12 && (aucs[1] - 5.0 / 6.0).abs() < 1e-12 && (aucs[2] - 1.0).abs() < 1e-12, "{aucs:?}");
+        assert!(parts[0].detected <= parts[1].detected && parts[1].detected <= parts[2].detected);
+    }
+}
