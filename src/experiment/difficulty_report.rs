@@ -146,7 +146,9 @@ pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
     let types: Vec<&String> = d.one_liner_per_type.keys().collect();
     let (x0, y0, width, height) = (250.0, 60.0, 560.0, 24.0 * (types.len() + 1) as f64);
     let mut c = Canvas::new(1100, (y0 + height + 80.0) as usize);
-    c.text(20, 16, &format!("{}: AUC per anomaly type, {input}, beside the best one-liner", results.experiment), [20, 20, 20], 2);
+    c.text(20, 12, &format!("AUC per anomaly type, {input}"), [20, 20, 20], 2);
+    let subtitle = format!("{}: dots are the methods, the black bar the best one-liner (chosen on the training folds)", results.experiment);
+    c.text(20, 36, &subtitle, [60, 60, 60], 1);
     let (lo, hi) = (0.3, 1.0);
     let x_of = |auc: f64| x0 + (auc.clamp(lo, hi) - lo) / (hi - lo) * width;
     for k in 0..=7 {
@@ -175,6 +177,46 @@ pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
         let y = 96 + 20 * k as i64;
         c.fill(846, y, 856, y + 10, super::report::colour(r.method), 1.0);
         c.text(862, y + 1, r.method.title(), [20, 20, 20], 1);
+    }
+    Some(c)
+}
+
+/// Detection by anomaly size on `input`: for each method, the mean over anomaly types of
+/// each size third's AUC, smallest to largest, on an AUC axis from 0.4 to 1.
+pub fn severity_picture(results: &Results, input: &str) -> Option<Canvas> {
+    let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.by_severity.is_empty()).collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let (x0, y0, width, height) = (90.0, 70.0, 520.0, 420.0);
+    let (lo, hi) = (0.4, 1.0);
+    let mut c = Canvas::new(960, 580);
+    c.text(20, 12, &format!("AUC by anomaly size, {input}"), [20, 20, 20], 2);
+    c.text(20, 36, &format!("{}: mean over the anomaly types of each third of their size range", results.experiment), [60, 60, 60], 1);
+    let y_of = |auc: f64| y0 + height - (auc.clamp(lo, hi) - lo) / (hi - lo) * height;
+    let x_of = |k: usize| x0 + width * (0.1 + 0.4 * k as f64);
+    for k in 0..=6 {
+        let auc = lo + 0.1 * f64::from(k);
+        c.line((x0, y_of(auc)), (x0 + width, y_of(auc)), [215, 215, 215], 1);
+        c.text(x0 as i64 - 36, y_of(auc) as i64 - 4, &format!("{auc:.1}"), [60, 60, 60], 1);
+    }
+    for (k, label) in ["smallest third", "middle third", "largest third"].iter().enumerate() {
+        c.text(x_of(k) as i64 - 4 * label.len() as i64, (y0 + height + 12.0) as i64, label, [20, 20, 20], 1);
+    }
+    c.text(10, (y0 - 20.0) as i64, "execution AUC", [20, 20, 20], 1);
+    for (i, r) in rows.iter().enumerate() {
+        let means: Vec<f64> = (0..3)
+            .map(|k| {
+                let v: Vec<f64> = r.by_severity.values().filter_map(|parts| parts.get(k)).map(|p| p.auc).filter(|a| a.is_finite()).collect();
+                v.iter().sum::<f64>() / v.len().max(1) as f64
+            })
+            .collect();
+        let colour = super::report::colour(r.method);
+        for k in 0..2 {
+            c.line((x_of(k), y_of(means[k])), (x_of(k + 1), y_of(means[k + 1])), colour, 3);
+        }
+        c.fill(650, 80 + 22 * i as i64, 664, 92 + 22 * i as i64, colour, 1.0);
+        c.text(672, 82 + 22 * i as i64, r.method.title(), [20, 20, 20], 1);
     }
     Some(c)
 }

@@ -248,6 +248,9 @@ pub fn write_report(dir: &Path, results: &Results) -> Result<()> {
         if let Some(picture) = super::difficulty_report::picture(results, &input) {
             picture.save_png(&dir.join(format!("difficulty_{input}.png")))?;
         }
+        if let Some(picture) = super::difficulty_report::severity_picture(results, &input) {
+            picture.save_png(&dir.join(format!("severity_{input}.png")))?;
+        }
     }
     Ok(())
 }
