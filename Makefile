@@ -10,7 +10,7 @@ CARGO ?= cargo
 TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 FEEDLAB := $(TARGET_DIR)/debug/feedlab
 
-.PHONY: demo test setup build bench
+.PHONY: demo test setup build bench fuzz
 
 setup:
 	@./scripts/setup-mujoco.sh
@@ -33,3 +33,8 @@ bench: setup
 	@./scripts/setup-torch.sh
 	$(CARGO) bench --bench generation
 	$(CARGO) bench -p feedlab-detector --bench lstm_vae
+
+# Mutation fuzzing of every reader for about 10 minutes (11 targets x 55 s), printing the
+# cases each ran; the test suite runs 300 cases per target.
+fuzz: setup
+	FEEDLAB_FUZZ_SECS=55 $(CARGO) test --workspace --test fuzz -- --nocapture --test-threads 1

@@ -150,6 +150,42 @@ pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), Dat
     write_batch(path, &make_batch(path, columns)?)
 }
 
+/// Serialises the swaps of the panic hook below.
+static QUIET: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Runs `f`, turning a panic into `Err` with its message (and keeping the panic's own
+/// report off standard error: the caller reports the failure as an error).
+fn without_panics<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    let _guard = QUIET.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    std::panic::set_hook(hook);
+    result.map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".to_string())
+    })
+}
+
+/// Decodes a whole Parquet file into one batch.
+fn decode(path: &Path, bytes: bytes::Bytes) -> Result<RecordBatch, DatasetError> {
+    let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
+    let reader = ParquetRecordBatchReaderBuilder::try_new(bytes).map_err(parquet_err)?.build().map_err(parquet_err)?;
+    let mut batches = Vec::new();
+    let mut schema = None;
+    for batch in reader {
+        let batch = batch.map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })?;
+        schema.get_or_insert_with(|| batch.schema());
+        batches.push(batch);
+    }
+    let schema = schema.ok_or_else(|| DatasetError::invalid(path, "the file holds no rows"))?;
+    // One batch per file keeps column access simple; files are read whole anyway.
+    arrow_select::concat::concat_batches(&schema, &batches).map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })
+}
+
 /// Typed access to the columns of one file, with errors that name the file and column.
 pub(crate) struct Columns<'a> {
     pub(crate) path: &'a Path,
@@ -157,24 +193,13 @@ pub(crate) struct Columns<'a> {
 }
 
 impl<'a> Columns<'a> {
-    /// Decodes `bytes`, the content of `path` (named in errors).
+    /// Decodes `bytes`, the content of `path` (named in errors). A decoder that panics on
+    /// corrupt bytes (arrow-ipc 58 does on some embedded schemas, found by fuzzing) gives
+    /// an error instead.
     pub(crate) fn from_bytes(path: &'a Path, bytes: bytes::Bytes) -> Result<Self, DatasetError> {
-        let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
-        let reader = ParquetRecordBatchReaderBuilder::try_new(bytes)
-            .map_err(parquet_err)?
-            .build()
-            .map_err(parquet_err)?;
-        let mut batches = Vec::new();
-        let mut schema = None;
-        for batch in reader {
-            let batch = batch.map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })?;
-            schema.get_or_insert_with(|| batch.schema());
-            batches.push(batch);
-        }
-        let schema = schema.ok_or_else(|| DatasetError::invalid(path, "the file holds no rows"))?;
-        // One batch per file keeps column access simple; files are read whole anyway.
-        let batch = arrow_select::concat::concat_batches(&schema, &batches)
-            .map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })?;
+        let batch = without_panics(|| decode(path, bytes)).unwrap_or_else(|message| {
+            Err(DatasetError::invalid(path, format!("not a readable Parquet file (its decoder failed: {message})")))
+        })?;
         Ok(Columns { path, batch })
     }
 
