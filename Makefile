@@ -34,7 +34,7 @@ bench: setup
 	$(CARGO) bench --bench generation
 	$(CARGO) bench -p feedlab-detector --bench lstm_vae
 
-# Mutation fuzzing of every reader for about 10 minutes (11 targets x 55 s), printing the
-# cases each ran; the test suite runs 300 cases per target.
+# Mutation fuzzing of every reader for about 10 minutes (13 targets x 45 s), printing the
+# cases each ran; the test suite runs 300 cases per in-process target, 30 per process one.
 fuzz: setup
-	FEEDLAB_FUZZ_SECS=55 $(CARGO) test --workspace --test fuzz -- --nocapture --test-threads 1
+	FEEDLAB_FUZZ_SECS=45 $(CARGO) test --workspace --test fuzz -- --nocapture --test-threads 1

@@ -48,7 +48,13 @@ fn mutate(seed: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
 /// Runs `target` on mutations of `seed` until the case count or the time budget is
 /// used up; fails naming the first case that panicked. Returns the cases run.
 fn fuzz(name: &str, seed: &[u8], target: impl Fn(&[u8])) -> usize {
-    let cases: usize = std::env::var("FEEDLAB_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300);
+    fuzz_scaled(name, seed, 1, target)
+}
+
+/// [`fuzz`] with a tenth (`share` = 10) or another share of the default case count, for
+/// targets that start a process per case.
+fn fuzz_scaled(name: &str, seed: &[u8], share: usize, target: impl Fn(&[u8])) -> usize {
+    let cases: usize = std::env::var("FEEDLAB_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300) / share;
     let budget = std::env::var("FEEDLAB_FUZZ_SECS").ok().and_then(|v| v.parse().ok()).map(Duration::from_secs);
     let started = Instant::now();
     let mut n = 0;
@@ -160,6 +166,52 @@ fn checkpoints() {
             let _ = feedlab_detector::lstm_vae::LstmVaeDetector::load(&copy, None);
         });
     }
+}
+
+/// Runs the binary with `args` and `stdin`; whether it panicked (Rust's exit code 101, or
+/// a panic report on standard error).
+fn panicked(args: &[&str], stdin: &[u8]) -> bool {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
+        .args(args)
+        .current_dir(common::root())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("feedlab starts");
+    // A closed pipe (the binary refused the input early) is not a failure.
+    let _ = child.stdin.take().expect("stdin").write_all(stdin);
+    let out = child.wait_with_output().expect("feedlab ends");
+    out.status.code() == Some(101) || String::from_utf8_lossy(&out.stderr).contains("panicked at")
+}
+
+#[test]
+fn experiment_files_and_detect_input() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    // The quick experiment with its scenario and dataset pointing nowhere, so that a
+    // mutation that stays valid is refused before it could start a study.
+    let seed = std::fs::read_to_string(common::root().join("experiments/quick.toml"))
+        .expect("experiment")
+        .replace("../scenarios/quick.toml", "no-such-scenario.toml")
+        .replace("../out/quick", "no-such-dataset");
+    let path = tmp.path().join("e.toml");
+    let out_dir = tmp.path().join("out").display().to_string();
+    fuzz_scaled("experiment file", seed.as_bytes(), 10, |bytes| {
+        std::fs::write(&path, bytes).expect("write");
+        assert!(!panicked(&["experiment", &path.display().to_string(), "--out", &out_dir], b""), "experiment panicked");
+    });
+    let data = small_dataset(tmp.path(), 8);
+    let config = tmp.path().join("c.toml");
+    std::fs::write(&config, "[model]\nhidden = 4\nsteps = 20\n[training]\nmax_epochs = 2\n").expect("config");
+    let model = tmp.path().join("m").display().to_string();
+    let out = feedlab(&["train", "--data", &data.display().to_string(), "--channels", "features4", "--config", &config.display().to_string(), "--out", &model]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let input = "feat_spoon_mouth_distance_m,feat_accumulated_force_ns,feat_joint1_torque_nm,feat_sound_energy\n\
+                 0.0,0.0,0.0,0.01\n-0.001,0.01,0.02,0.01\nreset\n-0.002,0.02,0.05,0.01\n";
+    fuzz_scaled("detect stdin", input.as_bytes(), 10, |bytes| {
+        assert!(!panicked(&["detect", "--model", &model], bytes), "detect panicked");
+    });
 }
 
 fn copy_dir(from: &Path, to: &Path) {
