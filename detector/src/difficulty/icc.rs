@@ -58,6 +58,12 @@ pub fn icc1(values: &[(u32, f64)]) -> Option<f64> {
         ssb += v.len() as f64 * (m - grand).powi(2);
         ssw += v.iter().map(|x| (x - m).powi(2)).sum::<f64>();
     }
+    // A descriptor that does not vary (every execution of the ideal simulator lasts the
+    // same time) has no share to split; rounding in the means would otherwise make one up.
+    let scale = grand.abs().max(1.0) * 1e-9;
+    if ssb + ssw <= scale * scale * n as f64 {
+        return None;
+    }
     let (msb, msw) = (ssb / (g - 1) as f64, ssw / (n - g) as f64);
     let sizes_sq: f64 = groups.values().map(|v| (v.len() * v.len()) as f64).sum();
     let k0 = (n as f64 - sizes_sq / n as f64) / (g - 1) as f64;
@@ -81,5 +87,8 @@ mod tests {
         // No group effect: same values in every group → MSB = 0 → negative ICC.
         let none = [(0, 1.0), (0, 3.0), (1, 1.0), (1, 3.0)];
         assert!(icc1(&none).expect("icc") < 0.0);
+        // A constant has no ICC, whatever rounding does to its group means.
+        let constant: Vec<(u32, f64)> = (0..193).map(|i| (i % 8, 17.65)).collect();
+        assert_eq!(icc1(&constant), None);
     }
 }
