@@ -62,6 +62,13 @@ impl Outcome {
         alarm_time_s(&self.margins, c, min_steps, self.counted_from_s())
     }
 
+    /// Seconds from the onset (or from the window's start, for an onset before it) to the
+    /// alarm at constant `c`; `None` when no alarm is raised.
+    pub fn delay_s(&self, c: f64, min_steps: usize) -> Option<f64> {
+        let first = *self.margins.time_s.first()?;
+        Some(self.alarm_time_s(c, min_steps)? - self.onset_s.unwrap_or(first).max(first))
+    }
+
     /// The execution's statistic: flagged at c exactly when it exceeds c.
     pub fn statistic(&self, min_steps: usize) -> f64 {
         execution_statistic(&self.margins.time_s, &self.margins.margin, min_steps, self.counted_from_s())
@@ -176,10 +183,16 @@ pub enum Positives<'a> {
 
 impl Positives<'_> {
     fn admits(&self, s: &Scored) -> Option<bool> {
-        match (&s.anomaly_type, self) {
+        self.admits_type(s.anomaly_type.as_deref())
+    }
+
+    /// Whether an execution of `anomaly_type` is a positive (`Some(true)`), a negative
+    /// (a normal one, `Some(false)`) or neither (another type's).
+    pub fn admits_type(&self, anomaly_type: Option<&str>) -> Option<bool> {
+        match (anomaly_type, self) {
             (None, _) => Some(false),
             (Some(_), Positives::All) => Some(true),
-            (Some(t), Positives::OfType(want)) => (t == want).then_some(true),
+            (Some(t), Positives::OfType(want)) => (t == *want).then_some(true),
         }
     }
 }
@@ -372,12 +385,7 @@ pub fn summarise(outcomes: &[Outcome], config: &EvaluationConfig) -> Summary {
     let operating = operating_c(&statistics, config.delay_at_fpr);
     let mut delays: Vec<f64> = Vec::new();
     if let Some(c) = operating {
-        for o in outcomes.iter().filter(|o| o.anomaly_type.is_some()) {
-            if let (Some(t), Some(&first)) = (o.alarm_time_s(c, k), o.margins.time_s.first()) {
-                // Onsets before the feeding window count from its start.
-                delays.push(t - o.onset_s.unwrap_or(first).max(first));
-            }
-        }
+        delays.extend(outcomes.iter().filter(|o| o.anomaly_type.is_some()).filter_map(|o| o.delay_s(c, k)));
     }
     delays.sort_by(f64::total_cmp);
     Summary {

@@ -399,19 +399,19 @@ pub fn simulate_with(
         }
         let segment = plan.at(t);
         if let Some(real) = &mut real {
-            let frame = mouth_camera::Frame {
+            // The camera's and the F/T's inputs are read only at their own instants.
+            let frame = || mouth_camera::Frame {
                 camera_m: Vector3::from(data.site_xpos()[ids.camera]),
                 axis: site_rotation(&data.site_xmat()[ids.camera]) * Vector3::x(),
                 mouth_m: true_mouth,
                 tip_m: tip,
                 occlusion: injection.as_ref().and_then(|i| i.occlusion(t)).map(|jump| jump.map(Vector3::from)),
             };
-            if let (Some(obs), Phase::Pause) = (real.camera.step(t, &frame), phase) {
+            if let (Some(obs), Phase::Pause) = (real.camera.step(t, frame), phase) {
                 pause_observations.push(obs);
             }
             let adr = ids.ft_force_adr;
-            let force = &data.sensordata()[adr..adr + 3];
-            real.ft.step(t, [force[0], force[1], force[2]]);
+            real.ft.step(t, || std::array::from_fn(|i| data.sensordata()[adr + i]));
         }
 
         if control_clock.due(step) {

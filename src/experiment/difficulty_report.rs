@@ -39,12 +39,7 @@ fn cue(c: &ChosenCue) -> String {
 pub fn markdown(results: &Results) -> String {
     let mut s = String::new();
     let Some(d) = &results.difficulty else { return s };
-    let inputs: Vec<String> = results.rows.iter().fold(Vec::new(), |mut v, r| {
-        if !v.contains(&r.input) {
-            v.push(r.input.clone());
-        }
-        v
-    });
+    let inputs = super::report::inputs(results);
     let _ = writeln!(s, "\n## Difficulty\n");
     let _ = writeln!(s, "### Spread of the five learnt methods (best minus worst, paired interval)\n");
     let _ = writeln!(s, "| input | best | worst | difference | interval |\n|---|---|---|---|---|");

@@ -28,7 +28,8 @@ pub fn paper_auc(input: &str, method: Method) -> Option<f64> {
     Some(row[i]).filter(|v| v.is_finite())
 }
 
-fn inputs(results: &Results) -> Vec<String> {
+/// The inputs of `results`, in row order.
+pub(crate) fn inputs(results: &Results) -> Vec<String> {
     let mut v: Vec<String> = Vec::new();
     for r in &results.rows {
         if !v.contains(&r.input) {

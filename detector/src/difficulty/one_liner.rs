@@ -17,8 +17,6 @@ const MOVING: [usize; 3] = [5, 10, 20];
 
 /// The fold-free part of the candidates: per execution, its feeding window's signals.
 pub struct Windows {
-    /// Per execution: one row of 17 signals per sample.
-    rows: Vec<Vec<[f64; 17]>>,
     /// Per execution: the window resampled to [`PROFILE_STEPS`] steps by progress, per channel.
     profiles: Vec<Vec<Vec<f64>>>,
     /// Fold-free candidates: names and values per execution.
@@ -50,7 +48,7 @@ impl Windows {
             }
         }
         let values = rows.iter().map(|r| fold_free(r)).collect();
-        Windows { rows, profiles, names, values }
+        Windows { profiles, names, values }
     }
 
     /// The candidates for the fold holding out `held_out`: the fold-free ones and the
@@ -78,16 +76,6 @@ impl Windows {
             })
             .collect();
         Table { names, values }
-    }
-
-    /// Executions read.
-    pub fn len(&self) -> usize {
-        self.rows.len()
-    }
-
-    /// Whether no execution was read.
-    pub fn is_empty(&self) -> bool {
-        self.rows.is_empty()
     }
 }
 

@@ -47,7 +47,7 @@ pub fn select<'a>(metas: &[Meta], positives: Positives, table: impl Fn(u32) -> &
     for &held_out in &participants {
         let t = table(held_out);
         let train: Vec<usize> = (0..metas.len()).filter(|&i| metas[i].participant_id != held_out).collect();
-        let label = |i: usize| admits(&positives, &metas[i]);
+        let label = |i: usize| positives.admits_type(metas[i].anomaly_type.as_deref());
         let mut best: Option<(f64, usize, f64)> = None;
         for j in 0..t.names.len() {
             let (mut pos, mut neg) = (Vec::new(), Vec::new());
@@ -85,14 +85,6 @@ pub fn select<'a>(metas: &[Meta], positives: Positives, table: impl Fn(u32) -> &
         choices.push(Choice { participant_id: held_out, cue, train_auc });
     }
     (scored, choices)
-}
-
-fn admits(positives: &Positives, m: &Meta) -> Option<bool> {
-    match (&m.anomaly_type, positives) {
-        (None, _) => Some(false),
-        (Some(_), Positives::All) => Some(true),
-        (Some(t), Positives::OfType(want)) => (t == want).then_some(true),
-    }
 }
 
 /// The cue most folds chose, and in how many.

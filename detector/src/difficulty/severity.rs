@@ -44,15 +44,10 @@ pub fn terciles(outcomes: &[Outcome], summary: &Summary, severity: &BTreeMap<u32
                 .map(|part| {
                     let stats: Vec<f64> = part.iter().map(|&(_, i)| summary.statistics[i].statistic).collect();
                     let mut delays: Vec<f64> = Vec::new();
-                    let mut detected = 0;
+                    let mut detected = 0usize;
                     if let Some(c) = summary.operating_c {
-                        for &(_, i) in part {
-                            let o = &outcomes[i];
-                            if let (Some(at), Some(&first)) = (o.alarm_time_s(c, min_steps), o.margins.time_s.first()) {
-                                detected += 1;
-                                delays.push(at - o.onset_s.unwrap_or(first).max(first));
-                            }
-                        }
+                        delays.extend(part.iter().filter_map(|&(_, i)| outcomes[i].delay_s(c, min_steps)));
+                        detected = delays.len();
                     }
                     delays.sort_by(f64::total_cmp);
                     Tercile {

@@ -32,13 +32,13 @@ impl ForceTorque {
         ForceTorque { spec, bias_n, drift_n_per_s, next_publish_s, published_n: None, rng }
     }
 
-    /// Shown the true force (sensor frame) at every physics step; measures and
-    /// publishes when a publishing instant has come.
-    pub fn step(&mut self, t_s: f64, true_n: [f64; 3]) {
+    /// Called at every physics step; when a publishing instant has come, reads the true
+    /// force (sensor frame) from `true_n`, measures and publishes.
+    pub fn step(&mut self, t_s: f64, true_n: impl FnOnce() -> [f64; 3]) {
         if self.published_n.is_some() && t_s < self.next_publish_s {
             return;
         }
-        self.published_n = Some(self.measure(t_s, true_n));
+        self.published_n = Some(self.measure(t_s, true_n()));
         while self.next_publish_s <= t_s {
             self.next_publish_s += 1.0 / self.spec.publish_hz;
         }
@@ -57,11 +57,6 @@ impl ForceTorque {
     /// The latest published force, N (zero before the first message).
     pub fn latest_n(&self) -> [f64; 3] {
         self.published_n.unwrap_or([0.0; 3])
-    }
-
-    /// The bias drawn for this execution, N.
-    pub fn bias_n(&self) -> [f64; 3] {
-        self.bias_n
     }
 }
 
@@ -83,7 +78,7 @@ mod tests {
         let dt = 0.002;
         for step in 0..100_000 {
             let t = step as f64 * dt;
-            ft.step(t, [1.0, -2.0, 3.0]);
+            ft.step(t, || [1.0, -2.0, 3.0]);
             let v = ft.latest_n();
             if last != Some(v) {
                 changes += 1;
@@ -115,9 +110,9 @@ mod tests {
         let (mut bias, mut drift) = (Vec::new(), Vec::new());
         for e in 0..2000 {
             let mut ft = ForceTorque::new(spec, stream_rng(3, e));
-            ft.step(0.0, [0.0; 3]);
+            ft.step(0.0, || [0.0; 3]);
             let start = ft.latest_n()[1];
-            ft.step(30.0, [0.0; 3]);
+            ft.step(30.0, || [0.0; 3]);
             bias.push(start);
             drift.push(ft.latest_n()[1] - start);
         }

@@ -49,11 +49,12 @@ impl MouthCamera {
         MouthCamera { spec, rng, next_frame_s, in_flight: VecDeque::new(), recent: VecDeque::new(), estimate_m: None }
     }
 
-    /// Advances to `t_s`: exposes a frame if one is due (seen `latency_s` later) and
-    /// takes in every pose that has arrived. Returns the filtered estimate when it changed.
-    pub fn step(&mut self, t_s: f64, frame: &Frame) -> Option<Vector3<f64>> {
+    /// Advances to `t_s`: exposes a frame if one is due (what `frame` shows then, seen
+    /// `latency_s` later) and takes in every pose that has arrived. Returns the filtered
+    /// estimate when it changed.
+    pub fn step(&mut self, t_s: f64, frame: impl FnOnce() -> Frame) -> Option<Vector3<f64>> {
         if t_s >= self.next_frame_s {
-            let pose = self.detect(frame);
+            let pose = self.detect(&frame());
             self.in_flight.push_back((t_s + self.spec.latency_s, pose));
             while self.next_frame_s <= t_s {
                 self.next_frame_s += 1.0 / self.spec.detector_hz;
@@ -146,7 +147,7 @@ mod tests {
         for step in 0..5_000 {
             let t = step as f64 * dt;
             let mouth = if t < 5.0 { Vector3::new(0.4, 0.0, 0.0) } else { Vector3::new(0.4, 0.02, 0.0) };
-            cam.step(t, &frame(mouth, far));
+            cam.step(t, || frame(mouth, far));
             if moved_at.is_none() && cam.estimate().is_some_and(|e| e.y > 0.01) {
                 moved_at = Some(t);
             }
@@ -170,7 +171,7 @@ mod tests {
             // One frame per call: step at exactly the detector's rate.
             let t = k as f64 / spec.detector_hz + 1.0;
             frames += 1;
-            if let Some(e) = cam.step(t, &frame(mouth, far)) {
+            if let Some(e) = cam.step(t, || frame(mouth, far)) {
                 seen += 1;
                 if (e - mouth).norm() > 0.015 {
                     wrong += 1;
@@ -197,7 +198,7 @@ mod tests {
         let mut cam = MouthCamera::new(spec, stream_rng(3, 3));
         let mouth = Vector3::new(0.4, 0.0, 0.0);
         let n = 100_000;
-        let seen = (0..n).filter(|&k| cam.step(k as f64 / spec.detector_hz + 1.0, &frame(mouth, mouth)).is_some()).count();
+        let seen = (0..n).filter(|&k| cam.step(k as f64 / spec.detector_hz + 1.0, || frame(mouth, mouth)).is_some()).count();
         let rate = 1.0 - seen as f64 / n as f64;
         assert!((rate - spec.occluded_dropout).abs() < 0.01, "dropout with the spoon at the lips {rate}");
     }
