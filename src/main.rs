@@ -37,8 +37,22 @@ enum Command {
         /// Replace an existing output folder.
         #[arg(long)]
         force: bool,
+        /// Write in place, keeping the parts an interrupted run finished and skipping
+        /// finished shards (a whole generation is merged at the end).
+        #[arg(long)]
+        resume: bool,
+        /// Simulate only shard K of N (K from 0) into --out, in place; run every shard
+        /// (any order, any machine, e.g. a Slurm array), then `feedlab merge`.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<feedlab_dataset::shards::Shard>,
         #[command(flatten)]
         record: recording::RecordArgs,
+    },
+    /// Complete a dataset generated in shards: check that every shard is there, from the
+    /// same scenario, seed and build, and write its manifest.
+    Merge {
+        /// Dataset folder the shards were written into.
+        dir: PathBuf,
     },
     /// Replay one execution of a dataset into a Rerun recording (re-simulated for the 3D
     /// scene); opens a viewer unless --save or --connect says otherwise.
@@ -143,6 +157,11 @@ enum Command {
         /// Folds run in parallel.
         #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
         jobs: usize,
+        /// Run only shard K of N (K from 0) of the folds into the results folder's fold
+        /// cache (e.g. a Slurm array task); a later run without --shard finds them all
+        /// and writes the report.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<feedlab_dataset::shards::Shard>,
         #[command(flatten)]
         record: recording::RecordArgs,
     },
@@ -270,9 +289,10 @@ fn main() -> ExitCode {
         eprintln!("warning: no signal handler ({e}); an interrupted run may leave a staging folder, which the next run removes");
     }
     let result = match cli.command {
-        Command::Generate { scenario, out, seed, jobs, force, record } => {
-            commands::generate::run(&scenario, &out, seed, jobs, force, &record)
+        Command::Generate { scenario, out, seed, jobs, force, resume, shard, record } => {
+            commands::generate::run(&commands::generate::GenerateArgs { scenario: &scenario, out: &out, seed, jobs, force, resume, shard, record: &record })
         }
+        Command::Merge { dir } => commands::merge::run(&dir),
         Command::View { dir, execution, scenario, model, record } => {
             commands::view::run(&dir, execution, scenario.as_deref(), model.as_deref(), &record)
         }
@@ -290,9 +310,9 @@ fn main() -> ExitCode {
         }
         Command::Score { model, data, set, out, plot, record } => commands::score::run(&model, &data, &set, &out, plot.as_deref(), &record),
         Command::Detect { model, fixed, c } => commands::detect::run(&model, fixed, c),
-        Command::Experiment { file, dataset, methods, inputs, out, jobs, record } => {
+        Command::Experiment { file, dataset, methods, inputs, out, jobs, shard, record } => {
             experiment_target(file.as_deref(), dataset.as_deref(), &methods, inputs)
-                .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, &record))
+                .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, shard, &record))
         }
         Command::Report { results, out } => commands::report::run(&results, out.as_deref()),
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {

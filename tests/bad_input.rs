@@ -114,13 +114,13 @@ fn a_truncated_dataset_file_is_reported_by_name() {
     let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(1, 1));
     let out = tmp.path().join("out");
     assert!(generate(&scenario, &out).status.success());
-    let steps = out.join("steps.parquet");
+    let steps = out.join("steps/part-00000.parquet");
     let bytes = std::fs::read(&steps).expect("read");
     std::fs::write(&steps, &bytes[..bytes.len() / 2]).expect("truncate");
     let output = feedlab(&["inspect", &out.display().to_string()]);
     assert!(!output.status.success());
     let message = stderr(&output);
-    assert!(message.contains("steps.parquet") && message.contains("truncated"), "{message}");
+    assert!(message.contains("steps/part-00000.parquet") && message.contains("truncated"), "{message}");
 }
 
 #[test]
@@ -216,13 +216,13 @@ fn a_full_disk_names_the_path_and_keeps_the_previous_output() {
     let large = write_scenario(tmp.path(), "large.toml", &small_scenario(2, 8));
     let out = disk.dir.path().join("data");
     assert!(generate(&small, &out).status.success(), "the small dataset fits");
-    let before = std::fs::read(out.join("steps.parquet")).expect("steps");
+    let before = common::tree(&out);
     // About 400 KiB: does not fit beside the first one.
     let output = generate_force(&large, &out);
     assert!(!output.status.success(), "a write that could not fit succeeded");
     let message = stderr(&output);
     assert!(message.contains("No space left on device") && message.contains(&disk.dir.path().display().to_string()), "{message}");
-    assert_eq!(std::fs::read(out.join("steps.parquet")).expect("steps kept"), before, "the previous dataset changed");
+    assert!(common::tree(&out) == before, "the previous dataset changed");
     let left: Vec<_> = std::fs::read_dir(disk.dir.path()).expect("list").map(|e| e.expect("entry").file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("data")], "staging debris on the full disk");
     assert!(feedlab(&["inspect", &out.display().to_string()]).status.success(), "the previous dataset still reads");

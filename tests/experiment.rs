@@ -297,20 +297,6 @@ fn a_malformed_experiment_is_named_and_nothing_is_written() {
     assert!(!out.exists());
 }
 
-/// A small study of the fast methods, for killing and resuming.
-fn small_study(dir: &Path) -> PathBuf {
-    let types = ["system_freeze", "sound_from_user", "touch_by_user"];
-    let scenario = common::write_scenario(dir, "small.toml", &common::small_scenario_with_anomalies(3, 9, &types));
-    let path = dir.join("study.toml");
-    let text = format!(
-        "name = \"small\"\nscenario = {:?}\ndataset = {:?}\ninputs = [\"features4\", \"raw17\"]\nmethods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\"]\n\n[baselines]\nmax_epochs = 5\n",
-        scenario.display().to_string(),
-        dir.join("data").display().to_string()
-    );
-    std::fs::write(&path, text).expect("study written");
-    path
-}
-
 fn statistics(v: &Value) -> Vec<Value> {
     v["rows"].as_array().expect("rows").iter().map(|r| r["summary"]["statistics"].clone()).collect()
 }
@@ -318,7 +304,7 @@ fn statistics(v: &Value) -> Vec<Value> {
 #[test]
 fn a_study_killed_with_sigkill_resumes_to_the_same_results() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let study = small_study(dir.path());
+    let study = common::small_study(dir.path());
     let whole = dir.path().join("whole");
     let output = feedlab(&["experiment", &study.display().to_string(), "--out", &whole.display().to_string(), "--jobs", "2"]);
     assert!(output.status.success(), "{}", stderr(&output));

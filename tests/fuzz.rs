@@ -105,9 +105,10 @@ fn small_dataset(dir: &Path, normal: u32) -> std::path::PathBuf {
 fn dataset_folders() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let data = small_dataset(tmp.path(), 2);
-    for file in [feedlab_dataset::store::MANIFEST_FILE, feedlab_dataset::store::EXECUTIONS_FILE, feedlab_dataset::store::STEPS_FILE] {
+    let (steps, executions) = feedlab_dataset::parts::files(0);
+    for file in [feedlab_dataset::store::MANIFEST_FILE, executions.as_str(), steps.as_str()] {
         let seed = std::fs::read(data.join(file)).expect("read");
-        let copy = tmp.path().join(format!("copy-{file}"));
+        let copy = tmp.path().join(format!("copy-{}", file.replace('/', "-")));
         copy_dir(&data, &copy);
         fuzz(&format!("dataset {file}"), &seed, |bytes| {
             std::fs::write(copy.join(file), bytes).expect("write");
@@ -132,7 +133,7 @@ fn imported_csv_and_parquet() {
     // A Parquet file the importer reads: the dataset's own steps table (no hash check on
     // the import path, so the decoder itself meets the corrupt bytes).
     let data = small_dataset(tmp.path(), 2);
-    let seed = std::fs::read(data.join(feedlab_dataset::store::STEPS_FILE)).expect("read");
+    let seed = std::fs::read(data.join(feedlab_dataset::parts::files(0).0)).expect("read");
     let path = tmp.path().join("f.parquet");
     assert!(feedlab_dataset::import::parquet_table::read(&path, seed.clone()).is_ok(), "the seed Parquet reads");
     fuzz("import parquet", &seed, |bytes| {
@@ -215,10 +216,9 @@ fn experiment_files_and_detect_input() {
 }
 
 fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for e in std::fs::read_dir(from).expect("list").filter_map(|e| e.ok()) {
-        if e.path().is_file() {
-            std::fs::copy(e.path(), to.join(e.file_name())).expect("copy");
-        }
+    for (file, bytes) in common::tree(from) {
+        let path = to.join(file);
+        std::fs::create_dir_all(path.parent().expect("parent")).expect("mkdir");
+        std::fs::write(path, bytes).expect("copy");
     }
 }

@@ -5,7 +5,7 @@ use feedlab_dataset::channels::index;
 use feedlab_dataset::store;
 
 mod common;
-use common::{feedlab, generate, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
+use common::{feedlab, generate, steps_part0, tree, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 
 #[test]
 fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
@@ -14,17 +14,17 @@ fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
     let (one, two) = (tmp.path().join("one"), tmp.path().join("two"));
     generate(&scenario, &one, &["--jobs", "1"]);
     generate(&scenario, &two, &["--jobs", "2"]);
-    for file in [store::STEPS_FILE, store::EXECUTIONS_FILE, store::MANIFEST_FILE] {
-        let a = std::fs::read(one.join(file)).expect("read");
-        let b = std::fs::read(two.join(file)).expect("read");
-        assert!(a == b, "{file} differs between --jobs 1 and --jobs 2");
+    let (a, b) = (tree(&one), tree(&two));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (file, bytes) in &a {
+        assert!(bytes == &b[file], "{} differs between --jobs 1 and --jobs 2", file.display());
     }
     // And a different seed gives different data.
     let other = tmp.path().join("other");
     generate(&scenario, &other, &["--seed", "12"]);
     assert_ne!(
-        std::fs::read(one.join(store::STEPS_FILE)).expect("read"),
-        std::fs::read(other.join(store::STEPS_FILE)).expect("read")
+        std::fs::read(steps_part0(&one)).expect("read"),
+        std::fs::read(steps_part0(&other)).expect("read")
     );
 }
 

@@ -31,13 +31,15 @@ fn ideal_gives_back_the_ideal_simulators_bytes() {
     let scenario = write_scenario(tmp.path(), "ideal.toml", &(twelve_types() + "\n[realism]\nideal = true\n"));
     let out = tmp.path().join("d");
     generate(&scenario, &out, &["--jobs", "2"]);
-    assert_eq!(sha256(&out.join(store::STEPS_FILE)), IDEAL_STEPS_SHA256);
-    assert_eq!(sha256(&out.join(store::EXECUTIONS_FILE)), IDEAL_EXECUTIONS_SHA256);
+    // 30 executions: one part, whose files are what the single tables were before parts.
+    let (steps, executions) = feedlab_dataset::parts::files(0);
+    assert_eq!(sha256(&out.join(steps)), IDEAL_STEPS_SHA256);
+    assert_eq!(sha256(&out.join(executions)), IDEAL_EXECUTIONS_SHA256);
     // The default is not ideal.
     let real = write_scenario(tmp.path(), "real.toml", &twelve_types());
     let out = tmp.path().join("r");
     generate(&real, &out, &["--jobs", "2"]);
-    assert_ne!(sha256(&out.join(store::STEPS_FILE)), IDEAL_STEPS_SHA256);
+    assert_ne!(sha256(&out.join(feedlab_dataset::parts::files(0).0)), IDEAL_STEPS_SHA256);
 }
 
 fn window(e: &Execution) -> Vec<&feedlab_dataset::Sample> {

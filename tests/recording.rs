@@ -76,7 +76,7 @@ fn generate_can_record_every_execution() {
     // A recording costs nothing when not asked for: the same dataset bytes either way.
     let plain = tmp.path().join("p");
     generate(&scenario, &plain, &[]);
-    assert_eq!(std::fs::read(plain.join("steps.parquet")).expect("read"), std::fs::read(data.join("steps.parquet")).expect("read"));
+    assert_eq!(common::tree(&plain), common::tree(&data));
 }
 
 #[test]

@@ -2,16 +2,18 @@
 //! command, and free of MuJoCo.
 //!
 //! A dataset is a folder:
-//! - `steps.parquet`: one row per 20 Hz sample: `execution_id`, `participant_id`, `set`,
+//! - `steps/`: one row per 20 Hz sample: `execution_id`, `participant_id`, `set`,
 //!   `time_s`, `phase`, the 17 raw signals, the 4 hand-engineered features (null outside
 //!   the feeding window) and the labels `anomalous`, `anomaly_type`, `anomaly_onset_s`,
 //!   `anomaly_end_s`;
-//! - `executions.parquet`: one row per execution, with its food, utensil, labels and
+//! - `executions/`: one row per execution, with its food, utensil, labels and
 //!   ground-truth diagnostics;
 //! - `manifest.json`: source, seed, versions, channel names and units, counts, and the
-//!   SHA-256 of both tables.
+//!   SHA-256 of every file of both tables.
 //!
-//! `pandas.read_parquet("DIR/steps.parquet")` reads it as is.
+//! Each table is a folder of Parquet parts of 32 executions ([`parts`]), so a generation
+//! writes as it goes and can be split into shards ([`shards`]);
+//! `pandas.read_parquet("DIR/steps")` reads a table as is.
 //!
 //! Imported data (`feedlab import`: CSV or Parquet files of any channels, labelled per
 //! row) is a second kind of dataset folder, described in [`series`]; [`import`] reads
@@ -23,9 +25,11 @@ pub mod error;
 pub mod features;
 pub mod manifest;
 pub mod parquet_io;
+pub mod parts;
 pub mod record;
 pub mod series;
 pub mod series_store;
+pub mod shards;
 pub mod staging;
 pub mod store;
 pub mod import;

@@ -5,8 +5,9 @@ use crate::record::Execution;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Version of the on-disk layout; readers refuse other versions.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version of the on-disk layout; readers refuse other versions. 2: the tables are
+/// folders of parts ([`crate::parts`]); 1 had one file per table.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// A channel as the manifest describes it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -73,6 +74,22 @@ impl Counts {
         }
         counts
     }
+
+    /// Adds the counts of other executions (a part or a shard) to these.
+    pub fn add(&mut self, other: &Counts) {
+        self.executions += other.executions;
+        self.anomalous += other.anomalous;
+        self.samples += other.samples;
+        for (k, v) in &other.per_set {
+            *self.per_set.entry(k.clone()).or_default() += v;
+        }
+        for (k, v) in &other.per_participant {
+            *self.per_participant.entry(*k).or_default() += v;
+        }
+        for (k, v) in &other.per_label {
+            *self.per_label.entry(k.clone()).or_default() += v;
+        }
+    }
 }
 
 /// The dataset's `manifest.json`.
@@ -98,13 +115,18 @@ pub struct Manifest {
 impl Manifest {
     /// A manifest for `executions` from `source`; the hashes are filled in when written.
     pub fn new(source: Source, executions: &[Execution]) -> Manifest {
+        Manifest::of_counts(source, Counts::of(executions))
+    }
+
+    /// A manifest for executions that `counts` counts (the hashes are filled in when written).
+    pub fn of_counts(source: Source, counts: Counts) -> Manifest {
         Manifest {
             format_version: FORMAT_VERSION,
             source,
             sample_rate_hz: crate::channels::SAMPLE_RATE_HZ,
             signals: SIGNALS.iter().map(ChannelSpec::from).collect(),
             features: FEATURES.iter().map(ChannelSpec::from).collect(),
-            counts: Counts::of(executions),
+            counts,
             content_sha256: BTreeMap::new(),
         }
     }

@@ -4,7 +4,6 @@ use crate::atomic::{Artifact, write_dir};
 use crate::channels::{FEATURES, SIGNALS};
 use crate::error::DatasetError;
 use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
-use crate::parquet_io::{self, Columns};
 use bytes::Bytes;
 use std::collections::BTreeMap;
 use crate::record::Execution;
@@ -12,10 +11,8 @@ use sha2::{Digest, Sha256};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// File name of the per-sample table.
+/// File name of an imported series dataset's table.
 pub const STEPS_FILE: &str = "steps.parquet";
-/// File name of the per-execution table.
-pub const EXECUTIONS_FILE: &str = "executions.parquet";
 /// File name of the manifest.
 pub const MANIFEST_FILE: &str = "manifest.json";
 
@@ -64,13 +61,15 @@ pub(crate) fn take(files: &mut BTreeMap<PathBuf, Bytes>, path: &Path) -> Result<
 }
 
 /// A dataset of simulated feeding executions: what `generate --force` may replace.
-pub const FEEDING_DATASET: Artifact =
-    Artifact { what: "a feedlab dataset of simulated executions", recognise: |dir| matches!(kind(dir), Ok(Kind::Feeding)) };
+pub const FEEDING_DATASET: Artifact = Artifact {
+    what: "a feedlab dataset of simulated executions",
+    recognise: |dir| matches!(kind(dir), Ok(Kind::Feeding)) || crate::shards::is_generation(dir),
+};
 
 /// An imported series dataset: what `import --force` may replace.
 pub const SERIES_DATASET: Artifact = Artifact { what: "an imported feedlab series dataset", recognise: |dir| matches!(kind(dir), Ok(Kind::Series)) };
 
-/// Writes `executions` as a dataset folder at `dir`.
+/// Writes `executions` as a dataset folder at `dir`, in parts ([`crate::parts`]).
 ///
 /// Everything is written to a hidden sibling folder first and renamed into place at
 /// the end, so an interrupted run never leaves a folder that looks complete. An
@@ -83,12 +82,9 @@ pub fn write(
 ) -> Result<Manifest, DatasetError> {
     let mut manifest = manifest;
     write_dir(dir, replace, &FEEDING_DATASET, |staging: &Path| -> Result<(), DatasetError> {
-        let steps = staging.join(STEPS_FILE);
-        let table = staging.join(EXECUTIONS_FILE);
-        parquet_io::write_steps(&steps, executions)?;
-        parquet_io::write_executions(&table, executions)?;
-        manifest.content_sha256.insert(STEPS_FILE.into(), sha256_hex(&steps)?);
-        manifest.content_sha256.insert(EXECUTIONS_FILE.into(), sha256_hex(&table)?);
+        for (part, chunk) in executions.chunks(crate::parts::EXECUTIONS_PER_PART).enumerate() {
+            manifest.content_sha256.extend(crate::parts::write(staging, part, chunk)?.content_sha256);
+        }
         write_manifest(staging, &manifest)
     })?;
     Ok(manifest)
@@ -123,14 +119,24 @@ fn kind_of(path: &Path, text: &str) -> Result<Kind, DatasetError> {
 /// Tells a feeding dataset from an imported series dataset by its manifest.
 pub fn kind(dir: &Path) -> Result<Kind, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
-    let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
-    kind_of(&path, &text)
+    kind_of(&path, &manifest_text(dir)?)
+}
+
+/// The text of `dir`'s manifest; a generation in shards that was not merged yet says so.
+fn manifest_text(dir: &Path) -> Result<String, DatasetError> {
+    let path = dir.join(MANIFEST_FILE);
+    if !path.exists()
+        && let Some(why) = crate::shards::incomplete(dir)
+    {
+        return Err(DatasetError::invalid(dir, why));
+    }
+    fs::read_to_string(&path).map_err(DatasetError::io(&path))
 }
 
 /// Reads the manifest of the dataset at `dir`, checking its version and channels.
 pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
-    let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
+    let text = manifest_text(dir)?;
     if kind_of(&path, &text)? == Kind::Series {
         return Err(DatasetError::invalid(
             &path,
@@ -160,14 +166,15 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     Ok(manifest)
 }
 
-/// Reads the dataset at `dir`: manifest, content hashes, both tables, counts.
+/// Reads the dataset at `dir`: manifest, content hashes, every part of both tables, counts.
 pub fn read(dir: &Path) -> Result<Dataset, DatasetError> {
     let manifest = read_manifest(dir)?;
+    let parts = crate::parts::listed(dir, &manifest.content_sha256)?;
     let mut files = read_verified(dir, &manifest.content_sha256)?;
-    let (steps_path, table_path) = (dir.join(STEPS_FILE), dir.join(EXECUTIONS_FILE));
-    let steps = Columns::from_bytes(&steps_path, take(&mut files, &steps_path)?)?;
-    let table = Columns::from_bytes(&table_path, take(&mut files, &table_path)?)?;
-    let executions = parquet_io::read(&steps, &table)?;
+    let mut executions = Vec::with_capacity(manifest.counts.executions);
+    for part in 0..parts {
+        executions.extend(crate::parts::read(dir, part, &mut files)?);
+    }
     if Counts::of(&executions) != manifest.counts {
         return Err(DatasetError::invalid(dir, "the tables' counts differ from manifest.json"));
     }

@@ -4,11 +4,13 @@
 use crate::error::SimError;
 use crate::execution::{self, Observer};
 use crate::population::ExecutionSpec;
-use crate::population;
+use crate::population::Population;
 use crate::scenario::Scenario;
 use crate::scene::Scene;
 use feedlab_dataset::{Execution, Manifest, Source};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, mpsc};
 
 /// Makes the observer of one execution, if it is to be observed.
 pub type ObserverFactory<'a> = dyn Fn(&ExecutionSpec) -> Option<Box<dyn Observer + Send>> + Sync + 'a;
@@ -21,42 +23,108 @@ pub fn run(
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Execution>, SimError> {
-    run_observed(scenario, scene, jobs, progress, &|_| None)
+    let population = Population::new(scenario);
+    let ids: Vec<usize> = (0..population.len()).collect();
+    let mut out = Vec::with_capacity(ids.len());
+    stream(&population, &ids, scene, jobs, progress, &|_| None, &mut |e| {
+        out.push(e);
+        Ok::<(), SimError>(())
+    })?;
+    Ok(out)
 }
 
-/// [`run`], showing each execution's samples to the observer `observe` makes for it.
-pub fn run_observed(
-    scenario: &Scenario,
+/// Simulates the executions `ids` of `population` on `jobs` threads and hands each to
+/// `sink` in the order of `ids`, as soon as it and those before it are done, so a caller
+/// can write them as they come: at most a few executions per thread are held at once,
+/// however many there are.
+/// Each execution is shown to the observer `observe` makes for it. The first error (of a
+/// simulation or of `sink`) stops the run and is returned.
+pub fn stream<E: From<SimError>>(
+    population: &Population,
+    ids: &[usize],
     scene: &Scene,
     jobs: usize,
     progress: &(dyn Fn(usize) + Sync),
     observe: &ObserverFactory<'_>,
-) -> Result<Vec<Execution>, SimError> {
-    let specs = population::executions(scenario);
+    sink: &mut dyn FnMut(Execution) -> Result<(), E>,
+) -> Result<(), E> {
+    let jobs = jobs.clamp(1, ids.len().max(1));
+    // How far ahead of the next execution to hand over the workers may run.
+    let window = 4 * jobs;
     let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let jobs = jobs.clamp(1, specs.len().max(1));
-    let mut results: Vec<(usize, Result<Execution, SimError>)> = std::thread::scope(|s| {
-        let workers: Vec<_> = (0..jobs)
-            .map(|_| {
-                s.spawn(|| {
-                    let mut out = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(spec) = specs.get(i) else { break };
-                        let mut observer = observe(spec);
-                        let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
-                        out.push((i, execution::simulate_with(scene, spec, &execution::TaskTiming::default(), observer)));
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+    let stop = AtomicBool::new(false);
+    let handed = (Mutex::new(0usize), Condvar::new());
+    let (tx, rx) = mpsc::channel::<(usize, Result<Execution, SimError>)>();
+    std::thread::scope(|s| {
+        for _ in 0..jobs {
+            let (tx, next, stop, handed) = (tx.clone(), &next, &stop, &handed);
+            s.spawn(move || {
+                let _guard = StopOnPanic(stop, &handed.1);
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&id) = ids.get(i) else { break };
+                    let mut count = handed.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                    while i >= *count + window && !stop.load(Ordering::Relaxed) {
+                        count = handed.1.wait(count).unwrap_or_else(std::sync::PoisonError::into_inner);
                     }
-                    out
-                })
-            })
-            .collect();
-        workers.into_iter().flat_map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
-    });
-    results.sort_by_key(|(i, _)| *i);
-    results.into_iter().map(|(_, r)| r).collect()
+                    drop(count);
+                    if stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let spec = population.spec(id);
+                    let mut observer = observe(&spec);
+                    let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
+                    let result = execution::simulate_with(scene, &spec, &execution::TaskTiming::default(), observer);
+                    if tx.send((i, result)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        let result = hand_over(&rx, &handed, progress, sink);
+        // Stops the workers (after their current execution) on an error, and wakes any
+        // that wait for room.
+        stop.store(true, Ordering::Relaxed);
+        handed.1.notify_all();
+        drop(rx);
+        result
+    })
+}
+
+/// Stops the other workers when a worker panics (the scope then re-raises the panic);
+/// otherwise they would wait for an execution that never comes.
+struct StopOnPanic<'a>(&'a AtomicBool, &'a Condvar);
+
+impl Drop for StopOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+            self.1.notify_all();
+        }
+    }
+}
+
+/// Receives the workers' executions and passes them to `sink` in order.
+fn hand_over<E: From<SimError>>(
+    rx: &mpsc::Receiver<(usize, Result<Execution, SimError>)>,
+    handed: &(Mutex<usize>, Condvar),
+    progress: &(dyn Fn(usize) + Sync),
+    sink: &mut dyn FnMut(Execution) -> Result<(), E>,
+) -> Result<(), E> {
+    let mut waiting = BTreeMap::new();
+    let mut wanted = 0;
+    for (i, result) in rx {
+        waiting.insert(i, result);
+        while let Some(result) = waiting.remove(&wanted) {
+            sink(result?)?;
+            wanted += 1;
+            progress(wanted);
+            *handed.0.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = wanted;
+            handed.1.notify_all();
+        }
+    }
+    Ok(())
 }
 
 /// The manifest's record of where a generated dataset came from.

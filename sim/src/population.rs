@@ -110,47 +110,80 @@ pub struct ExecutionSpec {
     pub session: Session,
 }
 
-/// Lists every execution of the scenario, in dataset order: sets in file order; within
-/// a set, normal and anomalous executions shuffled from the seed (anomalous ones cycle
+/// Lists every execution of the scenario, in dataset order (see [`Population`]).
+pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
+    let population = Population::new(scenario);
+    (0..population.len()).map(|id| population.spec(id)).collect()
+}
+
+/// The executions of a scenario, each made when asked for, so a generation of any size
+/// holds only a few bytes per execution. In dataset order: sets in file order; within a
+/// set, normal and anomalous executions shuffled from the seed (anomalous ones cycle
 /// through the set's types, so each occurs about equally often), participants
 /// round-robin, then foods and utensils cycled.
-pub fn executions(scenario: &Scenario) -> Vec<ExecutionSpec> {
-    let people = participants(scenario);
-    let f = &scenario.file;
-    let find_food = |n: &str| f.food.iter().find(|x| x.name == n).cloned();
-    let find_utensil = |n: &str| f.utensil.iter().find(|x| x.name == n).cloned();
-    let mut out = Vec::with_capacity(scenario.execution_count());
-    for (set_index, set) in f.set.iter().enumerate() {
-        let kinds = set.kinds();
-        let mut plan: Vec<Option<AnomalyKind>> = vec![None; set.normal as usize];
-        plan.extend((0..set.anomalous as usize).map(|i| kinds.get(i % kinds.len().max(1)).copied()));
-        plan.shuffle(&mut stream_rng(f.seed, SHUFFLE_STREAM_BASE + set_index as u64));
-        for (k, anomaly) in plan.into_iter().enumerate() {
-            let n_people = set.participants.len();
-            let participant = people[set.participants[k % n_people] as usize].clone();
-            let round = k / n_people;
-            let session_index = round as u32 / f.realism.session.executions;
-            let session = Session::draw(&f.realism, f.seed, set_index, participant.id, session_index);
+pub struct Population<'a> {
+    scenario: &'a Scenario,
+    people: Vec<Participant>,
+    /// Per set: the shuffled plan (`None` normal, else the anomaly type).
+    plans: Vec<Vec<Option<AnomalyKind>>>,
+    /// Per set: the id of its first execution.
+    starts: Vec<usize>,
+}
+
+impl<'a> Population<'a> {
+    /// The population of `scenario` (a checked scenario: every set names existing foods
+    /// and utensils).
+    pub fn new(scenario: &'a Scenario) -> Population<'a> {
+        let f = &scenario.file;
+        let mut plans = Vec::with_capacity(f.set.len());
+        let mut starts = Vec::with_capacity(f.set.len());
+        let mut next = 0;
+        for (set_index, set) in f.set.iter().enumerate() {
+            let kinds = set.kinds();
+            let mut plan: Vec<Option<AnomalyKind>> = vec![None; set.normal as usize];
+            plan.extend((0..set.anomalous as usize).map(|i| kinds.get(i % kinds.len().max(1)).copied()));
+            plan.shuffle(&mut stream_rng(f.seed, SHUFFLE_STREAM_BASE + set_index as u64));
+            starts.push(next);
+            next += plan.len();
+            plans.push(plan);
+        }
+        Population { scenario, people: participants(scenario), plans, starts }
+    }
+
+    /// How many executions there are.
+    pub fn len(&self) -> usize {
+        self.plans.iter().map(Vec::len).sum()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Execution `id` (`id < len()`).
+    pub fn spec(&self, id: usize) -> ExecutionSpec {
+        let f = &self.scenario.file;
+        let set_index = self.starts.partition_point(|&start| start <= id).saturating_sub(1);
+        let (set, k) = (&f.set[set_index], id - self.starts[set_index]);
+        let anomaly = self.plans[set_index][k];
+        let n_people = set.participants.len();
+        let participant = self.people[set.participants[k % n_people] as usize].clone();
+        let round = k / n_people;
+        let session_index = round as u32 / f.realism.session.executions;
+        let session = Session::draw(&f.realism, f.seed, set_index, participant.id, session_index);
+        let food = &set.foods[round % set.foods.len()];
+        let utensil = &set.utensils[(round / set.foods.len()) % set.utensils.len()];
+        ExecutionSpec {
+            execution_id: id as u32,
+            set: set.name.clone(),
+            participant,
             // Checked names: the scenario validation guarantees both exist.
-            let (Some(food), Some(utensil)) = (
-                find_food(&set.foods[round % set.foods.len()]),
-                find_utensil(&set.utensils[(round / set.foods.len()) % set.utensils.len()]),
-            ) else {
-                continue;
-            };
-            let execution_id = out.len() as u32;
-            out.push(ExecutionSpec {
-                execution_id,
-                set: set.name.clone(),
-                participant,
-                food,
-                utensil,
-                seed: f.seed,
-                anomaly: anomaly.map(|kind| (kind, scenario.anomaly_ranges(kind))),
-                realism: f.realism,
-                session,
-            });
+            food: f.food.iter().find(|x| &x.name == food).cloned().unwrap_or_else(|| f.food[0].clone()),
+            utensil: f.utensil.iter().find(|x| &x.name == utensil).cloned().unwrap_or_else(|| f.utensil[0].clone()),
+            seed: f.seed,
+            anomaly: anomaly.map(|kind| (kind, self.scenario.anomaly_ranges(kind))),
+            realism: f.realism,
+            session,
         }
     }
-    out
 }

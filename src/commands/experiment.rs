@@ -7,6 +7,7 @@ use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::shards::Shard;
 use feedlab_dataset::store::Kind;
 use feedlab_detector::difficulty::assess;
 use feedlab_detector::difficulty::severity::terciles;
@@ -45,51 +46,93 @@ fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) ->
     Ok(())
 }
 
+/// What a feeding study runs on, read and checked once.
+struct Prepared {
+    dataset: feedlab_dataset::Dataset,
+    set: Vec<Execution>,
+    pretrain: Vec<Execution>,
+    settings: MethodSettings,
+    dataset_key: String,
+}
+
+impl Prepared {
+    /// Reads the study's dataset (generating it first when it is missing and `generate`
+    /// allows) and selects its sets.
+    fn read(exp: &Experiment, jobs: usize, generate: bool) -> Result<Prepared> {
+        let scenario = exp.scenario.as_deref().context("a simulated dataset needs its scenario")?;
+        if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
+            if !generate {
+                anyhow::bail!(
+                    "{} does not exist: a shard of a study reads the dataset but does not generate it (several shards would race); generate it first (`feedlab generate --scenario {} --out {}`)",
+                    exp.dataset.display(),
+                    scenario.display(),
+                    exp.dataset.display()
+                );
+            }
+            println!("generating {} from {}", exp.dataset.display(), scenario.display());
+            super::generate::run(&super::generate::GenerateArgs::whole(scenario, &exp.dataset, jobs, &RecordArgs::default()))?;
+        }
+        let dataset = feedlab_dataset::store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+        let scenario_text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
+        if dataset.manifest.source.scenario_toml != scenario_text {
+            anyhow::bail!(
+                "{} was generated from another version of {} (delete the dataset to regenerate it)",
+                exp.dataset.display(),
+                scenario.display()
+            );
+        }
+        let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
+        if exp.file.set == exp.file.pretrain_set {
+            anyhow::bail!(
+                "the evaluated set and the pre-training set are both `{}`: a fold would pre-train on its own test executions (name another pretrain_set)",
+                exp.file.set
+            );
+        }
+        let set = of_set(&exp.file.set);
+        let pretrain = of_set(&exp.file.pretrain_set);
+        if set.is_empty() {
+            anyhow::bail!("{}: the dataset has no execution in set `{}`", exp.dataset.display(), exp.file.set);
+        }
+        let k = exp.file.evaluation.min_alarm_steps;
+        let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
+        settings.baselines.min_alarm_steps = k;
+        settings.lstm_vae.threshold.min_alarm_steps = k;
+        let dataset_key = serde_json::to_string(&dataset.manifest.content_sha256)?;
+        Ok(Prepared { dataset, set, pretrain, settings, dataset_key })
+    }
+
+    fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
+        folds::Study {
+            inputs: &exp.inputs,
+            pretrain_inputs: &exp.file.pretrain_inputs,
+            methods: &exp.file.methods,
+            set: &self.set,
+            pretrain: &self.pretrain,
+            pretrain_set: &exp.file.pretrain_set,
+            settings: &self.settings,
+            dataset_key: &self.dataset_key,
+        }
+    }
+}
+
+/// Shard `shard` of a feeding study's folds, into the fold cache of `out`.
+fn run_feeding_shard(exp: &Experiment, out: &Path, jobs: usize, shard: Shard) -> Result<()> {
+    let prepared = Prepared::read(exp, jobs, false)?;
+    let (ran, total) = folds::run_shard(&prepared.study(exp), &out.join("folds"), jobs, shard)?;
+    println!(
+        "shard {shard}: {ran} of the study's {total} fold jobs are in {} (once every shard has run, `feedlab experiment` without --shard writes the report from them)",
+        out.join("folds").display()
+    );
+    Ok(())
+}
+
 /// The leave-one-person-out study of a simulated feeding dataset.
 fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
     let started = Instant::now();
-    let scenario = exp.scenario.as_deref().context("a simulated dataset needs its scenario")?;
-    if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
-        println!("generating {} from {}", exp.dataset.display(), scenario.display());
-        super::generate::run(scenario, &exp.dataset, None, jobs, false, &RecordArgs::default())?;
-    }
-    let dataset = feedlab_dataset::store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
-    let scenario_text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
-    if dataset.manifest.source.scenario_toml != scenario_text {
-        anyhow::bail!(
-            "{} was generated from another version of {} (delete the dataset to regenerate it)",
-            exp.dataset.display(),
-            scenario.display()
-        );
-    }
-    let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
-    if exp.file.set == exp.file.pretrain_set {
-        anyhow::bail!(
-            "the evaluated set and the pre-training set are both `{}`: a fold would pre-train on its own test executions (name another pretrain_set)",
-            exp.file.set
-        );
-    }
-    let set = of_set(&exp.file.set);
-    let pretrain = of_set(&exp.file.pretrain_set);
-    if set.is_empty() {
-        anyhow::bail!("{}: the dataset has no execution in set `{}`", exp.dataset.display(), exp.file.set);
-    }
+    let prepared = Prepared::read(exp, jobs, true)?;
+    let Prepared { dataset, set, .. } = &prepared;
     let k = exp.file.evaluation.min_alarm_steps;
-    let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
-    settings.baselines.min_alarm_steps = k;
-    settings.lstm_vae.threshold.min_alarm_steps = k;
-    let dataset_key = serde_json::to_string(&dataset.manifest.content_sha256)?;
-    let study = folds::Study {
-        inputs: &exp.inputs,
-        pretrain_inputs: &exp.file.pretrain_inputs,
-        methods: &exp.file.methods,
-        set: &set,
-        pretrain: &pretrain,
-        pretrain_set: &exp.file.pretrain_set,
-        settings: &settings,
-        dataset_key: &dataset_key,
-    };
-    let pooled = folds::run_all(&study, &out.join("folds"), jobs)?;
+    let pooled = folds::run_all(&prepared.study(exp), &out.join("folds"), jobs)?;
     let severity: BTreeMap<u32, f64> = set.iter().filter_map(|e| e.label.severity().map(|s| (e.info.execution_id, s))).collect();
     let mut rows = Vec::new();
     for input in &exp.inputs {
@@ -101,7 +144,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
             }
         }
     }
-    let difficulty = Some(assess(&set, &exp.file.evaluation.bootstrap));
+    let difficulty = Some(assess(set, &exp.file.evaluation.bootstrap));
     let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
     participants.sort_unstable();
     participants.dedup();
@@ -137,7 +180,7 @@ fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -
     report::write(out, &results)?;
     let inputs: Vec<String> = exp.inputs.iter().map(|i| i.label.clone()).collect();
     if let Some(recording) = record.open(crate::recording::results::blueprint(&inputs))? {
-        crate::recording::results::log(&recording.stream, &results, &pooled, &set)?;
+        crate::recording::results::log(&recording.stream, &results, &pooled, set)?;
         recording.finish()?;
         if let Some(path) = &record.save {
             println!("recording: {}", path.display());
@@ -168,14 +211,17 @@ pub enum Target<'a> {
     Dataset { dir: &'a Path, methods: Vec<Method>, inputs: Vec<String> },
 }
 
-pub fn command(target: Target, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
+pub fn command(target: Target, out: Option<&Path>, jobs: usize, shard: Option<Shard>, record: &RecordArgs) -> Result<()> {
     let exp = match target {
         Target::File(path) => Experiment::load(path)?,
         Target::Dataset { dir, methods, inputs } => Experiment::for_dataset(dir, methods, inputs)?,
     };
     let out = exp.out_dir(out);
-    if exp.kind == Kind::Series {
-        return run_series(&exp, &out, jobs, record);
+    match (exp.kind, shard) {
+        (Kind::Series, Some(_)) => anyhow::bail!("--shard splits a feeding study's folds; a point-wise study of imported series runs in one process"),
+        (Kind::Series, None) => return run_series(&exp, &out, jobs, record),
+        (Kind::Feeding, Some(shard)) => return run_feeding_shard(&exp, &out, jobs, shard),
+        (Kind::Feeding, None) => {}
     }
     let (results, out) = run_feeding(&exp, &out, jobs, record)?;
     print!("{}", report::markdown(&results));

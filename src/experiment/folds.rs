@@ -5,6 +5,7 @@
 
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::shards::Shard;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::{CalibratedC, Outcome};
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings};
@@ -170,16 +171,15 @@ pub struct Study<'a> {
 /// Pooled outcomes and summed fold wall time, s, per (input label, method).
 pub type Pooled = BTreeMap<(String, Method), (Vec<Outcome>, f64)>;
 
-/// Runs (or reads from `cache`) every fold of every method on every input.
-pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
-    let Study { inputs, pretrain_inputs, methods, set, settings, .. } = *study;
+/// Every job of the study: (input, method group, held-out participant), in a fixed order.
+fn jobs<'a>(study: &Study<'a>) -> Result<Vec<Job<'a>>> {
+    let Study { inputs, pretrain_inputs, methods, set, .. } = *study;
     let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
     participants.sort_unstable();
     participants.dedup();
     if participants.len() < 2 {
         anyhow::bail!("leave-one-person-out needs at least 2 participants in the set, found {}", participants.len());
     }
-    let settings_json = serde_json::to_string(settings).context("settings")?;
     let mut work = Vec::new();
     for input in inputs {
         for group in method_groups(methods) {
@@ -188,13 +188,26 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
             }
         }
     }
+    Ok(work)
+}
+
+/// Runs (or reads from `cache`) the jobs of `work`.
+fn run_jobs(work: &[Job], study: &Study, cache: &Path, jobs: usize) -> Result<Vec<FoldResult>> {
+    let settings_json = serde_json::to_string(study.settings).context("settings")?;
     let code = super::code::identity()?;
     let stale = AtomicUsize::new(0);
-    let done = super::pool::run_all(&work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, code, cache, &stale))?;
+    let done = super::pool::run_all(work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, code, cache, &stale))?;
     let stale = stale.into_inner();
     if stale > 0 {
         println!("recomputed {stale} cached fold(s) that another build of feedlab had computed");
     }
+    Ok(done)
+}
+
+/// Runs (or reads from `cache`) every fold of every method on every input.
+pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
+    let work = self::jobs(study)?;
+    let done = run_jobs(&work, study, cache, jobs)?;
     let mut pooled = Pooled::new();
     for (job, r) in work.iter().zip(done) {
         let share = r.duration_secs / r.outcomes.len().max(1) as f64;
@@ -205,6 +218,16 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
         }
     }
     Ok(pooled)
+}
+
+/// Runs (or finds in `cache`) shard `shard`'s share of the study's jobs: job `i` of the
+/// fixed job order belongs to shard `i mod N`. Returns (this shard's jobs, all jobs).
+pub fn run_shard(study: &Study, cache: &Path, jobs: usize, shard: Shard) -> Result<(usize, usize)> {
+    let work = self::jobs(study)?;
+    let total = work.len();
+    let mine: Vec<Job> = work.into_iter().enumerate().filter(|(i, _)| shard.takes(*i)).map(|(_, job)| job).collect();
+    run_jobs(&mine, study, cache, jobs)?;
+    Ok((mine.len(), total))
 }
 
 fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, cache: &Path, stale: &AtomicUsize) -> Result<FoldResult> {

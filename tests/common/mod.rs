@@ -135,3 +135,40 @@ pub fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &st
     rows.iter().filter(|((e, c), _)| e == entity && c.contains(column)).map(|(_, n)| n).sum()
 }
 
+
+/// Every file under `dir` (recursively) with its bytes, by path relative to `dir`.
+pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for entry in std::fs::read_dir(dir).expect("list") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                walk(root, &path, out);
+            } else {
+                out.insert(path.strip_prefix(root).expect("inside").to_path_buf(), std::fs::read(&path).expect("read"));
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// The first part of a dataset's per-sample table (all of a dataset of up to 32 executions).
+pub fn steps_part0(dir: &Path) -> PathBuf {
+    dir.join(feedlab_dataset::parts::files(0).0)
+}
+
+/// A small study of the fast methods on 3 people (24 fold jobs), for killing, resuming
+/// and sharding; its dataset goes to `dir/data`.
+pub fn small_study(dir: &Path) -> PathBuf {
+    let types = ["system_freeze", "sound_from_user", "touch_by_user"];
+    let scenario = write_scenario(dir, "small.toml", &small_scenario_with_anomalies(3, 9, &types));
+    let path = dir.join("study.toml");
+    let text = format!(
+        "name = \"small\"\nscenario = {:?}\ndataset = {:?}\ninputs = [\"features4\", \"raw17\"]\nmethods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\"]\n\n[baselines]\nmax_epochs = 5\n",
+        scenario.display().to_string(),
+        dir.join("data").display().to_string()
+    );
+    std::fs::write(&path, text).expect("study written");
+    path
+}
