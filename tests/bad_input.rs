@@ -227,3 +227,19 @@ fn a_full_disk_names_the_path_and_keeps_the_previous_output() {
     assert_eq!(left, vec![std::ffi::OsString::from("data")], "staging debris on the full disk");
     assert!(feedlab(&["inspect", &out.display().to_string()]).status.success(), "the previous dataset still reads");
 }
+
+#[test]
+fn inputs_beyond_the_limits_are_refused_up_front() {
+    // 4 x 10^9 executions: refused at load, before any plan is drawn.
+    let text = small_scenario(2, 2).replace("normal = 2", "normal = 4000000000");
+    assert_rejected(&text, &["set", "more than the 100000000"]);
+    // A 1 GiB + 1 byte CSV (sparse: it takes no disk) is refused before it is read.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let big = tmp.path().join("big.csv");
+    std::fs::File::create(&big).expect("create").set_len((1 << 30) + 1).expect("sparse file");
+    let out = tmp.path().join("out");
+    let output = feedlab(&["import", "--input", &big.display().to_string(), "--out", &out.display().to_string(), "--train-rows", "10"]);
+    let message = stderr(&output);
+    assert!(!output.status.success() && message.contains("big.csv") && message.contains("larger than the 1073741824 bytes"), "{message}");
+    assert!(!out.exists());
+}

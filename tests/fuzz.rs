@@ -172,18 +172,7 @@ fn checkpoints() {
 /// Runs the binary with `args` and `stdin`; whether it panicked (Rust's exit code 101, or
 /// a panic report on standard error).
 fn panicked(args: &[&str], stdin: &[u8]) -> bool {
-    use std::io::Write;
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
-        .args(args)
-        .current_dir(common::root())
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("feedlab starts");
-    // A closed pipe (the binary refused the input early) is not a failure.
-    let _ = child.stdin.take().expect("stdin").write_all(stdin);
-    let out = child.wait_with_output().expect("feedlab ends");
+    let out = run_with_stdin(args, stdin);
     out.status.code() == Some(101) || String::from_utf8_lossy(&out.stderr).contains("panicked at")
 }
 
@@ -213,6 +202,27 @@ fn experiment_files_and_detect_input() {
     fuzz_scaled("detect stdin", input.as_bytes(), 10, |bytes| {
         assert!(!panicked(&["detect", "--model", &model], bytes), "detect panicked");
     });
+    // A line without end is refused at the limit, not buffered.
+    let mut endless = input.lines().next().expect("header").to_string() + "\n";
+    endless.push_str(&"0.0,".repeat(600_000));
+    let output = run_with_stdin(&["detect", "--model", &model], endless.as_bytes());
+    let message = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success() && message.contains("line 2") && message.contains("longer than 1048576 bytes"), "{message}");
+}
+
+fn run_with_stdin(args: &[&str], stdin: &[u8]) -> std::process::Output {
+    use std::io::Write;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
+        .args(args)
+        .current_dir(common::root())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("feedlab starts");
+    // A closed pipe (the binary refused the input early) is not a failure.
+    let _ = child.stdin.take().expect("stdin").write_all(stdin);
+    child.wait_with_output().expect("feedlab ends")
 }
 
 fn copy_dir(from: &Path, to: &Path) {

@@ -95,6 +95,14 @@ fn mismatched_duplicate_and_malformed_shards_are_refused_and_nothing_is_overwrit
         assert!(!output.status.success() && stderr(&output).contains(bad), "--shard {bad}: {}", stderr(&output));
     }
     assert!(tree(&out) == before);
+    // A generation started by another build of feedlab.
+    let generation = out.join(GENERATION_FILE);
+    let text = std::fs::read_to_string(&generation).expect("generation.json");
+    let program = text.lines().find(|l| l.contains("\"program\"")).expect("program line").to_string();
+    std::fs::write(&generation, text.replace(&program, "  \"program\": \"feedlab 0.0.9 build 000000000000\",")).expect("edit");
+    let output = shard(&scenario, &out, 1, 2, &[]);
+    assert!(!output.status.success() && stderr(&output).contains("another build of feedlab"), "{}", stderr(&output));
+    assert!(!out.join("shards/1-of-2.json").exists());
     // A user's folder is not a generation to add to.
     let thesis = tmp.path().join("thesis");
     std::fs::create_dir(&thesis).expect("mkdir");

@@ -148,7 +148,11 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     if manifest.format_version != FORMAT_VERSION {
         return Err(DatasetError::invalid(
             &path,
-            format!("format version {} (this build reads {FORMAT_VERSION})", manifest.format_version),
+            format!(
+                "format version {} (this build reads {FORMAT_VERSION}, whose tables are folders of parts): regenerate it (`feedlab generate --scenario ... --out {} --force`)",
+                manifest.format_version,
+                dir.display()
+            ),
         ));
     }
     let names = |specs: &[crate::manifest::ChannelSpec]| specs.iter().map(|c| c.name.clone()).collect::<Vec<_>>();

@@ -49,6 +49,14 @@ pub enum SimError {
         /// Element name.
         name: String,
     },
+    /// Simulating an execution panicked (a bug): reported as that execution's error.
+    #[error("execution {execution_id}: the simulator failed ({message}); please report it with the scenario and seed")]
+    Panicked {
+        /// The execution.
+        execution_id: u32,
+        /// The panic's message.
+        message: String,
+    },
     /// The simulation diverged.
     #[error("execution {execution_id}: the simulation diverged at t = {time_s:.3} s ({what})")]
     Diverged {

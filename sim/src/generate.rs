@@ -74,7 +74,11 @@ pub fn stream<E: From<SimError>>(
                     let spec = population.spec(id);
                     let mut observer = observe(&spec);
                     let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
-                    let result = execution::simulate_with(scene, &spec, &execution::TaskTiming::default(), observer);
+                    // A panic is this execution's error, named, not the end of the process.
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        execution::simulate_with(scene, &spec, &execution::TaskTiming::default(), observer)
+                    }))
+                    .unwrap_or_else(|panic| Err(SimError::Panicked { execution_id: spec.execution_id, message: panic_message(panic.as_ref()) }));
                     if tx.send((i, result)).is_err() {
                         break;
                     }
@@ -90,6 +94,10 @@ pub fn stream<E: From<SimError>>(
         drop(rx);
         result
     })
+}
+
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".into())
 }
 
 /// Stops the other workers when a worker panics (the scope then re-raises the panic);

@@ -10,6 +10,11 @@ use serde::Deserialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+/// The most executions a scenario may ask for: execution ids are `u32`, a generation
+/// holds a byte per execution for its plan (100 MB here), and the dataset would be about
+/// 5 TB of Parquet.
+pub const MAX_EXECUTIONS: u64 = 100_000_000;
+
 /// A closed interval `[lo, hi]` that a value is drawn from uniformly.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(try_from = "[f64; 2]")]
@@ -257,6 +262,13 @@ impl Scenario {
         unique(f.utensil.iter().map(|x| x.name.as_str()), |name| self.error("utensil.name", format!("`{name}` is defined twice")))?;
         if f.set.is_empty() {
             return Err(self.error("set", "at least one [[set]] is needed"));
+        }
+        let total: u64 = f.set.iter().map(|s| s.executions() as u64).sum();
+        if total > MAX_EXECUTIONS {
+            return Err(self.error(
+                "set",
+                format!("{total} executions in all: more than the {MAX_EXECUTIONS} a scenario may hold (about 5 TB of Parquet; split the study into several scenarios)"),
+            ));
         }
         for (i, set) in f.set.iter().enumerate() {
             let key = |k: &str| format!("set[{i}].{k}");

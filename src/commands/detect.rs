@@ -5,7 +5,7 @@
 use anyhow::{Context, Result};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::threshold::ThresholdKind;
-use std::io::{BufRead, Write};
+use std::io::{BufRead, Read, Write};
 use std::path::Path;
 
 pub fn run(model: &Path, fixed: bool, c: Option<f64>) -> Result<()> {
@@ -16,9 +16,9 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>) -> Result<()> {
     let mut stream = detector.stream_with_c(kind, c);
 
     let stdin = std::io::stdin();
-    let mut lines = stdin.lock().lines().enumerate();
+    let mut lines = BoundedLines { input: stdin.lock(), buffer: Vec::new() }.enumerate();
     let (_, header) = lines.next().context("stdin is empty: expected a CSV header with the channel names")?;
-    let header = header.context("reading stdin")?;
+    let header = header.context("line 1")?;
     let columns: Vec<&str> = header.split(',').map(str::trim).collect();
     // Where each model channel sits among the input's columns.
     let mut position = Vec::with_capacity(names.len());
@@ -34,7 +34,7 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>) -> Result<()> {
     let mut execution = 0;
     let mut row = vec![0.0; names.len()];
     for (n, line) in lines {
-        let line = line.context("reading stdin")?;
+        let line = line.with_context(|| format!("line {}", n + 1))?;
         let line = line.trim();
         if line.is_empty() || line.eq_ignore_ascii_case("reset") {
             stream.reset();
@@ -53,4 +53,37 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>) -> Result<()> {
         out.flush()?;
     }
     Ok(())
+}
+
+/// The longest line `detect` reads: a step of a few dozen numbers is well under 1 KiB, a
+/// header of channel names a few KiB; anything longer is refused, not buffered.
+pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// Lines of at most [`MAX_LINE_BYTES`], read without holding more than that.
+struct BoundedLines<R> {
+    input: R,
+    buffer: Vec<u8>,
+}
+
+impl<R: BufRead> Iterator for BoundedLines<R> {
+    type Item = Result<String>;
+
+    fn next(&mut self) -> Option<Result<String>> {
+        self.buffer.clear();
+        let limit = MAX_LINE_BYTES as u64 + 1;
+        match self.input.by_ref().take(limit).read_until(b'\n', &mut self.buffer) {
+            Ok(0) => None,
+            Err(e) => Some(Err(anyhow::Error::new(e).context("reading stdin"))),
+            // Without a newline within the limit: a line too long to hold.
+            Ok(_) if self.buffer.len() > MAX_LINE_BYTES && self.buffer.last() != Some(&b'\n') => {
+                Some(Err(anyhow::anyhow!("a line longer than {MAX_LINE_BYTES} bytes (one step is one short line of numbers)")))
+            }
+            Ok(_) => {
+                if self.buffer.last() == Some(&b'\n') {
+                    self.buffer.pop();
+                }
+                Some(String::from_utf8(std::mem::take(&mut self.buffer)).context("not UTF-8 text"))
+            }
+        }
+    }
 }

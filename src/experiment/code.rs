@@ -13,7 +13,10 @@ pub fn identity() -> Result<&'static str> {
         return Ok(id);
     }
     let exe = std::env::current_exe().context("locating the running executable")?;
-    let bytes = std::fs::read(&exe).with_context(|| format!("reading {} to identify the build", exe.display()))?;
-    let hash: String = Sha256::digest(&bytes).iter().take(12).map(|b| format!("{b:02x}")).collect();
+    // Streamed: a debug build is hundreds of MB, which would otherwise be a process's peak memory.
+    let mut hasher = Sha256::new();
+    let mut file = std::fs::File::open(&exe).with_context(|| format!("opening {} to identify the build", exe.display()))?;
+    std::io::copy(&mut file, &mut hasher).with_context(|| format!("reading {} to identify the build", exe.display()))?;
+    let hash: String = hasher.finalize().iter().take(12).map(|b| format!("{b:02x}")).collect();
     Ok(ID.get_or_init(|| format!("feedlab {} build {hash}", env!("CARGO_PKG_VERSION"))))
 }

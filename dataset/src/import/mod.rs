@@ -209,10 +209,38 @@ fn part(rows: &Rows, range: std::ops::Range<usize>) -> Rows {
     }
 }
 
+/// The largest input file `import` reads, and the most it reads in all: files are read
+/// whole and the parsed cells take about 7 times a CSV's size (116 MB for a 17.6 MB CSV,
+/// measured), so 2 GiB of input needs about 14 GB of memory. Larger data: import it in
+/// several datasets.
+pub const MAX_FILE_BYTES: u64 = 1 << 30;
+/// See [`MAX_FILE_BYTES`].
+pub const MAX_TOTAL_BYTES: u64 = 2 << 30;
+
+/// Refuses, before reading anything, inputs too large to hold in memory.
+fn check_sizes(inputs: &[PathBuf]) -> Result<(), DatasetError> {
+    let mut total = 0;
+    for path in inputs {
+        let size = std::fs::metadata(path).map_err(DatasetError::io(path))?.len();
+        if size > MAX_FILE_BYTES {
+            return Err(DatasetError::invalid(path, format!("{size} bytes: larger than the {MAX_FILE_BYTES} bytes `import` reads per file (files are read whole; split it)")));
+        }
+        total += size;
+    }
+    if total > MAX_TOTAL_BYTES {
+        return Err(DatasetError::Options(format!(
+            "the {} input files hold {total} bytes: more than the {MAX_TOTAL_BYTES} one import reads (about 7 bytes of memory per byte of CSV); import them as several datasets",
+            inputs.len()
+        )));
+    }
+    Ok(())
+}
+
 /// Reads, checks and splits every input file into a series dataset (not yet written;
 /// see [`crate::series_store::write`]).
 pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
     let params = &checked.params;
+    check_sizes(&params.inputs)?;
     let mut series: Vec<Series> = Vec::new();
     let mut inputs = Vec::new();
     let mut channels: Option<(Vec<String>, PathBuf)> = None;
