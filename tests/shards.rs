@@ -138,8 +138,10 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
     generate(&scenario, &whole, &["--jobs", "2"]);
     let expected = content(&whole);
     let mut interrupted = 0;
-    // Killed once 1, 2 and 3 of its 4 parts are written.
-    for parts in 1..=3 {
+    // Killed at three points drawn from seeds: once 1, 2 and 3 of its 4 parts are
+    // written, plus 0-299 ms, so a kill lands anywhere in the next part.
+    for (parts, seed) in (1..=3).zip([7u64, 11, 13]) {
+        let extra = std::time::Duration::from_millis((seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32) % 300);
         let out = tmp.path().join(format!("killed-{parts}"));
         let args = ["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--resume", "--jobs", "2"].map(String::from);
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
@@ -154,6 +156,7 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
         while written() < parts && !out.join(MANIFEST_FILE).exists() && started.elapsed().as_secs() < 120 {
             std::thread::sleep(std::time::Duration::from_millis(2));
         }
+        std::thread::sleep(extra);
         child.kill().expect("SIGKILL");
         child.wait().expect("reaped");
         interrupted += usize::from(!out.join(MANIFEST_FILE).exists());

@@ -80,8 +80,9 @@ pub fn write_steps(path: &Path, executions: &[Execution]) -> Result<(), DatasetE
             for (column, v) in signals.iter_mut().zip(s.signals) {
                 column.push(v);
             }
-            for (i, column) in features.iter_mut().enumerate() {
-                column.push(s.features.map(|f| f[i]));
+            match s.features {
+                Some(f) => features.iter_mut().zip(f).for_each(|(column, v)| column.push(Some(v))),
+                None => features.iter_mut().for_each(|column| column.push(None)),
             }
             anomalous.push(e.label.is_anomalous());
             anomaly_type.push(e.label.anomaly_type.as_deref());
@@ -296,7 +297,7 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
     let features = FEATURES.iter().map(|c| steps.f64s(c.name)).collect::<Result<Vec<_>, _>>()?;
     for row in 0..step_ids.len() {
         let id = step_ids.value(row);
-        let &index = position.get(&id).ok_or_else(|| {
+        let execution = position.get(&id).and_then(|&i| executions.get_mut(i)).ok_or_else(|| {
             DatasetError::invalid(steps_path, format!("row {row}: execution {id} is not in {}", executions_path.display()))
         })?;
         let phase = Phase::parse(phases.value(row)).ok_or_else(|| DatasetError::Column {
@@ -305,12 +306,12 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
             problem: format!("row {row}: unknown phase `{}`", phases.value(row)),
         })?;
         let mut values = [0.0; N_SIGNALS];
-        for (c, (v, column)) in values.iter_mut().zip(&signals).enumerate() {
+        for ((v, column), channel) in values.iter_mut().zip(&signals).zip(&SIGNALS) {
             *v = column.value(row);
             if !v.is_finite() {
                 return Err(DatasetError::Column {
                     path: steps_path.to_path_buf(),
-                    column: SIGNALS[c].name.into(),
+                    column: channel.name.into(),
                     problem: format!("row {row} (execution {id}): non-finite value {v}"),
                 });
             }
@@ -324,7 +325,7 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
         } else {
             None
         };
-        executions[index].samples.push(Sample { time_s: times.value(row), phase, signals: values, features: feature_values });
+        execution.samples.push(Sample { time_s: times.value(row), phase, signals: values, features: feature_values });
     }
     Ok(executions)
 }

@@ -35,16 +35,16 @@ fn write_steps(path: &Path, channels: &[String], series: &[Series]) -> Result<()
     let mut anomalous = Vec::with_capacity(rows);
     let mut change_point = Vec::with_capacity(rows);
     for s in series {
-        for i in 0..s.len() {
+        for (((&t, row), &a), &cp) in s.time_s.iter().zip(&s.values).zip(&s.anomalous).zip(&s.change_point) {
             ids.push(s.series_id);
             files.push(s.file.as_str());
             sets.push(s.set.as_str());
-            times.push(s.time_s[i]);
-            for (column, v) in values.iter_mut().zip(&s.values[i]) {
+            times.push(t);
+            for (column, v) in values.iter_mut().zip(row) {
                 column.push(*v);
             }
-            anomalous.push(s.anomalous[i]);
-            change_point.push(s.change_point[i]);
+            anomalous.push(a);
+            change_point.push(cp);
         }
     }
     let mut columns: Vec<(Field, ArrayRef)> = vec![

@@ -212,8 +212,9 @@ impl Generation {
     }
 }
 
-fn short(sha: &str) -> &str {
-    &sha[..sha.len().min(12)]
+/// The first 12 characters (a hand-edited generation.json may hold any text).
+fn short(sha: &str) -> String {
+    sha.chars().take(12).collect()
 }
 
 /// A shard's record: which parts it wrote, with their hashes.

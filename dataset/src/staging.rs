@@ -68,7 +68,7 @@ pub fn remove_active() -> usize {
 fn start_time(pid: u32) -> Option<u64> {
     let stat = fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // The command name (field 2) is in parentheses and may hold spaces.
-    let after = &stat[stat.rfind(')')? + 1..];
+    let after = stat.get(stat.rfind(')')? + 1..)?;
     after.split_whitespace().nth(19)?.parse().ok()
 }
 

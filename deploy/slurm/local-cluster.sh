@@ -46,6 +46,15 @@ stop() {
 
 start() {
     install_if_missing
+    # A cluster left running (its test killed before it could stop it) holds the ports:
+    # say so instead of failing obscurely.
+    local busy
+    busy=$(ss -Hltnp "( sport = :$ctld_port or sport = :$d_port )" 2>/dev/null || true)
+    if [[ -n "$busy" ]]; then
+        echo "local-cluster.sh: ports $ctld_port/$d_port are in use (a cluster left running? stop it by its pid):" >&2
+        echo "$busy" >&2
+        exit 1
+    fi
     mkdir -p "$dir"/{state,spool,log,munge,munge-socket}
     dir=$(cd "$dir" && pwd)
     # MUNGE runs as its own user and insists on private, non-writable-by-others paths.

@@ -45,8 +45,8 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>) -> Result<()> {
         if fields.len() != columns.len() {
             anyhow::bail!("line {}: {} values, the header has {} columns", n + 1, fields.len(), columns.len());
         }
-        for (value, &i) in row.iter_mut().zip(&position) {
-            *value = fields[i].parse().with_context(|| format!("line {}: `{}` is not a number (column `{}`)", n + 1, fields[i], columns[i]))?;
+        for (value, (&field, &column)) in row.iter_mut().zip(position.iter().filter_map(|&i| fields.get(i).zip(columns.get(i)))) {
+            *value = field.parse().with_context(|| format!("line {}: `{field}` is not a number (column `{column}`)", n + 1))?;
         }
         let step = stream.push(&row).with_context(|| format!("line {}", n + 1))?;
         writeln!(out, "{execution},{},{:.4},{:.4},{}", step.step, step.score, step.threshold, u8::from(step.alarm))?;

@@ -34,7 +34,7 @@ pub fn read(path: &Path, bytes: &[u8], delimiter: Option<u8>) -> Result<Table, D
     let mut reader = csv::ReaderBuilder::new().delimiter(delimiter).flexible(true).has_headers(true).from_reader(text.as_bytes());
     let csv_error = |e: csv::Error| DatasetError::invalid(path, format!("malformed CSV ({e})"));
     let header: Vec<String> = reader.headers().map_err(csv_error)?.iter().map(|h| h.trim().to_string()).collect();
-    if let Some(dup) = header.iter().enumerate().find_map(|(i, h)| header[..i].contains(h).then_some(h)) {
+    if let Some(dup) = header.iter().enumerate().find_map(|(i, h)| header.iter().take(i).any(|x| x == h).then_some(h)) {
         return Err(DatasetError::invalid(path, format!("column `{dup}` appears twice in the header")));
     }
     let mut rows = Vec::new();

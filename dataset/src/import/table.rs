@@ -72,9 +72,10 @@ pub struct Table {
 impl Table {
     /// Where row `i` is, for messages: `line 7` or `row 7`.
     pub fn location(&self, i: usize) -> String {
+        let number = self.numbers.get(i).map_or_else(|| format!("{} of the file", i + 1), u64::to_string);
         match self.numbering {
-            Numbering::Line => format!("line {}", self.numbers[i]),
-            Numbering::Row => format!("row {}", self.numbers[i]),
+            Numbering::Line => format!("line {number}"),
+            Numbering::Row => format!("row {number}"),
         }
     }
 
@@ -85,7 +86,8 @@ impl Table {
 
     /// An error about the cell at row `i`, column `c`.
     pub fn cell_error(&self, i: usize, c: usize, problem: impl Into<String>) -> DatasetError {
-        DatasetError::Cell { path: self.path.clone(), location: self.location(i), column: self.header[c].clone(), problem: problem.into() }
+        let column = self.header.get(c).cloned().unwrap_or_else(|| format!("#{}", c + 1));
+        DatasetError::Cell { path: self.path.clone(), location: self.location(i), column, problem: problem.into() }
     }
 
     /// An error about the whole file.
