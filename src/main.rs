@@ -145,7 +145,7 @@ enum Command {
         #[arg(long, requires = "methods")]
         dataset: Option<PathBuf>,
         /// With --dataset: comma-separated methods (random, nominal_band, osvm, hmm_gp, ae,
-        /// encdec_ad, lstm_vae, lstm_vae_fixed).
+        /// encdec_ad, lstm_vae, lstm_vae_fixed, hotelling_t2, pca_t2q).
         #[arg(long, value_delimiter = ',')]
         methods: Vec<String>,
         /// With --dataset: inputs (`all`, or channel lists separated by `;`).

@@ -370,3 +370,52 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
     let output = feedlab(&["view", &s(&ds), "--execution", "7", "--save", &s(&recording)]);
     assert!(!output.status.success() && stderr(&output).contains("no series 7"), "{}", stderr(&output));
 }
+
+/// `scripts/example-runs.py` imported with `--train-rows 400` and studied with `normalise = MODE`.
+fn runs_study(dir: &Path, mode: &str) -> serde_json::Value {
+    let runs = dir.join("runs");
+    if !runs.is_dir() {
+        let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
+        assert!(output.status.success(), "{}", stderr(&output));
+        let mut files: Vec<String> = std::fs::read_dir(&runs).expect("runs").map(|e| s(&e.expect("entry").path())).collect();
+        files.sort();
+        let mut args = vec!["import".to_string(), "--out".into(), s(&dir.join("ds")), "--train-rows".into(), "400".into(), "--time-column".into(), "time_s".into()];
+        for f in files {
+            args.extend(["--input".to_string(), f]);
+        }
+        let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(output.status.success(), "{}", stderr(&output));
+    }
+    let experiment = dir.join(format!("{mode}.toml"));
+    std::fs::write(
+        &experiment,
+        format!(
+            "name = \"runs\"\ndataset = \"ds\"\nmethods = [\"hotelling_t2\", \"pca_t2q\", \"lstm_vae\"]\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\n\n\
+             [lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = 40\n"
+        ),
+    )
+    .expect("written");
+    let out = dir.join(format!("results-{mode}"));
+    let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json")
+}
+
+#[test]
+fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let f1 = |v: &serde_json::Value, method: &str| -> f64 {
+        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"]["f1"].as_f64()).unwrap_or(f64::NAN)
+    };
+    let auto = runs_study(tmp.path(), "auto");
+    let pooled = runs_study(tmp.path(), "pooled");
+    assert_eq!(auto["normalisation"]["applied"], "per-series", "every test run has training rows of its own: auto standardises per series");
+    assert_eq!(auto["normalisation"]["own_statistics"], 16);
+    assert_eq!(pooled["normalisation"]["applied"], "pooled");
+    for method in ["hotelling_t2", "pca_t2q", "lstm_vae"] {
+        let (per, all) = (f1(&auto, method), f1(&pooled, method));
+        eprintln!("{method}: point-wise F1 {per:.3} per-series, {all:.3} pooled");
+        assert!(per > all + 0.15, "{method}: per-series F1 {per} is not clearly above pooled {all}");
+    }
+    assert!(f1(&auto, "hotelling_t2") > 0.5, "a per-series T² finds most anomalous steps: {}", f1(&auto, "hotelling_t2"));
+}

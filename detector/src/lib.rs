@@ -14,6 +14,7 @@ pub mod json_f64;
 pub mod lstm_vae;
 pub mod method;
 pub mod metrics;
+pub mod normalise;
 pub mod pointwise;
 pub mod preprocess;
 pub mod sampling;

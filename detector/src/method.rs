@@ -48,11 +48,17 @@ pub enum Method {
     LstmVae,
     /// The LSTM-VAE with a fixed threshold (the paper's Fig. 8 comparison).
     LstmVaeFixed,
+    /// Hotelling's T² of each step (process monitoring's classic).
+    #[serde(rename = "hotelling_t2")]
+    HotellingT2,
+    /// PCA T² + Q (squared prediction error) of each step.
+    #[serde(rename = "pca_t2q")]
+    PcaT2Q,
 }
 
 impl Method {
     /// All methods, in the paper's column order.
-    pub const ALL: [Method; 8] = [
+    pub const ALL: [Method; 10] = [
         Method::Random,
         Method::NominalBand,
         Method::Osvm,
@@ -61,6 +67,8 @@ impl Method {
         Method::EncDecAd,
         Method::LstmVae,
         Method::LstmVaeFixed,
+        Method::HotellingT2,
+        Method::PcaT2Q,
     ];
 
     /// The five learnt methods of the paper's comparison.
@@ -77,6 +85,8 @@ impl Method {
             Method::EncDecAd => "encdec_ad",
             Method::LstmVae => "lstm_vae",
             Method::LstmVaeFixed => "lstm_vae_fixed",
+            Method::HotellingT2 => "hotelling_t2",
+            Method::PcaT2Q => "pca_t2q",
         }
     }
 
@@ -91,6 +101,8 @@ impl Method {
             Method::EncDecAd => "EncDec-AD",
             Method::LstmVae => "LSTM-VAE",
             Method::LstmVaeFixed => "LSTM-VAE (fixed threshold)",
+            Method::HotellingT2 => "Hotelling T2",
+            Method::PcaT2Q => "PCA T2+Q",
         }
     }
 }
@@ -169,6 +181,8 @@ pub fn fit_windows(
         }
         Method::Random => Fitted::Baseline(Box::new(baselines::random::Random::new(b.seed, b.min_alarm_steps, b.random_per_step))),
         Method::NominalBand => Fitted::Baseline(Box::new(baselines::nominal_band::NominalBand::fit(train, channels, b)?)),
+        Method::HotellingT2 => Fitted::Baseline(Box::new(baselines::hotelling::HotellingT2::fit(train, channels, b)?)),
+        Method::PcaT2Q => Fitted::Baseline(Box::new(baselines::hotelling::PcaT2Q::fit(train, channels, b)?)),
         Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, pretrain, channels, b)?)),
         Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, pretrain, channels, b)?)),
         Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, pretrain, channels, b)?)),

@@ -24,11 +24,14 @@ pub struct PointwiseConfig {
     pub calibration_fraction: f64,
     /// Seed of the held-out choice.
     pub seed: u64,
+    /// How series are standardised first: `auto` (per-series when every test series has
+    /// training rows of its own file), `per-series` or `pooled`.
+    pub normalise: crate::normalise::Normalise,
 }
 
 impl Default for PointwiseConfig {
     fn default() -> Self {
-        PointwiseConfig { steps: 64, threshold_quantile: 0.99, calibration_fraction: 0.3, seed: 0 }
+        PointwiseConfig { steps: 64, threshold_quantile: 0.99, calibration_fraction: 0.3, seed: 0, normalise: crate::normalise::Normalise::Auto }
     }
 }
 

@@ -23,7 +23,7 @@ pub fn paper_auc(input: &str, method: Method) -> Option<f64> {
         Method::Ae => 3,
         Method::EncDecAd => 4,
         Method::LstmVae => 5,
-        Method::LstmVaeFixed | Method::NominalBand => return None,
+        Method::LstmVaeFixed | Method::NominalBand | Method::HotellingT2 | Method::PcaT2Q => return None,
     };
     Some(row[i]).filter(|v| v.is_finite())
 }
@@ -172,7 +172,19 @@ pub fn csv(results: &Results) -> String {
     s
 }
 
-const COLOURS: [Rgb; 8] = [[127, 127, 127], [23, 190, 207], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [31, 119, 180], [214, 39, 40]];
+/// One colour per method of [`Method::ALL`] (the length ties them at compile time).
+const COLOURS: [Rgb; Method::ALL.len()] = [
+    [127, 127, 127],
+    [23, 190, 207],
+    [255, 127, 14],
+    [44, 160, 44],
+    [148, 103, 189],
+    [140, 86, 75],
+    [31, 119, 180],
+    [214, 39, 40],
+    [227, 119, 194],
+    [188, 189, 34],
+];
 
 pub(crate) fn colour(m: Method) -> Rgb {
     COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]

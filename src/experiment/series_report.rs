@@ -42,6 +42,7 @@ pub fn markdown(results: &SeriesResults) -> String {
         p.threshold_quantile,
         p.steps,
     );
+    out += &normalisation_line(&results.normalisation, p.normalise);
     let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
     inputs.dedup();
     for input in inputs {
@@ -147,4 +148,23 @@ pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Resu
             .save_png(&dir.join(format!("pr_{safe}.png")))?;
     }
     Ok(())
+}
+
+/// How the series were standardised, in a sentence.
+fn normalisation_line(n: &feedlab_detector::normalise::NormalisationReport, asked: feedlab_detector::normalise::Normalise) -> String {
+    let asked = serde_json::to_value(asked).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default();
+    match n.applied.as_str() {
+        "per-series" => {
+            let mut line = format!(
+                "\nEach series was standardised by its own file's training rows before any method saw it (`normalise = \"{asked}\"`): {} test series by their own statistics",
+                n.own_statistics
+            );
+            if !n.pooled_fallback.is_empty() {
+                line += &format!("; {} file(s) with no training rows of their own ({}) by the pooled statistics", n.pooled_fallback.len(), n.pooled_fallback.join(", "));
+            }
+            line + ".\n"
+        }
+        "pooled" => format!("\nEvery series was standardised by the statistics of all training rows (`normalise = \"{asked}\"`{}).\n", if asked == "auto" { ": some test series have no training rows of their own" } else { "" }),
+        _ => String::new(),
+    }
 }

@@ -8,6 +8,7 @@ use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::training::split;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
+use feedlab_detector::normalise::{NormalisationReport, normalise};
 use feedlab_detector::pointwise::{PointwiseSummary, ScoredSeries, quantile, summarise};
 use feedlab_detector::series::{chunks, normal_chunks, stitch};
 use feedlab_detector::threshold::ThresholdKind;
@@ -62,6 +63,9 @@ pub struct SeriesResults {
     pub dataset: SeriesDatasetInfo,
     /// The experiment's settings.
     pub config: super::config::ExperimentFile,
+    /// How the series were standardised before any method saw them.
+    #[serde(default)]
+    pub normalisation: NormalisationReport,
     /// One row per (input, method).
     pub rows: Vec<SeriesRow>,
     /// Wall time of the whole run, s.
@@ -153,8 +157,9 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
 pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(SeriesResults, Vec<StepScores>)> {
     let started = Instant::now();
     let names = dataset.manifest.channel_names();
-    let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
-    let test: Vec<&Series> = dataset.of_set(TEST_SET).collect();
+    let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
+    let train: Vec<&Series> = standardised.iter().filter(|s| s.set == TRAIN_SET).collect();
+    let test: Vec<&Series> = standardised.iter().filter(|s| s.set == TEST_SET).collect();
     if train.is_empty() || test.is_empty() {
         anyhow::bail!("{}: needs both training and test series ({} and {})", dataset.dir.display(), train.len(), test.len());
     }
@@ -194,6 +199,7 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(Se
             content_sha256: dataset.manifest.content_sha256.clone(),
         },
         config: exp.file.clone(),
+        normalisation,
         rows,
         duration_secs: started.elapsed().as_secs_f64(),
     };

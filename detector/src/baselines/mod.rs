@@ -1,10 +1,12 @@
 //! The baselines of the paper's Table I, behind one trait: RANDOM, OSVM, HMM-GP, AE and
-//! EncDec-AD, and the nominal band that any of them must beat. They share the LSTM-VAE's preprocessing (fitted on the normal training
+//! EncDec-AD, and the simple bars any of them must beat: the nominal band, Hotelling's
+//! T² and PCA T² + Q. They share the LSTM-VAE's preprocessing (fitted on the normal training
 //! executions) and report per-step margins.
 
 pub mod autoencoder;
 pub mod encdec_ad;
 pub mod hmm_gp;
+pub mod hotelling;
 pub mod nn;
 pub mod nominal_band;
 pub mod osvm;
