@@ -262,6 +262,10 @@ pub struct PointwiseSummary {
     pub roc_auc_interval: Option<crate::bootstrap::Interval>,
     /// Average precision of the per-step margin.
     pub pr_auc: f64,
+    /// The best F1 over every threshold, chosen with the test labels: an oracle, not a
+    /// detector's result, reported only for comparison with papers that report it.
+    #[serde(default)]
+    pub best_f1_oracle: f64,
     /// Labelled segments, and how many drew an alarm.
     pub segments: usize,
     /// Segments with at least one alarm.
@@ -355,6 +359,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
         roc_auc: auc(&roc_curve),
         roc_auc_interval: None,
         pr_auc: average_precision(&pr),
+        best_f1_oracle: pr.iter().map(|p| if p.precision + p.recall > 0.0 { 2.0 * p.precision * p.recall / (p.precision + p.recall) } else { 0.0 }).fold(0.0, f64::max),
         segments: delays.len(),
         segments_detected: detected.len(),
         delay_median_s: (!detected.is_empty()).then(|| quantile(&detected, 0.5)),
@@ -385,6 +390,9 @@ mod tests {
         assert!((r.missed_alarm_rate - 0.5).abs() < 1e-12);
         // Point adjustment fills the segment 3..7: TP 4, FP 1 -> P 4/5, R 1, F1 8/9.
         assert!((r.f1_point_adjusted - 8.0 / 9.0).abs() < 1e-12);
+        // The oracle's best threshold admits the top 5 margins (0.9, 0.7, 0.6, 0.4, 0.3):
+        // P 4/5, R 1 -> 8/9, above the 4/7 that c = 0.5 gives.
+        assert!((r.best_f1_oracle - 8.0 / 9.0).abs() < 1e-12, "{}", r.best_f1_oracle);
         // ROC-AUC by pair counting: positives {0.3, 0.7, 0.9, 0.4} vs negatives
         // {0.1, 0.6, 0.2, 0.2, 0.1, 0.0}: 0.3 beats 5, 0.7 and 0.9 beat 6, 0.4 beats 5 -> 22/24.
         assert!((r.roc_auc - 22.0 / 24.0).abs() < 1e-12, "{}", r.roc_auc);

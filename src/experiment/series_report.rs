@@ -27,7 +27,8 @@ pub fn markdown(results: &SeriesResults) -> String {
     let mut out = format!(
         "# {}: point-wise evaluation\n\nDataset `{}`: {} channels at {} Hz; {} training series ({} samples), {} test series ({} samples, {} anomalous in {} segments). Run time {:.1} s.\n\n\
          Every step is a prediction. Precision, recall and F1 are point-wise; F1-PA is the point-adjusted F1 (a segment counts whole once any of its steps alarms), shown for comparison with the literature only. \
-         The alarm constant c is the {} quantile of each method's margins on held-out normal training chunks ({} samples each); test labels choose nothing.\n",
+         The alarm constant c is the {} quantile of each method's margins on held-out normal training chunks ({} samples each), so its target false-alarm rate is 1 minus that; test labels choose nothing. \
+         The best F1 (oracle) column picks the threshold with the test labels: it is not a detector's result, and is there only for comparison with papers that report it.\n",
         results.experiment,
         d.path,
         d.channels.len(),
@@ -47,7 +48,8 @@ pub fn markdown(results: &SeriesResults) -> String {
     inputs.dedup();
     for input in inputs {
         out += &format!(
-            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate | Missed-alarm rate | ROC-AUC [95% interval over series] | PR-AUC | Segments found | Median delay (s) | Execution AUC | c |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate (target {:.3}) | Missed-alarm rate | ROC-AUC [95% interval over series] | PR-AUC | Segments found | Median delay (s) | Execution AUC | c | Best F1 (oracle) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            1.0 - p.threshold_quantile
         );
         for r in results.rows.iter().filter(|r| r.input == input) {
             let s = &r.summary;
@@ -56,7 +58,7 @@ pub fn markdown(results: &SeriesResults) -> String {
                 rates[6] += &format!(" {i}");
             }
             out += &format!(
-                "| {} | {} | {}/{} | {} | {} | {:.3} |\n",
+                "| {} | {} | {}/{} | {} | {} | {:.3} | {:.3} |\n",
                 r.method.title(),
                 rates.join(" | "),
                 s.segments_detected,
@@ -64,6 +66,7 @@ pub fn markdown(results: &SeriesResults) -> String {
                 opt(s.delay_median_s),
                 s.execution_auc.map_or_else(|| "—".into(), |v| format!("{v:.3}")),
                 s.threshold_c,
+                s.best_f1_oracle,
             );
         }
     }
@@ -73,13 +76,13 @@ pub fn markdown(results: &SeriesResults) -> String {
 /// The results as CSV, one row per (input, method).
 pub fn csv(results: &SeriesResults) -> String {
     let mut out = String::from(
-        "input,method,precision,recall,f1,f1_point_adjusted,false_alarm_rate,missed_alarm_rate,roc_auc,pr_auc,segments,segments_detected,delay_median_s,execution_auc,threshold_c,duration_secs\n",
+        "input,method,precision,recall,f1,f1_point_adjusted,false_alarm_rate,missed_alarm_rate,roc_auc,pr_auc,segments,segments_detected,delay_median_s,execution_auc,threshold_c,best_f1_oracle,duration_secs\n",
     );
     for r in &results.rows {
         let s = &r.summary;
         let rates: Vec<String> = rates(s).iter().map(f64::to_string).collect();
         out += &format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.input,
             r.method.name(),
             rates.join(","),
@@ -88,6 +91,7 @@ pub fn csv(results: &SeriesResults) -> String {
             s.delay_median_s.map_or_else(String::new, |v| v.to_string()),
             s.execution_auc.map_or_else(String::new, |v| v.to_string()),
             s.threshold_c,
+            s.best_f1_oracle,
             r.duration_secs
         );
     }
