@@ -373,6 +373,10 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
 
 /// `scripts/example-runs.py` imported with `--train-rows 400` and studied with `normalise = MODE`.
 fn runs_study(dir: &Path, mode: &str) -> serde_json::Value {
+    runs_study_with(dir, mode, "pooled", "[\"hotelling_t2\", \"pca_t2q\", \"lstm_vae\"]")
+}
+
+fn runs_study_with(dir: &Path, mode: &str, fit: &str, methods: &str) -> serde_json::Value {
     let runs = dir.join("runs");
     if !runs.is_dir() {
         let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
@@ -386,16 +390,16 @@ fn runs_study(dir: &Path, mode: &str) -> serde_json::Value {
         let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(output.status.success(), "{}", stderr(&output));
     }
-    let experiment = dir.join(format!("{mode}.toml"));
+    let experiment = dir.join(format!("{mode}-{fit}.toml"));
     std::fs::write(
         &experiment,
         format!(
-            "name = \"runs\"\ndataset = \"ds\"\nmethods = [\"hotelling_t2\", \"pca_t2q\", \"lstm_vae\"]\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\n\n\
+            "name = \"runs\"\ndataset = \"ds\"\nmethods = {methods}\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\nfit = \"{fit}\"\n\n\
              [lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = 40\n"
         ),
     )
     .expect("written");
-    let out = dir.join(format!("results-{mode}"));
+    let out = dir.join(format!("results-{mode}-{fit}"));
     let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2"]);
     assert!(output.status.success(), "{}", stderr(&output));
     serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json")
@@ -418,4 +422,24 @@ fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
         assert!(per > all + 0.15, "{method}: per-series F1 {per} is not clearly above pooled {all}");
     }
     assert!(f1(&auto, "hotelling_t2") > 0.5, "a per-series T² finds most anomalous steps: {}", f1(&auto, "hotelling_t2"));
+    // One T² per run, each with its own c: as good, and reported against c = 0.
+    let per_run = runs_study_with(tmp.path(), "auto", "per-series", "[\"hotelling_t2\"]");
+    assert!(f1(&per_run, "hotelling_t2") > 0.5, "a T² per run: F1 {}", f1(&per_run, "hotelling_t2"));
+    assert_eq!(per_run["rows"][0]["summary"]["threshold_c"], 0.0);
+    assert_eq!(per_run["rows"][0]["chunks"][0].as_u64().map(|n| n >= 16 * 2), Some(true), "chunks of all 16 runs");
+}
+
+#[test]
+fn a_model_per_file_needs_training_rows_of_each_file() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let paths = write_study_files(tmp.path());
+    let ds = tmp.path().join("ds");
+    assert!(import_study(&paths.iter().map(|p| s(p)).collect::<Vec<_>>(), &ds).status.success());
+    let experiment = tmp.path().join("study.toml");
+    std::fs::write(&experiment, "name = \"series\"\ndataset = \"ds\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nfit = \"per-series\"\n").expect("written");
+    let out = tmp.path().join("results");
+    let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out)]);
+    let message = stderr(&output);
+    assert!(!output.status.success() && message.contains("3 of 3 have none") && message.contains("test_0.csv") && message.contains("test_2.csv"), "{message}");
+    assert!(!out.join("results.json").exists());
 }

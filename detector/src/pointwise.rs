@@ -27,11 +27,32 @@ pub struct PointwiseConfig {
     /// How series are standardised first: `auto` (per-series when every test series has
     /// training rows of its own file), `per-series` or `pooled`.
     pub normalise: crate::normalise::Normalise,
+    /// `pooled`: one model per method on every training series; `per-series`: one model
+    /// per file, fitted on that file's own training rows and tested on its test rows.
+    pub fit: Fit,
+}
+
+/// Which training rows a point-wise model is fitted on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fit {
+    /// One model on all training series.
+    #[default]
+    Pooled,
+    /// One model per file (the common protocol of multi-run benchmarks).
+    PerSeries,
 }
 
 impl Default for PointwiseConfig {
     fn default() -> Self {
-        PointwiseConfig { steps: 64, threshold_quantile: 0.99, calibration_fraction: 0.3, seed: 0, normalise: crate::normalise::Normalise::Auto }
+        PointwiseConfig {
+            steps: 64,
+            threshold_quantile: 0.99,
+            calibration_fraction: 0.3,
+            seed: 0,
+            normalise: crate::normalise::Normalise::Auto,
+            fit: Fit::Pooled,
+        }
     }
 }
 

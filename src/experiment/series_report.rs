@@ -44,6 +44,9 @@ pub fn markdown(results: &SeriesResults) -> String {
         p.steps,
     );
     out += &normalisation_line(&results.normalisation, p.normalise);
+    if p.fit == feedlab_detector::pointwise::Fit::PerSeries {
+        out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below.\n";
+    }
     let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
     inputs.dedup();
     for input in inputs {

@@ -9,7 +9,7 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::training::split;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::normalise::{NormalisationReport, normalise};
-use feedlab_detector::pointwise::{PointwiseSummary, ScoredSeries, quantile, summarise};
+use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
 use feedlab_detector::series::{chunks, normal_chunks, stitch};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
@@ -87,13 +87,26 @@ pub struct StepScores {
 struct Job {
     input: ChannelSet,
     methods: Vec<Method>,
+    /// With `fit = "per-series"`: the file whose rows this job fits and tests on.
+    file: Option<String>,
 }
 
 impl Job {
     fn name(&self) -> String {
         let methods: Vec<&str> = self.methods.iter().map(|m| m.name()).collect();
-        format!("{}-{}", self.input.label, methods.join("+"))
+        let file = self.file.as_ref().map_or_else(String::new, |f| format!(" ({f})"));
+        format!("{}-{}{file}", self.input.label, methods.join("+"))
     }
+}
+
+/// One method's margins on the test series of one job, and the c that goes with them.
+struct Part {
+    input: String,
+    method: Method,
+    c: f64,
+    scored: Vec<ScoredSeries>,
+    chunks: (usize, usize),
+    secs: f64,
 }
 
 /// Margins of each method of a job (both LSTM-VAE thresholds come from one model).
@@ -109,26 +122,37 @@ fn margins_of(fitted: &Fitted, methods: &[Method], windows: &[feedlab_detector::
                 })
                 .collect()
         }
-        Fitted::Baseline(_) => vec![(methods[0], fitted.margins(windows)?)],
+        Fitted::Baseline(_) => methods.iter().take(1).map(|&m| Ok((m, fitted.margins(windows)?))).collect::<Result<_>>()?,
     })
 }
 
-fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, settings: &MethodSettings) -> Result<Vec<(SeriesRow, StepScores)>> {
+/// The series of `series` that `file` names (all of them without one).
+fn of_file<'a>(series: &[&'a Series], file: Option<&String>) -> Vec<&'a Series> {
+    series.iter().copied().filter(|s| file.is_none_or(|f| &s.file == f)).collect()
+}
+
+fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, settings: &MethodSettings) -> Result<Vec<Part>> {
     let started = Instant::now();
     let p = &exp.file.pointwise;
-    let normal = normal_chunks(train, &job.input, p.steps, 0)?;
+    let (train, test) = (of_file(train, job.file.as_ref()), of_file(test, job.file.as_ref()));
+    let whose = job.file.as_ref().map_or_else(String::new, |f| format!(" of {f}"));
+    let normal = normal_chunks(&train, &job.input, p.steps, 0)?;
     let (fit_idx, calibration_idx) = split(normal.len(), p.calibration_fraction, p.seed);
     let pick = |idx: &[usize]| idx.iter().map(|&i| normal[i].clone()).collect::<Vec<_>>();
     let (fit_chunks, calibration) = (pick(&fit_idx), pick(&calibration_idx));
     if fit_chunks.len() < 2 || calibration.is_empty() {
         anyhow::bail!(
-            "{} anomaly-free training chunks of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
+            "{} anomaly-free training chunks{whose} of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
             normal.len(),
             p.steps
         );
     }
-    let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, settings)?;
-    let (test_windows, places) = chunks(test, &job.input, p.steps, 1 << 20)?;
+    // Small data (a model per file): a batch is never larger than the data.
+    let mut settings = settings.clone();
+    settings.lstm_vae.training.batch_size = settings.lstm_vae.training.batch_size.min(fit_chunks.len());
+    settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
+    let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, &settings)?;
+    let (test_windows, places) = chunks(&test, &job.input, p.steps, 1 << 20)?;
     let calibration_margins = margins_of(&fitted, &job.methods, &calibration)?;
     let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
@@ -137,20 +161,35 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         // c comes from normal training data the model was not fitted on, never from test labels.
         let normal_margins: Vec<f64> = calibration.iter().flat_map(|m| m.margin.iter().copied()).collect();
         let c = quantile(&normal_margins, p.threshold_quantile);
-        let stitched = stitch(test, &places, &margins)?;
-        let scored: Vec<ScoredSeries> = test
-            .iter()
-            .zip(stitched)
-            .map(|(s, margin)| ScoredSeries::of(s, margin))
-            .collect();
-        let mut summary = summarise(&scored, c, exp.file.evaluation.min_alarm_steps);
-        summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&scored, &exp.file.evaluation.bootstrap));
-        out.push((
-            SeriesRow { input: job.input.label.clone(), method, summary, chunks: (fit_chunks.len(), calibration.len()), duration_secs: secs },
-            StepScores { input: job.input.label.clone(), method, c, series: scored },
-        ));
+        let stitched = stitch(&test, &places, &margins)?;
+        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
+        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), secs });
     }
     Ok(out)
+}
+
+/// The parts of one (input, method) as one row: a single pooled model's margins with
+/// its c, or (one model per file) each file's margins less its own c, against c = 0.
+fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
+    let per_file = parts.len() > 1 || exp.file.pointwise.fit == Fit::PerSeries;
+    let (input, method) = (parts[0].input.clone(), parts[0].method);
+    let c = if per_file { 0.0 } else { parts[0].c };
+    let mut chunks = (0, 0);
+    let mut secs = 0.0;
+    let mut series: Vec<ScoredSeries> = Vec::new();
+    for part in parts {
+        chunks = (chunks.0 + part.chunks.0, chunks.1 + part.chunks.1);
+        secs += part.secs;
+        let shift = if per_file { part.c } else { 0.0 };
+        series.extend(part.scored.into_iter().map(|mut s| {
+            s.margin.iter_mut().for_each(|m| *m -= shift);
+            s
+        }));
+    }
+    series.sort_by_key(|s| s.series_id);
+    let mut summary = summarise(&series, c, exp.file.evaluation.min_alarm_steps);
+    summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&series, &exp.file.evaluation.bootstrap));
+    (SeriesRow { input: input.clone(), method, summary, chunks, duration_secs: secs }, StepScores { input, method, c, series })
 }
 
 /// Runs every method on every input of `exp` over `dataset`.
@@ -168,15 +207,43 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(Se
     settings.lstm_vae.model.steps = p.steps;
     settings.baselines.steps = p.steps;
     settings.baselines.random_per_step = true;
+    let files: Vec<Option<String>> = match p.fit {
+        Fit::Pooled => vec![None],
+        Fit::PerSeries => {
+            let mut files: Vec<String> = test.iter().map(|s| s.file.clone()).collect();
+            files.dedup();
+            let without: Vec<&str> = files.iter().filter(|f| !train.iter().any(|s| &s.file == *f)).map(String::as_str).collect();
+            if !without.is_empty() {
+                anyhow::bail!(
+                    "fit = \"per-series\" fits a model on each test file's own training rows, and {} of {} have none ({}): import with --train-rows N, or use fit = \"pooled\"",
+                    without.len(),
+                    files.len(),
+                    without.join(", ")
+                );
+            }
+            files.into_iter().map(Some).collect()
+        }
+    };
     let mut work = Vec::new();
     for spec in &exp.file.inputs {
         let input = ChannelSet::of_columns(spec, &names).context("inputs")?;
         for methods in super::folds::method_groups(&exp.file.methods) {
-            work.push(Job { input: input.clone(), methods });
+            for file in &files {
+                work.push(Job { input: input.clone(), methods: methods.clone(), file: file.clone() });
+            }
         }
     }
-    let done = super::pool::run_all(&work, jobs, "methods", Job::name, |job, _| run_job(job, &train, &test, exp, &settings))?;
-    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = done.into_iter().flatten().unzip();
+    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &train, &test, exp, &settings))?;
+    // Gathered per (input, method), in the order of the work list.
+    let mut grouped: Vec<((String, Method), Vec<Part>)> = Vec::new();
+    for part in done.into_iter().flatten() {
+        let key = (part.input.clone(), part.method);
+        match grouped.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, parts)) => parts.push(part),
+            None => grouped.push((key, vec![part])),
+        }
+    }
+    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).unzip();
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("burn".to_string(), "0.22.1".to_string()),
