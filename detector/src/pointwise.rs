@@ -30,6 +30,12 @@ pub struct PointwiseConfig {
     /// `pooled`: one model per method on every training series; `per-series`: one model
     /// per file, fitted on that file's own training rows and tested on its test rows.
     pub fit: Fit,
+    /// Share of each scoring chunk that is context only: chunks overlap by it and its
+    /// margins are discarded, so a kept margin has at least that much of the series
+    /// before it (but in a series' first chunk) and an anomaly on a chunk boundary is not
+    /// cut. In [0, 1); 0 (the default) scores non-overlapping chunks (see
+    /// [`crate::series::DEFAULT_WARMUP_FRACTION`] for why).
+    pub warmup_fraction: f64,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -52,6 +58,7 @@ impl Default for PointwiseConfig {
             seed: 0,
             normalise: crate::normalise::Normalise::Auto,
             fit: Fit::Pooled,
+            warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
         }
     }
 }
@@ -65,6 +72,9 @@ impl PointwiseConfig {
         }
         if !(self.threshold_quantile > 0.0 && self.threshold_quantile <= 1.0) {
             return Err(DetectorError::param("pointwise.threshold_quantile", format!("must be in (0, 1], got {}", self.threshold_quantile)));
+        }
+        if !(self.warmup_fraction >= 0.0 && self.warmup_fraction < 1.0) {
+            return Err(DetectorError::param("pointwise.warmup_fraction", format!("must be in [0, 1), got {}", self.warmup_fraction)));
         }
         if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));

@@ -2,9 +2,13 @@
 //! length (each chunk scored with fresh state, as a feeding window is), and the chunks'
 //! per-step margins stitched back into one margin per sample.
 //!
-//! Chunks start every `steps` samples; a last chunk is aligned to the series' end so no
-//! sample is left out, and where it overlaps the one before, the earlier chunk's
-//! margins are kept.
+//! For fitting, chunks do not overlap ([`normal_chunks`]). For scoring, each chunk after
+//! the first starts `warmup` samples before the previous one ends and its first `warmup`
+//! margins are discarded ([`scoring_chunks`]): every kept margin (but the first chunk's)
+//! comes after at least `warmup` samples of context, so an anomaly that straddles a
+//! chunk boundary is seen whole by one chunk's state, and no model runs longer than the
+//! sequences it was trained on. A last chunk is aligned to the series' end so no sample
+//! is left out; where it overlaps more, the earlier chunk's margins are kept.
 
 use feedlab_dataset::series::Series;
 
@@ -23,9 +27,38 @@ pub struct ChunkPlace {
     pub keep_from: usize,
 }
 
-/// Chunks of `series` in `channels`, `steps` samples long, with ids from `first_id` on.
-/// Series shorter than `steps` are an error naming the series and its file.
+/// Chunks of `series` in `channels`, `steps` samples long and not overlapping (but for a
+/// last one aligned to the end), with ids from `first_id` on. Series shorter than `steps`
+/// are an error naming the series and its file.
 pub fn chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+    scoring_chunks(series, channels, steps, 0, first_id)
+}
+
+/// The share of a scoring chunk that is context only, by default: none. Models whose
+/// margins depend on the place in the chunk (HMM-GP's left-to-right states, the
+/// LSTM-VAE's progress prior) were fitted on chunks starting every `steps` samples, and
+/// overlapping scoring chunks start elsewhere; on a signal periodic in `steps`, half a
+/// chunk of warm-up raised HMM-GP's false-alarm rate from 0.07 to 0.31 (README).
+pub const DEFAULT_WARMUP_FRACTION: f64 = 0.0;
+
+/// The warm-up of chunks of `steps` samples for `fraction` of context.
+///
+/// # Examples
+/// ```
+/// assert_eq!(feedlab_detector::series::warmup(64, 0.5), 32);
+/// assert_eq!(feedlab_detector::series::warmup(64, 0.0), 0);
+/// ```
+pub fn warmup(steps: usize, fraction: f64) -> usize {
+    ((steps as f64 * fraction).round() as usize).min(steps.saturating_sub(1))
+}
+
+/// Chunks for scoring: as [`chunks`], but each one after the first of a series starts
+/// `warmup` samples (less than `steps`) before the previous one ends, its first `warmup`
+/// margins discarded when stitched.
+pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, warmup: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+    if warmup >= steps {
+        return Err(DetectorError::param("pointwise.warmup", format!("must be below the chunk length {steps}, got {warmup}")));
+    }
     if !channels.is_series() {
         return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
     }
@@ -39,7 +72,7 @@ pub fn chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id:
                 s.series_id, s.file, s.set
             )));
         }
-        let mut starts: Vec<usize> = (0..=n - steps).step_by(steps).collect();
+        let mut starts: Vec<usize> = (0..=n - steps).step_by(steps - warmup).collect();
         if starts.last().is_some_and(|&last| last + steps < n) {
             starts.push(n - steps);
         }
@@ -123,5 +156,22 @@ mod tests {
         assert_eq!(normal.len(), 1, "chunks holding sample 7 are left out");
         assert!(chunks(&[&s], &channels, 12, 0).is_err());
         assert!(chunks(&[&s], &ChannelSet::raw17(), 4, 0).is_err(), "feeding channels cannot read a series");
+    }
+
+    #[test]
+    fn scoring_chunks_overlap_by_their_warmup_and_keep_only_margins_after_it() {
+        let s = series(11);
+        let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
+        let (windows, places) = scoring_chunks(&[&s], &channels, 4, 2, 0).expect("chunks");
+        let kept: Vec<(usize, usize)> = places.iter().map(|p| (p.start, p.keep_from)).collect();
+        // Chunks 0-3, 2-5, 4-7, 6-9, then 7-10 aligned to the end; each keeps what follows
+        // at least 2 samples of its own context (the first keeps all).
+        assert_eq!(kept, vec![(0, 0), (2, 2), (4, 2), (6, 2), (7, 3)]);
+        let margins: Vec<StepMargins> = windows
+            .iter()
+            .map(|w| StepMargins { execution_id: w.id, time_s: w.times_s.clone(), margin: w.values.iter().map(|r| r[0]).collect() })
+            .collect();
+        assert_eq!(stitch(&[&s], &places, &margins).expect("stitched")[0], (0..11).map(|i| i as f64).collect::<Vec<_>>());
+        assert!(scoring_chunks(&[&s], &channels, 4, 4, 0).is_err(), "a warm-up as long as the chunk leaves nothing to keep");
     }
 }

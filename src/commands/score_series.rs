@@ -11,7 +11,7 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
 use feedlab_detector::method::StepMargins;
 use feedlab_detector::pointwise::{ScoredSeries, summarise};
-use feedlab_detector::series::{chunks, stitch};
+use feedlab_detector::series::{DEFAULT_WARMUP_FRACTION, scoring_chunks, stitch, warmup};
 use feedlab_detector::threshold::{ThresholdKind, margins};
 use std::path::Path;
 use std::sync::Arc;
@@ -32,7 +32,8 @@ pub fn scores(detector: &LstmVaeDetector, dataset: &SeriesDataset, series: &[&Se
     // Column positions may differ from the training dataset's: match by name.
     let channels = ChannelSet::of_columns(&model_channels.joined(), &dataset.manifest.channel_names())
         .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
-    let (windows, places) = chunks(series, &channels, detector.preprocessor.steps, 0)?;
+    let steps = detector.preprocessor.steps;
+    let (windows, places) = scoring_chunks(series, &channels, steps, warmup(steps, DEFAULT_WARMUP_FRACTION), 0)?;
     let scored = detector.score_windows(&windows)?;
     let per_step = |f: &dyn Fn(&ExecutionScores) -> Vec<f64>| -> Result<PerSample> {
         let m: Vec<StepMargins> =

@@ -10,7 +10,7 @@ use feedlab_detector::lstm_vae::training::split;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::normalise::{NormalisationReport, normalise};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
-use feedlab_detector::series::{chunks, normal_chunks, stitch};
+use feedlab_detector::series::{normal_chunks, scoring_chunks, stitch, warmup};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -152,7 +152,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     settings.lstm_vae.training.batch_size = settings.lstm_vae.training.batch_size.min(fit_chunks.len());
     settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
     let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, &settings)?;
-    let (test_windows, places) = chunks(&test, &job.input, p.steps, 1 << 20)?;
+    let (test_windows, places) = scoring_chunks(&test, &job.input, p.steps, warmup(p.steps, p.warmup_fraction), 1 << 20)?;
     let calibration_margins = margins_of(&fitted, &job.methods, &calibration)?;
     let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
