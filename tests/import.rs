@@ -381,6 +381,8 @@ fn runs_study_with(dir: &Path, mode: &str, fit: &str, methods: &str) -> serde_js
     if !runs.is_dir() {
         let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
         assert!(output.status.success(), "{}", stderr(&output));
+    }
+    if !dir.join("ds").is_dir() {
         let mut files: Vec<String> = std::fs::read_dir(&runs).expect("runs").map(|e| s(&e.expect("entry").path())).collect();
         files.sort();
         let mut args = vec!["import".to_string(), "--out".into(), s(&dir.join("ds")), "--train-rows".into(), "400".into(), "--time-column".into(), "time_s".into()];
@@ -442,4 +444,33 @@ fn a_model_per_file_needs_training_rows_of_each_file() {
     let message = stderr(&output);
     assert!(!output.status.success() && message.contains("3 of 3 have none") && message.contains("test_0.csv") && message.contains("test_2.csv"), "{message}");
     assert!(!out.join("results.json").exists());
+}
+
+#[test]
+fn the_point_wise_protocol_never_reads_test_labels() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let original = runs_study_with(tmp.path(), "auto", "pooled", "[\"hotelling_t2\", \"ae\"]");
+    // The same runs with every test label moved: only rows 450-499 of each run anomalous.
+    std::fs::rename(tmp.path().join("runs"), tmp.path().join("runs-original")).expect("move");
+    std::fs::rename(tmp.path().join("ds"), tmp.path().join("ds-original")).expect("move");
+    let runs = tmp.path().join("runs");
+    std::fs::create_dir(&runs).expect("mkdir");
+    for entry in std::fs::read_dir(tmp.path().join("runs-original")).expect("runs") {
+        let path = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&path).expect("csv");
+        let moved: Vec<String> = text
+            .lines()
+            .enumerate()
+            .map(|(i, line)| match (i, line.rsplit_once(',')) {
+                (0, _) | (_, None) => line.to_string(),
+                (i, Some((cells, _))) => format!("{cells},{}", u8::from((451..501).contains(&i))),
+            })
+            .collect();
+        std::fs::write(runs.join(path.file_name().expect("name")), moved.join("\n") + "\n").expect("write");
+    }
+    let again = runs_study_with(tmp.path(), "auto", "pooled", "[\"hotelling_t2\", \"ae\"]");
+    let c = |v: &serde_json::Value| -> Vec<f64> { v["rows"].as_array().expect("rows").iter().filter_map(|r| r["summary"]["threshold_c"].as_f64()).collect() };
+    assert_eq!(c(&original).len(), 2);
+    assert_eq!(c(&original), c(&again), "c moved with the test labels");
+    assert_ne!(original["rows"][0]["summary"]["f1"], again["rows"][0]["summary"]["f1"], "the labels did change what is scored");
 }
