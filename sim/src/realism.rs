@@ -262,8 +262,8 @@ impl Default for SessionSpec {
     }
 }
 
-/// The `[realism]` section.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+/// The `[realism]` section (every part at its sourced default; not ideal).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RealismSpec {
     /// Everything ideal: exact sensors, exact clock, the scripted person.
@@ -284,22 +284,6 @@ pub struct RealismSpec {
     pub person: PersonSpec,
     /// Sessions.
     pub session: SessionSpec,
-}
-
-impl Default for RealismSpec {
-    fn default() -> Self {
-        RealismSpec {
-            ideal: false,
-            anomaly_magnitudes: None,
-            force_torque: ForceTorqueSpec::default(),
-            joint_effort: JointEffortSpec::default(),
-            camera: CameraSpec::default(),
-            microphone: MicrophoneSpec::default(),
-            clock: ClockSpec::default(),
-            person: PersonSpec::default(),
-            session: SessionSpec::default(),
-        }
-    }
 }
 
 impl RealismSpec {

@@ -8,7 +8,7 @@
 use super::selection::Table;
 use crate::preprocess::resample;
 use feedlab_dataset::Execution;
-use feedlab_dataset::channels::SIGNALS;
+use feedlab_dataset::channels::{N_SIGNALS, SIGNALS};
 
 /// Steps the progress profile is resampled to.
 const PROFILE_STEPS: usize = 100;
@@ -67,8 +67,8 @@ impl Windows {
         let values = (0..executions.len())
             .map(|i| {
                 let mut v = self.values[i].clone();
-                for c in 0..17 {
-                    let dev: Vec<f64> = (0..PROFILE_STEPS).map(|k| (self.profiles[i][c][k] - median[c][k]).abs()).collect();
+                for (profile, median) in self.profiles[i].iter().zip(&median).take(N_SIGNALS) {
+                    let dev: Vec<f64> = profile.iter().zip(median).take(PROFILE_STEPS).map(|(p, m)| (p - m).abs()).collect();
                     v.push(dev.iter().copied().fold(f64::NEG_INFINITY, f64::max));
                     v.push(dev.iter().sum::<f64>() / PROFILE_STEPS as f64);
                 }
