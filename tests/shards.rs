@@ -4,10 +4,9 @@
 
 mod common;
 
-use common::{feedlab, generate, root, small_scenario, small_scenario_with_anomalies, stderr, tree, write_scenario};
-use feedlab_dataset::shards::{GENERATION_FILE, SHARDS_DIR};
+use common::{dataset_content, feedlab, generate, result_rows, root, small_scenario, small_scenario_with_anomalies, stderr, tree, write_scenario};
+use feedlab_dataset::shards::GENERATION_FILE;
 use feedlab_dataset::store::{self, MANIFEST_FILE};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn shard(scenario: &Path, out: &Path, k: usize, n: usize, extra: &[&str]) -> std::process::Output {
@@ -19,14 +18,6 @@ fn shard(scenario: &Path, out: &Path, k: usize, n: usize, extra: &[&str]) -> std
 
 fn merge(out: &Path) -> std::process::Output {
     feedlab(&["merge", &out.display().to_string()])
-}
-
-/// The dataset's content: the manifest and every part, without the record of how it was
-/// split (generation.json and the shards' records).
-fn content(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    let mut files = tree(dir);
-    files.retain(|path, _| !path.starts_with(SHARDS_DIR) && path != Path::new(GENERATION_FILE));
-    files
 }
 
 /// 100 executions of 3 people: 4 parts (the last one short).
@@ -54,7 +45,7 @@ fn shards_in_any_order_merge_into_the_bytes_of_one_process() {
     assert!(shard(&scenario, &split, 1, 4, &[]).status.success());
     let merged = merge(&split);
     assert!(merged.status.success(), "{}", stderr(&merged));
-    let (a, b) = (content(&whole), content(&split));
+    let (a, b) = (dataset_content(&whole), dataset_content(&split));
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (file, bytes) in &a {
         assert!(bytes == &b[file], "{} differs between one process and 4 shards", file.display());
@@ -63,7 +54,7 @@ fn shards_in_any_order_merge_into_the_bytes_of_one_process() {
     assert_eq!(store::read(&split).expect("reads").executions, store::read(&whole).expect("reads").executions);
     // Merging again changes nothing.
     assert!(merge(&split).status.success());
-    assert!(content(&split) == b);
+    assert!(dataset_content(&split) == b);
 }
 
 #[test]
@@ -136,7 +127,7 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
     let scenario = hundred(tmp.path());
     let whole = tmp.path().join("whole");
     generate(&scenario, &whole, &["--jobs", "2"]);
-    let expected = content(&whole);
+    let expected = dataset_content(&whole);
     let mut interrupted = 0;
     // Killed at three points drawn from seeds: once 1, 2 and 3 of its 4 parts are
     // written, plus 0-299 ms, so a kill lands anywhere in the next part.
@@ -164,7 +155,7 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
         let output = feedlab(&refs);
         assert!(output.status.success(), "rerun after a kill at {parts} parts: {}", stderr(&output));
         let kept = String::from_utf8_lossy(&output.stdout).contains("kept");
-        let again = content(&out);
+        let again = dataset_content(&out);
         assert_eq!(again.keys().collect::<Vec<_>>(), expected.keys().collect::<Vec<_>>(), "killed at {parts} parts");
         for (file, bytes) in &expected {
             assert!(bytes == &again[file], "killed at {parts} parts (kept finished parts: {kept}): {} differs", file.display());
@@ -173,11 +164,6 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
         assert!(debris.is_empty(), "killed at {parts} parts, left {debris:?}");
     }
     assert!(interrupted > 0, "no kill landed half-way through the generation");
-}
-
-fn rows(results: &Path) -> Vec<(serde_json::Value, serde_json::Value, serde_json::Value)> {
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(results).expect("results")).expect("json");
-    v["rows"].as_array().expect("rows").iter().map(|r| (r["input"].clone(), r["method"].clone(), r["summary"].clone())).collect()
 }
 
 #[test]
@@ -200,6 +186,6 @@ fn a_study_run_as_shards_gives_the_results_of_one_process() {
     assert_eq!(folds.len(), 24, "the 3 shards ran the study's 24 fold jobs");
     let report = feedlab(&["experiment", &study, "--out", &split.display().to_string(), "--jobs", "2"]);
     assert!(report.status.success(), "{}", stderr(&report));
-    assert_eq!(rows(&split.join("results.json")), rows(&whole.join("results.json")));
+    assert_eq!(result_rows(&split.join("results.json")), result_rows(&whole.join("results.json")));
     assert!(tree(&split.join("folds")) == folds, "the report run recomputed folds the shards had cached");
 }

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{feedlab, root, stderr, tree};
+use common::{dataset_content, feedlab, result_rows, root, stderr, tree};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -66,11 +66,6 @@ fn logs(dirs: &[PathBuf]) -> String {
     dirs.iter().flat_map(|d| tree(d)).map(|(f, b)| format!("--- {}\n{}", f.display(), String::from_utf8_lossy(&b))).collect()
 }
 
-fn rows(results: &Path) -> Vec<serde_json::Value> {
-    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(results).expect("results.json")).expect("json");
-    v["rows"].as_array().expect("rows").iter().map(|r| serde_json::json!([r["input"], r["method"], r["summary"]])).collect()
-}
-
 #[test]
 fn the_quick_scenario_and_study_run_as_slurm_arrays_and_equal_one_process() {
     // Only root can install and start the daemons (CI runs as root).
@@ -103,16 +98,11 @@ fn the_quick_scenario_and_study_run_as_slurm_arrays_and_equal_one_process() {
     let whole = tmp.path().join("whole");
     let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &whole.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
-    let content = |dir: &Path| {
-        let mut t = tree(dir);
-        t.retain(|p, _| !p.starts_with("shards") && p != Path::new("generation.json"));
-        t
-    };
-    let (a, b) = (content(&whole), content(&data));
+    let (a, b) = (dataset_content(&whole), dataset_content(&data));
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     assert!(a == b, "the dataset of 4 Slurm tasks differs from one process's");
     let one = tmp.path().join("one-process");
     let output = feedlab(&["experiment", &experiment.display().to_string(), "--out", &one.display().to_string(), "--jobs", "2"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(rows(&results.join("results.json")), rows(&one.join("results.json")), "the study of 4 Slurm tasks differs from one process's");
+    assert_eq!(result_rows(&results.join("results.json")), result_rows(&one.join("results.json")), "the study of 4 Slurm tasks differs from one process's");
 }

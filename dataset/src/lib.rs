@@ -38,3 +38,16 @@ pub use error::DatasetError;
 pub use manifest::{Manifest, Source};
 pub use record::{Execution, ExecutionInfo, Label, Phase, Sample};
 pub use store::Dataset;
+
+/// The message of a caught panic (`&str` or `String` payloads), for turning a panic into
+/// an error; shared by every place that catches one (the Parquet decoder, the
+/// simulator's workers, a study's jobs).
+///
+/// # Examples
+/// ```
+/// let caught = std::panic::catch_unwind(|| panic!("bad {}", 1)).unwrap_err();
+/// assert_eq!(feedlab_dataset::panic_message(caught.as_ref()).as_deref(), Some("bad 1"));
+/// ```
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned())
+}

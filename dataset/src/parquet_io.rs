@@ -162,13 +162,7 @@ fn without_panics<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::set_hook(Box::new(|_| {}));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
     std::panic::set_hook(hook);
-    result.map_err(|payload| {
-        payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "a panic".to_string())
-    })
+    result.map_err(|payload| crate::panic_message(payload.as_ref()).unwrap_or_else(|| "a panic".to_string()))
 }
 
 /// Decodes a whole Parquet file into one batch.

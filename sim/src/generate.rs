@@ -97,7 +97,7 @@ pub fn stream<E: From<SimError>>(
 }
 
 fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "no message".into())
+    feedlab_dataset::panic_message(panic).unwrap_or_else(|| "no message".into())
 }
 
 /// Stops the other workers when a worker panics (the scope then re-raises the panic);

@@ -8,7 +8,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_else(|| "(no message)".into())
+    feedlab_dataset::panic_message(panic).unwrap_or_else(|| "(no message)".into())
 }
 
 /// Runs `run(job, name)` for every job on `threads` threads; results in job order.

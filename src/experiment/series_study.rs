@@ -171,7 +171,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
 /// The parts of one (input, method) as one row: a single pooled model's margins with
 /// its c, or (one model per file) each file's margins less its own c, against c = 0.
 fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
-    let per_file = parts.len() > 1 || exp.file.pointwise.fit == Fit::PerSeries;
+    let per_file = exp.file.pointwise.fit == Fit::PerSeries;
     let (input, method) = (parts[0].input.clone(), parts[0].method);
     let c = if per_file { 0.0 } else { parts[0].c };
     let mut chunks = (0, 0);

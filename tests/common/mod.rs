@@ -172,3 +172,20 @@ pub fn small_study(dir: &Path) -> PathBuf {
     std::fs::write(&path, text).expect("study written");
     path
 }
+
+/// A dataset's content: the manifest and every part, without the record of how it was
+/// split into shards (generation.json and the shards' records).
+pub fn dataset_content(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut files = tree(dir);
+    files.retain(|path, _| {
+        !path.starts_with(feedlab_dataset::shards::SHARDS_DIR) && path != Path::new(feedlab_dataset::shards::GENERATION_FILE)
+    });
+    files
+}
+
+/// The (input, method, summary) of every row of a study's results.json: what must be
+/// equal between two runs of the same study (wall times aside).
+pub fn result_rows(results: &Path) -> Vec<serde_json::Value> {
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(results).expect("results.json")).expect("json");
+    v["rows"].as_array().expect("rows").iter().map(|r| serde_json::json!([r["input"], r["method"], r["summary"]])).collect()
+}
