@@ -165,6 +165,39 @@ enum Command {
         #[command(flatten)]
         record: recording::RecordArgs,
     },
+    /// Write a study's folds (which executions each fold trains on, pre-trains on and
+    /// tests) as Parquet, for a detector outside feedlab; the data stays in the dataset.
+    Folds {
+        /// Experiment TOML file (a feeding study).
+        file: PathBuf,
+        /// Output Parquet file (written atomically).
+        #[arg(long)]
+        out: PathBuf,
+        /// Threads, if the dataset must be generated first.
+        #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
+        jobs: usize,
+    },
+    /// Put external detectors' per-step margins through a study's protocol beside our
+    /// methods: one report, one results.json (`feedlab regress --results` gates it).
+    Evaluate {
+        /// Experiment TOML file (a feeding study).
+        file: PathBuf,
+        /// NAME=SCORES.parquet, once per external method (columns fold, execution_id,
+        /// time_s, margin, and optionally threshold).
+        #[arg(long, required = true, value_name = "NAME=FILE")]
+        scores: Vec<commands::evaluate::ScoresArg>,
+        /// The input whose table the external methods join (default: the first).
+        #[arg(long)]
+        input: Option<String>,
+        /// Results folder (default out/experiments/NAME); finished folds there are reused.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Folds run in parallel.
+        #[arg(long, default_value_t = default_jobs(), value_parser = parse_jobs)]
+        jobs: usize,
+        #[command(flatten)]
+        record: recording::RecordArgs,
+    },
     /// Re-draw a study's report (table.md, results.csv, pictures) from its results.json,
     /// e.g. after a newer feedlab improved the report; nothing is re-run.
     Report {
@@ -314,6 +347,8 @@ fn main() -> ExitCode {
             experiment_target(file.as_deref(), dataset.as_deref(), &methods, inputs)
                 .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, shard, &record))
         }
+        Command::Folds { file, out, jobs } => commands::folds::run(&file, &out, jobs),
+        Command::Evaluate { file, scores, input, out, jobs, record } => commands::evaluate::run(&file, &scores, input.as_deref(), out.as_deref(), jobs, &record),
         Command::Report { results, out } => commands::report::run(&results, out.as_deref()),
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
             commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)

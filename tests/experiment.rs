@@ -344,3 +344,91 @@ fn a_study_killed_with_sigkill_resumes_to_the_same_results() {
     }
     assert!(interrupted > 0, "no kill landed half-way through the study");
 }
+
+/// Runs a Python snippet in the example detector's environment (created on first use).
+fn python(args: &[&str]) -> std::process::Output {
+    let setup = std::process::Command::new(root().join("examples/python-detector/setup.sh")).output().expect("setup.sh runs");
+    assert!(setup.status.success(), "setup.sh: {}", stderr(&setup));
+    let interpreter = String::from_utf8_lossy(&setup.stdout).trim().to_string();
+    std::process::Command::new(interpreter).args(args).output().expect("python runs")
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("folder");
+    for entry in std::fs::read_dir(from).expect("listing") {
+        let entry = entry.expect("entry");
+        std::fs::copy(entry.path(), to.join(entry.file_name())).expect("copied");
+    }
+}
+
+/// The open door, end to end on the quick study: `feedlab folds`, the example Python
+/// detector, `feedlab evaluate`, and `feedlab regress` gating the external method.
+#[test]
+fn an_external_python_detector_goes_through_the_study_and_its_gate() {
+    let run = gated_run();
+    let dir = run.dir.join("external");
+    let (results_dir, folds, scores) = (dir.join("results"), dir.join("folds.parquet"), dir.join("scores.parquet"));
+    // Our methods' folds come from the gated run's cache: only the external part runs.
+    copy_dir(&run.out.join("folds"), &results_dir.join("folds"));
+    let exp = run.experiment.display().to_string();
+    let output = feedlab(&["folds", &exp, "--out", &folds.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let detector = root().join("examples/python-detector/detector.py").display().to_string();
+    let output = python(&[&detector, &folds.display().to_string(), &run.dir.join("data").display().to_string(), &scores.display().to_string()]);
+    assert!(output.status.success(), "detector.py: {}", stderr(&output));
+    let evaluate = |scores: &Path, out: &Path| {
+        feedlab(&["evaluate", &exp, "--scores", &format!("progress_band={}", scores.display()), "--input", "raw17", "--out", &out.display().to_string()])
+    };
+    let output = evaluate(&scores, &results_dir);
+    assert!(output.status.success(), "{}", stderr(&output));
+
+    let v = results(&results_dir.join("results.json"));
+    let row = v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == "progress_band").expect("the external row");
+    assert_eq!(row["input"], "raw17");
+    let s = &row["summary"];
+    let (auc, lo, hi) = (s["auc"].as_f64().unwrap(), s["auc_interval"]["lo"].as_f64().unwrap(), s["auc_interval"]["hi"].as_f64().unwrap());
+    assert!(auc > 0.75 && lo <= auc && auc <= hi, "progress_band AUC {auc} [{lo}, {hi}]");
+    assert_eq!(s["auc_per_type"].as_object().expect("per type").len(), 12);
+    assert!(s["delay_median_s"].as_f64().is_some(), "no delays: {s}");
+    // Its own threshold is held to the study's target false-alarm rate.
+    assert_eq!(s["calibration"]["target_false_alarm_rate"].as_f64(), Some(0.05), "{s}");
+    assert_eq!(row["by_severity"].as_object().expect("terciles").len(), 12);
+    // Ours are all there and unchanged; every pair on raw17 now includes it.
+    assert_eq!(aucs(&v).into_iter().filter(|r| r.1 != "progress_band").collect::<Vec<_>>(), aucs(&results(&run.out.join("results.json"))));
+    let pairs = v["comparisons"].as_array().expect("comparisons").iter().filter(|c| c["first"] == "progress_band" || c["second"] == "progress_band").count();
+    assert_eq!(pairs, 8);
+    let table = std::fs::read_to_string(results_dir.join("table.md")).expect("table");
+    assert!(table.contains("progress_band"), "{table}");
+    assert!(results_dir.join("roc_raw17.png").is_file());
+
+    // The gate: the external method against itself passes; the same detector with its
+    // margins turned upside down fails, naming it.
+    let baseline = results_dir.join("results.json").display().to_string();
+    let output = feedlab(&["regress", "--baseline", &baseline, "--results", &baseline]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let flipped = dir.join("flipped.parquet");
+    let edit = |code: &str, to: &Path| {
+        let snippet = format!("import pandas as pd, sys\ns = pd.read_parquet(sys.argv[1])\n{code}\ns.to_parquet(sys.argv[2], index=False)");
+        let output = python(&["-c", &snippet, &scores.display().to_string(), &to.display().to_string()]);
+        assert!(output.status.success(), "{}", stderr(&output));
+    };
+    edit("s['margin'] = -s['margin']\ns = s.drop(columns='threshold')", &flipped);
+    let worse = dir.join("worse");
+    copy_dir(&run.out.join("folds"), &worse.join("folds"));
+    let output = evaluate(&flipped, &worse);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let output = feedlab(&["regress", "--baseline", &baseline, "--results", &worse.join("results.json").display().to_string()]);
+    assert!(!output.status.success(), "a detector turned upside down passed the gate");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("progress_band"));
+
+    // A bad scores file is refused by row and column before any fold runs: nothing is
+    // written.
+    let bad = dir.join("bad.parquet");
+    edit("s.loc[5, 'margin'] = float('nan')", &bad);
+    let refused = dir.join("refused");
+    let output = evaluate(&bad, &refused);
+    assert!(!output.status.success());
+    let err = stderr(&output);
+    assert!(err.contains("progress_band") && err.contains("row 5") && err.contains("`margin`") && err.contains("NaN"), "{err}");
+    assert!(!refused.exists(), "a refused evaluation wrote {}", refused.display());
+}

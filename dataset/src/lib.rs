@@ -22,7 +22,9 @@
 pub mod atomic;
 pub mod channels;
 pub mod error;
+pub mod external_scores;
 pub mod features;
+pub mod folds_file;
 pub mod manifest;
 pub mod parquet_io;
 pub mod parts;

@@ -5,7 +5,7 @@ use crate::channels::{FEATURES, N_FEATURES, N_SIGNALS, SIGNALS};
 use crate::error::DatasetError;
 use crate::record::{Execution, ExecutionInfo, Label, Phase, Sample};
 use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array,
+    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -225,6 +225,36 @@ impl<'a> Columns<'a> {
     }
     pub(crate) fn bools(&self, name: &str) -> Result<&BooleanArray, DatasetError> {
         self.column(name, "boolean")
+    }
+
+    /// Whether the file has a column `name`.
+    pub(crate) fn has(&self, name: &str) -> bool {
+        self.batch.column_by_name(name).is_some()
+    }
+
+    /// The number of rows.
+    pub(crate) fn rows(&self) -> usize {
+        self.batch.num_rows()
+    }
+
+    /// Column `name` of any integer type, as 64-bit integers (nulls kept).
+    pub(crate) fn ints(&self, name: &str) -> Result<Int64Array, DatasetError> {
+        self.cast(name, &DataType::Int64, "integers", DataType::is_integer)
+    }
+
+    /// Column `name` of any float type, as 64-bit floats (nulls kept).
+    pub(crate) fn floats(&self, name: &str) -> Result<Float64Array, DatasetError> {
+        self.cast(name, &DataType::Float64, "floats", DataType::is_floating)
+    }
+
+    fn cast<T: Array + Clone + 'static>(&self, name: &str, to: &DataType, expected: &str, accept: fn(&DataType) -> bool) -> Result<T, DatasetError> {
+        let problem = |problem: String| DatasetError::Column { path: self.path.to_path_buf(), column: name.to_string(), problem };
+        let array = self.batch.column_by_name(name).ok_or_else(|| problem("missing".to_string()))?;
+        if !accept(array.data_type()) {
+            return Err(problem(format!("expected {expected}, found {}", array.data_type())));
+        }
+        let cast = arrow_cast::cast(array, to).map_err(|e| problem(e.to_string()))?;
+        cast.as_any().downcast_ref::<T>().cloned().ok_or_else(|| problem(format!("expected {expected}, found {}", array.data_type())))
     }
 }
 

@@ -1,8 +1,9 @@
 //! `feedlab experiment`: generate or reuse the dataset, run every fold of every method on
 //! every input, and write the report.
 
+use super::evaluate::External;
 use crate::experiment::config::Experiment;
-use crate::experiment::results::{Comparison, DatasetInfo, Results, Row};
+use crate::experiment::results::{Comparison, DatasetInfo, MethodId, Results, Row};
 use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
@@ -25,7 +26,7 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
     if exp.kind == Kind::Series {
         anyhow::bail!("{} is an imported series dataset: its results are point-wise, and the regression gate reads feeding studies", exp.dataset.display());
     }
-    run_feeding(&exp, &out, jobs, record)
+    run_feeding(&exp, &out, jobs, record, &[])
 }
 
 /// The point-wise study of an imported series dataset; returns the results folder.
@@ -47,7 +48,7 @@ fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) ->
 }
 
 /// What a feeding study runs on, read and checked once.
-struct Prepared {
+pub(crate) struct Prepared {
     dataset: feedlab_dataset::Dataset,
     set: Vec<Execution>,
     pretrain: Vec<Execution>,
@@ -58,7 +59,7 @@ struct Prepared {
 impl Prepared {
     /// Reads the study's dataset (generating it first when it is missing and `generate`
     /// allows) and selects its sets.
-    fn read(exp: &Experiment, jobs: usize, generate: bool) -> Result<Prepared> {
+    pub(crate) fn read(exp: &Experiment, jobs: usize, generate: bool) -> Result<Prepared> {
         let scenario = exp.scenario.as_deref().context("a simulated dataset needs its scenario")?;
         if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
             if !generate {
@@ -101,7 +102,7 @@ impl Prepared {
         Ok(Prepared { dataset, set, pretrain, settings, dataset_key })
     }
 
-    fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
+    pub(crate) fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
         folds::Study {
             inputs: &exp.inputs,
             pretrain_inputs: &exp.file.pretrain_inputs,
@@ -126,18 +127,24 @@ fn run_feeding_shard(exp: &Experiment, out: &Path, jobs: usize, shard: Shard) ->
     Ok(())
 }
 
-/// The leave-one-person-out study of a simulated feeding dataset.
-fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -> Result<(Results, PathBuf)> {
+/// The leave-one-person-out study of a simulated feeding dataset, with the `external`
+/// detectors' scores beside our methods (`feedlab evaluate`).
+pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs, external: &[External]) -> Result<(Results, PathBuf)> {
     let started = Instant::now();
     let prepared = Prepared::read(exp, jobs, true)?;
-    let Prepared { dataset, set, .. } = &prepared;
+    let Prepared { dataset, set, settings, .. } = &prepared;
     let k = exp.file.evaluation.min_alarm_steps;
-    let pooled = folds::run_all(&prepared.study(exp), &out.join("folds"), jobs)?;
+    // External scores are checked before any fold runs: a bad file fails in seconds.
+    let theirs = super::evaluate::pooled(external, set, settings)?;
+    let mut pooled = folds::run_all(&prepared.study(exp), &out.join("folds"), jobs)?;
+    pooled.extend(theirs);
     let severity: BTreeMap<u32, f64> = set.iter().filter_map(|e| e.label.severity().map(|s| (e.info.execution_id, s))).collect();
     let mut rows = Vec::new();
     for input in &exp.inputs {
-        for &m in &exp.file.methods {
-            if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m)) {
+        let ours = exp.file.methods.iter().map(|&m| MethodId::Ours(m));
+        let theirs = external.iter().filter(|x| x.input == input.label).map(|x| MethodId::External(x.name.clone()));
+        for m in ours.chain(theirs) {
+            if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m.clone())) {
                 let summary = summarise(outcomes, &exp.file.evaluation);
                 let by_severity = terciles(outcomes, &summary, &severity, k);
                 rows.push(Row { input: input.label.clone(), method: m, summary, duration_secs: *secs, by_severity });
@@ -197,7 +204,7 @@ fn comparisons(rows: &[Row], evaluation: &EvaluationConfig) -> Vec<Comparison> {
     for (i, a) in rows.iter().enumerate() {
         for b in rows[i + 1..].iter().filter(|b| b.input == a.input) {
             let d = paired_difference(&a.summary.statistics, &b.summary.statistics, Positives::All, &evaluation.bootstrap);
-            out.push(Comparison { input: a.input.clone(), first: a.method, second: b.method, difference: d });
+            out.push(Comparison { input: a.input.clone(), first: a.method.clone(), second: b.method.clone(), difference: d });
         }
     }
     out
@@ -223,7 +230,7 @@ pub fn command(target: Target, out: Option<&Path>, jobs: usize, shard: Option<Sh
         (Kind::Feeding, Some(shard)) => return run_feeding_shard(&exp, &out, jobs, shard),
         (Kind::Feeding, None) => {}
     }
-    let (results, out) = run_feeding(&exp, &out, jobs, record)?;
+    let (results, out) = run_feeding(&exp, &out, jobs, record, &[])?;
     print!("{}", report::markdown(&results));
     println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());
     Ok(())

@@ -2,7 +2,9 @@
 
 pub mod anomaly_grid;
 pub mod detect;
+pub mod evaluate;
 pub mod experiment;
+pub mod folds;
 pub mod generate;
 pub mod generate_parts;
 pub mod import;

@@ -5,6 +5,7 @@
 use super::results::{Results, interval_text};
 use crate::canvas::Canvas;
 use feedlab_detector::difficulty::{ChosenCue, Difficulty};
+use super::results::MethodId;
 use feedlab_detector::method::Method;
 use std::fmt::Write;
 
@@ -15,8 +16,8 @@ pub const NUISANCE_BAND: f64 = 0.1;
 
 /// The best and worst of the five learnt methods on `input`, and best minus worst with
 /// its paired interval.
-pub fn spread(results: &Results, input: &str) -> Option<(Method, Method, f64, feedlab_detector::bootstrap::Interval)> {
-    let learnt: Vec<_> = results.rows.iter().filter(|r| r.input == input && Method::LEARNT.contains(&r.method)).collect();
+pub fn spread(results: &Results, input: &str) -> Option<(MethodId, MethodId, f64, feedlab_detector::bootstrap::Interval)> {
+    let learnt: Vec<_> = results.rows.iter().filter(|r| r.input == input && matches!(&r.method, MethodId::Ours(m) if Method::LEARNT.contains(m))).collect();
     let best = learnt.iter().max_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
     let worst = learnt.iter().min_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
     let c = results.comparisons.iter().find(|c| {
@@ -28,7 +29,7 @@ pub fn spread(results: &Results, input: &str) -> Option<(Method, Method, f64, fe
     } else {
         (-d.difference, feedlab_detector::bootstrap::Interval { lo: -d.interval.hi, hi: -d.interval.lo })
     };
-    Some((best.method, worst.method, diff, interval))
+    Some((best.method.clone(), worst.method.clone(), diff, interval))
 }
 
 fn cue(c: &ChosenCue) -> String {
@@ -71,7 +72,7 @@ fn one_liners(s: &mut String, results: &Results, d: &Difficulty) {
         results
             .rows
             .iter()
-            .filter(|r| r.method != Method::Random)
+            .filter(|r| !r.method.is(Method::Random))
             .filter_map(|r| {
                 let auc = match t {
                     Some(t) => *r.summary.auc_per_type.get(t)?,
@@ -137,7 +138,7 @@ fn severity(s: &mut String, results: &Results, inputs: &[String]) {
 /// (black bar), on an AUC axis from 0.3 to 1 with grid lines every 0.1.
 pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
     let d = results.difficulty.as_ref()?;
-    let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && r.method != Method::Random).collect();
+    let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.method.is(Method::Random)).collect();
     let types: Vec<&String> = d.one_liner_per_type.keys().collect();
     let (x0, y0, width, height) = (250.0, 60.0, 560.0, 24.0 * (types.len() + 1) as f64);
     let mut c = Canvas::new(1100, (y0 + height + 80.0) as usize);
@@ -162,7 +163,7 @@ pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
             let auc = if i == 0 { Some(r.summary.auc) } else { r.summary.auc_per_type.get(t).copied() };
             if let Some(auc) = auc.filter(|a| a.is_finite()) {
                 let x = x_of(auc) as i64;
-                c.fill(x - 3, y as i64 - 3, x + 3, y as i64 + 3, super::report::colour(r.method), 0.85);
+                c.fill(x - 3, y as i64 - 3, x + 3, y as i64 + 3, super::report::colour(&r.method), 0.85);
             }
         }
     }
@@ -170,7 +171,7 @@ pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
     c.text(862, 72, "best one-liner", [20, 20, 20], 1);
     for (k, r) in rows.iter().enumerate() {
         let y = 96 + 20 * k as i64;
-        c.fill(846, y, 856, y + 10, super::report::colour(r.method), 1.0);
+        c.fill(846, y, 856, y + 10, super::report::colour(&r.method), 1.0);
         c.text(862, y + 1, r.method.title(), [20, 20, 20], 1);
     }
     Some(c)
@@ -206,7 +207,7 @@ pub fn severity_picture(results: &Results, input: &str) -> Option<Canvas> {
                 v.iter().sum::<f64>() / v.len().max(1) as f64
             })
             .collect();
-        let colour = super::report::colour(r.method);
+        let colour = super::report::colour(&r.method);
         for k in 0..2 {
             c.line((x_of(k), y_of(means[k])), (x_of(k + 1), y_of(means[k + 1])), colour, 3);
         }

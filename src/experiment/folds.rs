@@ -5,6 +5,8 @@
 
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::external_scores::Expected;
+use feedlab_dataset::folds_file::{FoldRow, Role};
 use feedlab_dataset::shards::Shard;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::{CalibratedC, Outcome};
@@ -12,6 +14,7 @@ use feedlab_detector::method::{self, Fitted, Method, MethodSettings};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use super::results::MethodId;
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -169,17 +172,56 @@ pub struct Study<'a> {
 }
 
 /// Pooled outcomes and summed fold wall time, s, per (input label, method).
-pub type Pooled = BTreeMap<(String, Method), (Vec<Outcome>, f64)>;
+pub type Pooled = BTreeMap<(String, MethodId), (Vec<Outcome>, f64)>;
 
-/// Every job of the study: (input, method group, held-out participant), in a fixed order.
-fn jobs<'a>(study: &Study<'a>) -> Result<Vec<Job<'a>>> {
-    let Study { inputs, pretrain_inputs, methods, set, .. } = *study;
+/// The participants of `set` in fold order (fold `i` holds out the `i`-th); at least 2.
+pub fn participants(set: &[Execution]) -> Result<Vec<u32>> {
     let mut participants: Vec<u32> = set.iter().map(|e| e.info.participant_id).collect();
     participants.sort_unstable();
     participants.dedup();
     if participants.len() < 2 {
         anyhow::bail!("leave-one-person-out needs at least 2 participants in the set, found {}", participants.len());
     }
+    Ok(participants)
+}
+
+/// Every fold of the study as the folds file lists it: what each trains on (the normal
+/// executions our methods fit on), pre-trains on and tests.
+pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
+    let mut rows = Vec::new();
+    for (fold, &p) in (0u32..).zip(&participants(study.set)?) {
+        let data = Fold::new(study.set, study.pretrain, p, study.pretrain_set)?;
+        let normal = |e: &&Execution| !e.label.is_anomalous();
+        let roles = data.train().iter().filter(normal).map(|e| (Role::Train, e)).chain(data.pretrain().iter().filter(normal).map(|e| (Role::Pretrain, e))).chain(data.test().iter().map(|e| (Role::Test, e)));
+        rows.extend(roles.map(|(role, e)| FoldRow { fold, held_out_participant: Some(p), role, execution_id: e.info.execution_id, participant_id: Some(e.info.participant_id) }));
+    }
+    Ok(rows)
+}
+
+/// The steps an external detector scores: each test execution's feeding window, in the
+/// fold that holds its participant out.
+pub fn expected_steps(set: &[Execution]) -> Result<Expected> {
+    let participants = participants(set)?;
+    let mut expected = Expected { folds: u32::try_from(participants.len())?, executions: BTreeMap::new() };
+    for e in set {
+        let fold = participants.binary_search(&e.info.participant_id).map_err(|_| anyhow::anyhow!("participant {} has no fold", e.info.participant_id))?;
+        let times: Vec<f64> = e.feeding_window().map(|s| s.time_s).collect();
+        expected.executions.insert(e.info.execution_id, (u32::try_from(fold)?, times));
+    }
+    Ok(expected)
+}
+
+/// The test executions of `set` in the order the study pools them (fold by fold, each in
+/// set order): the order of an external method's outcomes.
+pub fn test_order(set: &[Execution]) -> Result<Vec<&Execution>> {
+    let participants = participants(set)?;
+    Ok(participants.iter().flat_map(|p| set.iter().filter(move |e| e.info.participant_id == *p)).collect())
+}
+
+/// Every job of the study: (input, method group, held-out participant), in a fixed order.
+fn jobs<'a>(study: &Study<'a>) -> Result<Vec<Job<'a>>> {
+    let Study { inputs, pretrain_inputs, methods, set, .. } = *study;
+    let participants = participants(set)?;
     let mut work = Vec::new();
     for input in inputs {
         for group in method_groups(methods) {
@@ -212,7 +254,7 @@ pub fn run_all(study: &Study, cache: &Path, jobs: usize) -> Result<Pooled> {
     for (job, r) in work.iter().zip(done) {
         let share = r.duration_secs / r.outcomes.len().max(1) as f64;
         for (m, o) in r.outcomes {
-            let entry = pooled.entry((job.input.label.clone(), m)).or_default();
+            let entry = pooled.entry((job.input.label.clone(), MethodId::Ours(m))).or_default();
             entry.0.extend(o);
             entry.1 += share;
         }

@@ -1,7 +1,7 @@
 //! The report of an experiment: the table like the paper's Table I (Markdown, CSV),
 //! the extra metrics, and ROC curves as pictures.
 
-use super::results::Results;
+use super::results::{MethodId, Results};
 use crate::canvas::{Canvas, Rgb};
 use anyhow::{Context, Result};
 use feedlab_detector::method::Method;
@@ -10,7 +10,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The paper's Table I (AUC), for the side-by-side column.
-pub fn paper_auc(input: &str, method: Method) -> Option<f64> {
+pub fn paper_auc(input: &str, method: &MethodId) -> Option<f64> {
+    let MethodId::Ours(method) = method else { return None };
     let row = match input {
         "features4" => [0.5121, 0.7427, 0.8121, 0.8123, 0.7995, 0.8564],
         "raw17" => [0.5052, 0.7376, f64::NAN, 0.8012, 0.8075, 0.8710],
@@ -39,11 +40,11 @@ pub(crate) fn inputs(results: &Results) -> Vec<String> {
     v
 }
 
-fn methods(results: &Results) -> Vec<Method> {
-    let mut v: Vec<Method> = Vec::new();
+fn methods(results: &Results) -> Vec<MethodId> {
+    let mut v: Vec<MethodId> = Vec::new();
     for r in &results.rows {
         if !v.contains(&r.method) {
-            v.push(r.method);
+            v.push(r.method.clone());
         }
     }
     v
@@ -78,7 +79,7 @@ pub fn markdown(results: &Results) -> String {
     for input in inputs(results) {
         let cells: Vec<String> = ms
             .iter()
-            .map(|&m| {
+            .map(|m| {
                 let ours = results.row(&input, m).map_or("–".into(), |r| format!("{:.3} {}", r.summary.auc, r.summary.auc_interval));
                 match paper_auc(&input, m) {
                     Some(p) => format!("{ours} ({p:.3})"),
@@ -113,7 +114,7 @@ pub fn markdown(results: &Results) -> String {
         let _ = writeln!(s, "\n## {title}\n");
         header(&mut s, "input");
         for input in inputs(results) {
-            let cells: Vec<String> = ms.iter().map(|&m| cell(results.row(&input, m).and_then(f))).collect();
+            let cells: Vec<String> = ms.iter().map(|m| cell(results.row(&input, m).and_then(f))).collect();
             let _ = writeln!(s, "| {input} | {} |", cells.join(" | "));
         }
     }
@@ -136,7 +137,7 @@ pub fn markdown(results: &Results) -> String {
         for t in types {
             let cells: Vec<String> = ms
                 .iter()
-                .map(|&m| {
+                .map(|m| {
                     let Some(r) = results.row(&input, m) else { return "–".into() };
                     let interval = r.summary.auc_per_type_interval.get(&t).map_or(String::new(), |i| format!(" {i}"));
                     format!("{}{interval}", cell(r.summary.auc_per_type.get(&t).copied()))
@@ -186,8 +187,14 @@ const COLOURS: [Rgb; Method::ALL.len()] = [
     [188, 189, 34],
 ];
 
-pub(crate) fn colour(m: Method) -> Rgb {
-    COLOURS[Method::ALL.iter().position(|x| *x == m).unwrap_or(0)]
+/// Colours of external methods, in the order they were given (distinct from ours).
+const EXTERNAL_COLOURS: [Rgb; 4] = [[0, 0, 0], [255, 187, 120], [152, 223, 138], [197, 176, 213]];
+
+pub(crate) fn colour(m: &MethodId) -> Rgb {
+    match m {
+        MethodId::Ours(m) => COLOURS[Method::ALL.iter().position(|x| x == m).unwrap_or(0)],
+        MethodId::External(name) => EXTERNAL_COLOURS[name.bytes().map(usize::from).sum::<usize>() % EXTERNAL_COLOURS.len()],
+    }
 }
 
 /// A labelled, coloured curve of (x, y) points on the unit square.
@@ -242,17 +249,17 @@ pub fn write_report(dir: &Path, results: &Results) -> Result<()> {
         let curves: Vec<(String, Rgb, &[RocPoint])> = results
             .rows
             .iter()
-            .filter(|r| r.input == input && r.method != Method::LstmVaeFixed)
-            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.auc), colour(r.method), r.summary.roc.as_slice()))
+            .filter(|r| r.input == input && !r.method.is(Method::LstmVaeFixed))
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.auc), colour(&r.method), r.summary.roc.as_slice()))
             .collect();
         roc_picture(&format!("{}: ROC, {input}", results.experiment), &curves).save_png(&dir.join(format!("roc_{input}.png")))?;
         let vae: Vec<(String, Rgb, &[RocPoint])> = results
             .rows
             .iter()
-            .filter(|r| r.input == input && matches!(r.method, Method::LstmVae | Method::LstmVaeFixed))
+            .filter(|r| r.input == input && (r.method.is(Method::LstmVae) || r.method.is(Method::LstmVaeFixed)))
             .map(|r| {
-                let label = if r.method == Method::LstmVae { "state-based" } else { "fixed" };
-                (format!("{label} {:.3}", r.summary.auc), colour(r.method), r.summary.roc.as_slice())
+                let label = if r.method.is(Method::LstmVae) { "state-based" } else { "fixed" };
+                (format!("{label} {:.3}", r.summary.auc), colour(&r.method), r.summary.roc.as_slice())
             })
             .collect();
         if vae.len() == 2 {

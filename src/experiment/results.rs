@@ -9,13 +9,53 @@ use feedlab_detector::method::Method;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// A method of a study: one of feedlab's, or an external detector whose scores
+/// `feedlab evaluate` read (its name as given there; never a name of ours).
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MethodId {
+    /// A method of feedlab's.
+    Ours(Method),
+    /// An external detector's scores.
+    External(String),
+}
+
+impl MethodId {
+    /// The name in results files (`lstm_vae`, or the external name).
+    pub fn name(&self) -> &str {
+        match self {
+            MethodId::Ours(m) => m.name(),
+            MethodId::External(name) => name,
+        }
+    }
+
+    /// The name in tables and legends.
+    pub fn title(&self) -> &str {
+        match self {
+            MethodId::Ours(m) => m.title(),
+            MethodId::External(name) => name,
+        }
+    }
+
+    /// Whether this is `m`.
+    pub fn is(&self, m: Method) -> bool {
+        *self == MethodId::Ours(m)
+    }
+}
+
+impl From<Method> for MethodId {
+    fn from(m: Method) -> MethodId {
+        MethodId::Ours(m)
+    }
+}
+
 /// One method on one input.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
     /// Input label (`features4`, `raw17`, ...).
     pub input: String,
     /// Method.
-    pub method: Method,
+    pub method: MethodId,
     /// Metrics.
     pub summary: Summary,
     /// Summed wall time of its folds (fit and score), s.
@@ -50,9 +90,9 @@ pub struct Comparison {
     /// Input label.
     pub input: String,
     /// The first method.
-    pub first: Method,
+    pub first: MethodId,
     /// The second method.
-    pub second: Method,
+    pub second: MethodId,
     /// The difference and its paired interval.
     pub difference: Difference,
 }
@@ -90,8 +130,8 @@ pub struct Results {
 
 impl Results {
     /// The row of `input` and `method`.
-    pub fn row(&self, input: &str, method: Method) -> Option<&Row> {
-        self.rows.iter().find(|r| r.input == input && r.method == method)
+    pub fn row(&self, input: &str, method: &MethodId) -> Option<&Row> {
+        self.rows.iter().find(|r| r.input == input && r.method == *method)
     }
 }
 
@@ -101,7 +141,7 @@ pub struct Check {
     /// Input label.
     pub input: String,
     /// Method.
-    pub method: Method,
+    pub method: MethodId,
     /// `overall` or an anomaly type.
     pub what: String,
     /// Baseline AUC.
@@ -121,7 +161,7 @@ pub struct Check {
 pub fn check(baseline: &Results, current: &Results, tolerance: f64, bootstrap: &BootstrapConfig) -> Vec<Check> {
     let mut out = Vec::new();
     for b in &baseline.rows {
-        let c = current.row(&b.input, b.method);
+        let c = current.row(&b.input, &b.method);
         let mut push = |what: &str, base: f64, positives: Positives| {
             let now = c.map(|r| match positives {
                 Positives::All => r.summary.auc,
@@ -134,7 +174,7 @@ pub fn check(baseline: &Results, current: &Results, tolerance: f64, bootstrap: &
                 (Some(v), Some(d)) => v.is_nan() || d.interval.hi < -tolerance,
                 _ => true,
             };
-            out.push(Check { input: b.input.clone(), method: b.method, what: what.to_string(), baseline: base, current: now, change, fell });
+            out.push(Check { input: b.input.clone(), method: b.method.clone(), what: what.to_string(), baseline: base, current: now, change, fell });
         };
         push("overall", b.summary.auc, Positives::All);
         for (t, base) in &b.summary.auc_per_type {

@@ -30,7 +30,7 @@ pub fn log(stream: &RecordingStream, results: &Results, pooled: &Pooled, executi
             stream.log(base.as_str(), &rerun::Scalars::new([p.tpr]))?;
         }
         stream.reset_time();
-        let (Some(c), Some((outcomes, _))) = (row.summary.operating_c, pooled.get(&(row.input.clone(), row.method))) else {
+        let (Some(c), Some((outcomes, _))) = (row.summary.operating_c, pooled.get(&(row.input.clone(), row.method.clone()))) else {
             continue;
         };
         for o in outcomes {

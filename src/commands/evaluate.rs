@@ -1,0 +1,119 @@
+//! `feedlab evaluate`: an external detector's per-step margins (`SCORES.parquet`, see
+//! [`feedlab_dataset::external_scores`]) go through the study's protocol beside our
+//! methods — the same alarm rule, threshold sweep, intervals and report, and a
+//! results.json that `feedlab regress` gates.
+
+use crate::experiment::config::Experiment;
+use crate::experiment::folds::{self, Pooled};
+use crate::experiment::results::MethodId;
+use crate::recording::RecordArgs;
+use anyhow::{Context, Result};
+use feedlab_dataset::Execution;
+use feedlab_dataset::store::Kind;
+use feedlab_detector::evaluation::{CalibratedC, Outcome};
+use feedlab_detector::method::{Method, MethodSettings, StepMargins};
+use std::path::{Path, PathBuf};
+
+/// `NAME=SCORES.parquet` as given on the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScoresArg {
+    /// The method's name in the report.
+    pub name: String,
+    /// Its scores file.
+    pub path: PathBuf,
+}
+
+impl std::str::FromStr for ScoresArg {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<ScoresArg, String> {
+        let (name, path) = text.split_once('=').ok_or_else(|| format!("`{text}`: expected NAME=SCORES.parquet"))?;
+        let name = name.trim();
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.')) {
+            return Err(format!("`{name}`: a method name is letters, digits, `_`, `-` and `.`"));
+        }
+        if name.parse::<Method>().is_ok() {
+            return Err(format!("`{name}` is the name of one of feedlab's methods: give the external one another name"));
+        }
+        if path.is_empty() {
+            return Err(format!("`{text}`: no scores file after `=`"));
+        }
+        Ok(ScoresArg { name: name.to_string(), path: PathBuf::from(path) })
+    }
+}
+
+/// An external method of a study: its name, scores file and the input whose table it
+/// joins.
+#[derive(Debug, Clone, PartialEq)]
+pub struct External {
+    /// Its name in the report.
+    pub name: String,
+    /// Its scores file.
+    pub path: PathBuf,
+    /// The input label it is reported under.
+    pub input: String,
+}
+
+/// The outcomes of every external method, pooled as the study pools ours: test
+/// executions fold by fold. A detector that gave its own threshold is held to the
+/// study's target false-alarm rate (the one the LSTM-VAE calibrates for) at it.
+pub fn pooled(external: &[External], set: &[Execution], settings: &MethodSettings) -> Result<Pooled> {
+    let mut pooled = Pooled::new();
+    if external.is_empty() {
+        return Ok(pooled);
+    }
+    let expected = folds::expected_steps(set)?;
+    let order = folds::test_order(set)?;
+    for x in external {
+        let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
+        let calibrated = scores.own_threshold.then_some(CalibratedC { c: 0.0, target_false_alarm_rate: settings.lstm_vae.threshold.target_false_alarm_rate });
+        let mut outcomes = Vec::with_capacity(order.len());
+        for e in &order {
+            let id = e.info.execution_id;
+            let (Some((_, times)), Some(margin)) = (expected.executions.get(&id), scores.margins.get(&id)) else {
+                anyhow::bail!("execution {id} lost its scores (a bug: the reader checked every execution)");
+            };
+            outcomes.push(Outcome {
+                participant_id: e.info.participant_id,
+                anomaly_type: e.label.anomaly_type.clone(),
+                onset_s: e.label.onset_s,
+                margins: StepMargins { execution_id: id, time_s: times.clone(), margin: margin.clone() },
+                calibrated,
+            });
+        }
+        pooled.insert((x.input.clone(), MethodId::External(x.name.clone())), (outcomes, 0.0));
+    }
+    Ok(pooled)
+}
+
+/// The external methods of `scores`, checked: distinct names, under `input` (default
+/// the study's first input).
+fn externals(exp: &Experiment, scores: &[ScoresArg], input: Option<&str>) -> Result<Vec<External>> {
+    let labels: Vec<&str> = exp.inputs.iter().map(|i| i.label.as_str()).collect();
+    let input = match input {
+        Some(label) if labels.contains(&label) => label.to_string(),
+        Some(label) => anyhow::bail!("--input {label}: the study's inputs are {}", labels.join(", ")),
+        None => labels.first().map(|l| l.to_string()).context("the study has no inputs")?,
+    };
+    let mut out: Vec<External> = Vec::new();
+    for s in scores {
+        if out.iter().any(|x| x.name == s.name) {
+            anyhow::bail!("--scores names `{}` twice", s.name);
+        }
+        out.push(External { name: s.name.clone(), path: s.path.clone(), input: input.clone() });
+    }
+    Ok(out)
+}
+
+pub fn run(file: &Path, scores: &[ScoresArg], input: Option<&str>, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
+    let exp = Experiment::load(file)?;
+    if exp.kind == Kind::Series {
+        anyhow::bail!("{} is an imported series dataset: `feedlab evaluate` reads the folds of a feeding study", exp.dataset.display());
+    }
+    let external = externals(&exp, scores, input)?;
+    let out = exp.out_dir(out);
+    let (results, out) = super::experiment::run_feeding(&exp, &out, jobs, record, &external)?;
+    print!("{}", crate::experiment::report::markdown(&results));
+    println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());
+    Ok(())
+}

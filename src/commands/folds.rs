@@ -1,0 +1,31 @@
+//! `feedlab folds`: the folds of a study as a Parquet file, for detectors that live
+//! outside feedlab (see [`feedlab_dataset::folds_file`]); the data stays in the dataset.
+
+use super::experiment::Prepared;
+use crate::experiment::config::Experiment;
+use crate::experiment::folds;
+use anyhow::{Context, Result};
+use feedlab_dataset::folds_file::Role;
+use feedlab_dataset::store::Kind;
+use std::path::Path;
+
+pub fn run(file: &Path, out: &Path, jobs: usize) -> Result<()> {
+    let exp = Experiment::load(file)?;
+    if exp.kind == Kind::Series {
+        anyhow::bail!("{} is an imported series dataset: `feedlab folds` exports the folds of a feeding study", exp.dataset.display());
+    }
+    let prepared = Prepared::read(&exp, jobs, true)?;
+    let rows = folds::fold_rows(&prepared.study(&exp))?;
+    feedlab_dataset::folds_file::write(out, &rows).with_context(|| format!("writing {}", out.display()))?;
+    let folds = rows.iter().map(|r| r.fold + 1).max().unwrap_or(0);
+    let count = |role: Role| rows.iter().filter(|r| r.role == role).count();
+    println!(
+        "folds: {} ({folds} folds; {} train, {} pretrain and {} test rows); the data: {} (steps/, executions/); score the feeding window (phases approach and retreat) of every test execution",
+        out.display(),
+        count(Role::Train),
+        count(Role::Pretrain),
+        count(Role::Test),
+        exp.dataset.display()
+    );
+    Ok(())
+}
