@@ -1,7 +1,7 @@
 //! `feedlab`: generate simulated feeding datasets or import labelled time series,
 //! inspect them, and train, run and compare anomaly detectors on them.
 
-mod canvas;
+mod plot;
 mod commands;
 mod experiment;
 mod recording;

@@ -76,9 +76,15 @@ fn inspect_draws_the_anomaly_picture() {
     assert!(output.status.success(), "{}", stderr(&output));
     let bytes = std::fs::read(&png).expect("picture written");
     assert_eq!(&bytes[1..4], b"PNG");
-    // Two anomaly rows of four feature panels: a tall enough picture.
+    // Two anomaly rows of four feature charts, and the row labels' strip.
+    let width = u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]);
     let height = u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]);
-    assert!(height > 2 * 110, "height {height}");
+    assert_eq!((width, height), (300 + 4 * 330, 60 + 2 * 210));
+    // The same picture as SVG beside it, its text as text.
+    let svg = std::fs::read_to_string(png.with_extension("svg")).expect("svg written");
+    for text in ["system_freeze", "sound_from_user", "feat_sound_energy", "time in the feeding window (s)", "N m"] {
+        assert!(svg.contains(text), "`{text}` not in the SVG");
+    }
     let dataset = store::read(&out).expect("dataset");
     let types: Vec<_> = dataset.executions.iter().filter_map(|e| e.label.anomaly_type.clone()).collect();
     assert_eq!(types.len(), 2);

@@ -47,10 +47,10 @@ pub fn run(dir: &Path, plot: Option<&Path>, raw: bool) -> Result<()> {
         row(c.name, c.unit, &mut samples().filter_map(|s| s.features.map(|f| f[i])));
     }
     if let Some(path) = plot {
-        let canvas = super::anomaly_grid::draw(&dataset, raw)
+        let figure = super::anomaly_grid::draw(&dataset, raw)
             .ok_or_else(|| anyhow::anyhow!("{}: no anomalous executions to plot", dir.display()))?;
-        canvas.save_png(path)?;
-        println!("\nanomaly picture: {}", path.display());
+        figure.save(path)?;
+        println!("\nanomaly picture: {} (and {})", path.display(), path.with_extension("svg").display());
     }
     Ok(())
 }

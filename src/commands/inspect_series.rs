@@ -1,7 +1,7 @@
 //! `feedlab inspect` on an imported series dataset: files, sets, segments and channel
 //! ranges; `--plot` draws the first anomalous test series with its labelled segments.
 
-use crate::canvas::Canvas;
+use crate::plot::{Chart, Figure, Line, Rgb, extent};
 use anyhow::Result;
 use feedlab_dataset::series::{SeriesDataset, TEST_SET};
 use feedlab_dataset::series_store;
@@ -33,38 +33,41 @@ pub fn run(dir: &Path, plot: Option<&Path>) -> Result<()> {
     if let Some(path) = plot {
         draw(&dataset)
             .ok_or_else(|| anyhow::anyhow!("{}: no anomalous test series to plot", dir.display()))?
-            .save_png(path)?;
-        println!("\nsignal picture: {}", path.display());
+            .save(path)?;
+        println!("\nsignal picture: {} (and {})", path.display(), path.with_extension("svg").display());
     }
     Ok(())
 }
 
-const COLOURS: [[u8; 3]; 6] = [[31, 119, 180], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [214, 39, 40]];
+const COLOURS: [Rgb; 6] = [[31, 119, 180], [255, 127, 14], [44, 160, 44], [148, 103, 189], [140, 86, 75], [214, 39, 40]];
 
-/// The first anomalous test series: each channel min-max scaled in its own lane, the
+/// The first anomalous test series: each channel (at most 8) in its own chart, the
 /// labelled segments shaded.
-fn draw(dataset: &SeriesDataset) -> Option<Canvas> {
+fn draw(dataset: &SeriesDataset) -> Option<Figure> {
     let s = dataset.of_set(TEST_SET).find(|s| s.anomalous.iter().any(|&a| a))?;
     let names = dataset.manifest.channel_names();
     let lanes = names.len().min(8);
-    let (x0, width, lane_h, top) = (170.0, 900.0, 90.0, 50.0);
-    let mut c = Canvas::new(1100, (top + lane_h * lanes as f64 + 40.0) as usize);
-    c.text(20, 16, &format!("series {} ({}): labelled anomalies shaded", s.series_id, s.file), [20, 20, 20], 2);
-    let n = s.len().max(2);
-    let x = |k: usize| x0 + width * k as f64 / (n - 1) as f64;
-    for seg in s.segments() {
-        c.fill(x(seg.start) as i64, top as i64, x(seg.end.saturating_sub(1)).max(x(seg.start) + 1.0) as i64, (top + lane_h * lanes as f64) as i64, [214, 39, 40], 0.18);
-    }
-    for (lane, name) in names.iter().take(lanes).enumerate() {
-        let values: Vec<f64> = s.values.iter().map(|r| r[lane]).collect();
-        let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        let range = if hi - lo > 1e-12 { hi - lo } else { 1.0 };
-        let y = |v: f64| top + lane_h * lane as f64 + lane_h * 0.9 - (v - lo) / range * lane_h * 0.8;
-        c.text(10, (top + lane_h * lane as f64 + lane_h * 0.4) as i64, name, [20, 20, 20], 1);
-        let colour = COLOURS[lane % COLOURS.len()];
-        for k in 1..values.len() {
-            c.line((x(k - 1), y(values[k - 1])), (x(k), y(values[k])), colour, 1);
-        }
-    }
-    Some(c)
+    let t = |k: usize| s.time_s.get(k).copied().unwrap_or(k as f64);
+    let duration = t(s.len().saturating_sub(1));
+    let spans: Vec<(f64, f64, Rgb)> = s.segments().into_iter().map(|seg| (t(seg.start), t(seg.end.saturating_sub(1)).max(t(seg.start) + 1e-9), [214, 39, 40])).collect();
+    let charts = names
+        .iter()
+        .take(lanes)
+        .enumerate()
+        .map(|(lane, name)| {
+            let points: Vec<(f64, f64)> = s.values.iter().enumerate().filter_map(|(k, r)| r.get(lane).map(|v| (t(k), *v))).collect();
+            let mut chart = Chart::new(name.clone(), ("time (s)", name), 0.0..duration, extent(points.iter().map(|p| p.1), 0.05));
+            chart.spans = spans.clone();
+            chart.lines.push(Line::new(COLOURS[lane % COLOURS.len()], 1, points));
+            chart
+        })
+        .collect();
+    Some(Figure {
+        size: (1400, 60 + 200 * lanes as u32),
+        title: format!("series {} ({}): labelled anomalies shaded", s.series_id, s.file),
+        grid: (lanes, 1),
+        charts,
+        footnote: None,
+        row_labels: None,
+    })
 }

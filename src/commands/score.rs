@@ -96,8 +96,8 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
             }
         }
         let curves: Vec<(&str, &[_])> = curves.iter().map(|(n, p)| (*n, p.as_slice())).collect();
-        super::score_plot::draw(&curves, &shown).save_png(path)?;
-        println!("plot: {}", path.display());
+        super::score_plot::draw(&curves, &shown).save(path)?;
+        println!("plot: {} (and {})", path.display(), path.with_extension("svg").display());
     }
     Ok(())
 }

@@ -3,9 +3,10 @@
 //! between-participant share of nominal variation, and detection by anomaly size.
 
 use super::results::{Results, interval_text};
-use crate::canvas::Canvas;
 use feedlab_detector::difficulty::{ChosenCue, Difficulty};
 use super::results::MethodId;
+use crate::plot::{Categories, Chart, Figure, Line, Markers, Shape};
+use plotters::prelude::SeriesLabelPosition;
 use feedlab_detector::method::Method;
 use std::fmt::Write;
 
@@ -135,84 +136,60 @@ fn severity(s: &mut String, results: &Results, inputs: &[String]) {
 }
 
 /// Per anomaly type of `input`: each method's AUC (coloured dots) beside the one-liner's
-/// (black bar), on an AUC axis from 0.3 to 1 with grid lines every 0.1.
-pub fn picture(results: &Results, input: &str) -> Option<Canvas> {
+/// (black bar), on an AUC axis from 0.3 to 1.
+pub fn picture(results: &Results, input: &str) -> Option<Figure> {
     let d = results.difficulty.as_ref()?;
     let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.method.is(Method::Random)).collect();
-    let types: Vec<&String> = d.one_liner_per_type.keys().collect();
-    let (x0, y0, width, height) = (250.0, 60.0, 560.0, 24.0 * (types.len() + 1) as f64);
-    let mut c = Canvas::new(1100, (y0 + height + 80.0) as usize);
-    c.text(20, 12, &format!("AUC per anomaly type, {input}"), [20, 20, 20], 2);
-    let subtitle = format!("{}: dots are the methods, the black bar the best one-liner (chosen on the training folds)", results.experiment);
-    c.text(20, 36, &subtitle, [60, 60, 60], 1);
-    let (lo, hi) = (0.3, 1.0);
-    let x_of = |auc: f64| x0 + (auc.clamp(lo, hi) - lo) / (hi - lo) * width;
-    for k in 0..=7 {
-        let auc = lo + 0.1 * f64::from(k);
-        c.line((x_of(auc), y0), (x_of(auc), y0 + height), [215, 215, 215], 1);
-        c.text(x_of(auc) as i64 - 12, (y0 + height + 8.0) as i64, &format!("{auc:.1}"), [60, 60, 60], 1);
+    let types: Vec<String> = std::iter::once("all types".to_string()).chain(d.one_liner_per_type.keys().cloned()).collect();
+    // Category k is drawn at y = n - 1 - k, so the list reads from the top.
+    let n = types.len();
+    let y = |k: usize| (n - 1 - k) as f64;
+    let mut chart = Chart::new("", ("execution AUC", ""), 0.3..1.0, -0.5..n as f64 - 0.5);
+    chart.y_categories = Some(Categories(types.iter().rev().cloned().collect()));
+    chart.legend = SeriesLabelPosition::UpperLeft;
+    let one_liners = std::iter::once(d.one_liner_pooled.auc).chain(d.one_liner_per_type.values().map(|c| c.auc));
+    chart.markers.push(Markers { label: Some("best one-liner".into()), colour: [0, 0, 0], shape: Shape::Bar(9), points: one_liners.enumerate().map(|(k, a)| (a.clamp(0.3, 1.0), y(k))).collect() });
+    for r in &rows {
+        let aucs = types.iter().enumerate().filter_map(|(k, t)| {
+            let auc = if k == 0 { Some(r.summary.auc) } else { r.summary.auc_per_type.get(t).copied() };
+            auc.filter(|a| a.is_finite()).map(|a| (a.clamp(0.3, 1.0), y(k)))
+        });
+        chart.markers.push(Markers { label: Some(r.method.title().to_string()), colour: super::report::colour(&r.method), shape: Shape::Dot(4), points: aucs.collect() });
     }
-    c.text((x0 + width / 2.0 - 40.0) as i64, (y0 + height + 24.0) as i64, "execution AUC", [20, 20, 20], 1);
-    let all = std::iter::once("all types").chain(types.iter().map(|t| t.as_str()));
-    for (i, t) in all.enumerate() {
-        let y = y0 + 12.0 + 24.0 * i as f64;
-        c.text(10, y as i64 - 4, t, [20, 20, 20], 1);
-        let one = if i == 0 { d.one_liner_pooled.auc } else { d.one_liner_per_type[t].auc };
-        c.fill(x_of(one) as i64 - 1, y as i64 - 9, x_of(one) as i64 + 1, y as i64 + 9, [0, 0, 0], 1.0);
-        for r in &rows {
-            let auc = if i == 0 { Some(r.summary.auc) } else { r.summary.auc_per_type.get(t).copied() };
-            if let Some(auc) = auc.filter(|a| a.is_finite()) {
-                let x = x_of(auc) as i64;
-                c.fill(x - 3, y as i64 - 3, x + 3, y as i64 + 3, super::report::colour(&r.method), 0.85);
-            }
-        }
-    }
-    c.fill(850, 70, 852, 84, [0, 0, 0], 1.0);
-    c.text(862, 72, "best one-liner", [20, 20, 20], 1);
-    for (k, r) in rows.iter().enumerate() {
-        let y = 96 + 20 * k as i64;
-        c.fill(846, y, 856, y + 10, super::report::colour(&r.method), 1.0);
-        c.text(862, y + 1, r.method.title(), [20, 20, 20], 1);
-    }
-    Some(c)
+    Some(Figure {
+        size: (1100, 160 + 30 * n as u32),
+        title: format!("AUC per anomaly type, {input}"),
+        grid: (1, 1),
+        charts: vec![chart],
+        footnote: Some(format!("{}: dots are the methods, the black bar the best one-liner (chosen on the training folds); AUCs below 0.3 drawn at 0.3", results.experiment)),
+        row_labels: None,
+    })
 }
 
 /// Detection by anomaly size on `input`: for each method, the mean over anomaly types of
-/// each size third's AUC, smallest to largest, on an AUC axis from 0.4 to 1.
-pub fn severity_picture(results: &Results, input: &str) -> Option<Canvas> {
+/// each size third's AUC, smallest to largest.
+pub fn severity_picture(results: &Results, input: &str) -> Option<Figure> {
     let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.by_severity.is_empty()).collect();
     if rows.is_empty() {
         return None;
     }
-    let (x0, y0, width, height) = (90.0, 70.0, 520.0, 420.0);
-    let (lo, hi) = (0.4, 1.0);
-    let mut c = Canvas::new(960, 580);
-    c.text(20, 12, &format!("AUC by anomaly size, {input}"), [20, 20, 20], 2);
-    c.text(20, 36, &format!("{}: mean over the anomaly types of each third of their size range", results.experiment), [60, 60, 60], 1);
-    let y_of = |auc: f64| y0 + height - (auc.clamp(lo, hi) - lo) / (hi - lo) * height;
-    let x_of = |k: usize| x0 + width * (0.1 + 0.4 * k as f64);
-    for k in 0..=6 {
-        let auc = lo + 0.1 * f64::from(k);
-        c.line((x0, y_of(auc)), (x0 + width, y_of(auc)), [215, 215, 215], 1);
-        c.text(x0 as i64 - 36, y_of(auc) as i64 - 4, &format!("{auc:.1}"), [60, 60, 60], 1);
-    }
-    for (k, label) in ["smallest third", "middle third", "largest third"].iter().enumerate() {
-        c.text(x_of(k) as i64 - 4 * label.len() as i64, (y0 + height + 12.0) as i64, label, [20, 20, 20], 1);
-    }
-    c.text(10, (y0 - 20.0) as i64, "execution AUC", [20, 20, 20], 1);
-    for (i, r) in rows.iter().enumerate() {
-        let means: Vec<f64> = (0..3)
+    let mut chart = Chart::new("", ("size of the anomaly, within its type's range", "execution AUC (mean over types)"), -0.2..2.2, 0.4..1.0);
+    chart.x_categories = Some(Categories(["smallest third", "middle third", "largest third"].map(String::from).to_vec()));
+    for r in &rows {
+        let means: Vec<(f64, f64)> = (0..3)
             .map(|k| {
                 let v: Vec<f64> = r.by_severity.values().filter_map(|parts| parts.get(k)).map(|p| p.auc).filter(|a| a.is_finite()).collect();
-                v.iter().sum::<f64>() / v.len().max(1) as f64
+                (k as f64, v.iter().sum::<f64>() / v.len().max(1) as f64)
             })
             .collect();
-        let colour = super::report::colour(&r.method);
-        for k in 0..2 {
-            c.line((x_of(k), y_of(means[k])), (x_of(k + 1), y_of(means[k + 1])), colour, 3);
-        }
-        c.fill(650, 80 + 22 * i as i64, 664, 92 + 22 * i as i64, colour, 1.0);
-        c.text(672, 82 + 22 * i as i64, r.method.title(), [20, 20, 20], 1);
+        chart.lines.push(Line::new(super::report::colour(&r.method), 3, means).labelled(r.method.title()));
     }
-    Some(c)
+    Some(Figure {
+        size: (960, 640),
+        title: format!("AUC by anomaly size, {input}"),
+        grid: (1, 1),
+        charts: vec![chart],
+        footnote: Some(format!("{}: mean over the anomaly types of each third of their size range", results.experiment)),
+        row_labels: None,
+    })
 }

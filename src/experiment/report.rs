@@ -2,7 +2,8 @@
 //! the extra metrics, and ROC curves as pictures.
 
 use super::results::{MethodId, Results};
-use crate::canvas::{Canvas, Rgb};
+use crate::plot::{Chart, Figure, Line, Rgb};
+use plotters::prelude::SeriesLabelPosition;
 use anyhow::{Context, Result};
 use feedlab_detector::method::Method;
 use feedlab_detector::metrics::RocPoint;
@@ -201,35 +202,22 @@ pub(crate) fn colour(m: &MethodId) -> Rgb {
 pub type Curve = (String, Rgb, Vec<(f64, f64)>);
 
 /// ROC curves of `curves` in one picture.
-pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Canvas {
+pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Figure {
     let xy: Vec<Curve> =
         curves.iter().map(|(l, c, pts)| (l.clone(), *c, pts.iter().map(|p| (p.fpr, p.tpr)).collect())).collect();
-    curve_picture(title, ("false-positive rate", "true-positive rate"), &xy, true)
+    curve_picture(title, ("false-positive rate (share of normal executions flagged)", "true-positive rate"), &xy, true)
 }
 
 /// Curves on the unit square (with the chance diagonal when `diagonal`), and a legend.
-pub fn curve_picture(title: &str, (x_label, y_label): (&str, &str), curves: &[Curve], diagonal: bool) -> Canvas {
-    let (x0, y0, size) = (70.0, 60.0, 520.0);
-    let mut c = Canvas::new(900, 640);
-    c.text(20, 16, title, [20, 20, 20], 2);
-    let at = |(x, y): (f64, f64)| (x0 + x * size, y0 + size - y * size);
-    let mut frame = vec![((x0, y0), (x0 + size, y0)), ((x0 + size, y0), (x0 + size, y0 + size)), ((x0 + size, y0 + size), (x0, y0 + size)), ((x0, y0 + size), (x0, y0))];
+pub fn curve_picture(title: &str, labels: (&str, &str), curves: &[Curve], diagonal: bool) -> Figure {
+    let mut chart = Chart::unit("", labels);
     if diagonal {
-        frame.push(((x0, y0 + size), (x0 + size, y0)));
+        chart.lines.push(Line::new([170, 170, 170], 1, vec![(0.0, 0.0), (1.0, 1.0)]).dashed().labelled("chance"));
+    } else {
+        chart.legend = SeriesLabelPosition::LowerLeft;
     }
-    for (a, b) in frame {
-        c.line(a, b, [170, 170, 170], 1);
-    }
-    for (i, (label, col, points)) in curves.iter().enumerate() {
-        for w in points.windows(2) {
-            c.line(at(w[0]), at(w[1]), *col, 3);
-        }
-        c.fill(610, 80 + 24 * i as i64, 630, 92 + 24 * i as i64, *col, 1.0);
-        c.text(640, 80 + 24 * i as i64, label, [20, 20, 20], 1);
-    }
-    c.text(250, 600, x_label, [20, 20, 20], 1);
-    c.text(8, 44, y_label, [20, 20, 20], 1);
-    c
+    chart.lines.extend(curves.iter().map(|(label, c, points)| Line::new(*c, 2, points.clone()).labelled(label.clone())));
+    Figure { size: (900, 760), title: title.to_string(), grid: (1, 1), charts: vec![chart], footnote: None, row_labels: None }
 }
 
 /// Writes results.json, and the report drawn from it, into `dir`.
@@ -252,7 +240,7 @@ pub fn write_report(dir: &Path, results: &Results) -> Result<()> {
             .filter(|r| r.input == input && !r.method.is(Method::LstmVaeFixed))
             .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.auc), colour(&r.method), r.summary.roc.as_slice()))
             .collect();
-        roc_picture(&format!("{}: ROC, {input}", results.experiment), &curves).save_png(&dir.join(format!("roc_{input}.png")))?;
+        roc_picture(&format!("{}: ROC, {input}", results.experiment), &curves).save(&dir.join(format!("roc_{input}.png")))?;
         let vae: Vec<(String, Rgb, &[RocPoint])> = results
             .rows
             .iter()
@@ -263,13 +251,13 @@ pub fn write_report(dir: &Path, results: &Results) -> Result<()> {
             })
             .collect();
         if vae.len() == 2 {
-            roc_picture(&format!("LSTM-VAE thresholds, {input}"), &vae).save_png(&dir.join(format!("thresholds_{input}.png")))?;
+            roc_picture(&format!("LSTM-VAE thresholds, {input}"), &vae).save(&dir.join(format!("thresholds_{input}.png")))?;
         }
         if let Some(picture) = super::difficulty_report::picture(results, &input) {
-            picture.save_png(&dir.join(format!("difficulty_{input}.png")))?;
+            picture.save(&dir.join(format!("difficulty_{input}.png")))?;
         }
         if let Some(picture) = super::difficulty_report::severity_picture(results, &input) {
-            picture.save_png(&dir.join(format!("severity_{input}.png")))?;
+            picture.save(&dir.join(format!("severity_{input}.png")))?;
         }
     }
     Ok(())

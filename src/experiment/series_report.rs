@@ -150,9 +150,9 @@ pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Resu
             .collect();
         let safe: String = input.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
         curve_picture(&format!("{}: per-step ROC, {input}", results.experiment), ("false-alarm rate", "recall"), &roc, true)
-            .save_png(&dir.join(format!("roc_{safe}.png")))?;
+            .save(&dir.join(format!("roc_{safe}.png")))?;
         curve_picture(&format!("{}: per-step precision-recall, {input}", results.experiment), ("recall", "precision"), &pr, false)
-            .save_png(&dir.join(format!("pr_{safe}.png")))?;
+            .save(&dir.join(format!("pr_{safe}.png")))?;
     }
     Ok(())
 }
