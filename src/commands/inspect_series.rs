@@ -64,7 +64,7 @@ fn draw(dataset: &SeriesDataset) -> Option<Figure> {
         .collect();
     Some(Figure {
         size: (1400, 60 + 200 * lanes as u32),
-        title: format!("series {} ({}): labelled anomalies shaded", s.series_id, s.file),
+        title: format!("series {} ({}): labelled anomalies shaded", s.series_id, Path::new(&s.file).file_name().map_or(s.file.as_str(), |n| n.to_str().unwrap_or(&s.file))),
         grid: (lanes, 1),
         charts,
         footnote: None,

@@ -66,13 +66,15 @@ pub fn log(stream: &RecordingStream, results: &Results, pooled: &Pooled, executi
     Ok(())
 }
 
-/// The layout: the table beside one ROC plot per input.
+/// The layout: the table beside one ROC plot per input, on the ROC's timeline (the
+/// viewer would otherwise open on the failures' time, where the ROC plots are empty).
 pub fn blueprint(inputs: &[String]) -> rerun::blueprint::Blueprint {
-    use rerun::blueprint::{Blueprint, Horizontal, Tabs, TextDocumentView, TimeSeriesView};
+    use rerun::blueprint::{Blueprint, Horizontal, Tabs, TextDocumentView, TimePanel, TimeSeriesView};
     let rocs: Vec<rerun::blueprint::ContainerLike> =
         inputs.iter().map(|i| TimeSeriesView::new(format!("ROC {i}")).with_origin(format!("results/{i}/roc")).into()).collect();
     Blueprint::new(Horizontal::new([
         TextDocumentView::new("results").with_origin("results/table").into(),
         Tabs::new(rocs).into(),
     ]))
+    .with_time_panel(TimePanel::new().with_timeline(FPR_TIMELINE))
 }
