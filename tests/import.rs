@@ -474,3 +474,82 @@ fn the_point_wise_protocol_never_reads_test_labels() {
     assert_eq!(c(&original), c(&again), "c moved with the test labels");
     assert_ne!(original["rows"][0]["summary"]["f1"], again["rows"][0]["summary"]["f1"], "the labels did change what is scored");
 }
+
+/// An external detector's per-step margins on imported test series, as a Python
+/// detector would write them: max |z| over the channels (z by the training series'
+/// statistics) less 4, so it alarms above 4 standard deviations.
+fn write_z_scores(ds: &Path, path: &Path, drop_last: bool) {
+    use arrow_array::{ArrayRef, Float64Array, Int64Array};
+    use arrow_schema::{DataType, Field};
+    use std::sync::Arc;
+    let dataset = feedlab_dataset::series_store::read(ds).expect("dataset");
+    let train: Vec<&[f64]> = dataset.of_set("train").flat_map(|s| s.values.iter().map(Vec::as_slice)).collect();
+    let stats: Vec<(f64, f64)> = (0..3)
+        .map(|c| {
+            let n = train.len() as f64;
+            let mean = train.iter().map(|r| r[c]).sum::<f64>() / n;
+            (mean, (train.iter().map(|r| (r[c] - mean).powi(2)).sum::<f64>() / n).sqrt())
+        })
+        .collect();
+    let (mut ids, mut times, mut margins) = (Vec::new(), Vec::new(), Vec::new());
+    for s in dataset.of_set("test") {
+        for (t, row) in s.time_s.iter().zip(&s.values) {
+            ids.push(i64::from(s.series_id));
+            times.push(*t);
+            margins.push(row.iter().zip(&stats).map(|(v, (m, sd))| ((v - m) / sd).abs()).fold(0.0, f64::max) - 4.0);
+        }
+    }
+    if drop_last {
+        ids.pop();
+        times.pop();
+        margins.pop();
+    }
+    let columns: Vec<(Field, ArrayRef)> = vec![
+        (Field::new("fold", DataType::Int64, false), Arc::new(Int64Array::from(vec![0; ids.len()]))),
+        (Field::new("execution_id", DataType::Int64, false), Arc::new(Int64Array::from(ids))),
+        (Field::new("time_s", DataType::Float64, false), Arc::new(Float64Array::from(times))),
+        (Field::new("margin", DataType::Float64, false), Arc::new(Float64Array::from(margins))),
+    ];
+    feedlab_dataset::parquet_io::write_columns(path, columns).expect("scores written");
+}
+
+#[test]
+fn an_external_detector_is_evaluated_point_wise_on_imported_series() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let ds = tmp.path().join("ds");
+    let output = import_study(&write_study_files(tmp.path()).iter().map(|p| s(p)).collect::<Vec<_>>(), &ds);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let experiment = tmp.path().join("ext.toml");
+    std::fs::write(&experiment, format!("name = \"ext\"\ndataset = {:?}\nmethods = [\"random\", \"hotelling_t2\"]\n\n[pointwise]\nsteps = 50\n", s(&ds))).expect("written");
+    let folds = tmp.path().join("folds.parquet");
+    let output = feedlab(&["folds", &s(&experiment), "--out", &s(&folds)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+    assert!(stdout.contains("1 folds; 3 train, 0 pretrain and 3 test rows"), "{stdout}");
+
+    let scores = tmp.path().join("z.parquet");
+    write_z_scores(&ds, &scores, false);
+    let out = tmp.path().join("results");
+    let output = feedlab(&["evaluate", &s(&experiment), "--scores", &format!("zmax={}", s(&scores)), "--out", &s(&out)]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
+    let rows = v["rows"].as_array().expect("rows");
+    assert_eq!(rows.iter().map(|r| r["method"].as_str().unwrap_or_default()).collect::<Vec<_>>(), ["random", "hotelling_t2", "zmax"]);
+    let z = &rows[2]["summary"];
+    // It alarms where its margin is above 0, and its threshold-free scores are there too.
+    assert_eq!(z["threshold_c"].as_f64(), Some(0.0));
+    let (auc, random) = (z["roc_auc"].as_f64().unwrap(), rows[0]["summary"]["roc_auc"].as_f64().unwrap());
+    assert!(auc > 0.7 && auc > random + 0.15, "zmax ROC-AUC {auc}, random {random}");
+    assert!(z["roc_auc_interval"]["lo"].as_f64().is_some(), "{z}");
+    let table = std::fs::read_to_string(out.join("table.md")).expect("table");
+    assert!(table.contains("zmax"), "{table}");
+
+    // A step missing: refused by name, nothing written.
+    write_z_scores(&ds, &scores, true);
+    let refused = tmp.path().join("refused");
+    let output = feedlab(&["evaluate", &s(&experiment), "--scores", &format!("zmax={}", s(&scores)), "--out", &s(&refused)]);
+    assert!(!output.status.success());
+    let err = stderr(&output);
+    assert!(err.contains("zmax") && err.contains("1 of its") && err.contains("have no row"), "{err}");
+    assert!(!refused.exists());
+}

@@ -1,4 +1,5 @@
-//! `feedlab evaluate`: an external detector's per-step margins (`SCORES.parquet`, see
+//! `feedlab evaluate`: an external detector's per-step margins (of a feeding study's
+//! test executions, or of an imported dataset's test series) (`SCORES.parquet`, see
 //! [`feedlab_dataset::external_scores`]) go through the study's protocol beside our
 //! methods — the same alarm rule, threshold sweep, intervals and report, and a
 //! results.json that `feedlab regress` gates.
@@ -89,7 +90,10 @@ pub fn pooled(external: &[External], set: &[Execution], settings: &MethodSetting
 /// The external methods of `scores`, checked: distinct names, under `input` (default
 /// the study's first input).
 fn externals(exp: &Experiment, scores: &[ScoresArg], input: Option<&str>) -> Result<Vec<External>> {
-    let labels: Vec<&str> = exp.inputs.iter().map(|i| i.label.as_str()).collect();
+    let labels: Vec<&str> = match exp.kind {
+        Kind::Feeding => exp.inputs.iter().map(|i| i.label.as_str()).collect(),
+        Kind::Series => exp.file.inputs.iter().map(String::as_str).collect(),
+    };
     let input = match input {
         Some(label) if labels.contains(&label) => label.to_string(),
         Some(label) => anyhow::bail!("--input {label}: the study's inputs are {}", labels.join(", ")),
@@ -107,11 +111,11 @@ fn externals(exp: &Experiment, scores: &[ScoresArg], input: Option<&str>) -> Res
 
 pub fn run(file: &Path, scores: &[ScoresArg], input: Option<&str>, out: Option<&Path>, jobs: usize, record: &RecordArgs) -> Result<()> {
     let exp = Experiment::load(file)?;
-    if exp.kind == Kind::Series {
-        anyhow::bail!("{} is an imported series dataset: `feedlab evaluate` reads the folds of a feeding study", exp.dataset.display());
-    }
     let external = externals(&exp, scores, input)?;
     let out = exp.out_dir(out);
+    if exp.kind == Kind::Series {
+        return super::experiment::run_series(&exp, &out, jobs, record, &external);
+    }
     let (results, out) = super::experiment::run_feeding(&exp, &out, jobs, record, &external)?;
     print!("{}", crate::experiment::report::markdown(&results));
     println!("\nresults: {} (table.md, results.csv, results.json, roc_*.png, thresholds_*.png)", out.display());

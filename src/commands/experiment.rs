@@ -30,9 +30,9 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
 }
 
 /// The point-wise study of an imported series dataset; returns the results folder.
-fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs) -> Result<()> {
+pub(crate) fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs, external: &[External]) -> Result<()> {
     let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
-    let (results, scores) = series_study::run(exp, &dataset, jobs)?;
+    let (results, scores) = series_study::run(exp, &dataset, jobs, external)?;
     series_report::write(out, &results, &scores)?;
     if let Some(recording) = record.open(crate::recording::series::blueprint(dataset.of_set(feedlab_dataset::series::TEST_SET)))? {
         crate::recording::series::log(&recording.stream, &dataset, &scores)?;
@@ -226,7 +226,7 @@ pub fn command(target: Target, out: Option<&Path>, jobs: usize, shard: Option<Sh
     let out = exp.out_dir(out);
     match (exp.kind, shard) {
         (Kind::Series, Some(_)) => anyhow::bail!("--shard splits a feeding study's folds; a point-wise study of imported series runs in one process"),
-        (Kind::Series, None) => return run_series(&exp, &out, jobs, record),
+        (Kind::Series, None) => return run_series(&exp, &out, jobs, record, &[]),
         (Kind::Feeding, Some(shard)) => return run_feeding_shard(&exp, &out, jobs, shard),
         (Kind::Feeding, None) => {}
     }

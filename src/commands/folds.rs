@@ -11,16 +11,21 @@ use std::path::Path;
 
 pub fn run(file: &Path, out: &Path, jobs: usize) -> Result<()> {
     let exp = Experiment::load(file)?;
-    if exp.kind == Kind::Series {
-        anyhow::bail!("{} is an imported series dataset: `feedlab folds` exports the folds of a feeding study", exp.dataset.display());
-    }
-    let prepared = Prepared::read(&exp, jobs, true)?;
-    let rows = folds::fold_rows(&prepared.study(&exp))?;
+    let (rows, scored) = match exp.kind {
+        Kind::Feeding => {
+            let prepared = Prepared::read(&exp, jobs, true)?;
+            (folds::fold_rows(&prepared.study(&exp))?, "the feeding window (phases approach and retreat) of every test execution")
+        }
+        Kind::Series => {
+            let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+            (crate::experiment::series_study::fold_rows(&dataset), "every step of every test series; a step alarms where its margin (less its own threshold) is above 0")
+        }
+    };
     feedlab_dataset::folds_file::write(out, &rows).with_context(|| format!("writing {}", out.display()))?;
     let folds = rows.iter().map(|r| r.fold + 1).max().unwrap_or(0);
     let count = |role: Role| rows.iter().filter(|r| r.role == role).count();
     println!(
-        "folds: {} ({folds} folds; {} train, {} pretrain and {} test rows); the data: {} (steps/, executions/); score the feeding window (phases approach and retreat) of every test execution",
+        "folds: {} ({folds} folds; {} train, {} pretrain and {} test rows); the data: {}; score {scored}",
         out.display(),
         count(Role::Train),
         count(Role::Pretrain),

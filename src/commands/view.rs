@@ -38,7 +38,7 @@ fn run_series(dir: &Path, series_id: u32, model: Option<&Path>, args: &RecordArg
         let (score, expected) = super::score_series::scores(detector, &dataset, &[series])?;
         let c = detector.calibration.c(ThresholdKind::StateBased);
         let scored = ScoredSeries::of(series, margins(ThresholdKind::StateBased, &score[0], &expected[0]));
-        let m = StepScores { input: detector.channels().label.clone(), method: Method::LstmVae, c, series: vec![scored] };
+        let m = StepScores { input: detector.channels().label.clone(), method: Method::LstmVae.into(), c, series: vec![scored] };
         crate::recording::series::log_margins(&recording.stream, &m)?;
     }
     recording.finish()?;

@@ -139,14 +139,14 @@ pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Resu
     let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
     inputs.dedup();
     for input in inputs {
-        let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && r.method != Method::LstmVaeFixed).collect();
+        let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.method.is(Method::LstmVaeFixed)).collect();
         let roc: Vec<_> = rows
             .iter()
-            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.roc_auc), colour(&r.method.into()), r.summary.roc.iter().map(|p| (p.fpr, p.tpr)).collect()))
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.roc_auc), colour(&r.method), r.summary.roc.iter().map(|p| (p.fpr, p.tpr)).collect()))
             .collect();
         let pr: Vec<_> = rows
             .iter()
-            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.pr_auc), colour(&r.method.into()), r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect()))
+            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.pr_auc), colour(&r.method), r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect()))
             .collect();
         let safe: String = input.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
         curve_picture(&format!("{}: per-step ROC, {input}", results.experiment), ("false-alarm rate", "recall"), &roc, true)

@@ -3,6 +3,10 @@
 //! then every test step scored and counted.
 
 use super::config::Experiment;
+use super::results::MethodId;
+use crate::commands::evaluate::External;
+use feedlab_dataset::external_scores::Expected;
+use feedlab_dataset::folds_file::{FoldRow, Role};
 use anyhow::{Context, Result};
 use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
@@ -22,7 +26,7 @@ pub struct SeriesRow {
     /// Input label (`all`, or the channel list).
     pub input: String,
     /// Method.
-    pub method: Method,
+    pub method: MethodId,
     /// Point-wise metrics on the test set.
     pub summary: PointwiseSummary,
     /// Normal training chunks fitted on, and held out to choose c.
@@ -77,7 +81,7 @@ pub struct StepScores {
     /// Input label.
     pub input: String,
     /// Method.
-    pub method: Method,
+    pub method: MethodId,
     /// Its alarm constant.
     pub c: f64,
     /// Every test series.
@@ -189,11 +193,47 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     series.sort_by_key(|s| s.series_id);
     let mut summary = summarise(&series, c, exp.file.evaluation.min_alarm_steps);
     summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&series, &exp.file.evaluation.bootstrap));
-    (SeriesRow { input: input.clone(), method, summary, chunks, duration_secs: secs }, StepScores { input, method, c, series })
+    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
 }
 
-/// Runs every method on every input of `exp` over `dataset`.
-pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(SeriesResults, Vec<StepScores>)> {
+/// The steps an external detector scores in a point-wise study: every step of every
+/// test series (one fold, 0).
+pub fn expected_steps(dataset: &SeriesDataset) -> Expected {
+    Expected { folds: 1, executions: dataset.of_set(TEST_SET).map(|s| (s.series_id, (0, s.time_s.clone()))).collect() }
+}
+
+/// The folds file of a point-wise study: one fold that trains on the training series
+/// (anomaly-free by import's definition) and tests the test series.
+pub fn fold_rows(dataset: &SeriesDataset) -> Vec<FoldRow> {
+    let row = |role, s: &Series| FoldRow { fold: 0, held_out_participant: None, role, execution_id: s.series_id, participant_id: None };
+    dataset.of_set(TRAIN_SET).map(|s| row(Role::Train, s)).chain(dataset.of_set(TEST_SET).map(|s| row(Role::Test, s))).collect()
+}
+
+/// The rows of the external methods: each detector alarms where its margin (less its own
+/// threshold, when it gave one) is above 0, as a per-file fit of ours does.
+fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experiment) -> Result<Vec<(SeriesRow, StepScores)>> {
+    let expected = expected_steps(dataset);
+    let mut out = Vec::new();
+    for x in external {
+        let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
+        let series: Vec<ScoredSeries> =
+            dataset.of_set(TEST_SET).filter_map(|s| scores.margins.get(&s.series_id).map(|m| ScoredSeries::of(s, m.clone()))).collect();
+        let mut summary = summarise(&series, 0.0, exp.file.evaluation.min_alarm_steps);
+        summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&series, &exp.file.evaluation.bootstrap));
+        let method = MethodId::External(x.name.clone());
+        out.push((
+            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), duration_secs: 0.0 },
+            StepScores { input: x.input.clone(), method, c: 0.0, series },
+        ));
+    }
+    Ok(out)
+}
+
+/// Runs every method on every input of `exp` over `dataset`, with the `external`
+/// detectors' scores beside them.
+pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>)> {
+    // External scores are checked before any model is fitted: a bad file fails at once.
+    let theirs = external_rows(external, dataset, exp)?;
     let started = Instant::now();
     let names = dataset.manifest.channel_names();
     let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
@@ -243,7 +283,7 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize) -> Result<(Se
             None => grouped.push((key, vec![part])),
         }
     }
-    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).unzip();
+    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).chain(theirs).unzip();
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("burn".to_string(), "0.22.1".to_string()),
