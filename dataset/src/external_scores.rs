@@ -185,6 +185,8 @@ mod tests {
     }
 
     type Rows = Vec<(i64, i64, f64, f64)>;
+    /// A bad-file case: its name, how it spoils good rows, and what the error must say.
+    type Case = (&'static str, Box<dyn Fn(&mut Rows)>, &'static [&'static str]);
 
     fn good() -> Rows {
         vec![(0, 1, 0.0, 1.0), (0, 1, 0.05, 2.0), (0, 1, 0.1, 3.0), (1, 2, 0.0, -1.0), (1, 2, 0.05, f64::NEG_INFINITY)]
@@ -207,7 +209,7 @@ mod tests {
 
     fn refused(rows: Rows, extra: Vec<(Field, ArrayRef)>) -> String {
         let dir = tempfile::tempdir().expect("dir");
-        read(&file(dir.path(), &rows, extra), &expected()).err().expect("refused").to_string()
+        read(&file(dir.path(), &rows, extra), &expected()).expect_err("refused").to_string()
     }
 
     #[test]
@@ -235,7 +237,7 @@ mod tests {
 
     #[test]
     fn bad_rows_are_refused_naming_row_and_column() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut Rows)>, &[&str])> = vec![
+        let cases: Vec<Case> = vec![
             ("NaN margin", Box::new(|r| r[2].3 = f64::NAN), &["row 2", "`margin`", "NaN"]),
             ("wrong fold", Box::new(|r| r[3].0 = 0), &["row 3", "`fold`", "tested in fold 1"]),
             ("no such fold", Box::new(|r| r[0].0 = 7), &["row 0", "`fold`", "0 to 1"]),
@@ -273,7 +275,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("dir");
         let path = dir.path().join("scores.parquet");
         write_columns(&path, vec![(Field::new("fold", DataType::Int64, false), Arc::new(Int64Array::from(vec![0])) as ArrayRef)]).expect("written");
-        let err = read(&path, &expected()).err().expect("refused").to_string();
+        let err = read(&path, &expected()).expect_err("refused").to_string();
         assert!(err.contains("`execution_id`") && err.contains("missing"), "{err}");
     }
 }

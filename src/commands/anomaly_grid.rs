@@ -24,9 +24,11 @@ fn window(e: &Execution, raw: bool, c: usize) -> Vec<(f64, f64)> {
     .collect()
 }
 
-/// The nominal band of channel `c` over `nominal`: (time, min, max) and (time, median)
-/// per step, on the shortest window's steps.
-fn band(nominal: &[&Execution], raw: bool, c: usize) -> (Vec<(f64, f64, f64)>, Vec<(f64, f64)>) {
+/// (time, min, max) per step, and (time, median) per step.
+type NominalBand = (Vec<(f64, f64, f64)>, Vec<(f64, f64)>);
+
+/// The nominal band of channel `c` over `nominal`, on the shortest window's steps.
+fn band(nominal: &[&Execution], raw: bool, c: usize) -> NominalBand {
     let series: Vec<Vec<(f64, f64)>> = nominal.iter().map(|e| window(e, raw, c)).collect();
     let len = series.iter().map(Vec::len).min().unwrap_or(0);
     let (mut band, mut median) = (Vec::with_capacity(len), Vec::with_capacity(len));
