@@ -49,6 +49,16 @@ pub enum SimError {
         /// Element name.
         name: String,
     },
+    /// A robot description (its TOML or its URDF) is malformed or is not a usable arm.
+    #[error("{path}: {element}: {problem}")]
+    Robot {
+        /// The robot TOML or URDF file.
+        path: PathBuf,
+        /// The element: a key of the TOML, or a URDF link or joint.
+        element: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// Simulating an execution panicked (a bug): reported as that execution's error.
     #[error("execution {execution_id}: the simulator failed ({message}); please report it with the scenario and seed")]
     Panicked {

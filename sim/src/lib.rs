@@ -18,6 +18,7 @@ pub mod microphone;
 pub mod person;
 pub mod population;
 pub mod realism;
+pub mod robot;
 pub mod scenario;
 pub mod scene;
 pub mod sensors;
