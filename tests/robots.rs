@@ -136,3 +136,38 @@ fn bad_robots_are_refused_naming_the_file_and_the_element() {
     let (err, e) = refused(same, |t| format!("{t}\ngripper = \"none\"\n"));
     assert!(matches!(err, SimError::ScenarioSyntax { .. }) && e.contains("robot.toml") && e.contains("gripper"), "{e}");
 }
+
+#[test]
+fn the_fr3_has_the_reach_limits_and_masses_of_its_facts() {
+    let robot = Robot::load(&common::root().join("assets/robots/fr3/robot.toml")).expect("the FR3 loads");
+    let chain = &robot.chain;
+    let limits = [
+        [-2.7437, 2.7437],
+        [-1.7837, 1.7837],
+        [-2.9007, 2.9007],
+        [-3.0421, -0.1518],
+        [-2.8065, 2.8065],
+        [0.5445, 4.5169],
+        [-3.0159, 3.0159],
+    ];
+    let masses = [2.9275, 2.9355, 2.2449, 2.6156, 2.3271, 1.8170, 0.6271];
+    for ((joint, range), mass) in chain.joints.iter().zip(limits).zip(masses) {
+        assert_eq!(joint.range_rad, Some(range), "{}", joint.name);
+        assert_eq!(joint.body.mass_kg, mass, "{}", joint.name);
+        assert_eq!((joint.damping, joint.friction_nm), (0.003, 0.2), "{}", joint.name);
+        assert_eq!(joint.axis.into_inner(), Vector3::z(), "{}", joint.name);
+    }
+    // At zero the arm stands straight up: the flange 0.333 + 0.316 + 0.384 - 0.107 m
+    // above the base (joint 7's axis points down), 0.088 m out.
+    let zero = chain.base_from_flange(&[0.0; 7]).translation.vector;
+    assert!((zero - Vector3::new(0.088, 0.0, 0.926)).norm() < 1e-6, "flange at zero {zero:?}");
+    // Reach from joint 2 to the flange over the joint limits: about 0.855 m at most.
+    let shoulder = Vector3::new(0.0, 0.0, 0.333);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut reach: f64 = 0.0;
+    for _ in 0..20_000 {
+        let q: Vec<f64> = limits.iter().map(|[lo, hi]| rng.random_range(*lo..=*hi)).collect();
+        reach = reach.max((chain.base_from_flange(&q).translation.vector - shoulder).norm());
+    }
+    assert!((0.80..=0.86).contains(&reach), "largest reach from joint 2 to the flange {reach} m");
+}
