@@ -198,20 +198,21 @@ impl<'a> Columns<'a> {
         Ok(Columns { path, batch })
     }
 
+    fn problem(&self, name: &str, problem: String) -> DatasetError {
+        DatasetError::Column { path: self.path.to_path_buf(), column: name.to_string(), problem }
+    }
+
+    /// Column `name`, or an error naming it as missing.
+    fn array(&self, name: &str) -> Result<&ArrayRef, DatasetError> {
+        self.batch.column_by_name(name).ok_or_else(|| self.problem(name, "missing".to_string()))
+    }
+
     fn column<T: Array + 'static>(&self, name: &str, expected: &str) -> Result<&T, DatasetError> {
-        let problem = |problem: String| DatasetError::Column {
-            path: self.path.to_path_buf(),
-            column: name.to_string(),
-            problem,
-        };
-        let array = self
-            .batch
-            .column_by_name(name)
-            .ok_or_else(|| problem("missing".to_string()))?;
+        let array = self.array(name)?;
         array
             .as_any()
             .downcast_ref::<T>()
-            .ok_or_else(|| problem(format!("expected {expected}, found {}", array.data_type())))
+            .ok_or_else(|| self.problem(name, format!("expected {expected}, found {}", array.data_type())))
     }
 
     pub(crate) fn f64s(&self, name: &str) -> Result<&Float64Array, DatasetError> {
@@ -248,13 +249,13 @@ impl<'a> Columns<'a> {
     }
 
     fn cast<T: Array + Clone + 'static>(&self, name: &str, to: &DataType, expected: &str, accept: fn(&DataType) -> bool) -> Result<T, DatasetError> {
-        let problem = |problem: String| DatasetError::Column { path: self.path.to_path_buf(), column: name.to_string(), problem };
-        let array = self.batch.column_by_name(name).ok_or_else(|| problem("missing".to_string()))?;
+        let array = self.array(name)?;
+        let wrong = || self.problem(name, format!("expected {expected}, found {}", array.data_type()));
         if !accept(array.data_type()) {
-            return Err(problem(format!("expected {expected}, found {}", array.data_type())));
+            return Err(wrong());
         }
-        let cast = arrow_cast::cast(array, to).map_err(|e| problem(e.to_string()))?;
-        cast.as_any().downcast_ref::<T>().cloned().ok_or_else(|| problem(format!("expected {expected}, found {}", array.data_type())))
+        let cast = arrow_cast::cast(array, to).map_err(|e| self.problem(name, e.to_string()))?;
+        cast.as_any().downcast_ref::<T>().cloned().ok_or_else(wrong)
     }
 }
 

@@ -11,7 +11,7 @@ use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::store::Kind;
-use feedlab_detector::evaluation::{CalibratedC, Outcome};
+use feedlab_detector::evaluation::CalibratedC;
 use feedlab_detector::method::{Method, MethodSettings, StepMargins};
 use std::path::{Path, PathBuf};
 
@@ -68,20 +68,16 @@ pub fn pooled(external: &[External], set: &[Execution], settings: &MethodSetting
     for x in external {
         let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
         let calibrated = scores.own_threshold.then_some(CalibratedC { c: 0.0, target_false_alarm_rate: settings.lstm_vae.threshold.target_false_alarm_rate });
-        let mut outcomes = Vec::with_capacity(order.len());
+        let mut margins = Vec::with_capacity(order.len());
         for e in &order {
             let id = e.info.execution_id;
             let (Some((_, times)), Some(margin)) = (expected.executions.get(&id), scores.margins.get(&id)) else {
                 anyhow::bail!("execution {id} lost its scores (a bug: the reader checked every execution)");
             };
-            outcomes.push(Outcome {
-                participant_id: e.info.participant_id,
-                anomaly_type: e.label.anomaly_type.clone(),
-                onset_s: e.label.onset_s,
-                margins: StepMargins { execution_id: id, time_s: times.clone(), margin: margin.clone() },
-                calibrated,
-            });
+            margins.push(StepMargins { execution_id: id, time_s: times.clone(), margin: margin.clone() });
         }
+        let mut outcomes = folds::outcomes(order.iter().copied(), margins);
+        outcomes.iter_mut().for_each(|o| o.calibrated = calibrated);
         pooled.insert((x.input.clone(), MethodId::External(x.name.clone())), (outcomes, 0.0));
     }
     Ok(pooled)

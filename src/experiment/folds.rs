@@ -70,9 +70,10 @@ pub(crate) fn method_groups(methods: &[Method]) -> Vec<Vec<Method>> {
     groups
 }
 
-fn outcomes(executions: &[Execution], margins: Vec<feedlab_detector::method::StepMargins>) -> Vec<Outcome> {
+/// The outcomes of `executions` with their `margins` (same order).
+pub(crate) fn outcomes<'e>(executions: impl IntoIterator<Item = &'e Execution>, margins: Vec<feedlab_detector::method::StepMargins>) -> Vec<Outcome> {
     executions
-        .iter()
+        .into_iter()
         .zip(margins)
         .map(|(e, m)| Outcome {
             participant_id: e.info.participant_id,

@@ -191,9 +191,15 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
         }));
     }
     series.sort_by_key(|s| s.series_id);
-    let mut summary = summarise(&series, c, exp.file.evaluation.min_alarm_steps);
-    summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&series, &exp.file.evaluation.bootstrap));
+    let summary = summary(&series, c, exp);
     (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
+}
+
+/// The point-wise metrics of `series` at constant `c`, with the ROC-AUC's interval.
+fn summary(series: &[ScoredSeries], c: f64, exp: &Experiment) -> PointwiseSummary {
+    let mut summary = summarise(series, c, exp.file.evaluation.min_alarm_steps);
+    summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(series, &exp.file.evaluation.bootstrap));
+    summary
 }
 
 /// The steps an external detector scores in a point-wise study: every step of every
@@ -212,14 +218,16 @@ pub fn fold_rows(dataset: &SeriesDataset) -> Vec<FoldRow> {
 /// The rows of the external methods: each detector alarms where its margin (less its own
 /// threshold, when it gave one) is above 0, as a per-file fit of ours does.
 fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experiment) -> Result<Vec<(SeriesRow, StepScores)>> {
-    let expected = expected_steps(dataset);
     let mut out = Vec::new();
+    if external.is_empty() {
+        return Ok(out);
+    }
+    let expected = expected_steps(dataset);
     for x in external {
         let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
         let series: Vec<ScoredSeries> =
             dataset.of_set(TEST_SET).filter_map(|s| scores.margins.get(&s.series_id).map(|m| ScoredSeries::of(s, m.clone()))).collect();
-        let mut summary = summarise(&series, 0.0, exp.file.evaluation.min_alarm_steps);
-        summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(&series, &exp.file.evaluation.bootstrap));
+        let summary = summary(&series, 0.0, exp);
         let method = MethodId::External(x.name.clone());
         out.push((
             SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), duration_secs: 0.0 },
