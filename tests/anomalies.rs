@@ -52,7 +52,15 @@ struct Pair {
 /// Simulates a normal execution of the quick scenario with and without `kind`, its
 /// magnitude drawn from the upper part of the default range so the signature is clear.
 fn pair(kind: AnomalyKind) -> Pair {
-    let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
+    pair_with("pr2", kind)
+}
+
+/// [`pair`] with `robot` feeding.
+fn pair_with(robot: &str, kind: AnomalyKind) -> Pair {
+    let path = common::root().join("scenarios/quick.toml");
+    let text = std::fs::read_to_string(&path).expect("quick scenario");
+    let text = text.replacen("\n[population]", &format!("robot = \"{robot}\"\n\n[population]"), 1);
+    let scenario = Scenario::parse(&path, &text).expect("quick scenario");
     let scene = Scene::for_scenario(&scenario).expect("scene");
     let base = population::executions(&scenario).into_iter().find(|s| s.anomaly.is_none()).expect("a normal execution");
     let d = kind.default_ranges();
@@ -78,18 +86,22 @@ fn max_diff(pair: &Pair, group: Group, after: bool) -> f64 {
 }
 
 fn check(kind: AnomalyKind, affected: &[Group], unaffected: &[Group]) {
-    let pair = pair(kind);
+    check_with("pr2", kind, affected, unaffected);
+}
+
+fn check_with(robot: &str, kind: AnomalyKind, affected: &[Group], unaffected: &[Group]) {
+    let pair = pair_with(robot, kind);
     let report: Vec<String> = Group::ALL.iter().map(|g| format!("{g:?} {:.4}", max_diff(&pair, *g, true))).collect();
     for g in Group::ALL {
-        assert_eq!(max_diff(&pair, g, false), 0.0, "{kind:?}: {g:?} differs before the onset at {} s", pair.onset_s);
+        assert_eq!(max_diff(&pair, g, false), 0.0, "{robot} {kind:?}: {g:?} differs before the onset at {} s", pair.onset_s);
     }
     for &g in affected {
         let (signature, _) = g.thresholds();
-        assert!(max_diff(&pair, g, true) > signature, "{kind:?}: no {g:?} signature after the onset ({report:?})");
+        assert!(max_diff(&pair, g, true) > signature, "{robot} {kind:?}: no {g:?} signature after the onset ({report:?})");
     }
     for &g in unaffected {
         let (_, quiet) = g.thresholds();
-        assert!(max_diff(&pair, g, true) <= quiet, "{kind:?}: {g:?} should be unaffected ({report:?})");
+        assert!(max_diff(&pair, g, true) <= quiet, "{robot} {kind:?}: {g:?} should be unaffected ({report:?})");
     }
     assert_eq!(pair.with.samples.len(), pair.without.samples.len());
 }
@@ -159,6 +171,34 @@ fn utensil_collision_by_system_fault() {
 #[test]
 fn system_freeze() {
     check(AnomalyKind::SystemFreeze, &[Torque, Spoon], &[]);
+}
+
+/// Each type's signature, as in the PR2's tests above.
+const SIGNATURES: [(AnomalyKind, &[Group], &[Group]); 12] = [
+    (AnomalyKind::TouchByUser, &[Torque, Spoon], &[]),
+    (AnomalyKind::AggressiveEating, &[Force, Torque, Mouth], &[]),
+    (AnomalyKind::UtensilCollisionByUser, &[Force, Mouth], &[]),
+    (AnomalyKind::SoundFromUser, &[Sound], &[Force, Torque, Spoon, Mouth]),
+    (AnomalyKind::FaceOcclusion, &[Mouth], &[Sound, Force, Torque, Spoon]),
+    (AnomalyKind::UtensilMissByUser, &[Force, Mouth], &[]),
+    (AnomalyKind::UnreachableLocation, &[Torque, Spoon, Mouth], &[]),
+    (AnomalyKind::EnvironmentalCollision, &[Torque, Spoon], &[]),
+    (AnomalyKind::EnvironmentalNoise, &[Sound], &[Force, Torque, Spoon, Mouth]),
+    (AnomalyKind::UtensilMissBySystemFault, &[Force, Spoon], &[]),
+    (AnomalyKind::UtensilCollisionBySystemFault, &[Force, Spoon], &[]),
+    (AnomalyKind::SystemFreeze, &[Torque, Spoon], &[]),
+];
+
+#[test]
+fn every_anomaly_type_leaves_its_signature_when_the_fr3_feeds() {
+    for (kind, affected, unaffected) in SIGNATURES {
+        check_with("fr3", kind, affected, unaffected);
+    }
+    let unreachable = pair_with("fr3", AnomalyKind::UnreachableLocation);
+    assert!(unreachable.with.info.max_ik_residual_m > 0.02, "IK residual {}", unreachable.with.info.max_ik_residual_m);
+    assert!(!unreachable.with.info.lip_contact, "the spoon should not reach the lips");
+    let miss = pair_with("fr3", AnomalyKind::UtensilMissBySystemFault);
+    assert!(!miss.with.info.lip_contact, "a miss leaves the lips untouched");
 }
 
 #[test]

@@ -54,6 +54,12 @@ fn out_of_range_value_is_rejected_by_key() {
 }
 
 #[test]
+fn an_unknown_robot_is_rejected_by_name() {
+    let text = small_scenario(1, 1).replace("scene = \"SCENE\"", "scene = \"SCENE\"\nrobot = \"kuka\"");
+    assert_rejected(&text, &["`robot`", "`kuka`: no such robot", "robots/kuka/robot.toml"]);
+}
+
+#[test]
 fn missing_scene_is_rejected() {
     let text = small_scenario(1, 1).replace("scene = \"SCENE\"", "scene = \"nowhere.xml\"");
     assert_rejected(&text, &["scene", "nowhere.xml"]);

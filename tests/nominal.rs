@@ -5,9 +5,22 @@ use feedlab_sim::{Scenario, Scene, execution, population};
 
 mod common;
 
+/// The quick scenario with `robot` feeding.
+fn quick(robot: &str) -> Scenario {
+    let path = common::root().join("scenarios/quick.toml");
+    let text = std::fs::read_to_string(&path).expect("quick scenario");
+    let text = text.replacen("\n[population]", &format!("robot = \"{robot}\"\n\n[population]"), 1);
+    Scenario::parse(&path, &text).expect("quick scenario")
+}
+
 /// Simulates the `n`-th non-anomalous execution of the quick scenario.
 fn simulate(n: usize) -> feedlab_dataset::Execution {
-    let scenario = Scenario::load(&common::root().join("scenarios/quick.toml")).expect("quick scenario");
+    simulate_with("pr2", n)
+}
+
+/// Simulates the `n`-th non-anomalous execution of the quick scenario with `robot`.
+fn simulate_with(robot: &str, n: usize) -> feedlab_dataset::Execution {
+    let scenario = quick(robot);
     let scene = Scene::for_scenario(&scenario).expect("scene");
     let specs: Vec<_> = population::executions(&scenario).into_iter().filter(|s| s.anomaly.is_none()).collect();
     let e = execution::simulate(&scene, &specs[n]).expect("simulation");
@@ -17,23 +30,52 @@ fn simulate(n: usize) -> feedlab_dataset::Execution {
 
 #[test]
 fn the_spoon_reaches_the_true_mouth_and_the_lips_take_the_food() {
+    nominal_feeding_checks("pr2");
+}
+
+#[test]
+fn the_fr3_feeds_as_the_pr2_does() {
+    nominal_feeding_checks("fr3");
+}
+
+fn nominal_feeding_checks(robot: &str) {
     for id in [0, 1, 2, 3] {
-        let e = simulate(id);
+        let e = simulate_with(robot, id);
         assert!(
             e.info.min_tip_mouth_distance_m < 0.02,
-            "execution {id}: closest approach {} m",
+            "{robot} execution {id}: closest approach {} m",
             e.info.min_tip_mouth_distance_m
         );
-        assert!(e.info.lip_contact, "execution {id}: the lips never touched the spoon");
-        assert!(e.info.max_contact_force_n < 20.0, "execution {id}: contact force {} N", e.info.max_contact_force_n);
-        assert_eq!(e.info.mujoco_warnings, 0, "execution {id}: MuJoCo warnings");
-        assert!(e.info.max_ik_residual_m < 0.005, "execution {id}: IK residual {}", e.info.max_ik_residual_m);
+        assert!(e.info.lip_contact, "{robot} execution {id}: the lips never touched the spoon");
+        assert!(e.info.max_contact_force_n < 20.0, "{robot} execution {id}: contact force {} N", e.info.max_contact_force_n);
+        assert_eq!(e.info.mujoco_warnings, 0, "{robot} execution {id}: MuJoCo warnings");
+        assert!(e.info.max_ik_residual_m < 0.005, "{robot} execution {id}: IK residual {}", e.info.max_ik_residual_m);
     }
 }
 
 #[test]
 fn signals_are_seventeen_finite_channels_at_20_hz() {
-    let e = simulate(0);
+    seventeen_signals("pr2");
+}
+
+#[test]
+fn the_fr3s_signals_are_seventeen_channels_with_its_own_joint_torques() {
+    seventeen_signals("fr3");
+    // "Joint torque" is the FR3's 7 servo torques: within its limits (87 N m for the
+    // first four joints, 12 N m for the wrist), and each joint working at some point.
+    let e = simulate_with("fr3", 0);
+    let limits = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0];
+    for (j, limit) in limits.iter().enumerate() {
+        let torques: Vec<f64> = e.samples.iter().map(|s| s.signals[index::TORQUE + j]).collect();
+        let largest = torques.iter().fold(0.0_f64, |m, t| m.max(t.abs()));
+        assert!(largest <= *limit + 1e-9, "joint {j}: {largest} N m beyond its {limit} N m");
+        let spread = torques.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - torques.iter().cloned().fold(f64::INFINITY, f64::min);
+        assert!(spread > 0.01, "joint {j}: torque constant ({spread} N m of spread)");
+    }
+}
+
+fn seventeen_signals(robot: &str) {
+    let e = simulate_with(robot, 0);
     assert_eq!(SIGNALS.len(), N_SIGNALS);
     for pair in e.samples.windows(2) {
         assert!((pair[1].time_s - pair[0].time_s - 0.05).abs() < 1e-9, "20 Hz spacing");

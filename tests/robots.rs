@@ -1,15 +1,17 @@
-//! Robots from URDF (`assets/robots/`): the PR2 described as a URDF equals the scene's
-//! hand-written arm, and bad robot descriptions are refused by file and element.
+//! Robots from URDF (`assets/robots/`): the scene's PR2, built from its URDF through
+//! MuJoCo's model editing API, equals the hand-written arm the scene had before
+//! (`tests/fixtures/pr2_hand_written_scene.xml`); the FR3 has its facts; bad robot
+//! descriptions are refused by file and element.
 
 mod common;
 
 use feedlab_sim::Scene;
 use feedlab_sim::error::SimError;
 use feedlab_sim::robot::Robot;
-use feedlab_sim::scene::ARM_JOINTS;
+use feedlab_sim::scene::world_from_site;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
@@ -17,67 +19,117 @@ fn pr2() -> Robot {
     Robot::load(&common::root().join("assets/robots/pr2/robot.toml")).expect("the PR2 loads")
 }
 
-fn scene() -> Scene {
-    Scene::load(&common::root().join("assets/feeding_scene.xml")).expect("the scene loads")
+fn built() -> Scene {
+    let root = common::root();
+    Scene::load(&root.join("assets/feeding_scene.xml"), &root.join("assets/robots/pr2/robot.toml")).expect("the scene builds")
 }
 
-/// A site's pose in the world from MuJoCo's data.
-fn world_from_site(m: &MjModel, d: &MjData<&MjModel>, site: &str) -> Isometry3<f64> {
-    let i = m.name_to_id(MjtObjBase::mjOBJ_SITE, site).expect(site);
-    let p = d.site_xpos()[i];
-    let r = d.site_xmat()[i];
-    let rotation = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]));
-    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&rotation))
+/// The scene as it was, with the PR2 written by hand into its MJCF.
+fn hand_written() -> MjModel {
+    MjModel::from_xml(common::root().join("tests/fixtures/pr2_hand_written_scene.xml")).expect("the fixture loads")
+}
+
+fn lookup(m: &MjModel, kind: MjtObjBase, name: &str) -> usize {
+    m.name_to_id(kind, name).unwrap_or_else(|| panic!("{kind:?} {name}"))
+}
+
+/// Random joint angles within the limits (continuous joints within ±3 rad).
+fn random_q(robot: &Robot, rng: &mut impl Rng) -> Vec<f64> {
+    robot.chain.joints.iter().map(|j| {
+        let [lo, hi] = j.range_rad.unwrap_or([-3.0, 3.0]);
+        rng.random_range(lo..=hi)
+    }).collect()
+}
+
+fn set_q(m: &MjModel, d: &mut MjData<&MjModel>, robot: &Robot, q: &[f64]) {
+    for (joint, v) in robot.chain.joints.iter().zip(q) {
+        let j = lookup(m, MjtObjBase::mjOBJ_JOINT, &joint.name);
+        d.qpos_mut()[m.jnt_qposadr()[j] as usize] = *v;
+    }
+    d.forward();
 }
 
 #[test]
-fn the_pr2_urdf_has_the_scene_arms_kinematics_within_a_nanometre() {
+fn the_pr2_built_from_its_urdf_moves_as_the_hand_written_arm_within_a_nanometre() {
     let robot = pr2();
-    let scene = scene();
-    let m = &scene.model;
-    let mut d = MjData::new(m);
-    let names: Vec<&str> = robot.chain.joints.iter().map(|j| j.name.as_str()).collect();
-    assert_eq!(names, ARM_JOINTS.to_vec());
+    let scene = built();
+    let (new, old) = (&scene.model, &hand_written());
+    let (mut dn, mut dold) = (MjData::new(new), MjData::new(old));
+    let site = |m: &MjModel, name| lookup(m, MjtObjBase::mjOBJ_SITE, name);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(18);
     for _ in 0..50 {
-        let q: Vec<f64> = robot.chain.joints.iter().map(|j| {
-            let [lo, hi] = j.range_rad.unwrap_or([-3.0, 3.0]);
-            rng.random_range(lo..=hi)
-        }).collect();
-        for (name, v) in ARM_JOINTS.iter().zip(&q) {
-            let j = m.name_to_id(MjtObjBase::mjOBJ_JOINT, name).expect(name);
-            d.qpos_mut()[m.jnt_qposadr()[j] as usize] = *v;
+        let q = random_q(&robot, &mut rng);
+        set_q(new, &mut dn, &robot, &q);
+        set_q(old, &mut dold, &robot, &q);
+        // The flange in the world and in the base (torso) frame, the spoon's tip and the
+        // wrist camera: all where the hand-written arm put them.
+        for (new_site, old_site) in [("flange", "tool_frame"), ("base_frame", "torso_frame"), ("spoon_tip", "spoon_tip"), ("wrist_camera", "wrist_camera"), ("ft_sensor", "ft_sensor")] {
+            let a = world_from_site(&dn, site(new, new_site));
+            let b = world_from_site(&dold, site(old, old_site));
+            let dp = (a.translation.vector - b.translation.vector).norm();
+            let dr = a.rotation.angle_to(&b.rotation);
+            assert!(dp < 1e-9 && dr < 1e-9, "q {q:?}: {new_site} off by {dp:e} m and {dr:e} rad");
         }
-        d.forward();
-        let mujoco = world_from_site(m, &d, "torso_frame").inverse() * world_from_site(m, &d, "tool_frame");
+        // And the URDF's own forward kinematics agrees with MuJoCo's.
+        let mujoco = world_from_site(&dn, site(new, "base_frame")).inverse() * world_from_site(&dn, site(new, "flange"));
         let urdf = robot.chain.base_from_flange(&q);
         let dp = (mujoco.translation.vector - urdf.translation.vector).norm();
-        let dr = mujoco.rotation.angle_to(&urdf.rotation);
-        assert!(dp < 1e-9 && dr < 1e-9, "q {q:?}: flange off by {dp:e} m and {dr:e} rad");
+        assert!(dp < 1e-9 && mujoco.rotation.angle_to(&urdf.rotation) < 1e-9, "q {q:?}: URDF and MuJoCo flanges {dp:e} m apart");
+        // Every shape of the arm is where it was, with the same size and contacts.
+        for name in ["upper_arm", "elbow", "forearm", "wrist_flex", "palm", "finger_l", "finger_r", "shoulder_pan", "shoulder_lift", "torso", "base"] {
+            let (gn, go) = (lookup(new, MjtObjBase::mjOBJ_GEOM, name), lookup(old, MjtObjBase::mjOBJ_GEOM, name));
+            let dp = (Vector3::from(dn.geom_xpos()[gn]) - Vector3::from(dold.geom_xpos()[go])).norm();
+            assert!(dp < 1e-9, "geom {name} off by {dp:e} m");
+            assert_eq!(new.geom_type()[gn], old.geom_type()[go], "geom {name}: type");
+            let ds = (Vector3::from(new.geom_size()[gn]) - Vector3::from(old.geom_size()[go])).norm();
+            assert!(ds < 1e-12, "geom {name}: size {:?} vs {:?}", new.geom_size()[gn], old.geom_size()[go]);
+            assert_eq!((new.geom_contype()[gn], new.geom_conaffinity()[gn]), (old.geom_contype()[go], old.geom_conaffinity()[go]), "geom {name}: contacts");
+        }
     }
 }
 
+/// A body's inertia matrix about its centre of mass, in the body's axes.
+fn inertia(m: &MjModel, b: usize) -> Matrix3<f64> {
+    let [w, x, y, z] = m.body_iquat()[b];
+    let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z)).to_rotation_matrix();
+    r.matrix() * Matrix3::from_diagonal(&Vector3::from(m.body_inertia()[b])) * r.matrix().transpose()
+}
+
 #[test]
-fn the_pr2_urdf_has_the_scene_arms_masses_ranges_and_damping() {
+fn the_pr2_built_from_its_urdf_has_the_hand_written_arms_masses_ranges_dynamics_and_servos() {
     let robot = pr2();
-    let scene = scene();
-    let m = &scene.model;
-    for joint in &robot.chain.joints {
-        let j = m.name_to_id(MjtObjBase::mjOBJ_JOINT, &joint.name).expect(&joint.name);
-        assert_eq!(m.jnt_limited()[j], joint.range_rad.is_some(), "{}: limited", joint.name);
-        if let Some([lo, hi]) = joint.range_rad {
-            assert_eq!(m.jnt_range()[j], [lo, hi], "{}: range", joint.name);
+    let scene = built();
+    let (new, old) = (&scene.model, &hand_written());
+    let old_servos = ["r_shoulder_pan", "r_shoulder_lift", "r_upper_arm_roll", "r_elbow_flex", "r_forearm_roll", "r_wrist_flex", "r_wrist_roll"];
+    for (joint, old_servo) in robot.chain.joints.iter().zip(old_servos) {
+        let name = joint.name.as_str();
+        let (jn, jo) = (lookup(new, MjtObjBase::mjOBJ_JOINT, name), lookup(old, MjtObjBase::mjOBJ_JOINT, name));
+        assert_eq!(new.jnt_limited()[jn], old.jnt_limited()[jo], "{name}: limited");
+        if old.jnt_limited()[jo] {
+            assert_eq!(new.jnt_range()[jn], old.jnt_range()[jo], "{name}: range");
         }
-        let dof = m.jnt_dofadr()[j] as usize;
-        assert_eq!(m.dof_damping()[dof], joint.damping, "{}: damping", joint.name);
-        assert_eq!(m.dof_armature()[dof], robot.file.armature.get(&joint.name).copied().unwrap_or(0.0), "{}: armature", joint.name);
-        // The body the joint moves: its child link and the links fixed to it.
-        let b = m.jnt_bodyid()[j] as usize;
-        assert!((m.body_mass()[b] - joint.body.mass_kg).abs() < 1e-12, "{}: mass {} vs {}", joint.name, m.body_mass()[b], joint.body.mass_kg);
-        let ipos = m.body_ipos()[b];
-        let com = joint.body.com_m;
-        assert!((Vector3::from(ipos) - com).norm() < 1e-9, "{}: centre of mass {ipos:?} vs {com:?}", joint.name);
+        let (dn, dof) = (new.jnt_dofadr()[jn] as usize, old.jnt_dofadr()[jo] as usize);
+        assert_eq!(new.dof_damping()[dn], old.dof_damping()[dof], "{name}: damping");
+        assert_eq!(new.dof_armature()[dn], old.dof_armature()[dof], "{name}: armature");
+        assert_eq!(new.dof_frictionloss()[dn], old.dof_frictionloss()[dof], "{name}: friction");
+        let (bn, bo) = (new.jnt_bodyid()[jn] as usize, old.jnt_bodyid()[jo] as usize);
+        assert!((new.body_mass()[bn] - old.body_mass()[bo]).abs() < 1e-12, "{name}: mass {} vs {}", new.body_mass()[bn], old.body_mass()[bo]);
+        assert!((Vector3::from(new.body_ipos()[bn]) - Vector3::from(old.body_ipos()[bo])).norm() < 1e-12, "{name}: centre of mass");
+        let di = (inertia(new, bn) - inertia(old, bo)).abs().max();
+        assert!(di < 1e-12, "{name}: inertia differs by {di:e} kg m²");
+        assert_eq!(new.body_gravcomp()[bn], old.body_gravcomp()[bo], "{name}: gravity compensation");
+        let (an, ao) = (lookup(new, MjtObjBase::mjOBJ_ACTUATOR, name), lookup(old, MjtObjBase::mjOBJ_ACTUATOR, old_servo));
+        assert_eq!(new.actuator_gainprm()[an][..3], old.actuator_gainprm()[ao][..3], "{name}: servo gain");
+        assert_eq!(new.actuator_biasprm()[an][..3], old.actuator_biasprm()[ao][..3], "{name}: servo bias");
+        assert_eq!(new.actuator_forcerange()[an], old.actuator_forcerange()[ao], "{name}: torque limit");
     }
+    // The utensil, on the new scene's nominal spoon, weighs what the old one did.
+    let (un, uo) = (lookup(new, MjtObjBase::mjOBJ_BODY, "utensil"), lookup(old, MjtObjBase::mjOBJ_BODY, "utensil"));
+    assert!((new.body_mass()[un] - old.body_mass()[uo]).abs() < 1e-12);
+    assert_eq!(new.ffi().nu, old.ffi().nu, "the same actuators");
+    // One body fewer: the torso, fixed to the base, is merged into it.
+    assert_eq!(new.ffi().nbody, old.ffi().nbody - 1, "the same bodies but the torso");
+    assert_eq!(new.ffi().ngeom, old.ffi().ngeom, "the same geoms");
 }
 
 /// The PR2's robot TOML and URDF copied into `dir`, with `edit` applied to the URDF's
@@ -132,9 +184,19 @@ fn bad_robots_are_refused_naming_the_file_and_the_element() {
     assert!(e.contains("robot.toml") && e.contains("armature.r_gripper_joint") && e.contains("not a joint"), "{e}");
     let (_, e) = refused(same, |t| t.replace("r_wrist_roll_joint = 0.01", "r_wrist_roll_joint = -0.01"));
     assert!(e.contains("armature.r_wrist_roll_joint") && e.contains(">= 0"), "{e}");
+    // A rest posture outside a joint's range, a forearm the URDF lacks, a base that moves.
+    let (_, e) = refused(same, |t| t.replace("rest_posture_rad = [-0.45,", "rest_posture_rad = [-2.5,"));
+    assert!(e.contains("robot.toml") && e.contains("task.rest_posture_rad[0]") && e.contains("r_shoulder_pan_joint's range"), "{e}");
+    let (_, e) = refused(same, |t| t.replace("forearm = \"forearm\"", "forearm = \"wrist\""));
+    assert!(e.contains("task.forearm") && e.contains("`wrist` is not the name of a collision shape"), "{e}");
+    let (_, e) = refused(same, |t| t.replace("base_link = \"torso_lift_link\"", "base_link = \"r_shoulder_lift_link\""));
+    assert!(e.contains("pr2_right_arm.urdf") && e.contains("link r_shoulder_lift_link") && e.contains("not fixed to the URDF's root"), "{e}");
+    // A mesh where the arm needs primitive shapes.
+    let (_, e) = refused(|t| t.replace("<sphere radius=\"0.055\"/>", "<mesh filename=\"elbow.stl\"/>"), same);
+    assert!(e.contains("link r_elbow_flex_link") && e.contains("has a mesh (elbow.stl)"), "{e}");
     // An unknown key of the TOML.
-    let (err, e) = refused(same, |t| format!("{t}\ngripper = \"none\"\n"));
-    assert!(matches!(err, SimError::ScenarioSyntax { .. }) && e.contains("robot.toml") && e.contains("gripper"), "{e}");
+    let (err, e) = refused(same, |t| format!("gripper = \"none\"\n{t}"));
+    assert!(matches!(err, SimError::Robot { .. }) && e.contains("robot.toml") && e.contains("gripper"), "{e}");
 }
 
 #[test]

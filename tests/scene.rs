@@ -1,14 +1,15 @@
-//! The MJCF scene loads in MuJoCo and matches the PR2 reference facts.
+//! The scene (the world's MJCF with the PR2 from its URDF) compiles in MuJoCo and
+//! matches the PR2 reference facts.
 
 use feedlab_sim::Scene;
-use feedlab_sim::scene::ARM_JOINTS;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
 
 mod common;
 
 fn scene() -> Scene {
-    Scene::load(&common::root().join("assets/feeding_scene.xml")).expect("the scene loads")
+    let root = common::root();
+    Scene::load(&root.join("assets/feeding_scene.xml"), &root.join("assets/robots/pr2/robot.toml")).expect("the scene loads")
 }
 
 #[test]
@@ -33,7 +34,7 @@ fn joint_ranges_match_the_pr2_description() {
             assert!((a - lo).abs() < 1e-9 && (b - hi).abs() < 1e-9, "{name}: range [{a}, {b}]");
         }
     }
-    assert_eq!(ARM_JOINTS.len(), 7);
+    assert_eq!(scene.robot.chain.joints.len(), 7);
 }
 
 #[test]
@@ -76,7 +77,7 @@ fn reach_at_the_zero_pose_matches_the_reference() {
     data.forward();
     let pan = data.xpos()[m.name_to_id(MjtObjBase::mjOBJ_BODY, "r_shoulder_pan_link").expect("pan")];
     let wrist = data.xpos()[m.name_to_id(MjtObjBase::mjOBJ_BODY, "r_wrist_flex_link").expect("wrist")];
-    let tool = data.site_xpos()[m.name_to_id(MjtObjBase::mjOBJ_SITE, "tool_frame").expect("tool")];
+    let tool = data.site_xpos()[m.name_to_id(MjtObjBase::mjOBJ_SITE, "flange").expect("flange")];
     let horizontal = |p: [f64; 3]| ((p[0] - pan[0]).powi(2) + (p[1] - pan[1]).powi(2)).sqrt();
     assert!((horizontal(wrist) - 0.821).abs() < 0.005, "wrist reach {}", horizontal(wrist));
     assert!((horizontal(tool) - 1.001).abs() < 0.005, "tool reach {}", horizontal(tool));

@@ -12,13 +12,13 @@ use crate::microphone::{Microphone, Sound};
 use crate::person::{Lips, Person};
 use crate::behaviour::LEAN_S;
 use crate::population::{ExecutionSpec, stream_rng};
-use crate::scene::Scene;
+use crate::scene::{Scene, world_from_site};
 use crate::trajectory::{Profile, Segment};
 use feedlab_dataset::channels::N_SIGNALS;
 use feedlab_dataset::{Execution, ExecutionInfo, Label, Phase, Sample, features};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -100,11 +100,6 @@ const ANOMALY_STREAM_BASE: u64 = 1 << 42;
 /// Random streams of the sensor and behaviour models, 8 per execution.
 const REALISM_STREAM_BASE: u64 = 1 << 43;
 
-/// Rest posture of the arm, the IK's null-space bias: elbow out, forearm level.
-pub const REST_POSTURE_RAD: [f64; 7] = [-0.45, 0.15, -1.57, -1.6, 1.57, -0.6, 0.0];
-/// Where the wrist-side end of the utensil starts, torso frame, m: the spoon is held level
-/// in front of the person with its tip one utensil length further out.
-const HOME_TORSO_M: [f64; 3] = [0.45, -0.40, 0.0];
 
 fn yaw(angle: f64) -> UnitQuaternion<f64> {
     UnitQuaternion::from_axis_angle(&Vector3::z_axis(), angle)
@@ -189,7 +184,7 @@ impl Plan {
     }
 }
 
-/// A level spoon pointing along the torso's x axis, its tip at `position_m`.
+/// A level spoon pointing along the world's x axis (toward the person), its tip at `position_m`.
 fn level(position_m: Vector3<f64>) -> Pose {
     Pose { position_m, rotation: UnitQuaternion::identity() }
 }
@@ -219,8 +214,8 @@ fn read_signals<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     data: &MjData<M>,
     ids: &crate::scene::SceneIds,
     sound: f64,
-    tip_torso_m: Vector3<f64>,
-    mouth_torso_m: Vector3<f64>,
+    tip_base_m: Vector3<f64>,
+    mouth_base_m: Vector3<f64>,
 ) -> [f64; N_SIGNALS] {
     let mut signals = [0.0; N_SIGNALS];
     signals[0] = sound;
@@ -228,8 +223,8 @@ fn read_signals<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     for (i, a) in ids.arm_actuators.iter().enumerate() {
         signals[4 + i] = data.actuator_force()[*a];
     }
-    signals[11..14].copy_from_slice(tip_torso_m.as_slice());
-    signals[14..17].copy_from_slice(mouth_torso_m.as_slice());
+    signals[11..14].copy_from_slice(tip_base_m.as_slice());
+    signals[14..17].copy_from_slice(mouth_base_m.as_slice());
     signals
 }
 
@@ -294,16 +289,18 @@ pub fn simulate_with(
     };
     let mut last_control_step = 0;
 
-    let mut ik = IkSolver::new(&model, ids.clone(), IkParams::default(), REST_POSTURE_RAD);
+    let task = &scene.robot.file.task;
+    let mut ik = IkSolver::new(&model, ids.clone(), IkParams::default(), task.rest_posture_rad);
     data.forward();
-    let torso_m = Vector3::from(data.xpos()[ids.torso_body]);
-    let shoulder_m = torso_m + Vector3::new(0.0, -0.188, 0.0);
+    // The signals' frame: the arm's base link (the PR2's torso).
+    let world_from_base = world_from_site(&data, ids.base_site);
+    let shoulder_m = (world_from_base * Point3::from(scene.robot.shoulder_m())).coords;
 
     // Start at rest, then settle the IK on the home pose.
-    let mut q_cmd = REST_POSTURE_RAD;
+    let mut q_cmd = task.rest_posture_rad;
     let mut q_from;
-    let home_m = Vector3::from(HOME_TORSO_M) + Vector3::x() * spec.utensil.length_m;
-    let home = Pose { position_m: torso_m + home_m, rotation: UnitQuaternion::identity() };
+    let home_m = Vector3::from(task.home_m) + Vector3::x() * spec.utensil.length_m;
+    let home = Pose { position_m: (world_from_base * Point3::from(home_m)).coords, rotation: world_from_base.rotation };
     let settle = ik.solve_for(&mut q_cmd, &home, 200);
     {
         let qpos = data.qpos_mut();
@@ -504,8 +501,9 @@ pub fn simulate_with(
             }
             let sound = microphone.buffer_energy(&sounds, &mut rng) - floor;
 
-            let mouth_torso = estimate(&camera, &real).unwrap_or(nominal_mouth_m) - torso_m;
-            let mut signals = read_signals(&data, &ids, sound, tip - torso_m, mouth_torso);
+            let mouth_estimate = estimate(&camera, &real).unwrap_or(nominal_mouth_m);
+            let in_base = |p: Vector3<f64>| world_from_base.inverse_transform_point(&Point3::from(p)).coords;
+            let mut signals = read_signals(&data, &ids, sound, in_base(tip), in_base(mouth_estimate));
             if let Some(real) = &mut real {
                 signals[1..4].copy_from_slice(&real.ft.latest_n());
                 let motors: [f64; 7] = std::array::from_fn(|j| signals[4 + j]);
@@ -522,7 +520,7 @@ pub fn simulate_with(
             if let (Some(observer), Some(sample)) = (observer.as_deref_mut(), samples.last()) {
                 let sensor = site_rotation(&data.site_xmat()[ids.ft_site]);
                 let force_world = sensor * Vector3::new(signals[1], signals[2], signals[3]);
-                let estimate = mouth_torso + torso_m;
+                let estimate = mouth_estimate;
                 observer.sample(&SampleView {
                     sample,
                     data: &data,
@@ -670,7 +668,8 @@ fn place_props<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
             // The hand closes in on the spoon's handle (or the forearm) from the person's
             // side, aims `magnitude` into it (pressing with the hand's stiffness), and
             // withdraws to the lap.
-            let (target_geom, target_radius) = if injection.extra > 0.5 { (ids.forearm_geom, 0.045) } else { (ids.utensil_geoms[0], 0.006) };
+            let target_geom = if injection.extra > 0.5 { ids.forearm_geom } else { ids.utensil_geoms[0] };
+            let target_radius = data.model().geom_size()[target_geom][0];
             let e = injection.envelope(t, 0.3);
             let rest = Vector3::from(ids.hand_rest_m);
             let goal = if e > 0.0 {
@@ -696,7 +695,7 @@ fn place_props<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
             }
             let heading = heading.normalize() + Vector3::from(injection.direction) * 0.3;
             let heading = heading.normalize();
-            let distance = 0.045 + OBSTACLE_HALF_M - injection.magnitude;
+            let distance = data.model().geom_size()[ids.forearm_geom][0] + OBSTACLE_HALF_M - injection.magnitude;
             data.mocap_pos_mut()[ids.obstacle_mocap] = (forearm + heading * distance).into();
             *obstacle_placed = true;
         }

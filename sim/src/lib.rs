@@ -1,5 +1,5 @@
-//! The feedlab simulator: a MuJoCo scene of a PR2 feeding a seated person with a
-//! spoon, a scripted feeding controller, simulated sensors, and the generator that
+//! The feedlab simulator: a MuJoCo scene of a robot arm (from its URDF: a PR2 or a
+//! Franka FR3) feeding a seated person with a spoon, a scripted feeding controller, simulated sensors, and the generator that
 //! turns a scenario into a labelled 17-signal dataset.
 //!
 //! Data flows scenario → [`population`] → [`execution`] → [`generate`] → dataset;

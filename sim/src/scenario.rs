@@ -99,6 +99,10 @@ pub struct UtensilSpec {
     pub stiffness_nm_per_rad: f64,
 }
 
+fn default_robot() -> String {
+    "pr2".into()
+}
+
 fn rigid_nm_per_rad() -> f64 {
     100.0
 }
@@ -148,8 +152,12 @@ pub struct ScenarioFile {
     pub name: String,
     /// Seed of every random draw.
     pub seed: u64,
-    /// MJCF scene, relative to the scenario file.
+    /// MJCF scene (the world the robot feeds in), relative to the scenario file.
     pub scene: PathBuf,
+    /// The robot: a name of the scene's `robots/` folder (`pr2`, `fr3`) or a robot TOML's
+    /// path relative to the scenario file.
+    #[serde(default = "default_robot")]
+    pub robot: String,
     /// The population.
     pub population: PopulationSpec,
     /// Foods.
@@ -175,6 +183,8 @@ pub struct Scenario {
     pub path: PathBuf,
     /// The scene's resolved path.
     pub scene_path: PathBuf,
+    /// The robot TOML's resolved path.
+    pub robot_path: PathBuf,
     /// The scenario file's text, verbatim (recorded in the manifest).
     pub text: String,
 }
@@ -195,7 +205,12 @@ impl Scenario {
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
         let scene_path = base.join(&file.scene);
-        let scenario = Scenario { file, path: path.to_path_buf(), scene_path, text: text.to_string() };
+        let robot_path = if file.robot.ends_with(".toml") {
+            base.join(&file.robot)
+        } else {
+            scene_path.parent().unwrap_or(Path::new(".")).join("robots").join(&file.robot).join("robot.toml")
+        };
+        let scenario = Scenario { file, path: path.to_path_buf(), scene_path, robot_path, text: text.to_string() };
         scenario.check()?;
         Ok(scenario)
     }
@@ -208,6 +223,9 @@ impl Scenario {
         let f = &self.file;
         if !self.scene_path.is_file() {
             return Err(self.error("scene", format!("no such file {}", self.scene_path.display())));
+        }
+        if !self.robot_path.is_file() {
+            return Err(self.error("robot", format!("`{}`: no such robot ({} does not exist)", f.robot, self.robot_path.display())));
         }
         let p = &f.population;
         if p.participants == 0 {

@@ -1,34 +1,20 @@
-//! The MuJoCo feeding scene: loading the MJCF, finding its parts by name, and
-//! setting what a scenario varies (the person's seat, the utensil).
+//! The MuJoCo feeding scene: the world from its MJCF (person, table, bowl, the hand and
+//! obstacle anomalies use), the robot from its URDF and robot TOML, the utensil from the
+//! scenario, assembled with MuJoCo's model editing API and compiled; then its parts
+//! found by name, and what a scenario varies set (the person's seat, the utensil).
+
+pub mod utensil;
 
 use crate::error::SimError;
 use crate::population::Participant;
+use crate::robot::{ARM_DOF, Robot, build};
 use crate::scenario::UtensilSpec;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Names of the arm's 7 joints, actuators in the same order.
-pub const ARM_JOINTS: [&str; 7] = [
-    "r_shoulder_pan_joint",
-    "r_shoulder_lift_joint",
-    "r_upper_arm_roll_joint",
-    "r_elbow_flex_joint",
-    "r_forearm_roll_joint",
-    "r_wrist_flex_joint",
-    "r_wrist_roll_joint",
-];
-/// The arm's position actuators, in joint order.
-pub const ARM_ACTUATORS: [&str; 7] = [
-    "r_shoulder_pan",
-    "r_shoulder_lift",
-    "r_upper_arm_roll",
-    "r_elbow_flex",
-    "r_forearm_roll",
-    "r_wrist_flex",
-    "r_wrist_roll",
-];
 /// Stiffest neck spring the 2 ms step integrates stably with the head's armature, N m/rad.
 pub const MAX_NECK_STIFFNESS_NM_PER_RAD: f64 = 4.0;
 /// Largest bend of the softest utensil's neck, rad.
@@ -39,6 +25,10 @@ pub const HEAD_ACTUATORS: [&str; 6] = ["head_x", "head_y", "head_z", "neck_yaw",
 /// Ids of everything the simulator reads or drives.
 #[derive(Debug, Clone)]
 pub struct SceneIds {
+    /// The site at the arm's base link: the frame the signals are given in.
+    pub base_site: usize,
+    /// The site at the arm's flange.
+    pub flange_site: usize,
     /// qpos address of each arm joint.
     pub arm_qpos: [usize; 7],
     /// dof address of each arm joint.
@@ -51,8 +41,6 @@ pub struct SceneIds {
     pub head_actuators: [usize; 6],
     /// Upper and lower lip actuator ids.
     pub lip_actuators: [usize; 2],
-    /// The torso frame body.
-    pub torso_body: usize,
     /// The utensil body (handle; the F/T sensor's child side).
     pub utensil_body: usize,
     /// The utensil's head (bowl or tines), on its bending neck.
@@ -81,7 +69,7 @@ pub struct SceneIds {
     pub ft_force_adr: usize,
     /// The F/T sensor site.
     pub ft_site: usize,
-    /// The forearm's collision geom.
+    /// The arm's collision geom the hand and obstacles aim at (the robot's `forearm`).
     pub forearm_geom: usize,
     /// The hand's three slide actuators (x, y, z).
     pub hand_actuators: [usize; 3],
@@ -94,10 +82,12 @@ pub struct SceneIds {
 /// A loaded scene.
 #[derive(Debug)]
 pub struct Scene {
-    /// The compiled model with its nominal values.
+    /// The compiled model with its nominal values (and the nominal utensil).
     pub model: MjModel,
-    /// Where it was loaded from.
+    /// The world's MJCF.
     pub path: PathBuf,
+    /// The robot in it.
+    pub robot: Robot,
     /// Ids of its parts.
     pub ids: SceneIds,
     /// Compiled variants of the model, one per utensil.
@@ -124,42 +114,56 @@ fn mocap(model: &MjModel, path: &Path, name: &str) -> Result<usize, SimError> {
     })
 }
 
+/// The utensil of a scene loaded without a scenario: a 17 cm, 30 g spoon.
+pub fn nominal_utensil() -> UtensilSpec {
+    UtensilSpec { name: "nominal".into(), length_m: 0.17, mass_kg: 0.03, bowl_width_m: 0.036, stiffness_nm_per_rad: 4.0 }
+}
+
+/// A site's pose in the world.
+pub fn world_from_site<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(data: &MjData<M>, site: usize) -> Isometry3<f64> {
+    let p = data.site_xpos()[site];
+    let r = Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&data.site_xmat()[site]));
+    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&r))
+}
+
 impl Scene {
-    /// Loads the scene a scenario names, with a compiled variant for each of its utensils.
+    /// Loads the scene a scenario names, with its robot and a compiled variant for each
+    /// of its utensils.
     pub fn for_scenario(scenario: &crate::Scenario) -> Result<Scene, SimError> {
-        let mut scene = Scene::load(&scenario.scene_path)?;
+        let mut scene = Scene::load(&scenario.scene_path, &scenario.robot_path)?;
         scene.prepare(&scenario.file.utensil)?;
         Ok(scene)
     }
 
-    /// Loads the MJCF scene at `path` and resolves its parts.
-    pub fn load(path: &Path) -> Result<Scene, SimError> {
-        let model = MjModel::from_xml(path)
-            .map_err(|e| SimError::Scene { path: path.to_path_buf(), message: e.to_string() })?;
-        let ids = Scene::resolve(&model, path)?;
+    /// Loads the world's MJCF at `path` and the robot TOML at `robot_path`, assembles
+    /// them with the nominal utensil and resolves the parts.
+    pub fn load(path: &Path, robot_path: &Path) -> Result<Scene, SimError> {
+        let robot = Robot::load(robot_path)?;
+        let model = assemble(path, &robot, &nominal_utensil())?;
+        let ids = Scene::resolve(&model, path, &robot)?;
         let nominal_mouth_m = {
             let mut data = MjData::new(&model);
             data.forward();
             data.site_xpos()[ids.mouth]
         };
-        Ok(Scene { model, path: path.to_path_buf(), ids, variants: BTreeMap::new(), nominal_mouth_m })
+        Ok(Scene { model, path: path.to_path_buf(), robot, ids, variants: BTreeMap::new(), nominal_mouth_m })
     }
 
-    fn resolve(model: &MjModel, path: &Path) -> Result<SceneIds, SimError> {
+    fn resolve(model: &MjModel, path: &Path, robot: &Robot) -> Result<SceneIds, SimError> {
         let body = |n| id(model, path, MjtObjBase::mjOBJ_BODY, "body", n);
         let site = |n| id(model, path, MjtObjBase::mjOBJ_SITE, "site", n);
         let geom = |n| id(model, path, MjtObjBase::mjOBJ_GEOM, "geom", n);
         let actuator = |n| id(model, path, MjtObjBase::mjOBJ_ACTUATOR, "actuator", n);
-        let mut arm_qpos = [0; 7];
-        let mut arm_dof = [0; 7];
-        let mut arm_limits = [None; 7];
-        let mut arm_actuators = [0; 7];
-        for i in 0..7 {
-            let j = id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", ARM_JOINTS[i])?;
+        let mut arm_qpos = [0; ARM_DOF];
+        let mut arm_dof = [0; ARM_DOF];
+        let mut arm_limits = [None; ARM_DOF];
+        let mut arm_actuators = [0; ARM_DOF];
+        for (i, joint) in robot.chain.joints.iter().enumerate() {
+            let j = id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", &joint.name)?;
             arm_qpos[i] = model.jnt_qposadr()[j] as usize;
             arm_dof[i] = model.jnt_dofadr()[j] as usize;
             arm_limits[i] = model.jnt_limited()[j].then(|| model.jnt_range()[j]);
-            arm_actuators[i] = actuator(ARM_ACTUATORS[i])?;
+            arm_actuators[i] = actuator(&joint.name)?;
         }
         let mut head_actuators = [0; 6];
         for (slot, name) in head_actuators.iter_mut().zip(HEAD_ACTUATORS) {
@@ -167,13 +171,14 @@ impl Scene {
         }
         let ft = id(model, path, MjtObjBase::mjOBJ_SENSOR, "sensor", "ft_force")?;
         Ok(SceneIds {
+            base_site: site(build::BASE_SITE)?,
+            flange_site: site(build::FLANGE_SITE)?,
             arm_qpos,
             arm_dof,
             arm_limits,
             arm_actuators,
             head_actuators,
             lip_actuators: [actuator("upper_lip")?, actuator("lower_lip")?],
-            torso_body: body("torso_lift_link")?,
             utensil_body: body("utensil")?,
             utensil_head_body: body("utensil_head")?,
             utensil_flex_joint: id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", "utensil_flex")?,
@@ -188,7 +193,7 @@ impl Scene {
             lip_geoms: [geom("upper_lip")?, geom("lower_lip")?],
             ft_force_adr: model.sensor_adr()[ft] as usize,
             ft_site: site("ft_sensor")?,
-            forearm_geom: geom("forearm")?,
+            forearm_geom: geom(&robot.file.task.forearm)?,
             hand_actuators: [actuator("hand_x")?, actuator("hand_y")?, actuator("hand_z")?],
             hand_rest_m: model.body_pos()[body("hand")?],
             obstacle_mocap: mocap(model, path, "obstacle")?,
@@ -226,43 +231,7 @@ impl Scene {
     /// Compiles the scene with `utensil`'s length, bowl width and mass. The utensil's
     /// geometry changes its collision bounds, so it goes through MuJoCo's compiler.
     pub fn compile_variant(&self, utensil: &UtensilSpec) -> Result<MjModel, SimError> {
-        let err = |message: String| SimError::Scene { path: self.path.clone(), message };
-        let mut spec = MjSpec::from_xml(&self.path).map_err(|e| err(e.to_string()))?;
-        let missing = |kind: &'static str, name: &str| SimError::MissingElement {
-            path: self.path.clone(),
-            kind,
-            name: name.to_string(),
-        };
-        let length = utensil.length_m;
-        let bowl_half = [0.025, 0.5 * utensil.bowl_width_m, 0.004];
-        let handle_end = length - 2.0 * bowl_half[0];
-        spec.geom_mut("utensil_handle")
-            .ok_or_else(|| missing("geom", "utensil_handle"))?
-            .with_fromto([0.0, 0.0, 0.0, handle_end, 0.0, 0.0]);
-        // A third of the mass is in the head (bowl or tines), the rest in the handle.
-        let (head_mass, handle_mass) = (utensil.mass_kg / 3.0, utensil.mass_kg * 2.0 / 3.0);
-        let rod = handle_mass * handle_end * handle_end / 12.0;
-        spec.body_mut("utensil")
-            .ok_or_else(|| missing("body", "utensil"))?
-            .with_mass(handle_mass)
-            .with_ipos([0.5 * handle_end, 0.0, 0.0])
-            .with_inertia([0.5 * handle_mass * 0.006 * 0.006 + 1e-8, rod + 1e-8, rod + 1e-8]);
-        let plate = head_mass * (4.0 * bowl_half[0] * bowl_half[0] + 4.0 * bowl_half[1] * bowl_half[1]) / 12.0;
-        spec.body_mut("utensil_head")
-            .ok_or_else(|| missing("body", "utensil_head"))?
-            .with_pos([handle_end, 0.0, 0.0])
-            .with_mass(head_mass)
-            .with_ipos([bowl_half[0], 0.0, 0.0])
-            .with_inertia([plate + 1e-9, plate + 1e-9, plate + 1e-9]);
-        spec.geom_mut("utensil_bowl")
-            .ok_or_else(|| missing("geom", "utensil_bowl"))?
-            .with_pos([bowl_half[0], 0.0, 0.0])
-            .with_size(bowl_half);
-        spec.site_mut("spoon_tip").ok_or_else(|| missing("site", "spoon_tip"))?.with_pos([2.0 * bowl_half[0], 0.0, 0.0]);
-        spec.site_mut("spoon_bowl")
-            .ok_or_else(|| missing("site", "spoon_bowl"))?
-            .with_pos([bowl_half[0], 0.0, 0.006]);
-        spec.compile().map_err(|e| err(e.to_string()))
+        assemble(&self.path, &self.robot, utensil)
     }
 
     /// Compiles a variant for each of `utensils` ahead of the executions that use it.
@@ -275,4 +244,13 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The world's MJCF at `path` with `robot` and `utensil` added, compiled.
+pub fn assemble(path: &Path, robot: &Robot, utensil: &UtensilSpec) -> Result<MjModel, SimError> {
+    let err = |message: String| SimError::Scene { path: path.to_path_buf(), message };
+    let mut spec = MjSpec::from_xml(path).map_err(|e| err(e.to_string()))?;
+    let flange = build::add_arm(robot, &mut spec, path)?;
+    utensil::add_utensil(&mut spec, path, robot, &flange, utensil)?;
+    spec.compile().map_err(|e| err(e.to_string()))
 }
