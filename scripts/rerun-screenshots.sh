@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Screenshots of the pinned Rerun 0.36.3 viewer showing recordings feedlab made, for the
 # README: one anomalous execution of the quick dataset with the detector's overlay
-# (`feedlab view --model`), and the quick study's results (`feedlab experiment --save`).
+# (`feedlab view --model`), the same execution fed by the Franka FR3 (the quick-fr3
+# dataset, generated when missing), and the quick study's results (`feedlab experiment
+# --save`).
 # The native viewer renders with Mesa's software Vulkan (lavapipe) into a virtual X
 # display (Xvfb); both come from Debian's packages, installed here when missing (root).
 # Needs `make demo` first (out/quick, out/quick-model).
@@ -19,6 +21,8 @@ fi
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 "$feedlab" view out/quick --execution "$execution" --model out/quick-model --save "$tmp/execution.rrd" >/dev/null
+[[ -f out/quick-fr3/manifest.json ]] || "$feedlab" generate --scenario scenarios/quick-fr3.toml --out out/quick-fr3 >/dev/null
+"$feedlab" view out/quick-fr3 --execution "$execution" --save "$tmp/fr3.rrd" >/dev/null
 "$feedlab" experiment experiments/quick.toml --save "$tmp/results.rrd" >/dev/null
 
 # The viewer saves the screenshot, then exits through a panic of its own ("Failed to take
@@ -35,4 +39,5 @@ shot() {
   echo "rerun-screenshots: $2"
 }
 shot "$tmp/execution.rrd" docs/rerun-execution.png
+shot "$tmp/fr3.rrd" docs/rerun-fr3-execution.png
 shot "$tmp/results.rrd" docs/rerun-results.png

@@ -233,3 +233,34 @@ fn the_fr3_has_the_reach_limits_and_masses_of_its_facts() {
     }
     assert!((0.80..=0.86).contains(&reach), "largest reach from joint 2 to the flange {reach} m");
 }
+
+#[test]
+fn the_fr3_built_in_the_scene_moves_as_its_urdf_says() {
+    let root = common::root();
+    let scene = Scene::load(&root.join("assets/feeding_scene.xml"), &root.join("assets/robots/fr3/robot.toml")).expect("the FR3 scene builds");
+    let (robot, m) = (&scene.robot, &scene.model);
+    let mut d = MjData::new(m);
+    let site = |name| lookup(m, MjtObjBase::mjOBJ_SITE, name);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..50 {
+        let q = random_q(robot, &mut rng);
+        set_q(m, &mut d, robot, &q);
+        let mujoco = world_from_site(&d, site("base_frame")).inverse() * world_from_site(&d, site("flange"));
+        let urdf = robot.chain.base_from_flange(&q);
+        let dp = (mujoco.translation.vector - urdf.translation.vector).norm();
+        assert!(dp < 1e-9 && mujoco.rotation.angle_to(&urdf.rotation) < 1e-9, "q {q:?}: URDF and MuJoCo flanges {dp:e} m apart");
+    }
+    // The base stands where the robot TOML mounts it, and the joints keep the facts'
+    // limits, damping and friction.
+    set_q(m, &mut d, robot, &[0.0; 7]);
+    let base = world_from_site(&d, site("base_frame")).translation.vector;
+    assert!((base - Vector3::from(robot.file.mount.pos_m)).norm() < 1e-12, "base at {base:?}");
+    for joint in &robot.chain.joints {
+        let j = lookup(m, MjtObjBase::mjOBJ_JOINT, &joint.name);
+        let dof = m.jnt_dofadr()[j] as usize;
+        assert_eq!(Some(m.jnt_range()[j]), joint.range_rad, "{}", joint.name);
+        assert_eq!((m.dof_damping()[dof], m.dof_frictionloss()[dof]), (0.003, 0.2), "{}", joint.name);
+        let a = lookup(m, MjtObjBase::mjOBJ_ACTUATOR, &joint.name);
+        assert_eq!(m.actuator_forcerange()[a], [-joint.effort_nm, joint.effort_nm], "{}", joint.name);
+    }
+}

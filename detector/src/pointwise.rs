@@ -36,6 +36,11 @@ pub struct PointwiseConfig {
     /// cut. In [0, 1); 0 (the default) scores non-overlapping chunks (see
     /// [`crate::series::DEFAULT_WARMUP_FRACTION`] for why).
     pub warmup_fraction: f64,
+    /// Samples between the starts of the chunks models fit on: the chunk length (0, the
+    /// default) cuts the training rows into non-overlapping chunks; less gives
+    /// overlapping ones, many more sequences from few training rows. Chunks held out to
+    /// choose c never overlap a fitting chunk.
+    pub train_stride: usize,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -49,6 +54,13 @@ pub enum Fit {
     PerSeries,
 }
 
+impl PointwiseConfig {
+    /// The fitting chunks' stride in samples.
+    pub fn stride(&self) -> usize {
+        if self.train_stride == 0 { self.steps } else { self.train_stride }
+    }
+}
+
 impl Default for PointwiseConfig {
     fn default() -> Self {
         PointwiseConfig {
@@ -59,6 +71,7 @@ impl Default for PointwiseConfig {
             normalise: crate::normalise::Normalise::Auto,
             fit: Fit::Pooled,
             warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
+            train_stride: 0,
         }
     }
 }
@@ -75,6 +88,9 @@ impl PointwiseConfig {
         }
         if !(self.warmup_fraction >= 0.0 && self.warmup_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.warmup_fraction", format!("must be in [0, 1), got {}", self.warmup_fraction)));
+        }
+        if self.train_stride > self.steps {
+            return Err(DetectorError::param("pointwise.train_stride", format!("must be at most the chunk length {} (0: the chunk length), got {}", self.steps, self.train_stride)));
         }
         if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));

@@ -93,13 +93,51 @@ pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, w
 /// The anomaly-free chunks only (for fitting: a chunk touching a labelled sample is left
 /// out).
 pub fn normal_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<Vec<RawWindow>, DetectorError> {
-    let (windows, places) = chunks(series, channels, steps, first_id)?;
-    Ok(windows
+    Ok(normal_chunks_placed(series, channels, steps, steps, first_id)?.into_iter().map(|(w, _)| w).collect())
+}
+
+/// The anomaly-free chunks starting every `stride` samples (at most `steps`; a last one
+/// aligned to the series' end), with their places.
+pub fn normal_chunks_placed(series: &[&Series], channels: &ChannelSet, steps: usize, stride: usize, first_id: u32) -> Result<Vec<(RawWindow, ChunkPlace)>, DetectorError> {
+    if stride == 0 || stride > steps {
+        return Err(DetectorError::param("pointwise.train_stride", format!("must be in 1..={steps}, got {stride}")));
+    }
+    let (windows, places) = scoring_chunks(series, channels, steps, steps - stride, first_id)?;
+    Ok(windows.into_iter().zip(places).filter(|(_, p)| !series[p.series].anomalous[p.start..p.start + steps].iter().any(|&a| a)).collect())
+}
+
+/// Whether chunks of `steps` samples at `a` and `b` share a sample.
+fn overlap(a: &ChunkPlace, b: &ChunkPlace, steps: usize) -> bool {
+    a.series == b.series && a.start < b.start + steps && b.start < a.start + steps
+}
+
+/// The anomaly-free training chunks of `series` split into those models fit on and those
+/// held out to choose c: `held_out_fraction` of the non-overlapping chunks (drawn with
+/// `seed`) are held out; the fitting chunks start every `stride` samples (the chunk
+/// length: the other non-overlapping chunks) and never share a sample with a held-out
+/// one, so c is chosen on rows the model never saw.
+pub fn fitting_and_held_out(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    stride: usize,
+    held_out_fraction: f64,
+    seed: u64,
+) -> Result<(Vec<RawWindow>, Vec<RawWindow>), DetectorError> {
+    let normal = normal_chunks_placed(series, channels, steps, steps, 0)?;
+    let (fit_idx, held_idx) = crate::lstm_vae::training::split(normal.len(), held_out_fraction, seed);
+    let pick = |idx: &[usize]| idx.iter().map(|&i| normal[i].0.clone()).collect::<Vec<_>>();
+    if stride == steps {
+        return Ok((pick(&fit_idx), pick(&held_idx)));
+    }
+    let held: Vec<ChunkPlace> = held_idx.iter().map(|&i| normal[i].1).collect();
+    // Their own ids, apart from the held-out chunks'.
+    let fitting = normal_chunks_placed(series, channels, steps, stride, 1 << 19)?
         .into_iter()
-        .zip(places)
-        .filter(|(_, p)| !series[p.series].anomalous[p.start..p.start + steps].iter().any(|&a| a))
+        .filter(|(_, place)| !held.iter().any(|h| overlap(h, place, steps)))
         .map(|(w, _)| w)
-        .collect())
+        .collect();
+    Ok((fitting, pick(&held_idx)))
 }
 
 /// One margin per sample of each series, from the margins of its chunks (in the order
@@ -156,6 +194,23 @@ mod tests {
         assert_eq!(normal.len(), 1, "chunks holding sample 7 are left out");
         assert!(chunks(&[&s], &channels, 12, 0).is_err());
         assert!(chunks(&[&s], &ChannelSet::raw17(), 4, 0).is_err(), "feeding channels cannot read a series");
+    }
+
+    #[test]
+    fn overlapping_fitting_chunks_never_touch_a_held_out_chunk() {
+        let mut s = series(200);
+        s.anomalous = vec![false; 200];
+        let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
+        let (plain_fit, plain_held) = fitting_and_held_out(&[&s], &channels, 10, 10, 0.3, 1).expect("split");
+        assert_eq!(plain_fit.len() + plain_held.len(), 20, "non-overlapping chunks, split");
+        let (fit, held) = fitting_and_held_out(&[&s], &channels, 10, 2, 0.3, 1).expect("split");
+        assert_eq!(held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), plain_held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), "the same chunks held out");
+        assert!(fit.len() > 2 * plain_fit.len(), "many more fitting chunks: {} against {}", fit.len(), plain_fit.len());
+        for f in &fit {
+            let (a, b) = (f.times_s[0], f.times_s[9]);
+            assert!(held.iter().all(|h| b < h.times_s[0] || a > h.times_s[9]), "fitting chunk {a}-{b} shares rows with a held-out chunk");
+        }
+        assert!(fitting_and_held_out(&[&s], &channels, 10, 11, 0.3, 1).is_err());
     }
 
     #[test]

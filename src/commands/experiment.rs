@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::shards::Shard;
 use feedlab_dataset::store::Kind;
+use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::difficulty::assess;
 use feedlab_detector::difficulty::severity::terciles;
 use feedlab_detector::evaluation::{EvaluationConfig, PROTOCOL_VERSION, Positives, paired_difference, summarise};
@@ -56,29 +57,65 @@ pub(crate) struct Prepared {
     dataset_key: String,
 }
 
+/// One (training data, tested data) pair of a study, its inputs labelled for its rows.
+struct Pair<'p> {
+    inputs: Vec<ChannelSet>,
+    train: &'p Prepared,
+    test: &'p Prepared,
+    key: String,
+}
+
+impl<'p> Pair<'p> {
+    fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
+        folds::Study { inputs: &self.inputs, tested: &self.test.set, dataset_key: &self.key, ..self.train.study(exp) }
+    }
+}
+
+/// The study's pairs: the dataset with itself, or for a cross-robot study every
+/// (training robot, test robot) pair, rows labelled `INPUT_TRAIN_to_TEST`.
+fn pairs<'p>(exp: &Experiment, main: &'p Prepared, other: Option<&'p Prepared>) -> Vec<Pair<'p>> {
+    let (Some(t), Some(other)) = (&exp.transfer, other) else {
+        return vec![Pair { inputs: exp.inputs.clone(), train: main, test: main, key: main.dataset_key.clone() }];
+    };
+    let (a, b) = (t.name.as_str(), t.other.as_str());
+    // Within each robot, then across.
+    let list = [(a, main, a, main), (a, main, b, other), (b, other, b, other), (b, other, a, main)];
+    let mut pairs = Vec::new();
+    for (a, train, b, test) in list {
+        let inputs = exp.inputs.iter().map(|i| ChannelSet { label: format!("{}_{a}_to_{b}", i.label), ..i.clone() }).collect();
+        pairs.push(Pair { inputs, train, test, key: format!("{}|{}", train.dataset_key, test.dataset_key) });
+    }
+    pairs
+}
+
 impl Prepared {
     /// Reads the study's dataset (generating it first when it is missing and `generate`
     /// allows) and selects its sets.
     pub(crate) fn read(exp: &Experiment, jobs: usize, generate: bool) -> Result<Prepared> {
         let scenario = exp.scenario.as_deref().context("a simulated dataset needs its scenario")?;
-        if !exp.dataset.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
+        Prepared::read_from(exp, scenario, &exp.dataset, jobs, generate)
+    }
+
+    /// [`Prepared::read`] of the dataset `dir` made from `scenario`.
+    fn read_from(exp: &Experiment, scenario: &Path, dir: &Path, jobs: usize, generate: bool) -> Result<Prepared> {
+        if !dir.join(feedlab_dataset::store::MANIFEST_FILE).is_file() {
             if !generate {
                 anyhow::bail!(
                     "{} does not exist: a shard of a study reads the dataset but does not generate it (several shards would race); generate it first (`feedlab generate --scenario {} --out {}`)",
-                    exp.dataset.display(),
+                    dir.display(),
                     scenario.display(),
-                    exp.dataset.display()
+                    dir.display()
                 );
             }
-            println!("generating {} from {}", exp.dataset.display(), scenario.display());
-            super::generate::run(&super::generate::GenerateArgs::whole(scenario, &exp.dataset, jobs, &RecordArgs::default()))?;
+            println!("generating {} from {}", dir.display(), scenario.display());
+            super::generate::run(&super::generate::GenerateArgs::whole(scenario, dir, jobs, &RecordArgs::default()))?;
         }
-        let dataset = feedlab_dataset::store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+        let dataset = feedlab_dataset::store::read(dir).with_context(|| format!("reading {}", dir.display()))?;
         let scenario_text = std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?;
         if dataset.manifest.source.scenario_toml != scenario_text {
             anyhow::bail!(
                 "{} was generated from another version of {} (delete the dataset to regenerate it)",
-                exp.dataset.display(),
+                dir.display(),
                 scenario.display()
             );
         }
@@ -92,7 +129,7 @@ impl Prepared {
         let set = of_set(&exp.file.set);
         let pretrain = of_set(&exp.file.pretrain_set);
         if set.is_empty() {
-            anyhow::bail!("{}: the dataset has no execution in set `{}`", exp.dataset.display(), exp.file.set);
+            anyhow::bail!("{}: the dataset has no execution in set `{}`", dir.display(), exp.file.set);
         }
         let k = exp.file.evaluation.min_alarm_steps;
         let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
@@ -108,6 +145,7 @@ impl Prepared {
             pretrain_inputs: &exp.file.pretrain_inputs,
             methods: &exp.file.methods,
             set: &self.set,
+            tested: &self.set,
             pretrain: &self.pretrain,
             pretrain_set: &exp.file.pretrain_set,
             settings: &self.settings,
@@ -118,6 +156,9 @@ impl Prepared {
 
 /// Shard `shard` of a feeding study's folds, into the fold cache of `out`.
 fn run_feeding_shard(exp: &Experiment, out: &Path, jobs: usize, shard: Shard) -> Result<()> {
+    if exp.transfer.is_some() {
+        anyhow::bail!("--shard does not split a cross-robot study yet: run it in one process");
+    }
     let prepared = Prepared::read(exp, jobs, false)?;
     let (ran, total) = folds::run_shard(&prepared.study(exp), &out.join("folds"), jobs, shard)?;
     println!(
@@ -132,22 +173,37 @@ fn run_feeding_shard(exp: &Experiment, out: &Path, jobs: usize, shard: Shard) ->
 pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs, external: &[External]) -> Result<(Results, PathBuf)> {
     let started = Instant::now();
     let prepared = Prepared::read(exp, jobs, true)?;
+    let other = match &exp.transfer {
+        Some(t) => {
+            if !external.is_empty() || record.requested() {
+                anyhow::bail!("a cross-robot study takes neither external scores nor a Rerun recording yet: run it without them");
+            }
+            Some(Prepared::read_from(exp, &t.scenario, &t.dataset, jobs, true)?)
+        }
+        None => None,
+    };
     let Prepared { dataset, set, settings, .. } = &prepared;
     let k = exp.file.evaluation.min_alarm_steps;
     // External scores are checked before any fold runs: a bad file fails in seconds.
     let theirs = super::evaluate::pooled(external, set, settings)?;
-    let mut pooled = folds::run_all(&prepared.study(exp), &out.join("folds"), jobs)?;
+    let pairs = pairs(exp, &prepared, other.as_ref());
+    let mut pooled = folds::Pooled::new();
+    for pair in &pairs {
+        pooled.extend(folds::run_all(&pair.study(exp), &out.join("folds"), jobs)?);
+    }
     pooled.extend(theirs);
-    let severity: BTreeMap<u32, f64> = set.iter().filter_map(|e| e.label.severity().map(|s| (e.info.execution_id, s))).collect();
     let mut rows = Vec::new();
-    for input in &exp.inputs {
-        let ours = exp.file.methods.iter().map(|&m| MethodId::Ours(m));
-        let theirs = external.iter().filter(|x| x.input == input.label).map(|x| MethodId::External(x.name.clone()));
-        for m in ours.chain(theirs) {
-            if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m.clone())) {
-                let summary = summarise(outcomes, &exp.file.evaluation);
-                let by_severity = terciles(outcomes, &summary, &severity, k);
-                rows.push(Row { input: input.label.clone(), method: m, summary, duration_secs: *secs, by_severity });
+    for pair in &pairs {
+        let severity: BTreeMap<u32, f64> = pair.test.set.iter().filter_map(|e| e.label.severity().map(|s| (e.info.execution_id, s))).collect();
+        for input in &pair.inputs {
+            let ours = exp.file.methods.iter().map(|&m| MethodId::Ours(m));
+            let theirs = external.iter().filter(|x| x.input == input.label).map(|x| MethodId::External(x.name.clone()));
+            for m in ours.chain(theirs) {
+                if let Some((outcomes, secs)) = pooled.get(&(input.label.clone(), m.clone())) {
+                    let summary = summarise(outcomes, &exp.file.evaluation);
+                    let by_severity = terciles(outcomes, &summary, &severity, k);
+                    rows.push(Row { input: input.label.clone(), method: m, summary, duration_secs: *secs, by_severity });
+                }
             }
         }
     }

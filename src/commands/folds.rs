@@ -11,6 +11,9 @@ use std::path::Path;
 
 pub fn run(file: &Path, out: &Path, jobs: usize) -> Result<()> {
     let exp = Experiment::load(file)?;
+    if exp.transfer.is_some() {
+        anyhow::bail!("{}: a cross-robot study's folds span two datasets, which a folds file does not describe yet", file.display());
+    }
     let (rows, scored) = match exp.kind {
         Kind::Feeding => {
             let prepared = Prepared::read(&exp, jobs, true)?;

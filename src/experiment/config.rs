@@ -26,6 +26,21 @@ fn pretrain_inputs() -> Vec<String> {
     vec!["raw17".into()]
 }
 
+/// A second dataset of the same people fed by another robot: the study trains on each
+/// dataset and tests on both, so every (training robot, test robot) pair is a row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferFile {
+    /// The main dataset's robot, as rows name it (`pr2`).
+    pub name: String,
+    /// The other dataset's robot (`fr3`).
+    pub other: String,
+    /// The other dataset's scenario (relative to the experiment file).
+    pub scenario: PathBuf,
+    /// The other dataset's folder (relative to the experiment file), generated when missing.
+    pub dataset: PathBuf,
+}
+
 /// An experiment TOML file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -65,6 +80,22 @@ pub struct ExperimentFile {
     /// The point-wise protocol (imported series datasets).
     #[serde(default)]
     pub pointwise: PointwiseConfig,
+    /// Train on one robot's executions, test on another's (the cross-robot study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transfer: Option<TransferFile>,
+}
+
+/// The other robot's dataset of a cross-robot study, resolved.
+#[derive(Debug, Clone)]
+pub struct Transfer {
+    /// The main dataset's robot name.
+    pub name: String,
+    /// The other robot's name.
+    pub other: String,
+    /// Its scenario path.
+    pub scenario: PathBuf,
+    /// Its dataset path.
+    pub dataset: PathBuf,
 }
 
 /// A loaded, checked experiment.
@@ -83,6 +114,8 @@ pub struct Experiment {
     /// Parsed inputs (feeding datasets; series inputs are parsed against the dataset's
     /// columns when it is read).
     pub inputs: Vec<ChannelSet>,
+    /// The other robot's dataset of a cross-robot study.
+    pub transfer: Option<Transfer>,
 }
 
 impl Experiment {
@@ -110,6 +143,7 @@ impl Experiment {
             lstm_vae: LstmVaeConfig::default(),
             baselines: BaselineConfig::default(),
             pointwise: PointwiseConfig::default(),
+            transfer: None,
         };
         Experiment::check(file, None, Path::new(""))
     }
@@ -138,7 +172,8 @@ impl Experiment {
         file.pointwise.check().context("[pointwise]")?;
         file.evaluation.check().context("[evaluation]")?;
         file.baselines.check().context("[baselines]")?;
-        Ok(Experiment { scenario, dataset, kind, inputs, path: path.map(Path::to_path_buf), file })
+        let transfer = file.transfer.as_ref().map(|t| check_transfer(t, kind, base)).transpose().context("[transfer]")?;
+        Ok(Experiment { scenario, dataset, kind, inputs, path: path.map(Path::to_path_buf), file, transfer })
     }
 
     /// The results folder: `out` if given, else `out/experiments/NAME`.
@@ -153,4 +188,19 @@ impl Experiment {
             None => toml::to_string(&self.file).context("writing the experiment as TOML"),
         }
     }
+}
+
+fn check_transfer(t: &TransferFile, kind: Kind, base: &Path) -> Result<Transfer> {
+    if kind != Kind::Feeding {
+        anyhow::bail!("a cross-robot study needs simulated feeding datasets");
+    }
+    for (key, name) in [("name", &t.name), ("other", &t.other)] {
+        if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric()) {
+            anyhow::bail!("`{key}` = \"{name}\": a robot's name in row labels is letters and digits");
+        }
+    }
+    if t.name == t.other {
+        anyhow::bail!("`name` and `other` are both `{}`: name the two robots apart", t.name);
+    }
+    Ok(Transfer { name: t.name.clone(), other: t.other.clone(), scenario: base.join(&t.scenario), dataset: base.join(&t.dataset) })
 }

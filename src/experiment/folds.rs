@@ -95,11 +95,17 @@ pub struct Fold<'a> {
 }
 
 impl<'a> Fold<'a> {
-    /// The fold holding out `participant_id` of `set`, pre-training on `pretrain` (empty
-    /// for methods that do not pre-train) without that participant. Refused when
-    /// nothing of the pre-training set would be left.
-    pub fn new(set: &[Execution], pretrain: &'a [Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold<'a>> {
-        let (test, train): (Vec<Execution>, Vec<Execution>) = set.iter().cloned().partition(|e| e.info.participant_id == participant_id);
+    /// The fold holding out `participant_id` of `set`, tested on that participant's
+    /// executions in `tested` (`set` itself, or another robot's executions of the same
+    /// people), pre-training on `pretrain` (empty for methods that do not pre-train)
+    /// without that participant. Refused when nothing of the pre-training set would be
+    /// left, or when `tested` has nothing of the participant.
+    pub fn new(set: &[Execution], tested: &[Execution], pretrain: &'a [Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold<'a>> {
+        let train: Vec<Execution> = set.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
+        let test: Vec<Execution> = tested.iter().filter(|e| e.info.participant_id == participant_id).cloned().collect();
+        if test.is_empty() {
+            anyhow::bail!("participant {participant_id} has no executions in the set the study tests on");
+        }
         let pretrain = if pretrain.iter().any(|e| e.info.participant_id == participant_id) {
             let kept: Vec<Execution> = pretrain.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
             if kept.is_empty() {
@@ -160,8 +166,11 @@ pub struct Study<'a> {
     pub pretrain_inputs: &'a [String],
     /// Methods.
     pub methods: &'a [Method],
-    /// The evaluated set (its participants are the folds).
+    /// The evaluated set (its participants are the folds; methods fit on it).
     pub set: &'a [Execution],
+    /// What each fold's held-out participant is tested on: `set`, or another robot's
+    /// executions of the same people (a cross-robot study).
+    pub tested: &'a [Execution],
     /// The pre-training set.
     pub pretrain: &'a [Execution],
     /// Its name, for messages.
@@ -191,7 +200,7 @@ pub fn participants(set: &[Execution]) -> Result<Vec<u32>> {
 pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
     let mut rows = Vec::new();
     for (fold, &p) in (0u32..).zip(&participants(study.set)?) {
-        let data = Fold::new(study.set, study.pretrain, p, study.pretrain_set)?;
+        let data = Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set)?;
         let normal = |e: &&Execution| !e.label.is_anomalous();
         let roles = data.train().iter().filter(normal).map(|e| (Role::Train, e)).chain(data.pretrain().iter().filter(normal).map(|e| (Role::Pretrain, e))).chain(data.test().iter().map(|e| (Role::Test, e)));
         rows.extend(roles.map(|(role, e)| FoldRow { fold, held_out_participant: Some(p), role, execution_id: e.info.execution_id, participant_id: Some(e.info.participant_id) }));
@@ -274,7 +283,7 @@ pub fn run_shard(study: &Study, cache: &Path, jobs: usize, shard: Shard) -> Resu
 }
 
 fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, cache: &Path, stale: &AtomicUsize) -> Result<FoldResult> {
-    let Study { set, pretrain, pretrain_set, settings, dataset_key, .. } = *study;
+    let Study { set, tested, pretrain, pretrain_set, settings, dataset_key, .. } = *study;
     let key = {
         let mut h = Sha256::new();
         for part in [name, settings_json, dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), code] {
@@ -296,7 +305,7 @@ fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, c
     }
     let started = Instant::now();
     let pretrain = if job.pretrain { pretrain } else { &[] };
-    let data = Fold::new(set, pretrain, job.participant_id, pretrain_set)?;
+    let data = Fold::new(set, tested, pretrain, job.participant_id, pretrain_set)?;
     let outcomes = run_job(job, &data, settings)?;
     let result = FoldResult { key, code: code.to_string(), participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };
     std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
@@ -331,7 +340,7 @@ mod tests {
         // The pre-training set shares participants 1 and 2 with the evaluated set.
         let pretrain: Vec<Execution> = (12..20).map(|i| execution(i, 1 + i % 3, "pretrain")).collect();
         for p in 0..3 {
-            let fold = Fold::new(&set, &pretrain, p, "pretrain").expect("fold");
+            let fold = Fold::new(&set, &set, &pretrain, p, "pretrain").expect("fold");
             assert!(fold.test().iter().all(|e| e.info.participant_id == p));
             assert_eq!(fold.test().len(), 4);
             assert!(fold.train().iter().chain(fold.pretrain()).all(|e| e.info.participant_id != p), "fold {p} learns from its test participant");
@@ -343,8 +352,25 @@ mod tests {
     fn a_pretraining_set_of_only_the_held_out_participant_is_refused() {
         let set: Vec<Execution> = (0..4).map(|i| execution(i, i % 2, "train")).collect();
         let pretrain: Vec<Execution> = (4..6).map(|i| execution(i, 1, "pretrain")).collect();
-        let err = Fold::new(&set, &pretrain, 1, "pretrain").err().expect("refused").to_string();
+        let err = Fold::new(&set, &set, &pretrain, 1, "pretrain").err().expect("refused").to_string();
         assert!(err.contains("`pretrain`") && err.contains("participant 1"), "{err}");
-        assert!(Fold::new(&set, &pretrain, 0, "pretrain").is_ok());
+        assert!(Fold::new(&set, &set, &pretrain, 0, "pretrain").is_ok());
+    }
+
+    #[test]
+    fn a_cross_robot_fold_trains_on_one_robot_and_tests_the_held_out_person_on_the_other() {
+        // Robot A's executions 0..12 and robot B's 100..112 of the same three people.
+        let a: Vec<Execution> = (0..12).map(|i| execution(i, i % 3, "train")).collect();
+        let b: Vec<Execution> = (100..112).map(|i| execution(i, i % 3, "train")).collect();
+        for p in 0..3 {
+            let fold = Fold::new(&a, &b, &[], p, "pretrain").expect("fold");
+            assert!(fold.train().iter().all(|e| e.info.execution_id < 100 && e.info.participant_id != p), "fold {p} trains on robot A without its person");
+            assert!(fold.test().iter().all(|e| e.info.execution_id >= 100 && e.info.participant_id == p), "fold {p} tests its person on robot B");
+            assert_eq!((fold.train().len(), fold.test().len()), (8, 4));
+        }
+        // A person robot B never fed is refused, not tested on nothing.
+        let few: Vec<Execution> = b.iter().filter(|e| e.info.participant_id != 2).cloned().collect();
+        let err = Fold::new(&a, &few, &[], 2, "pretrain").err().expect("refused").to_string();
+        assert!(err.contains("participant 2 has no executions"), "{err}");
     }
 }

@@ -10,11 +10,10 @@ use feedlab_dataset::folds_file::{FoldRow, Role};
 use anyhow::{Context, Result};
 use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
-use feedlab_detector::lstm_vae::training::split;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::normalise::{NormalisationReport, normalise};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
-use feedlab_detector::series::{normal_chunks, scoring_chunks, stitch, warmup};
+use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -140,14 +139,11 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     let p = &exp.file.pointwise;
     let (train, test) = (of_file(train, job.file.as_ref()), of_file(test, job.file.as_ref()));
     let whose = job.file.as_ref().map_or_else(String::new, |f| format!(" of {f}"));
-    let normal = normal_chunks(&train, &job.input, p.steps, 0)?;
-    let (fit_idx, calibration_idx) = split(normal.len(), p.calibration_fraction, p.seed);
-    let pick = |idx: &[usize]| idx.iter().map(|&i| normal[i].clone()).collect::<Vec<_>>();
-    let (fit_chunks, calibration) = (pick(&fit_idx), pick(&calibration_idx));
+    let (fit_chunks, calibration) = fitting_and_held_out(&train, &job.input, p.steps, p.stride(), p.calibration_fraction, p.seed)?;
     if fit_chunks.len() < 2 || calibration.is_empty() {
         anyhow::bail!(
             "{} anomaly-free training chunks{whose} of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
-            normal.len(),
+            fit_chunks.len() + calibration.len(),
             p.steps
         );
     }

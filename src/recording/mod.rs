@@ -30,6 +30,11 @@ pub struct RecordArgs {
 pub const APP_ID: &str = "feedlab";
 
 impl RecordArgs {
+    /// Whether any recording was asked for.
+    pub fn requested(&self) -> bool {
+        self.save.is_some() || self.spawn || self.connect.is_some()
+    }
+
     /// Opens the recording the flags ask for, with `blueprint` as its layout; `None`
     /// when no flag was given. A file is written under a temporary name and renamed into
     /// place by [`Recording::finish`], so an interrupted run leaves no `.rrd` that looks whole.
