@@ -15,10 +15,13 @@ fn sha256(path: &std::path::Path) -> String {
     Sha256::digest(std::fs::read(path).expect("read")).iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// SHA-256 of the tables the ideal simulator wrote for [`ideal_scenario`] on
-/// 2026-12-16, before the sensor, clock and person models existed (commit 5db3f1d).
-const IDEAL_STEPS_SHA256: &str = "3e99ada687a2e1467b6e1c6297dda17346ef18e508ebc56280729aab35de2a6b";
-const IDEAL_EXECUTIONS_SHA256: &str = "7ed8ce4b18380ce7eac056102f4d5173780caab0aec18f0af8b27e451c4e6543";
+/// SHA-256 of the tables the ideal simulator writes for [`twelve_types`]. First pinned on
+/// 2026-12-16 before the sensor, clock and person models existed (commit 5db3f1d:
+/// steps 3e99ada6…, executions 7ed8ce4b…); re-pinned the same day when the arm came to
+/// be built from its URDF (issue 18), which moved stored values by float rounding only
+/// (at most 4.2e-11 N m, 1.1e-11 N and 7e-14 m on the quick dataset, README).
+const IDEAL_STEPS_SHA256: &str = "7da6ea7e85f156883d3c5d72bbfb45226fafb2f55a57d455c0bffb53b70d0adc";
+const IDEAL_EXECUTIONS_SHA256: &str = "1a45d6f5c2071eda7abdfc2ebb76c7838e9189bf14365b35dc0c542135c3092d";
 
 /// 3 people, 2 normal executions and one of each of the 12 anomaly types.
 fn twelve_types() -> String {
