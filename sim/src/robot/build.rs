@@ -127,18 +127,21 @@ pub fn add_arm(robot: &Robot, spec: &mut MjSpec, scene: &std::path::Path) -> Res
     let (pos, quat) = pos_quat(&chain.last_from_flange);
     body.add_site().with_name(FLANGE_SITE).with_pos(pos).with_quat(quat);
     let last = body.name().to_string();
-    for (i, joint) in chain.joints.iter().enumerate() {
+    add_servos(robot, spec)?;
+    Ok(Flange { body: last, body_from_flange: chain.last_from_flange })
+}
+
+/// A position servo per joint of the chain, named after it, within the URDF's effort.
+fn add_servos(robot: &Robot, spec: &mut MjSpec) -> Result<(), SimError> {
+    for (i, joint) in robot.chain.joints.iter().enumerate() {
+        let bad = |problem: String| SimError::Robot { path: robot.path.clone(), element: format!("servo[{i}] ({})", joint.name), problem };
         let servo = spec.add_actuator();
-        servo.set_name(&joint.name).map_err(|_| taken(&joint.name))?;
+        servo.set_name(&joint.name).map_err(|_| bad("an actuator of that name is already in the scene".into()))?;
         servo.with_trntype(MjtTrn::mjTRN_JOINT).with_target(&joint.name);
         let gains = PositionConfig { kp: robot.file.servo.kp[i], kv: Some(robot.file.servo.kv[i]), ..PositionConfig::default() };
-        servo.set_to_position(gains).map_err(|e| SimError::Robot {
-            path: robot.path.clone(),
-            element: format!("servo[{i}]"),
-            problem: e.to_string(),
-        })?;
+        servo.set_to_position(gains).map_err(|e| bad(e.to_string()))?;
         servo.with_forcerange([-joint.effort_nm, joint.effort_nm]);
         servo.set_forcelimited(MjtLimited::mjLIMITED_TRUE);
     }
-    Ok(Flange { body: last, body_from_flange: chain.last_from_flange })
+    Ok(())
 }
