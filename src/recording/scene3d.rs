@@ -63,9 +63,11 @@ impl SceneLogger {
                     &rerun::Cylinders3D::from_lengths_and_radii([2.0 * size[1]], [size[0]]).with_colors([colour]),
                 )?,
                 MjtGeomBase::mjGEOM_BOX => self.stream.log_static(path, &rerun::Boxes3D::from_half_sizes([size]).with_colors([colour]))?,
+                // A plane is infinite to MuJoCo; shown as a patch around the scene, so the
+                // view frames the scene rather than the plane's nominal extent.
                 MjtGeomBase::mjGEOM_PLANE => self.stream.log_static(
                     path,
-                    &rerun::Boxes3D::from_half_sizes([[size[0], size[1], 0.0005]]).with_colors([colour]),
+                    &rerun::Boxes3D::from_half_sizes([[size[0].min(PLANE_HALF_M), size[1].min(PLANE_HALF_M), 0.0005]]).with_colors([colour]),
                 )?,
                 _ => {}
             }
@@ -84,10 +86,14 @@ impl SceneLogger {
         for body in 1..model.ffi().nbody as usize {
             let [x, y, z] = data.xpos()[body].map(|v| v as f32);
             let [qw, qx, qy, qz] = data.xquat()[body].map(|v| v as f32);
-            self.stream.log(
-                self.body_path(model, body),
-                &rerun::Transform3D::from_translation_rotation([x, y, z], rerun::Quaternion::from_xyzw([qx, qy, qz, qw])),
-            )?;
+            let transform = if parked(model, data, body) {
+                // Out of sight, and out of the view's bounds, which would otherwise reach
+                // to where the scene parks it and frame the robot from metres away.
+                rerun::Transform3D::from_scale(0.0)
+            } else {
+                rerun::Transform3D::from_translation_rotation([x, y, z], rerun::Quaternion::from_xyzw([qx, qy, qz, qw]))
+            };
+            self.stream.log(self.body_path(model, body), &transform)?;
         }
         let f32s = |v: [f64; 3]| v.map(|c| c as f32);
         let tip = f32s(data.site_xpos()[view.ids.spoon_tip]);
@@ -111,6 +117,15 @@ impl SceneLogger {
         )?;
         Ok(())
     }
+}
+
+/// Half the side of the patch a plane is shown as, m.
+const PLANE_HALF_M: f32 = 1.2;
+
+/// Whether `body` is a mocap body still where the model parks it (an obstacle an anomaly
+/// has not placed yet).
+fn parked(model: &MjModel, data: &MjData<&MjModel>, body: usize) -> bool {
+    usize::try_from(model.body_mocapid()[body]).is_ok_and(|m| data.mocap_pos()[m] == model.body_pos()[body])
 }
 
 impl Observer for SceneLogger {
