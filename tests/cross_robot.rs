@@ -60,6 +60,20 @@ fn a_cross_robot_study_trains_on_each_robot_and_tests_on_both() {
     // Across robots the test executions are the other robot's: another AUC.
     assert_ne!(auc(&results, "raw17_pr2_to_fr3"), auc(&results, "raw17_pr2_to_pr2"));
     assert_ne!(auc(&results, "raw17_fr3_to_pr2"), auc(&results, "raw17_fr3_to_fr3"));
+    // The cost of changing robots, paired over participants: across minus within.
+    let transfer = results["transfer"].as_array().expect("transfer differences");
+    let pairs: Vec<(&str, &str)> = transfer.iter().map(|t| (t["across"].as_str().expect("across"), t["within"].as_str().expect("within"))).collect();
+    assert_eq!(pairs, [("raw17_pr2_to_fr3", "raw17_pr2_to_pr2"), ("raw17_fr3_to_pr2", "raw17_fr3_to_fr3")]);
+    for t in transfer {
+        let d = &t["difference"];
+        let expected = auc(&results, t["across"].as_str().expect("across")) - auc(&results, t["within"].as_str().expect("within"));
+        assert!((d["difference"].as_f64().expect("difference") - expected).abs() < 1e-12, "{t}");
+        let (lo, hi) = (d["interval"]["lo"].as_f64().expect("lo"), d["interval"]["hi"].as_f64().expect("hi"));
+        assert!(lo.is_finite() && hi.is_finite() && lo <= hi, "an interval [{lo}, {hi}]");
+    }
+    let table = std::fs::read_to_string(dir.join("cross-out/table.md")).expect("table");
+    assert!(table.contains("## Across robots"), "the report shows the differences");
+    assert!(plain.get("transfer").is_none(), "a study of one robot has no transfer section");
     for input in ["raw17_pr2_to_pr2", "raw17_fr3_to_fr3"] {
         assert!(auc(&results, input) > 0.8, "{input}: the nominal band works within a robot ({})", auc(&results, input));
     }

@@ -3,7 +3,7 @@
 
 use super::evaluate::External;
 use crate::experiment::config::Experiment;
-use crate::experiment::results::{Comparison, DatasetInfo, MethodId, Results, Row};
+use crate::experiment::results::{Comparison, DatasetInfo, MethodId, Results, Row, TransferDifference};
 use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
@@ -212,6 +212,7 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
     participants.sort_unstable();
     participants.dedup();
     let comparisons = comparisons(&rows, &exp.file.evaluation);
+    let transfer = transfer_differences(&rows, &pairs, exp);
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("code".to_string(), crate::experiment::code::identity()?.to_string()),
@@ -237,6 +238,7 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
         config: exp.file.clone(),
         rows,
         comparisons,
+        transfer,
         difficulty,
         duration_secs: started.elapsed().as_secs_f64(),
     };
@@ -261,6 +263,25 @@ fn comparisons(rows: &[Row], evaluation: &EvaluationConfig) -> Vec<Comparison> {
         for b in rows[i + 1..].iter().filter(|b| b.input == a.input) {
             let d = paired_difference(&a.summary.statistics, &b.summary.statistics, Positives::All, &evaluation.bootstrap);
             out.push(Comparison { input: a.input.clone(), first: a.method.clone(), second: b.method.clone(), difference: d });
+        }
+    }
+    out
+}
+
+/// For each pair tested on another robot, every method's AUC there minus its AUC on the
+/// training robot (the pair with the same training data, tested on itself).
+fn transfer_differences(rows: &[Row], pairs: &[Pair], exp: &Experiment) -> Vec<TransferDifference> {
+    let mut out = Vec::new();
+    let row = |input: &str, m: &MethodId| rows.iter().find(|r| r.input == input && &r.method == m);
+    for across in pairs.iter().filter(|p| !std::ptr::eq(p.train, p.test)) {
+        let Some(within) = pairs.iter().find(|p| std::ptr::eq(p.train, across.train) && std::ptr::eq(p.test, p.train)) else { continue };
+        for (a, w) in across.inputs.iter().zip(&within.inputs) {
+            for m in exp.file.methods.iter().map(|&m| MethodId::Ours(m)) {
+                if let (Some(ra), Some(rw)) = (row(&a.label, &m), row(&w.label, &m)) {
+                    let difference = paired_difference(&ra.summary.statistics, &rw.summary.statistics, Positives::All, &exp.file.evaluation.bootstrap);
+                    out.push(TransferDifference { across: a.label.clone(), within: w.label.clone(), method: m, difference });
+                }
+            }
         }
     }
     out

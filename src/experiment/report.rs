@@ -129,6 +129,16 @@ pub fn markdown(results: &Results) -> String {
         }
         let _ = writeln!(s, "\n\\* the interval excludes 0.");
     }
+    if !results.transfer.is_empty() {
+        let _ = writeln!(s, "\n## Across robots: AUC tested on the other robot minus tested on the training robot ({confidence:.0}% paired interval over participants)\n");
+        let _ = writeln!(s, "| tested across | tested within | method | difference | interval |\n|---|---|---|---|---|");
+        for t in &results.transfer {
+            let d = &t.difference;
+            let sure = if d.interval.lo > 0.0 || d.interval.hi < 0.0 { " *" } else { "" };
+            let _ = writeln!(s, "| {} | {} | {} | {:+.3}{sure} | {} |", t.across, t.within, t.method.title(), d.difference, super::results::interval_text(Some(d.interval)));
+        }
+        let _ = writeln!(s, "\n\\* the interval excludes 0.");
+    }
     for input in inputs(results) {
         let _ = writeln!(s, "\n## AUC per anomaly type, {input}\n");
         header(&mut s, "anomaly type");

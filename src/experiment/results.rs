@@ -97,6 +97,21 @@ pub struct Comparison {
     pub difference: Difference,
 }
 
+/// A cross-robot study's cost of changing robots, for one method: the AUC of a model
+/// tested on the other robot minus the AUC of the same training tested on its own robot,
+/// paired over participants (each is tested on both robots).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TransferDifference {
+    /// The row group tested on the other robot (`raw17_pr2_to_fr3`).
+    pub across: String,
+    /// The row group tested on the training robot (`raw17_pr2_to_pr2`).
+    pub within: String,
+    /// The method.
+    pub method: MethodId,
+    /// AUC across minus AUC within, with its paired interval.
+    pub difference: Difference,
+}
+
 fn protocol_1() -> u32 {
     1
 }
@@ -121,6 +136,9 @@ pub struct Results {
     /// Every pair of methods on each input.
     #[serde(default)]
     pub comparisons: Vec<Comparison>,
+    /// A cross-robot study's AUC differences, across minus within robot.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub transfer: Vec<TransferDifference>,
     /// How hard the evaluated set is without any learnt detector.
     #[serde(default)]
     pub difficulty: Option<Difficulty>,
