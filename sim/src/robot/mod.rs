@@ -149,43 +149,44 @@ impl Robot {
                 problem: format!("an arm needs {ARM_DOF} revolute joints from base to flange, found {} ({})", names.len(), names.join(", ")),
             });
         }
-        for joint in file.armature.keys() {
-            if !chain.joints.iter().any(|j| &j.name == joint) {
-                return Err(bad(&format!("armature.{joint}"), "not a joint of the arm's chain".into()));
-            }
-        }
-        for (i, (joint, q)) in chain.joints.iter().zip(file.task.rest_posture_rad).enumerate() {
-            if let Some([lo, hi]) = joint.range_rad
-                && !(lo..=hi).contains(&q)
-            {
-                return Err(bad(&format!("task.rest_posture_rad[{i}]"), format!("{q} is outside {}'s range [{lo}, {hi}]", joint.name)));
-            }
-        }
-        let forearm = &file.task.forearm;
-        let named = |s: &&Shape| s.collides && s.name.as_deref() == Some(forearm.as_str());
-        if !chain.joints.iter().any(|j| j.body.shapes.iter().any(|s| named(&s))) {
-            return Err(bad("task.forearm", format!("`{forearm}` is not the name of a collision shape of the arm in {}", urdf_path.display())));
-        }
-        if let Some(j) = chain.joints.iter().find(|j| !(j.effort_nm.is_finite() && j.effort_nm > 0.0)) {
-            return Err(SimError::Robot {
-                path: urdf_path.clone(),
-                element: format!("joint {}", j.name),
-                problem: format!("limit effort {}: its servo needs a torque limit > 0", j.effort_nm),
-            });
-        }
+        check_fit(&file, &chain, &urdf_path).map_err(|(in_urdf, element, problem)| SimError::Robot {
+            path: if in_urdf { urdf_path.clone() } else { path.to_path_buf() },
+            element,
+            problem,
+        })?;
         Ok(Robot { path: path.to_path_buf(), file, urdf_path, chain })
-    }
-
-    /// The base link's pose in the world.
-    pub fn world_from_base(&self) -> Isometry3<f64> {
-        let m = &self.file.mount;
-        isometry(m.pos_m, [0.0, 0.0, m.yaw_rad]) * self.chain.root_from_base
     }
 
     /// The shoulder point in the base frame.
     pub fn shoulder_m(&self) -> Vector3<f64> {
         Vector3::from(self.file.task.shoulder_m)
     }
+}
+
+/// Checks that the TOML's joint values and names fit the chain, as (whether the problem
+/// is the URDF's, element, problem).
+fn check_fit(file: &RobotFile, chain: &Chain, urdf_path: &Path) -> Result<(), (bool, String, String)> {
+    for joint in file.armature.keys() {
+        if !chain.joints.iter().any(|j| &j.name == joint) {
+            return Err((false, format!("armature.{joint}"), "not a joint of the arm's chain".into()));
+        }
+    }
+    for (i, (joint, q)) in chain.joints.iter().zip(file.task.rest_posture_rad).enumerate() {
+        if let Some([lo, hi]) = joint.range_rad
+            && !(lo..=hi).contains(&q)
+        {
+            return Err((false, format!("task.rest_posture_rad[{i}]"), format!("{q} is outside {}'s range [{lo}, {hi}]", joint.name)));
+        }
+    }
+    let forearm = &file.task.forearm;
+    let named = |s: &Shape| s.collides && s.name.as_deref() == Some(forearm.as_str());
+    if !chain.joints.iter().any(|j| j.body.shapes.iter().any(named)) {
+        return Err((false, "task.forearm".into(), format!("`{forearm}` is not the name of a collision shape of the arm in {}", urdf_path.display())));
+    }
+    if let Some(j) = chain.joints.iter().find(|j| !(j.effort_nm.is_finite() && j.effort_nm > 0.0)) {
+        return Err((true, format!("joint {}", j.name), format!("limit effort {}: its servo needs a torque limit > 0", j.effort_nm)));
+    }
+    Ok(())
 }
 
 /// Range checks of the TOML's numbers, as (key, problem).
