@@ -3,7 +3,7 @@
 //! MuJoCo would make of its child link (the child and every link joined to it by fixed
 //! joints, inertials and shapes merged), and the flange's place on the last body.
 
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Point3, Unit, UnitQuaternion, Vector3};
 use std::collections::BTreeMap;
 
 /// A primitive shape; sizes as MuJoCo takes them (half extents, half lengths).
@@ -106,9 +106,7 @@ pub struct Chain {
 /// A URDF `origin` as an isometry (rpy: fixed-axis roll about x, pitch about y, yaw
 /// about z, which is nalgebra's Euler convention).
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
-    let [x, y, z] = p.xyz.0;
-    let [r, pi, ya] = p.rpy.0;
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(r, pi, ya))
+    super::isometry(p.xyz.0, p.rpy.0)
 }
 
 type Problem = (String, String);

@@ -11,7 +11,7 @@ use crate::robot::{ARM_DOF, Robot, build};
 use crate::scenario::UtensilSpec;
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
-use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -122,7 +122,7 @@ pub fn nominal_utensil() -> UtensilSpec {
 /// A site's pose in the world.
 pub fn world_from_site<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(data: &MjData<M>, site: usize) -> Isometry3<f64> {
     let p = data.site_xpos()[site];
-    let r = Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&data.site_xmat()[site]));
+    let r = crate::ik::site_rotation(&data.site_xmat()[site]);
     Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&r))
 }
 
