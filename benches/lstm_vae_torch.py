@@ -1,6 +1,6 @@
 """The LSTM-VAE of detector/src/lstm_vae/model.rs in PyTorch, for the speed comparison
 in detector/benches/lstm_vae.rs: training throughput (sequences/s, one epoch over
-random sequences) and streaming latency (us/step, batch 1, LSTM state carried).
+random sequences), batched scoring (sequences/s, no gradients) and streaming latency (us/step, batch 1, LSTM state carried).
 Prints one line of key=value pairs."""
 
 import argparse
@@ -75,6 +75,23 @@ def main():
         train_batch(i)
     train_seq_per_s = a.sequences / (time.perf_counter() - started)
 
+    # Batched scoring: the per-step NLL of whole sequences with z at its mean.
+    with torch.no_grad():
+        x = data[: a.batch]
+        zeros = torch.zeros(x.shape[0], a.steps, a.latent)
+
+        def score_batch():
+            _, _, x_mean, x_var = model(x, zeros)
+            return (0.5 * ((x - x_mean) ** 2 / x_var + x_var.log() + LN_2PI)).sum(-1)
+
+        for _ in range(3):
+            score_batch()
+        rounds = 30
+        started = time.perf_counter()
+        for _ in range(rounds):
+            score_batch()
+        score_seq_per_s = rounds * a.batch / (time.perf_counter() - started)
+
     enc = nn.LSTMCell(a.channels, a.hidden)
     dec = nn.LSTMCell(a.latent, a.hidden)
     enc.load_state_dict({k[:-3]: v for k, v in model.encoder.state_dict().items()})
@@ -97,8 +114,8 @@ def main():
         stream_us = (time.perf_counter() - started) / steps * 1e6
 
     print(
-        f"pytorch {torch.__version__} threads={a.threads} train_seq_per_s={train_seq_per_s:.1f} "
-        f"stream_us_per_step={stream_us:.1f}"
+        f"pytorch {torch.__version__} threads={a.threads} T={a.steps} H={a.hidden} batch={a.batch} "
+        f"train_seq_per_s={train_seq_per_s:.1f} score_seq_per_s={score_seq_per_s:.1f} stream_us_per_step={stream_us:.1f}"
     )
 
 

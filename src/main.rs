@@ -311,6 +311,7 @@ fn default_jobs() -> usize {
 }
 
 fn main() -> ExitCode {
+    feedlab_detector::backend::keep_freed_memory();
     let cli = Cli::parse();
     // On SIGINT or SIGTERM destructors do not run: remove what this run was staging, so
     // an interrupted run leaves nothing half-written behind.

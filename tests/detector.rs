@@ -153,7 +153,11 @@ fn streaming_equals_batch_scoring_on_every_window_alarms_included() {
             let mut streamed_alarm = None;
             for (k, row) in window.values.iter().enumerate() {
                 let step = stream.push(row).expect("step");
-                let tolerance = 1e-5 * batch.score[k].abs().max(1.0);
+                // The stream runs the host step (one row, plain loops for the heads), batch
+                // scoring burn's batched GEMMs: the means agree to f32 rounding (~1e-7),
+                // which the score multiplies by (x - mu) / sigma^2, up to about 1e2 here
+                // (measured: largest difference 1.2e-5 on scores near 0.3).
+                let tolerance = 1e-4 * batch.score[k].abs().max(1.0);
                 assert!((step.score - batch.score[k]).abs() <= tolerance, "step {k}: {} vs {}", step.score, batch.score[k]);
                 for (a, b) in step.z.iter().zip(&batch.z[k]) {
                     assert!((a - b).abs() <= 1e-5, "z at step {k}: {a} vs {b}");

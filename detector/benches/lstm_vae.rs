@@ -1,6 +1,7 @@
-//! LSTM-VAE speed: training throughput (sequences per second; T 200, 17 channels,
-//! batch 32, hidden 64, 1,000 sequences) and streaming latency (per step, batch 1),
-//! then the same architecture in PyTorch with 1 and 2 threads for comparison
+//! LSTM-VAE speed: training and batched scoring throughput (sequences per second; 17
+//! channels, batch 32, at T 200 / hidden 64 and at the paper's T 140 / hidden 32, with
+//! 1 and 2 kernel threads) and streaming latency (per step, batch 1), then the same
+//! architecture in PyTorch with 1 and 2 threads for comparison
 //! (`benches/lstm_vae_torch.py`, in the environment `scripts/setup-torch.sh` makes).
 
 use burn::prelude::*;
@@ -9,7 +10,9 @@ use feedlab_dataset::channels::N_SIGNALS;
 use feedlab_dataset::{Execution, ExecutionInfo, Label, Phase, Sample};
 use feedlab_detector::backend;
 use feedlab_detector::channels::ChannelSet;
+use feedlab_detector::lstm;
 use feedlab_detector::lstm_vae::data::Sequences;
+use feedlab_detector::lstm_vae::inference::score_sequences;
 use feedlab_detector::lstm_vae::model::{LstmVae, progress_prior};
 use feedlab_detector::lstm_vae::training::train_batch;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
@@ -25,13 +28,190 @@ const STEPS: usize = 200;
 const SEQUENCES: usize = 1000;
 const BATCH: usize = 32;
 const HIDDEN: usize = 64;
+/// (steps, hidden): the shape and the paper's.
+const SHAPES: [(usize, usize); 2] = [(STEPS, HIDDEN), (140, 32)];
+const THREADS: [usize; 2] = [1, 2];
 
 fn bench_config() -> LstmVaeConfig {
+    shape_config(STEPS, HIDDEN)
+}
+
+fn shape_config(steps: usize, hidden: usize) -> LstmVaeConfig {
     let mut config = LstmVaeConfig::default();
-    config.model.steps = STEPS;
-    config.model.hidden = HIDDEN;
+    config.model.steps = steps;
+    config.model.hidden = hidden;
     config.training.batch_size = BATCH;
     config
+}
+
+fn sequences(rng: &mut ChaCha8Rng, steps: usize) -> Sequences {
+    Sequences {
+        steps,
+        width: N_SIGNALS,
+        data: (0..SEQUENCES)
+            .map(|_| {
+                random_rows(rng, steps)
+                    .into_iter()
+                    .flatten()
+                    .map(|v| v as f32)
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+/// Floating-point operations of the two LSTMs' matrix products for one batch: forward
+/// `2·B·T·(D + H)·4H` per layer; training adds backward's three products (dh, dW, dx).
+fn lstm_flops(steps: usize, hidden: usize, latent: usize, training: bool) -> f64 {
+    let layer = |d: usize| 2.0 * (BATCH * steps * (d + hidden) * 4 * hidden) as f64;
+    let forward = layer(N_SIGNALS) + layer(latent);
+    if training { 3.0 * forward } else { forward }
+}
+
+fn training(c: &mut Criterion) {
+    // As the feedlab binary does at start.
+    backend::keep_freed_memory();
+    let mut group = c.benchmark_group("lstm_vae_training");
+    group
+        .throughput(Throughput::Elements(BATCH as u64))
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(15));
+    for (steps, hidden) in SHAPES {
+        let config = shape_config(steps, hidden).check().expect("valid config");
+        let device = backend::device().autodiff();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let data = sequences(&mut rng, steps);
+        let prior = progress_prior(&config.model, &device);
+        for threads in THREADS {
+            lstm::threads::set_budget(threads);
+            let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
+            let mut optim = burn::optim::AdamConfig::new().init();
+            let mut next = 0;
+            group.bench_function(
+                format!(
+                    "{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}",
+                    backend::name()
+                ),
+                |b| {
+                    b.iter(|| {
+                        let indices: Vec<usize> =
+                            (next..next + BATCH).map(|i| i % SEQUENCES).collect();
+                        next += BATCH;
+                        let x = data.batch(&indices, &device);
+                        let (m, loss) = train_batch(
+                            model.take().expect("model"),
+                            &mut optim,
+                            x,
+                            &prior,
+                            &config,
+                            &mut rng,
+                        );
+                        model = Some(m);
+                        black_box(loss)
+                    })
+                },
+            );
+        }
+        println!(
+            "lstm_flops_per_training_batch T{steps} H{hidden}: {:.3e}",
+            lstm_flops(steps, hidden, config.model.latent, true)
+        );
+    }
+    group.finish();
+}
+
+/// The fused LSTM kernel alone (encoder shape, forward + backward), to see how close to
+/// the core's peak its matrix products run: its FLOPs over the measured time.
+fn kernel(c: &mut Criterion) {
+    use feedlab_detector::lstm::kernel::{self, Dims, Weights};
+    backend::keep_freed_memory();
+    let mut group = c.benchmark_group("lstm_kernel");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let d = Dims {
+        batch: BATCH,
+        steps: STEPS,
+        input: N_SIGNALS,
+        hidden: HIDDEN,
+    };
+    let mut random =
+        |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-0.5..0.5)).collect() };
+    let (x, state0) = (
+        random(BATCH * STEPS * N_SIGNALS),
+        vec![0.0; BATCH * 2 * HIDDEN],
+    );
+    let (wi, wh, b) = (
+        random(N_SIGNALS * 4 * HIDDEN),
+        random(HIDDEN * 4 * HIDDEN),
+        random(4 * HIDDEN),
+    );
+    let d_states = random(BATCH * STEPS * 2 * HIDDEN);
+    let w = Weights {
+        input: &wi,
+        recurrent: &wh,
+        bias: &b,
+    };
+    let flops = 2.0 * (BATCH * STEPS * (N_SIGNALS + HIDDEN) * 4 * HIDDEN) as f64;
+    println!(
+        "lstm_kernel flops: forward {flops:.3e}, backward {:.3e}",
+        2.0 * flops
+    );
+    for threads in THREADS {
+        group.bench_function(
+            format!("forward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"),
+            |bench| bench.iter(|| black_box(kernel::forward(d, &x, &state0, w, threads))),
+        );
+        let saved = kernel::forward(d, &x, &state0, w, threads);
+        group.bench_function(
+            format!("backward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"),
+            |bench| {
+                bench.iter(|| {
+                    black_box(kernel::backward(
+                        d, &x, &state0, w, &saved, &d_states, false, threads,
+                    ))
+                })
+            },
+        );
+    }
+    group.finish();
+}
+
+/// Batched scoring (inference, no autodiff): the per-step NLL of whole sequences.
+fn scoring(c: &mut Criterion) {
+    let mut group = c.benchmark_group("lstm_vae_scoring");
+    group
+        .throughput(Throughput::Elements(BATCH as u64))
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(10));
+    for (steps, hidden) in SHAPES {
+        let config = shape_config(steps, hidden).check().expect("valid config");
+        let device = backend::device();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut batch = sequences(&mut rng, steps);
+        batch.data.truncate(BATCH);
+        let model = LstmVae::new(&config.model, N_SIGNALS, &device);
+        for threads in THREADS {
+            lstm::threads::set_budget(threads);
+            group.bench_function(
+                format!(
+                    "{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}",
+                    backend::name()
+                ),
+                |b| {
+                    b.iter(|| {
+                        black_box(score_sequences(&model, &batch, BATCH, &device).expect("scored"))
+                    })
+                },
+            );
+        }
+        println!(
+            "lstm_flops_per_scoring_batch T{steps} H{hidden}: {:.3e}",
+            lstm_flops(steps, hidden, config.model.latent, false)
+        );
+    }
+    group.finish();
 }
 
 /// Smooth random walks in [0, 1]: the shape of scaled feeding signals.
@@ -45,36 +225,6 @@ fn random_rows(rng: &mut ChaCha8Rng, steps: usize) -> Vec<Vec<f64>> {
             x.to_vec()
         })
         .collect()
-}
-
-fn training(c: &mut Criterion) {
-    let config = bench_config().check().expect("valid config");
-    let device = backend::device().autodiff();
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let data = Sequences {
-        steps: STEPS,
-        width: N_SIGNALS,
-        data: (0..SEQUENCES)
-            .map(|_| random_rows(&mut rng, STEPS).into_iter().flatten().map(|v| v as f32).collect())
-            .collect(),
-    };
-    let prior = progress_prior(&config.model, &device);
-    let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
-    let mut optim = burn::optim::AdamConfig::new().init();
-    let mut next = 0;
-    let mut group = c.benchmark_group("lstm_vae_training");
-    group.throughput(Throughput::Elements(BATCH as u64)).sample_size(10).measurement_time(Duration::from_secs(20));
-    group.bench_function(format!("{}_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}", backend::name()), |b| {
-        b.iter(|| {
-            let indices: Vec<usize> = (next..next + BATCH).map(|i| i % SEQUENCES).collect();
-            next += BATCH;
-            let x = data.batch(&indices, &device);
-            let (m, loss) = train_batch(model.take().expect("model"), &mut optim, x, &prior, &config, &mut rng);
-            model = Some(m);
-            black_box(loss)
-        })
-    });
-    group.finish();
 }
 
 /// Synthetic executions whose whole run is the feeding window.
@@ -113,7 +263,8 @@ fn streaming(c: &mut Criterion) {
     let mut config = bench_config();
     config.training.max_epochs = 1;
     let train = executions(&mut rng, 40);
-    let detector = LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), config, &mut |_| {}).expect("fitted");
+    let detector = LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), config, &mut |_| {})
+        .expect("fitted");
     let device = backend::device();
     let rows = random_rows(&mut rng, STEPS);
     let mut group = c.benchmark_group("lstm_vae_streaming");
@@ -134,7 +285,11 @@ fn streaming(c: &mut Criterion) {
     let mut stream = detector.stream(ThresholdKind::StateBased);
     let mut k = 0;
     group.bench_function(
-        format!("{}_detector_push_H{HIDDEN}_svr{}", backend::name(), detector.threshold.fitted_points),
+        format!(
+            "{}_detector_push_H{HIDDEN}_svr{}",
+            backend::name(),
+            detector.threshold.fitted_points
+        ),
         |b| {
             b.iter(|| {
                 if k % STEPS == 0 {
@@ -162,21 +317,31 @@ fn pytorch(_c: &mut Criterion) {
             return;
         }
     }
-    for threads in [1, 2] {
+    for ((steps, hidden), threads) in SHAPES.iter().flat_map(|&shape| THREADS.map(|t| (shape, t))) {
         let output = Command::new(&python)
             .arg(root.join("benches/lstm_vae_torch.py"))
             .args(["--threads", &threads.to_string()])
-            .args(["--steps", &STEPS.to_string(), "--hidden", &HIDDEN.to_string(), "--batch", &BATCH.to_string()])
+            .args([
+                "--steps",
+                &steps.to_string(),
+                "--hidden",
+                &hidden.to_string(),
+                "--batch",
+                &BATCH.to_string(),
+            ])
             .args(["--sequences", &SEQUENCES.to_string()])
             .output()
             .expect("python runs");
         if !output.status.success() {
-            eprintln!("pytorch benchmark failed: {}", String::from_utf8_lossy(&output.stderr));
+            eprintln!(
+                "pytorch benchmark failed: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
             return;
         }
         print!("{}", String::from_utf8_lossy(&output.stdout));
     }
 }
 
-criterion_group!(benches, training, streaming, pytorch);
+criterion_group!(benches, kernel, training, scoring, streaming, pytorch);
 criterion_main!(benches);

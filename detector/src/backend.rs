@@ -44,3 +44,21 @@ pub fn seeded<M: Module + Clone>(device: &Device, seed: u64, init: impl FnOnce()
 pub fn to_vec<const D: usize>(t: Tensor<D>) -> Result<Vec<f32>, DetectorError> {
     t.into_data().try_to_vec::<f32>().map_err(|e| DetectorError::Backend(format!("{e:?}")))
 }
+
+/// Keeps large freed buffers in the process instead of handing them back to the OS.
+///
+/// Every training batch allocates and frees the same few buffers of megabytes. glibc
+/// maps each one fresh (mmap) and unmaps it on free, so every batch page-faults its
+/// memory back in: about a quarter of LSTM-VAE training time, measured with `make
+/// bench`. Raising the mmap threshold to its maximum (32 MiB) and the trim threshold
+/// to 1 GiB keeps them in the heap. Call once at program start; a no-op off glibc.
+pub fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; a refused value leaves the
+    // default in place.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+        libc::mallopt(libc::M_TOP_PAD, 64 << 20);
+    }
+}

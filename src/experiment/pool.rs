@@ -29,8 +29,13 @@ pub fn run_all<J: Sync, R: Send>(
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let running: Mutex<BTreeMap<usize, String>> = Mutex::new(BTreeMap::new());
     let show = |r: &BTreeMap<usize, String>| bar.set_message(r.values().cloned().collect::<Vec<_>>().join(", "));
+    let workers = threads.max(1).min(work.len());
+    // Each running job's LSTM kernels get an equal share of the cores, so jobs and
+    // kernels together never ask for more threads than there are.
+    let kernel_threads = feedlab_detector::lstm::threads::budget();
+    feedlab_detector::lstm::threads::share_between(workers);
     std::thread::scope(|scope| {
-        for _ in 0..threads.max(1).min(work.len()) {
+        for _ in 0..workers {
             scope.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::SeqCst);
                 if i >= work.len() || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
@@ -64,6 +69,7 @@ pub fn run_all<J: Sync, R: Send>(
             });
         }
     });
+    feedlab_detector::lstm::threads::set_budget(kernel_threads);
     bar.finish_and_clear();
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);

@@ -3,7 +3,7 @@
 //! newest step is scored under a Gaussian with diagonal covariance fitted on normal
 //! validation windows.
 
-use burn::nn::{Linear, LinearConfig, Lstm, LstmConfig, LstmState};
+use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 
 use super::nn::{batch, train};
@@ -11,13 +11,14 @@ use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, windo
 use crate::backend::{self, to_vec};
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
+use crate::lstm::FusedLstm;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
 
 #[derive(Module, Debug)]
 struct Net {
-    encoder: Lstm,
-    decoder: Lstm,
+    encoder: FusedLstm,
+    decoder: FusedLstm,
     output: Linear,
     window: usize,
     channels: usize,
@@ -26,8 +27,8 @@ struct Net {
 impl Net {
     fn new(window: usize, channels: usize, hidden: usize, device: &Device) -> Net {
         Net {
-            encoder: LstmConfig::new(channels, hidden, true).init(device),
-            decoder: LstmConfig::new(channels, hidden, true).init(device),
+            encoder: FusedLstm::new(channels, hidden, device),
+            decoder: FusedLstm::new(channels, hidden, device),
             output: LinearConfig::new(hidden, channels).init(device),
             window,
             channels,
@@ -39,10 +40,13 @@ impl Net {
     fn abs_error(&self, flat: Tensor<2>) -> Tensor<3> {
         let [b, _] = flat.dims();
         let x = flat.reshape([b, self.window, self.channels]);
-        let (_, state) = self.encoder.forward(x.clone(), None);
+        let units = self.encoder.hidden();
+        let device = x.device();
+        let encoded = self.encoder.states(x.clone(), Tensor::zeros([b, 2 * units], &device));
+        let summary = encoded.narrow(1, self.window - 1, 1).reshape([b, 2 * units]);
         // The decoder sees zeros and unrolls from the encoder's summary, newest step first.
-        let zeros = Tensor::zeros([b, self.window, self.channels], &x.device());
-        let (h, _) = self.decoder.forward(zeros, Some(LstmState::new(state.cell, state.hidden)));
+        let zeros = Tensor::zeros([b, self.window, self.channels], &device);
+        let h = self.decoder.states(zeros, summary).narrow(2, 0, units);
         let reversed = self.output.forward(h).flip([1]);
         (reversed - x).abs()
     }

@@ -121,6 +121,6 @@ impl LstmVaeDetector {
         let model = LstmVae::new(&config.model, header.channels.len(), &backend::device())
             .try_load_file(&weights)
             .map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))?;
-        Ok(LstmVaeDetector::from_parts(config, preprocessor, model, threshold.svr, threshold.calibration, report))
+        LstmVaeDetector::from_parts(config, preprocessor, model, threshold.svr, threshold.calibration, report)
     }
 }

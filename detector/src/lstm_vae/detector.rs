@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use super::config::{CheckedConfig, LstmVaeConfig};
 use super::data::Sequences;
+use super::host_step::HostModel;
 use super::inference::{StreamingDetector, score_sequences};
 use super::model::LstmVae;
 use super::training::{EpochReport, StageReport, split, train_stage};
@@ -109,6 +110,8 @@ pub struct LstmVaeDetector {
     /// How it was fitted.
     pub report: FitReport,
     pub(crate) device: Device,
+    /// The model's step path on the host, for streaming.
+    pub(crate) host: HostModel,
 }
 
 /// Per-step scores of one execution's feeding window.
@@ -253,7 +256,8 @@ impl LstmVaeDetector {
             backend: backend::name().to_string(),
             duration_secs: started.elapsed().as_secs_f64(),
         };
-        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device })
+        let host = model.host()?;
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device, host })
     }
 
     pub(crate) fn from_parts(
@@ -263,8 +267,9 @@ impl LstmVaeDetector {
         threshold: StateThreshold,
         calibration: Calibration,
         report: FitReport,
-    ) -> LstmVaeDetector {
-        LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device: backend::device() }
+    ) -> Result<LstmVaeDetector, DetectorError> {
+        let host = model.host()?;
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device: backend::device(), host })
     }
 
     /// The channels it reads.

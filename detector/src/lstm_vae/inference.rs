@@ -5,7 +5,8 @@ use burn::prelude::*;
 
 use super::data::Sequences;
 use super::detector::LstmVaeDetector;
-use super::model::{LstmVae, StepState, gaussian_nll};
+use super::host_step::HostState;
+use super::model::{LstmVae, gaussian_nll};
 use crate::backend::to_vec;
 use crate::channels::check_finite;
 use crate::error::DetectorError;
@@ -64,7 +65,7 @@ pub struct StreamingDetector<'a> {
     detector: &'a LstmVaeDetector,
     kind: ThresholdKind,
     c: f64,
-    state: Option<StepState>,
+    state: Option<HostState>,
     first: Option<Vec<f64>>,
     step: usize,
     counter: AlarmCounter,
@@ -97,14 +98,10 @@ impl<'a> StreamingDetector<'a> {
         check_finite("stream", &pre.channels.names, self.step, row)?;
         let first = self.first.get_or_insert_with(|| row.to_vec());
         let x = pre.row(row, first);
-        let width = x.len();
-        let device = &self.detector.device;
-        let x_t = Tensor::<2>::from_data(TensorData::new(x, [1, width]), device);
-        let state = self.state.take().unwrap_or_else(|| self.detector.model.initial_state(1, device));
-        let (out, state) = self.detector.model.step(x_t.clone(), state);
-        self.state = Some(state);
-        let score = to_vec(gaussian_nll::<2, 1>(x_t, out.x_mean, out.x_variance))?[0] as f64;
-        let z = to_vec(out.z_mean)?;
+        let host = &self.detector.host;
+        let state = self.state.get_or_insert_with(|| host.initial_state());
+        let out = host.step(&x, state);
+        let (score, z) = (out.score, out.z);
         let threshold = match self.kind {
             ThresholdKind::StateBased => self.detector.threshold.expected(&z) + self.c,
             ThresholdKind::Fixed => self.c,

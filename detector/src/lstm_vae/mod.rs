@@ -5,6 +5,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod data;
 pub mod detector;
+mod host_step;
 pub mod inference;
 pub mod model;
 pub mod training;

@@ -3,83 +3,12 @@
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::{sigmoid, softplus};
+use burn::tensor::activation::softplus;
 
 use super::config::ModelConfig;
+use crate::lstm::{FusedLstm, LstmCarry};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
-
-/// An LSTM whose four gates come from one input and one recurrent matrix product per
-/// step (`burn::nn::Lstm` multiplies per gate, eight products per step).
-#[derive(Module, Debug)]
-pub struct FusedLstm {
-    /// Input to the 4 gates (input, forget, output, cell), with bias.
-    input: Linear,
-    /// Hidden state to the 4 gates, without bias.
-    recurrent: Linear,
-    /// Units.
-    hidden: usize,
-}
-
-/// Hidden and cell state of one LSTM, `[batch, hidden]` each.
-#[derive(Debug, Clone)]
-pub struct LstmCarry {
-    hidden: Tensor<2>,
-    cell: Tensor<2>,
-}
-
-impl LstmCarry {
-    fn zeros(batch: usize, units: usize, device: &Device) -> LstmCarry {
-        LstmCarry { hidden: Tensor::zeros([batch, units], device), cell: Tensor::zeros([batch, units], device) }
-    }
-}
-
-impl FusedLstm {
-    fn new(d_input: usize, hidden: usize, device: &Device) -> FusedLstm {
-        FusedLstm {
-            input: LinearConfig::new(d_input, 4 * hidden).init(device),
-            recurrent: LinearConfig::new(hidden, 4 * hidden).with_bias(false).init(device),
-            hidden,
-        }
-    }
-
-    /// One step from projected inputs `[batch, 4 hidden]`.
-    fn cell(&self, projected: Tensor<2>, carry: LstmCarry) -> LstmCarry {
-        let h = self.hidden;
-        let gates = projected + self.recurrent.forward(carry.hidden);
-        let sig = sigmoid(gates.clone().narrow(1, 0, 3 * h));
-        let input = sig.clone().narrow(1, 0, h);
-        let forget = sig.clone().narrow(1, h, h);
-        let output = sig.narrow(1, 2 * h, h);
-        let candidate = gates.narrow(1, 3 * h, h).tanh();
-        let cell = forget * carry.cell + input * candidate;
-        let hidden = output * cell.clone().tanh();
-        LstmCarry { hidden, cell }
-    }
-
-    /// Runs a whole sequence `[batch, steps, d_input]` from zero state; returns the
-    /// hidden states `[batch, steps, hidden]`.
-    ///
-    /// The input is sliced per step and projected per step: slicing a tensor that
-    /// carries gradients costs a zero tensor of its full size in the backward pass, per
-    /// slice, so projecting the whole sequence first and slicing the projection made
-    /// training quadratic in the sequence length.
-    fn forward(&self, x: Tensor<3>) -> Tensor<3> {
-        let [batch, steps, _] = x.dims();
-        let mut carry = LstmCarry::zeros(batch, self.hidden, &x.device());
-        let mut outputs = Vec::with_capacity(steps);
-        for x_t in x.iter_dim(1) {
-            carry = self.step(x_t.squeeze_dim(1), carry);
-            outputs.push(carry.hidden.clone());
-        }
-        Tensor::stack(outputs, 1)
-    }
-
-    /// One step of `[batch, d_input]`.
-    fn step(&self, x: Tensor<2>, carry: LstmCarry) -> LstmCarry {
-        self.cell(self.input.forward(x), carry)
-    }
-}
 
 /// The LSTM-VAE.
 #[derive(Module, Debug)]
@@ -160,21 +89,27 @@ impl LstmVae {
         VaeOutput { z_mean, z_variance, x_mean, x_variance }
     }
 
+    /// The step path on the host, for the streaming detector.
+    pub(crate) fn host(&self) -> Result<super::host_step::HostModel, crate::DetectorError> {
+        super::host_step::HostModel::read(&self.encoder, &self.z_mean, &self.decoder, &self.x_mean, &self.x_variance, self.min_variance)
+    }
+
     /// The zero state for `batch` streams.
     pub fn initial_state(&self, batch: usize, device: &Device) -> StepState {
         StepState {
-            encoder: LstmCarry::zeros(batch, self.encoder.hidden, device),
-            decoder: LstmCarry::zeros(batch, self.decoder.hidden, device),
+            encoder: LstmCarry::zeros(batch, self.encoder.hidden(), device),
+            decoder: LstmCarry::zeros(batch, self.decoder.hidden(), device),
         }
     }
 
     /// One step `[batch, channels]` with the latent mean, carrying the state.
     pub fn step(&self, x: Tensor<2>, state: StepState) -> (StepOutput, StepState) {
         let encoder = self.encoder.step(x, state.encoder);
-        let z_mean = self.z_mean.forward(encoder.hidden.clone());
+        let z_mean = self.z_mean.forward(encoder.hidden());
         let decoder = self.decoder.step(z_mean.clone(), state.decoder);
-        let x_mean = self.x_mean.forward(decoder.hidden.clone());
-        let x_variance = self.variance(self.x_variance.forward(decoder.hidden.clone()));
+        let hd = decoder.hidden();
+        let x_mean = self.x_mean.forward(hd.clone());
+        let x_variance = self.variance(self.x_variance.forward(hd));
         (StepOutput { z_mean, x_mean, x_variance }, StepState { encoder, decoder })
     }
 }

@@ -1,0 +1,490 @@
+//! The fused LSTM on host `f32` buffers: a whole layer over a whole sequence, forward and
+//! backward, for any backend that can hand over its data.
+//!
+//! Forward: the input projection of all steps is one GEMM; per step one recurrent GEMM
+//! accumulates into it and one pass computes the four gates, the cell and the output.
+//! Backward: BPTT by hand, one pass per step for the gate gradients and one GEMM for the
+//! recurrent dh; the weight gradients are merged GEMMs after the loop.
+//!
+//! Layouts (row-major): input `x [B, T, D]`; initial state `[B, 2H]` (hidden | cell);
+//! output `[B, T, 2H]` (hidden | cell per step); weights as burn's `Linear` stores them,
+//! `input [D, 4H]`, `recurrent [H, 4H]`, `bias [4H]`, gate order input, forget, output,
+//! candidate.
+//!
+//! The batch is cut into chunks of [`CHUNK_ROWS`] rows; each chunk runs the whole
+//! sequence on one thread (no per-step synchronisation) and chunk gradients are summed in
+//! chunk order, so the thread count never changes a bit of the result.
+
+use std::ops::Range;
+
+use super::activation::{sigmoid, tanh};
+
+/// Rows of the batch one thread carries through the whole sequence.
+pub const CHUNK_ROWS: usize = 16;
+
+/// Sizes of one LSTM call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dims {
+    /// B.
+    pub batch: usize,
+    /// T.
+    pub steps: usize,
+    /// D.
+    pub input: usize,
+    /// H.
+    pub hidden: usize,
+}
+
+impl Dims {
+    fn gates(&self) -> usize {
+        4 * self.hidden
+    }
+
+    fn state(&self) -> usize {
+        2 * self.hidden
+    }
+}
+
+/// Weights in burn's `Linear` layout (`[in, out]`, row-major).
+#[derive(Debug, Clone, Copy)]
+pub struct Weights<'a> {
+    /// `[D, 4H]`.
+    pub input: &'a [f32],
+    /// `[H, 4H]`.
+    pub recurrent: &'a [f32],
+    /// `[4H]`.
+    pub bias: &'a [f32],
+}
+
+/// What a forward pass returns and backward needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Forward {
+    /// `[B, T, 2H]`: hidden | cell after each step.
+    pub states: Vec<f32>,
+    /// `[B, T, 4H]`: the activated gates (input, forget, output, candidate).
+    pub gates: Vec<f32>,
+}
+
+/// Gradients of one call.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Grads {
+    /// `[B, T, D]`, when asked for.
+    pub x: Option<Vec<f32>>,
+    /// `[B, 2H]`.
+    pub state0: Vec<f32>,
+    /// `[D, 4H]`.
+    pub input: Vec<f32>,
+    /// `[H, 4H]`.
+    pub recurrent: Vec<f32>,
+    /// `[4H]`.
+    pub bias: Vec<f32>,
+}
+
+fn chunks(batch: usize) -> Vec<Range<usize>> {
+    (0..batch.div_ceil(CHUNK_ROWS))
+        .map(|k| k * CHUNK_ROWS..((k + 1) * CHUNK_ROWS).min(batch))
+        .collect()
+}
+
+/// `buf` cut into one mutable piece per chunk, `row_len` values per batch row.
+fn split_rows<'a>(
+    mut buf: &'a mut [f32],
+    ranges: &[Range<usize>],
+    row_len: usize,
+) -> Vec<&'a mut [f32]> {
+    let mut out = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        let (head, tail) = buf.split_at_mut(r.len() * row_len);
+        out.push(head);
+        buf = tail;
+    }
+    out
+}
+
+/// Runs `work` on every part, on up to `threads` threads.
+fn run_parallel<P: Send>(parts: Vec<P>, threads: usize, work: impl Fn(P) + Sync) {
+    let threads = threads.clamp(1, parts.len().max(1));
+    if threads == 1 {
+        parts.into_iter().for_each(&work);
+        return;
+    }
+    let mut lanes: Vec<Vec<P>> = (0..threads).map(|_| Vec::new()).collect();
+    for (i, part) in parts.into_iter().enumerate() {
+        lanes[i % threads].push(part);
+    }
+    // rayon's threads persist between calls (a thread spawned per call measured slower
+    // than one thread: each new thread starts cold, with its own GEMM packing buffers).
+    let work = &work;
+    rayon::scope(|scope| {
+        let mut lanes = lanes.into_iter();
+        let mine = lanes.next();
+        for lane in lanes {
+            scope.spawn(move |_| lane.into_iter().for_each(work));
+        }
+        mine.into_iter().flatten().for_each(work);
+    });
+}
+
+/// `dst[m×n] (+)= lhs[m×k] · rhs[k×n]`, each operand given by its row and column strides
+/// (`dst`'s columns are contiguous). Bounds are checked here so the call below is sound.
+#[allow(clippy::too_many_arguments)]
+fn gemm(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [f32],
+    dst_rs: usize,
+    accumulate: bool,
+    lhs: (&[f32], usize, usize),
+    rhs: (&[f32], usize, usize),
+) {
+    if m == 0 || n == 0 {
+        return;
+    }
+    let last = |rs: usize, cs: usize, rows: usize, cols: usize| (rows - 1) * rs + (cols - 1) * cs;
+    assert!(
+        last(dst_rs, 1, m, n) < dst.len(),
+        "gemm: destination out of bounds"
+    );
+    if k == 0 {
+        if !accumulate {
+            (0..m).for_each(|i| dst[i * dst_rs..i * dst_rs + n].fill(0.0));
+        }
+        return;
+    }
+    let ((a, a_rs, a_cs), (b, b_rs, b_cs)) = (lhs, rhs);
+    assert!(
+        last(a_rs, a_cs, m, k) < a.len(),
+        "gemm: left operand out of bounds"
+    );
+    assert!(
+        last(b_rs, b_cs, k, n) < b.len(),
+        "gemm: right operand out of bounds"
+    );
+    // SAFETY: every element addressed through the strides lies inside its slice (checked
+    // above), `dst` is borrowed mutably and does not alias the operands.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            dst.as_mut_ptr(),
+            1,
+            dst_rs as isize,
+            accumulate,
+            a.as_ptr(),
+            a_cs as isize,
+            a_rs as isize,
+            b.as_ptr(),
+            b_cs as isize,
+            b_rs as isize,
+            1.0,
+            1.0,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
+/// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and
+/// picks the widest the CPU has at run time. The bodies use no fused multiply-add, so
+/// every version gives the same bits.
+macro_rules! multiversion {
+    ($name:ident => $body:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
+        #[allow(clippy::too_many_arguments)]
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn wide($($arg: $ty),*) { $body($($arg),*) }
+                #[target_feature(enable = "avx2")]
+                #[allow(clippy::too_many_arguments)]
+                unsafe fn narrow($($arg: $ty),*) { $body($($arg),*) }
+                if std::arch::is_x86_feature_detected!("avx512f") {
+                    // SAFETY: the CPU has the features `wide` was compiled for.
+                    return unsafe { wide($($arg),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: as above, for `narrow`.
+                    return unsafe { narrow($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}
+
+/// One row's step: activates `gates` in place and writes hidden | cell to `out`.
+/// Every slice is cut to exactly `h` first, so the loops have no bounds checks and
+/// vectorise.
+#[inline(always)]
+fn cell_forward(gates: &mut [f32], c_prev: &[f32], out: &mut [f32]) {
+    let h = c_prev.len();
+    let (sig, cand) = gates[..4 * h].split_at_mut(3 * h);
+    sig.iter_mut().for_each(|v| *v = sigmoid(*v));
+    cand.iter_mut().for_each(|v| *v = tanh(*v));
+    let (input, forget, output) = (&sig[..h], &sig[h..2 * h], &sig[2 * h..3 * h]);
+    let (hidden, cell) = out[..2 * h].split_at_mut(h);
+    let (cand, c_prev) = (&cand[..h], &c_prev[..h]);
+    for j in 0..h {
+        let c = forget[j] * c_prev[j] + input[j] * cand[j];
+        cell[j] = c;
+        hidden[j] = output[j] * tanh(c);
+    }
+}
+
+/// One row's gate gradients at one step. `dh` and `dc` carry the gradients from step
+/// t+1 in and leave with `dc` for step t-1 (`dh` is rewritten by the caller's GEMM).
+#[inline(always)]
+fn cell_backward(
+    gates: &[f32],
+    cell: &[f32],
+    c_prev: &[f32],
+    d_out: &[f32],
+    dh: &[f32],
+    dc: &mut [f32],
+    d_gates: &mut [f32],
+) {
+    let h = cell.len();
+    let (input, forget, output, cand) = (
+        &gates[..h],
+        &gates[h..2 * h],
+        &gates[2 * h..3 * h],
+        &gates[3 * h..4 * h],
+    );
+    let (d_hidden, d_cell) = (&d_out[..h], &d_out[h..2 * h]);
+    let (c_prev, dh, dc) = (&c_prev[..h], &dh[..h], &mut dc[..h]);
+    let (d_input, rest) = d_gates[..4 * h].split_at_mut(h);
+    let (d_forget, rest) = rest.split_at_mut(h);
+    let (d_output, d_cand) = rest.split_at_mut(h);
+    let (d_forget, d_output, d_cand) = (&mut d_forget[..h], &mut d_output[..h], &mut d_cand[..h]);
+    for j in 0..h {
+        let (i, f, o, g) = (input[j], forget[j], output[j], cand[j]);
+        let dh_j = dh[j] + d_hidden[j];
+        let tc = tanh(cell[j]);
+        let dc_j = dc[j] + d_cell[j] + dh_j * o * (1.0 - tc * tc);
+        d_input[j] = dc_j * g * i * (1.0 - i);
+        d_forget[j] = dc_j * c_prev[j] * f * (1.0 - f);
+        d_output[j] = dh_j * tc * o * (1.0 - o);
+        d_cand[j] = dc_j * i * (1.0 - g * g);
+        dc[j] = dc_j * f;
+    }
+}
+
+/// One chunk's whole sequence: the input projection of every step in one product, then
+/// per step the recurrent product accumulated into it and one pass over the gates.
+#[inline(always)]
+fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], gates: &mut [f32]) {
+    let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
+    let rows = state0.len() / s2;
+    for row in gates.chunks_exact_mut(g4) {
+        row.copy_from_slice(w.bias);
+    }
+    gemm(rows * t_len, g4, d.input, gates, g4, true, (x, d.input, 1), (w.input, g4, 1));
+    for t in 0..t_len {
+        let (prev, prev_rs) = if t == 0 { (state0, s2) } else { (&states[(t - 1) * s2..], t_len * s2) };
+        gemm(rows, g4, h, &mut gates[t * g4..], t_len * g4, true, (prev, prev_rs, 1), (w.recurrent, g4, 1));
+        for b in 0..rows {
+            let r = b * t_len + t;
+            let (before, now) = states.split_at_mut(r * s2);
+            let c_prev = if t == 0 { &state0[b * s2 + h..(b + 1) * s2] } else { &before[(r - 1) * s2 + h..r * s2] };
+            cell_forward(&mut gates[r * g4..(r + 1) * g4], c_prev, &mut now[..s2]);
+        }
+    }
+}
+
+multiversion!(forward_chunk => forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], gates: &mut [f32]));
+
+/// One chunk's weight gradients, summed over chunks afterwards.
+struct WeightGrads {
+    input: Vec<f32>,
+    recurrent: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+/// One chunk's borrowed inputs for backward.
+#[derive(Clone, Copy)]
+struct ChunkIn<'a> {
+    x: &'a [f32],
+    state0: &'a [f32],
+    states: &'a [f32],
+    gates: &'a [f32],
+    d_states: &'a [f32],
+}
+
+/// Backpropagation through time over one chunk: fills `d_gates` (pre-activation gate
+/// gradients of every step) and `d_state0`.
+#[inline(always)]
+fn bptt(d: Dims, w: Weights, c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
+    let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
+    let rows = c.state0.len() / s2;
+    let mut dh = vec![0.0f32; rows * h];
+    let mut dc = vec![0.0f32; rows * h];
+    for t in (0..t_len).rev() {
+        for b in 0..rows {
+            let r = b * t_len + t;
+            let c_prev = if t == 0 { &c.state0[b * s2 + h..(b + 1) * s2] } else { &c.states[(r - 1) * s2 + h..r * s2] };
+            let (gates, cell, d_out) = (&c.gates[r * g4..(r + 1) * g4], &c.states[r * s2 + h..(r + 1) * s2], &c.d_states[r * s2..(r + 1) * s2]);
+            cell_backward(gates, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h], &mut d_gates[r * g4..(r + 1) * g4]);
+        }
+        // dL/dh of the step before (of the initial state at t = 0): dG_t · W_hhᵀ.
+        gemm(rows, h, g4, &mut dh, h, false, (&d_gates[t * g4..], t_len * g4, 1), (w.recurrent, 1, g4));
+    }
+    for b in 0..rows {
+        d_state0[b * s2..b * s2 + h].copy_from_slice(&dh[b * h..(b + 1) * h]);
+        d_state0[b * s2 + h..(b + 1) * s2].copy_from_slice(&dc[b * h..(b + 1) * h]);
+    }
+}
+
+/// The weight gradients of one chunk as merged products over all its steps, and the
+/// input gradient when asked for.
+#[inline(always)]
+fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], d_x: Option<&mut [f32]>, out: &mut WeightGrads) {
+    let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
+    let rows = c.state0.len() / s2;
+    let WeightGrads { input, recurrent, bias } = out;
+    gemm(d.input, g4, rows * t_len, input, g4, false, (c.x, 1, d.input), (d_gates, g4, 1));
+    // Step 0 pairs dG with the initial state; step t ≥ 1 with the outputs of step t - 1,
+    // one product per batch row.
+    gemm(h, g4, rows, recurrent, g4, false, (c.state0, 1, s2), (d_gates, t_len * g4, 1));
+    for b in 0..rows {
+        let (h_rows, g_rows) = (&c.states[b * t_len * s2..], &d_gates[(b * t_len + 1) * g4..]);
+        gemm(h, g4, t_len - 1, recurrent, g4, true, (h_rows, 1, s2), (g_rows, g4, 1));
+    }
+    bias.fill(0.0);
+    for row in d_gates.chunks_exact(g4) {
+        bias.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
+    }
+    if let Some(d_x) = d_x {
+        gemm(rows * t_len, d.input, g4, d_x, d.input, false, (d_gates, g4, 1), (w.input, 1, g4));
+    }
+}
+
+#[inline(always)]
+fn backward_chunk_body(d: Dims, w: Weights, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], out: &mut WeightGrads) {
+    bptt(d, w, c, d_state0, d_gates);
+    products(d, w, c, d_gates, d_x, out);
+}
+
+multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], out: &mut WeightGrads));
+
+fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
+    let (g4, s2) = (d.gates(), d.state());
+    assert_eq!(x.len(), d.batch * d.steps * d.input, "lstm: input size");
+    assert_eq!(state0.len(), d.batch * s2, "lstm: initial state size");
+    assert_eq!(w.input.len(), d.input * g4, "lstm: input weight size");
+    assert_eq!(
+        w.recurrent.len(),
+        d.hidden * g4,
+        "lstm: recurrent weight size"
+    );
+    assert_eq!(w.bias.len(), g4, "lstm: bias size");
+}
+
+/// Runs the layer over the sequence from `state0` on up to `threads` threads.
+pub fn forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize) -> Forward {
+    check_sizes(d, x, state0, w);
+    let (g4, s2) = (d.gates(), d.state());
+    let mut states = vec![0.0f32; d.batch * d.steps * s2];
+    let mut gates = vec![0.0f32; d.batch * d.steps * g4];
+    let ranges = chunks(d.batch);
+    let parts: Vec<_> = ranges
+        .iter()
+        .zip(split_rows(&mut states, &ranges, d.steps * s2))
+        .zip(split_rows(&mut gates, &ranges, d.steps * g4))
+        .map(|((r, s), g)| (r.clone(), s, g))
+        .collect();
+    run_parallel(parts, threads, |(r, s, g)| {
+        let x = &x[r.start * d.steps * d.input..r.end * d.steps * d.input];
+        forward_chunk(d, x, &state0[r.start * s2..r.end * s2], w, s, g);
+    });
+    Forward { states, gates }
+}
+
+/// The gradients of a loss with `d_states = dL/d(forward's states)` (`[B, T, 2H]`);
+/// the input's only when `need_x`.
+#[allow(clippy::too_many_arguments)]
+pub fn backward(
+    d: Dims,
+    x: &[f32],
+    state0: &[f32],
+    w: Weights,
+    saved: &Forward,
+    d_states: &[f32],
+    need_x: bool,
+    threads: usize,
+) -> Grads {
+    check_sizes(d, x, state0, w);
+    let (t_len, g4, s2) = (d.steps, d.gates(), d.state());
+    assert_eq!(
+        d_states.len(),
+        d.batch * t_len * s2,
+        "lstm: output gradient size"
+    );
+    let ranges = chunks(d.batch);
+    let mut d_x = need_x.then(|| vec![0.0f32; x.len()]);
+    let mut d_state0 = vec![0.0f32; state0.len()];
+    // Every buffer is allocated here, on the calling thread: page faults of fresh memory
+    // in worker threads serialise on the process's memory map and cost the second thread.
+    let mut d_gates = vec![0.0f32; d.batch * t_len * g4];
+    let mut partials: Vec<WeightGrads> = ranges
+        .iter()
+        .map(|_| WeightGrads {
+            input: vec![0.0; d.input * g4],
+            recurrent: vec![0.0; d.hidden * g4],
+            bias: vec![0.0; g4],
+        })
+        .collect();
+    let d_x_parts: Vec<Option<&mut [f32]>> = match d_x.as_mut() {
+        Some(buf) => split_rows(buf, &ranges, t_len * d.input)
+            .into_iter()
+            .map(Some)
+            .collect(),
+        None => ranges.iter().map(|_| None).collect(),
+    };
+    let parts: Vec<_> = ranges
+        .iter()
+        .zip(d_x_parts)
+        .zip(split_rows(&mut d_state0, &ranges, s2))
+        .zip(split_rows(&mut d_gates, &ranges, t_len * g4))
+        .zip(partials.iter_mut())
+        .map(|((((r, dx), ds), dg), out)| (r.clone(), dx, ds, dg, out))
+        .collect();
+    run_parallel(parts, threads, |(r, dx, ds, dg, out)| {
+        let rows = |per_row: usize| r.start * per_row..r.end * per_row;
+        let c = ChunkIn {
+            x: &x[rows(t_len * d.input)],
+            state0: &state0[rows(s2)],
+            states: &saved.states[rows(t_len * s2)],
+            gates: &saved.gates[rows(t_len * g4)],
+            d_states: &d_states[rows(t_len * s2)],
+        };
+        backward_chunk(d, w, c, dx, ds, dg, out);
+    });
+    // Chunk order, whichever thread made them.
+    let mut partials = partials.into_iter();
+    let mut sum = partials.next().unwrap_or_else(|| WeightGrads {
+        input: vec![0.0; d.input * g4],
+        recurrent: vec![0.0; d.hidden * g4],
+        bias: vec![0.0; g4],
+    });
+    for part in partials {
+        for (a, p) in [
+            (&mut sum.input, &part.input),
+            (&mut sum.recurrent, &part.recurrent),
+            (&mut sum.bias, &part.bias),
+        ] {
+            a.iter_mut().zip(p).for_each(|(a, p)| *a += p);
+        }
+    }
+    Grads {
+        x: d_x,
+        state0: d_state0,
+        input: sum.input,
+        recurrent: sum.recurrent,
+        bias: sum.bias,
+    }
+}

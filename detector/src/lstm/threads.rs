@@ -1,0 +1,42 @@
+//! How many threads one fused LSTM call may use.
+//!
+//! The budget is process-wide: `feedlab experiment --jobs J` runs J folds at once and
+//! gives each LSTM call `max(1, cores / J)` threads (see [`share_between`]), so the folds
+//! and the kernels never ask for more threads than there are cores. Without a call it is
+//! the machine's available parallelism.
+//!
+//! The thread count never changes a result: the batch is cut into chunks by its size
+//! alone and chunk results are summed in chunk order, whichever thread made them.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// 0 means "not set": the machine's available parallelism.
+static BUDGET: AtomicUsize = AtomicUsize::new(0);
+
+/// The machine's available parallelism (1 when unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// Threads one LSTM call may use.
+pub fn budget() -> usize {
+    match BUDGET.load(Ordering::Relaxed) {
+        0 => cores(),
+        n => n,
+    }
+}
+
+/// Sets the threads one LSTM call may use (at least 1).
+pub fn set_budget(threads: usize) {
+    BUDGET.store(threads.max(1), Ordering::Relaxed);
+}
+
+/// Shares the cores between `jobs` concurrent jobs: each job's LSTM calls get
+/// `max(1, cores / jobs)` threads. Returns that number.
+pub fn share_between(jobs: usize) -> usize {
+    let threads = (cores() / jobs.max(1)).max(1);
+    set_budget(threads);
+    threads
+}
