@@ -30,6 +30,17 @@ pub struct FusedLstm {
     hidden: usize,
 }
 
+/// A layer's weights on the host, in burn's `Linear` layout.
+#[derive(Debug, Clone)]
+pub struct HostWeights {
+    /// `[D, 4H]`.
+    pub input: Vec<f32>,
+    /// `[H, 4H]`.
+    pub recurrent: Vec<f32>,
+    /// `[4H]`.
+    pub bias: Vec<f32>,
+}
+
 /// Hidden | cell of one LSTM for each stream, `[batch, 2 hidden]`.
 #[derive(Debug, Clone)]
 pub struct LstmCarry {
@@ -114,15 +125,10 @@ impl FusedLstm {
         )
     }
 
-    /// The weights on the host, for the streaming kernel: (input `[D, 4H]`, recurrent
-    /// `[H, 4H]`, bias `[4H]`).
-    pub fn host_weights(&self) -> Result<(Vec<f32>, Vec<f32>, Vec<f32>), crate::DetectorError> {
+    /// The weights on the host, for the streaming kernel.
+    pub fn host_weights(&self) -> Result<HostWeights, crate::DetectorError> {
         use crate::backend::to_vec;
-        Ok((
-            to_vec(self.input.weight.val())?,
-            to_vec(self.recurrent.weight.val())?,
-            to_vec(self.bias())?,
-        ))
+        Ok(HostWeights { input: to_vec(self.input.weight.val())?, recurrent: to_vec(self.recurrent.weight.val())?, bias: to_vec(self.bias())? })
     }
 }
 

@@ -198,17 +198,16 @@ fn gradients_agree_with_finite_differences() {
         ("bias", |c| &mut c.bias, &g.bias),
     ];
     for (name, field, analytic) in fields {
-        for i in 0..analytic.len() {
+        for (i, &a) in analytic.iter().enumerate() {
             let mut plus = Case::new(7, 2, 4, 3, 2);
             field(&mut plus)[i] += eps;
             let mut minus = Case::new(7, 2, 4, 3, 2);
             field(&mut minus)[i] -= eps;
             let numeric = (loss(&plus) - loss(&minus)) / (2.0 * eps as f64);
-            let err = (numeric - analytic[i] as f64).abs() / numeric.abs().max(1.0);
+            let err = (numeric - a as f64).abs() / numeric.abs().max(1.0);
             assert!(
                 err < 2e-3,
-                "d/d{name}[{i}]: numeric {numeric}, analytic {}",
-                analytic[i]
+                "d/d{name}[{i}]: numeric {numeric}, analytic {a}"
             );
         }
     }

@@ -50,7 +50,7 @@ struct HostLstm {
 
 impl HostLstm {
     fn read(lstm: &FusedLstm) -> Result<HostLstm, DetectorError> {
-        let (input, recurrent, bias) = lstm.host_weights()?;
+        let crate::lstm::HostWeights { input, recurrent, bias } = lstm.host_weights()?;
         Ok(HostLstm {
             input,
             recurrent,
