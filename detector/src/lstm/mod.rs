@@ -7,6 +7,8 @@
 //! step at a time; the tests hold the fused operation to it.
 
 pub mod activation;
+// The optional `ndarray` backend is deprecated upstream; the extension still serves it.
+#[allow(deprecated)]
 pub mod extension;
 pub mod kernel;
 pub mod threads;
