@@ -1,48 +1,49 @@
-//! Times the fused LSTM kernel (encoder shape of the benchmark) with 1 and 2 threads:
-//! `cargo run --release -p feedlab-detector --example lstm_threads`.
+//! Times the fused LSTM kernel (encoder shape of the benchmark) with 1 and 2 threads,
+//! the fastest and the median of 40 calls each (the fastest is what a noisy machine
+//! hides least): `cargo run --release -p feedlab-detector --example lstm_threads [batch]
+//! [steps] [hidden]`.
 use feedlab_detector::lstm::kernel::{self, Dims, Weights};
 use std::time::Instant;
 
+/// Fastest and median milliseconds of `n` calls.
+fn time(n: usize, mut call: impl FnMut()) -> (f64, f64) {
+    let mut ms: Vec<f64> = (0..n)
+        .map(|_| {
+            let started = Instant::now();
+            call();
+            started.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    (ms[0], ms[n / 2])
+}
+
 fn main() {
     feedlab_detector::backend::keep_freed_memory();
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
-        .collect();
-    let batch = args.first().copied().unwrap_or(32);
-    let d = Dims {
-        batch,
-        steps: 200,
-        input: 17,
-        hidden: 64,
-    };
-    let v = |n: usize| -> Vec<f32> {
-        (0..n)
-            .map(|i| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5)
-            .collect()
-    };
-    let (x, s0) = (v(d.batch * d.steps * d.input), vec![0.0; d.batch * 128]);
-    let (wi, wh, b) = (v(17 * 256), v(64 * 256), v(256));
-    let w = Weights {
-        input: &wi,
-        recurrent: &wh,
-        bias: &b,
-    };
-    let ds = v(d.batch * d.steps * 128);
+    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
+    let arg = |i: usize, default: usize| args.get(i).copied().unwrap_or(default);
+    let d = Dims { batch: arg(0, 32), steps: arg(1, 200), input: 17, hidden: arg(2, 64) };
+    let v = |n: usize| -> Vec<f32> { (0..n).map(|i| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5).collect() };
+    let (g4, s2) = (4 * d.hidden, 2 * d.hidden);
+    let (x, s0) = (v(d.batch * d.steps * d.input), vec![0.0; d.batch * s2]);
+    let (wi, wh, b) = (v(d.input * g4), v(d.hidden * g4), v(g4));
+    let w = Weights { input: &wi, recurrent: &wh, bias: &b };
+    let ds = v(d.batch * d.steps * s2);
+    println!("{d:?}: fastest / median of 40 calls, ms");
     for threads in [1, 2, 1, 2] {
-        let started = Instant::now();
-        let n = 50;
-        for _ in 0..n {
-            let f = kernel::forward(d, &x, &s0, w, threads);
-            std::hint::black_box(&f);
-        }
-        let fwd = started.elapsed().as_secs_f64() / n as f64 * 1e3;
+        let fwd = time(40, || {
+            std::hint::black_box(kernel::forward(d, &x, &s0, w, threads));
+        });
+        let scoring = time(40, || {
+            std::hint::black_box(kernel::states(d, &x, &s0, w, threads));
+        });
         let f = kernel::forward(d, &x, &s0, w, threads);
-        let started = Instant::now();
-        for _ in 0..n {
+        let bwd = time(40, || {
             std::hint::black_box(kernel::backward(d, &x, &s0, w, &f, &ds, false, threads));
-        }
-        let bwd = started.elapsed().as_secs_f64() / n as f64 * 1e3;
-        println!("batch {batch} threads {threads}: forward {fwd:.2} ms, backward {bwd:.2} ms");
+        });
+        println!(
+            "threads {threads}: forward {:.2} / {:.2}, scoring {:.2} / {:.2}, backward {:.2} / {:.2}",
+            fwd.0, fwd.1, scoring.0, scoring.1, bwd.0, bwd.1
+        );
     }
 }

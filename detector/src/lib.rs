@@ -18,6 +18,7 @@ pub mod metrics;
 pub mod normalise;
 pub mod pointwise;
 pub mod preprocess;
+pub mod rbf_sum;
 pub mod sampling;
 pub mod series;
 pub mod scores_file;

@@ -8,7 +8,10 @@ use linfa_svm::Svm;
 use ndarray::{Array1, ArrayView1};
 use serde::{Deserialize, Serialize};
 
+use std::sync::OnceLock;
+
 use crate::error::DetectorError;
+use crate::rbf_sum::RbfSum;
 use crate::lstm_vae::ThresholdConfig;
 use crate::sampling::{records, subsample};
 
@@ -27,6 +30,19 @@ pub struct StateThreshold {
     pub fitted_points: usize,
     /// Steps that were available (more than `fitted_points` when subsampled).
     pub available_points: usize,
+    /// The SVR laid out for evaluation, made on first use.
+    #[serde(skip)]
+    prepared: Prepared,
+}
+
+/// [`RbfSum`] of the SVR, derived from it: equal for equal SVRs, never saved.
+#[derive(Debug, Clone, Default)]
+struct Prepared(OnceLock<Option<RbfSum>>);
+
+impl PartialEq for Prepared {
+    fn eq(&self, _: &Prepared) -> bool {
+        true
+    }
 }
 
 impl StateThreshold {
@@ -54,11 +70,24 @@ impl StateThreshold {
             .gaussian_kernel(1.0 / config.svr_gamma)
             .fit(&Dataset::new(records, targets))
             .map_err(|e| DetectorError::Svr(e.to_string()))?;
-        Ok(StateThreshold { svr, score_mean, score_std, latent, fitted_points: chosen.len(), available_points: n })
+        Ok(StateThreshold { svr, score_mean, score_std, latent, fitted_points: chosen.len(), available_points: n, prepared: Prepared::default() })
     }
 
     /// The expected score at latent state `z`.
     pub fn expected(&self, z: &[f32]) -> f64 {
+        let z: Vec<f64> = z.iter().map(|&v| v as f64).collect();
+        // linfa's own evaluation only if its model could not be laid out (it always can
+        // for the Gaussian SVR fitted here; the values are the same).
+        let value = match self.prepared.0.get_or_init(|| RbfSum::of(&self.svr, self.latent).ok()) {
+            Some(sum) => sum.predict(&z),
+            None => self.svr.predict(ArrayView1::from(&z[..])),
+        };
+        self.score_mean + self.score_std * value
+    }
+
+    /// [`StateThreshold::expected`] by linfa's `predict`, for tests.
+    #[cfg(test)]
+    fn expected_by_linfa(&self, z: &[f32]) -> f64 {
         let z: Vec<f64> = z.iter().map(|&v| v as f64).collect();
         self.score_mean + self.score_std * self.svr.predict(ArrayView1::from(&z[..]))
     }
@@ -147,4 +176,28 @@ pub fn c_for_false_alarm_rate(statistics: &[f64], rate: f64) -> f64 {
     // Alarms fire for statistics strictly above c: allow `k` of them.
     let k = (rate * statistics.len() as f64).floor() as usize;
     sorted[k.min(sorted.len() - 1)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The laid-out SVR gives linfa's bits at fitted, nearby and far states, before and
+    /// after a save and load.
+    #[test]
+    fn the_prepared_svr_equals_linfa_bit_for_bit() {
+        let value = |i: usize| ((i * 7919 + 13) % 997) as f32 / 997.0 - 0.5;
+        let z: Vec<Vec<f32>> = (0..300).map(|i| (0..3).map(|k| 2.0 * value(3 * i + k)).collect()).collect();
+        let scores: Vec<f32> = z.iter().map(|z| z[0] * z[0] - 0.5 * z[1] + 0.1 * z[2].sin()).collect();
+        let fitted = StateThreshold::fit(&z, &scores, &ThresholdConfig::default(), 7).expect("fit");
+        let loaded: StateThreshold = serde_json::from_str(&serde_json::to_string(&fitted).expect("save")).expect("load");
+        assert_eq!(loaded, fitted);
+        let probes: Vec<Vec<f32>> = z.iter().take(50).cloned().chain((0..50).map(|i| (0..3).map(|k| 5.0 * value(i + 101 * k)).collect())).collect();
+        for p in &probes {
+            let linfa = fitted.expected_by_linfa(p);
+            assert_eq!(fitted.expected(p).to_bits(), linfa.to_bits(), "at {p:?}");
+            assert_eq!(loaded.expected(p).to_bits(), linfa.to_bits(), "loaded, at {p:?}");
+        }
+        assert!(fitted.prepared.0.get().is_some_and(Option::is_some), "the SVR was laid out");
+    }
 }

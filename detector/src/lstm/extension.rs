@@ -34,12 +34,11 @@ pub trait LstmBackend: Backend {
         w_recurrent: FloatTensor<Self>,
         bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
+        // Nothing will be differentiated: the gates need not be kept.
         let call = HostCall::<Self>::read(x, state0, w_input, w_recurrent, bias);
-        let forward = call.forward();
-        call.tensor(
-            forward.states,
-            [call.dims.batch, call.dims.steps, 2 * call.dims.hidden],
-        )
+        let d = call.dims;
+        let states = kernel::states(d, &call.x, &call.state0, call.weights(), threads::budget());
+        call.tensor(states, [d.batch, d.steps, 2 * d.hidden])
     }
 }
 

@@ -1,10 +1,12 @@
 //! The fused LSTM on host `f32` buffers: a whole layer over a whole sequence, forward and
 //! backward, for any backend that can hand over its data.
 //!
-//! Forward: the input projection of all steps is one GEMM; per step one recurrent GEMM
-//! accumulates into it and one pass computes the four gates, the cell and the output.
-//! Backward: BPTT by hand, one pass per step for the gate gradients and one GEMM for the
-//! recurrent dh; the weight gradients are merged GEMMs after the loop.
+//! Forward: per step, the input and recurrent products of the chunk's rows in one pass
+//! over weights that are never repacked ([`small_gemm`]), then one pass computes the
+//! four gates, the cell and the output. Training keeps every step's gates for backward;
+//! scoring ([`states`]) keeps one step's, in cache.
+//! Backward: BPTT by hand, one pass per step for the gate gradients and one small product
+//! for the recurrent dh; the weight gradients are merged GEMMs (`gemm`) after the loop.
 //!
 //! Layouts (row-major): input `x [B, T, D]`; initial state `[B, 2H]` (hidden | cell);
 //! output `[B, T, 2H]` (hidden | cell per step); weights as burn's `Linear` stores them,
@@ -18,6 +20,7 @@
 use std::ops::Range;
 
 use super::activation::{sigmoid, tanh};
+use super::small_gemm::{self, Operand, Start};
 
 /// Rows of the batch one thread carries through the whole sequence.
 pub const CHUNK_ROWS: usize = 16;
@@ -61,8 +64,10 @@ pub struct Weights<'a> {
 pub struct Forward {
     /// `[B, T, 2H]`: hidden | cell after each step.
     pub states: Vec<f32>,
-    /// `[B, T, 4H]`: the activated gates (input, forget, output, candidate).
-    pub gates: Vec<f32>,
+    /// The activated gates (input, forget, output, candidate), one buffer per chunk of
+    /// [`CHUNK_ROWS`] batch rows, step-major (`[T, rows, 4H]`), so that each step's rows
+    /// are contiguous.
+    pub gates: Vec<Vec<f32>>,
 }
 
 /// Gradients of one call.
@@ -189,8 +194,9 @@ fn gemm(
 }
 
 /// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and
-/// picks the widest the CPU has at run time. The bodies use no fused multiply-add, so
-/// every version gives the same bits.
+/// picks the widest the CPU has at run time. The bodies' only fused multiply-adds are
+/// explicit `mul_add`s (correctly rounded everywhere) and the compiler never contracts
+/// the others, so every version gives the same bits.
 macro_rules! multiversion {
     ($name:ident => $body:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
         #[allow(clippy::too_many_arguments)]
@@ -200,14 +206,14 @@ macro_rules! multiversion {
                 #[target_feature(enable = "avx512f")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn wide($($arg: $ty),*) { $body($($arg),*) }
-                #[target_feature(enable = "avx2")]
+                #[target_feature(enable = "avx2,fma")]
                 #[allow(clippy::too_many_arguments)]
                 unsafe fn narrow($($arg: $ty),*) { $body($($arg),*) }
                 if std::arch::is_x86_feature_detected!("avx512f") {
                     // SAFETY: the CPU has the features `wide` was compiled for.
                     return unsafe { wide($($arg),*) };
                 }
-                if std::arch::is_x86_feature_detected!("avx2") {
+                if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
                     // SAFETY: as above, for `narrow`.
                     return unsafe { narrow($($arg),*) };
                 }
@@ -274,35 +280,47 @@ fn cell_backward(
     }
 }
 
-/// One chunk's whole sequence: the input projection of every step in one product, then
-/// per step the recurrent product accumulated into it and one pass over the gates.
+/// One chunk's whole sequence: per step, the gates start at the bias, take the input and
+/// the recurrent products in one pass over the weights, then one pass computes the four
+/// gates, the cell and the output. One step's gates live in `scratch` (`[rows, 4H]`,
+/// which stays in cache); training appends each step's to `kept` for backward.
 #[inline(always)]
-fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], gates: &mut [f32]) {
+fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
     let rows = state0.len() / s2;
-    for row in gates.chunks_exact_mut(g4) {
-        row.copy_from_slice(w.bias);
-    }
-    gemm(rows * t_len, g4, d.input, gates, g4, true, (x, d.input, 1), (w.input, g4, 1));
+    let g_t = &mut scratch[..rows * g4];
     for t in 0..t_len {
-        let (prev, prev_rs) = if t == 0 { (state0, s2) } else { (&states[(t - 1) * s2..], t_len * s2) };
-        gemm(rows, g4, h, &mut gates[t * g4..], t_len * g4, true, (prev, prev_rs, 1), (w.recurrent, g4, 1));
-        for b in 0..rows {
+        let (h_prev, h_rs) = if t == 0 { (state0, s2) } else { (&states[(t - 1) * s2..], t_len * s2) };
+        let parts = [
+            Operand { a: &x[t * d.input..], a_rs: t_len * d.input, k: d.input, w: w.input },
+            Operand { a: h_prev, a_rs: h_rs, k: h, w: w.recurrent },
+        ];
+        small_gemm::product(rows, g4, g_t, g4, Start::Row(w.bias), &parts);
+        for (b, g) in g_t.chunks_exact_mut(g4).enumerate() {
             let r = b * t_len + t;
             let (before, now) = states.split_at_mut(r * s2);
             let c_prev = if t == 0 { &state0[b * s2 + h..(b + 1) * s2] } else { &before[(r - 1) * s2 + h..r * s2] };
-            cell_forward(&mut gates[r * g4..(r + 1) * g4], c_prev, &mut now[..s2]);
+            cell_forward(g, c_prev, &mut now[..s2]);
+        }
+        if let Some(kept) = kept.as_deref_mut() {
+            kept.extend_from_slice(g_t);
         }
     }
 }
 
-multiversion!(forward_chunk => forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], gates: &mut [f32]));
+multiversion!(forward_chunk => forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], scratch: &mut [f32], kept: Option<&mut Vec<f32>>));
 
 /// One chunk's weight gradients, summed over chunks afterwards.
 struct WeightGrads {
-    input: Vec<f32>,
-    recurrent: Vec<f32>,
+    /// `[D + H, 4H]`: the input weights' rows, then the recurrent weights'.
+    stacked: Vec<f32>,
     bias: Vec<f32>,
+}
+
+impl WeightGrads {
+    fn zeros(d: Dims) -> WeightGrads {
+        WeightGrads { stacked: vec![0.0; (d.input + d.hidden) * d.gates()], bias: vec![0.0; d.gates()] }
+    }
 }
 
 /// One chunk's borrowed inputs for backward.
@@ -318,20 +336,22 @@ struct ChunkIn<'a> {
 /// Backpropagation through time over one chunk: fills `d_gates` (pre-activation gate
 /// gradients of every step) and `d_state0`.
 #[inline(always)]
-fn bptt(d: Dims, w: Weights, c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
+fn bptt(d: Dims, recurrent_t: &[f32], c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
     let rows = c.state0.len() / s2;
     let mut dh = vec![0.0f32; rows * h];
     let mut dc = vec![0.0f32; rows * h];
     for t in (0..t_len).rev() {
-        for b in 0..rows {
+        let step = t * rows * g4..(t + 1) * rows * g4;
+        let (gates_t, d_gates_t) = (&c.gates[step.clone()], &mut d_gates[step]);
+        for (b, (gates, d_g)) in gates_t.chunks_exact(g4).zip(d_gates_t.chunks_exact_mut(g4)).enumerate() {
             let r = b * t_len + t;
             let c_prev = if t == 0 { &c.state0[b * s2 + h..(b + 1) * s2] } else { &c.states[(r - 1) * s2 + h..r * s2] };
-            let (gates, cell, d_out) = (&c.gates[r * g4..(r + 1) * g4], &c.states[r * s2 + h..(r + 1) * s2], &c.d_states[r * s2..(r + 1) * s2]);
-            cell_backward(gates, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h], &mut d_gates[r * g4..(r + 1) * g4]);
+            let (cell, d_out) = (&c.states[r * s2 + h..(r + 1) * s2], &c.d_states[r * s2..(r + 1) * s2]);
+            cell_backward(gates, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h], d_g);
         }
         // dL/dh of the step before (of the initial state at t = 0): dG_t · W_hhᵀ.
-        gemm(rows, h, g4, &mut dh, h, false, (&d_gates[t * g4..], t_len * g4, 1), (w.recurrent, 1, g4));
+        small_gemm::product(rows, h, &mut dh, h, Start::Zero, &[Operand { a: d_gates_t, a_rs: g4, k: g4, w: recurrent_t }]);
     }
     for b in 0..rows {
         d_state0[b * s2..b * s2 + h].copy_from_slice(&dh[b * h..(b + 1) * h]);
@@ -342,34 +362,43 @@ fn bptt(d: Dims, w: Weights, c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f3
 /// The weight gradients of one chunk as merged products over all its steps, and the
 /// input gradient when asked for.
 #[inline(always)]
-fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], d_x: Option<&mut [f32]>, out: &mut WeightGrads) {
+fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut [f32], d_x: Option<&mut [f32]>, out: &mut WeightGrads) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
-    let rows = c.state0.len() / s2;
-    let WeightGrads { input, recurrent, bias } = out;
-    gemm(d.input, g4, rows * t_len, input, g4, false, (c.x, 1, d.input), (d_gates, g4, 1));
-    // Step 0 pairs dG with the initial state; step t ≥ 1 with the outputs of step t - 1,
-    // one product per batch row.
-    gemm(h, g4, rows, recurrent, g4, false, (c.state0, 1, s2), (d_gates, t_len * g4, 1));
-    for b in 0..rows {
-        let (h_rows, g_rows) = (&c.states[b * t_len * s2..], &d_gates[(b * t_len + 1) * g4..]);
-        gemm(h, g4, t_len - 1, recurrent, g4, true, (h_rows, 1, s2), (g_rows, g4, 1));
+    let (rows, k) = (c.state0.len() / s2, d.input + d.hidden);
+    // Each step's gate gradients pair with that step's input and the hidden state before
+    // it (the initial state's at t = 0): gathered step-major like the gates, one
+    // `[rows·T, D + H]` matrix, so both weight gradients are one GEMM.
+    for (i, dst) in inputs.chunks_exact_mut(k).enumerate() {
+        let (t, b) = (i / rows, i % rows);
+        let h_prev = if t == 0 { &c.state0[b * s2..] } else { &c.states[(b * t_len + t - 1) * s2..] };
+        dst[..d.input].copy_from_slice(&c.x[(b * t_len + t) * d.input..(b * t_len + t + 1) * d.input]);
+        dst[d.input..].copy_from_slice(&h_prev[..h]);
     }
+    let WeightGrads { stacked, bias } = out;
+    gemm(k, g4, rows * t_len, stacked, g4, false, (inputs, 1, k), (d_gates, g4, 1));
     bias.fill(0.0);
     for row in d_gates.chunks_exact(g4) {
         bias.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
     }
     if let Some(d_x) = d_x {
-        gemm(rows * t_len, d.input, g4, d_x, d.input, false, (d_gates, g4, 1), (w.input, 1, g4));
+        // dG · W_ihᵀ, step-major into the gathered rows (no longer needed), then back to
+        // the batch-major input's layout.
+        gemm(rows * t_len, d.input, g4, inputs, k, false, (d_gates, g4, 1), (w.input, 1, g4));
+        for (i, src) in inputs.chunks_exact(k).enumerate() {
+            let (t, b) = (i / rows, i % rows);
+            d_x[(b * t_len + t) * d.input..(b * t_len + t + 1) * d.input].copy_from_slice(&src[..d.input]);
+        }
     }
 }
 
 #[inline(always)]
-fn backward_chunk_body(d: Dims, w: Weights, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], out: &mut WeightGrads) {
-    bptt(d, w, c, d_state0, d_gates);
-    products(d, w, c, d_gates, d_x, out);
+#[allow(clippy::too_many_arguments)]
+fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &[f32], c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads) {
+    bptt(d, recurrent_t, c, d_state0, d_gates);
+    products(d, w, c, d_gates, inputs, d_x, out);
 }
 
-multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], out: &mut WeightGrads));
+multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, recurrent_t: &[f32], c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads));
 
 fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
     let (g4, s2) = (d.gates(), d.state());
@@ -384,24 +413,44 @@ fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
     assert_eq!(w.bias.len(), g4, "lstm: bias size");
 }
 
-/// Runs the layer over the sequence from `state0` on up to `threads` threads.
+/// Runs the layer over the sequence from `state0` on up to `threads` threads, keeping
+/// the gates for [`backward`].
 pub fn forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize) -> Forward {
+    let mut gates: Vec<Vec<f32>> = chunks(d.batch).iter().map(|r| Vec::with_capacity(r.len() * d.steps * d.gates())).collect();
+    let states = run_forward(d, x, state0, w, threads, Some(&mut gates));
+    Forward { states, gates }
+}
+
+/// Hidden | cell after every step (`[B, T, 2H]`) without keeping the gates: scoring,
+/// where nothing is differentiated.
+pub fn states(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize) -> Vec<f32> {
+    run_forward(d, x, state0, w, threads, None)
+}
+
+/// Both forward passes: `kept` receives each chunk's gates when given.
+fn run_forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize, kept: Option<&mut Vec<Vec<f32>>>) -> Vec<f32> {
     check_sizes(d, x, state0, w);
-    let (g4, s2) = (d.gates(), d.state());
+    let s2 = d.state();
+    // Allocated here, on the calling thread (see `backward`).
     let mut states = vec![0.0f32; d.batch * d.steps * s2];
-    let mut gates = vec![0.0f32; d.batch * d.steps * g4];
+    let mut scratch = vec![0.0f32; d.batch * d.gates()];
     let ranges = chunks(d.batch);
+    let kept: Vec<Option<&mut Vec<f32>>> = match kept {
+        Some(kept) => kept.iter_mut().map(Some).collect(),
+        None => ranges.iter().map(|_| None).collect(),
+    };
     let parts: Vec<_> = ranges
         .iter()
         .zip(split_rows(&mut states, &ranges, d.steps * s2))
-        .zip(split_rows(&mut gates, &ranges, d.steps * g4))
-        .map(|((r, s), g)| (r.clone(), s, g))
+        .zip(split_rows(&mut scratch, &ranges, d.gates()))
+        .zip(kept)
+        .map(|(((r, s), g), k)| (r.clone(), s, g, k))
         .collect();
-    run_parallel(parts, threads, |(r, s, g)| {
+    run_parallel(parts, threads, |(r, s, g, k)| {
         let x = &x[r.start * d.steps * d.input..r.end * d.steps * d.input];
-        forward_chunk(d, x, &state0[r.start * s2..r.end * s2], w, s, g);
+        forward_chunk(d, x, &state0[r.start * s2..r.end * s2], w, s, g, k);
     });
-    Forward { states, gates }
+    states
 }
 
 /// The gradients of a loss with `d_states = dL/d(forward's states)` (`[B, T, 2H]`);
@@ -425,19 +474,22 @@ pub fn backward(
         "lstm: output gradient size"
     );
     let ranges = chunks(d.batch);
+    assert!(
+        saved.gates.len() == ranges.len() && saved.gates.iter().zip(&ranges).all(|(g, r)| g.len() == r.len() * t_len * g4),
+        "lstm: saved gates of another call"
+    );
+    // W_hhᵀ `[4H, H]`, so the per-step dh product reads its weights row by row.
+    let mut recurrent_t = vec![0.0f32; d.hidden * g4];
+    for (j, row) in w.recurrent.chunks_exact(g4).enumerate() {
+        row.iter().enumerate().for_each(|(g, &v)| recurrent_t[g * d.hidden + j] = v);
+    }
     let mut d_x = need_x.then(|| vec![0.0f32; x.len()]);
     let mut d_state0 = vec![0.0f32; state0.len()];
     // Every buffer is allocated here, on the calling thread: page faults of fresh memory
     // in worker threads serialise on the process's memory map and cost the second thread.
     let mut d_gates = vec![0.0f32; d.batch * t_len * g4];
-    let mut partials: Vec<WeightGrads> = ranges
-        .iter()
-        .map(|_| WeightGrads {
-            input: vec![0.0; d.input * g4],
-            recurrent: vec![0.0; d.hidden * g4],
-            bias: vec![0.0; g4],
-        })
-        .collect();
+    let mut inputs = vec![0.0f32; d.batch * t_len * (d.input + d.hidden)];
+    let mut partials: Vec<WeightGrads> = ranges.iter().map(|_| WeightGrads::zeros(d)).collect();
     let d_x_parts: Vec<Option<&mut [f32]>> = match d_x.as_mut() {
         Some(buf) => split_rows(buf, &ranges, t_len * d.input)
             .into_iter()
@@ -450,41 +502,36 @@ pub fn backward(
         .zip(d_x_parts)
         .zip(split_rows(&mut d_state0, &ranges, s2))
         .zip(split_rows(&mut d_gates, &ranges, t_len * g4))
+        .zip(split_rows(&mut inputs, &ranges, t_len * (d.input + d.hidden)))
         .zip(partials.iter_mut())
-        .map(|((((r, dx), ds), dg), out)| (r.clone(), dx, ds, dg, out))
+        .zip(&saved.gates)
+        .map(|((((((r, dx), ds), dg), hp), out), gates)| (r.clone(), dx, ds, dg, hp, out, gates))
         .collect();
-    run_parallel(parts, threads, |(r, dx, ds, dg, out)| {
+    run_parallel(parts, threads, |(r, dx, ds, dg, hp, out, gates)| {
         let rows = |per_row: usize| r.start * per_row..r.end * per_row;
         let c = ChunkIn {
             x: &x[rows(t_len * d.input)],
             state0: &state0[rows(s2)],
             states: &saved.states[rows(t_len * s2)],
-            gates: &saved.gates[rows(t_len * g4)],
+            gates,
             d_states: &d_states[rows(t_len * s2)],
         };
-        backward_chunk(d, w, c, dx, ds, dg, out);
+        backward_chunk(d, w, &recurrent_t, c, dx, ds, dg, hp, out);
     });
     // Chunk order, whichever thread made them.
     let mut partials = partials.into_iter();
-    let mut sum = partials.next().unwrap_or_else(|| WeightGrads {
-        input: vec![0.0; d.input * g4],
-        recurrent: vec![0.0; d.hidden * g4],
-        bias: vec![0.0; g4],
-    });
+    let mut sum = partials.next().unwrap_or_else(|| WeightGrads::zeros(d));
     for part in partials {
-        for (a, p) in [
-            (&mut sum.input, &part.input),
-            (&mut sum.recurrent, &part.recurrent),
-            (&mut sum.bias, &part.bias),
-        ] {
+        for (a, p) in [(&mut sum.stacked, &part.stacked), (&mut sum.bias, &part.bias)] {
             a.iter_mut().zip(p).for_each(|(a, p)| *a += p);
         }
     }
+    let recurrent = sum.stacked.split_off(d.input * g4);
     Grads {
         x: d_x,
         state0: d_state0,
-        input: sum.input,
-        recurrent: sum.recurrent,
+        input: sum.stacked,
+        recurrent,
         bias: sum.bias,
     }
 }

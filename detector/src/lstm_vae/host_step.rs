@@ -7,7 +7,7 @@ use burn::nn::Linear;
 
 use crate::backend::to_vec;
 use crate::error::DetectorError;
-use crate::lstm::FusedLstm;
+use crate::lstm::{FusedLstm, HostWeights};
 use crate::lstm::kernel::{self, Dims, Weights};
 
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
@@ -42,37 +42,20 @@ impl HostLinear {
 /// One LSTM layer's weights on the host.
 #[derive(Debug, Clone)]
 struct HostLstm {
-    input: Vec<f32>,
-    recurrent: Vec<f32>,
-    bias: Vec<f32>,
+    weights: HostWeights,
     hidden: usize,
 }
 
 impl HostLstm {
     fn read(lstm: &FusedLstm) -> Result<HostLstm, DetectorError> {
-        let crate::lstm::HostWeights { input, recurrent, bias } = lstm.host_weights()?;
-        Ok(HostLstm {
-            input,
-            recurrent,
-            bias,
-            hidden: lstm.hidden(),
-        })
+        Ok(HostLstm { weights: lstm.host_weights()?, hidden: lstm.hidden() })
     }
 
     /// One step from `state` (hidden | cell), which it replaces.
     fn step(&self, x: &[f32], state: &mut Vec<f32>) {
-        let d = Dims {
-            batch: 1,
-            steps: 1,
-            input: x.len(),
-            hidden: self.hidden,
-        };
-        let w = Weights {
-            input: &self.input,
-            recurrent: &self.recurrent,
-            bias: &self.bias,
-        };
-        *state = kernel::forward(d, x, state, w, 1).states;
+        let d = Dims { batch: 1, steps: 1, input: x.len(), hidden: self.hidden };
+        let HostWeights { input, recurrent, bias } = &self.weights;
+        *state = kernel::states(d, x, state, Weights { input, recurrent, bias }, 1);
     }
 }
 

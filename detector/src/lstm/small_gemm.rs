@@ -1,0 +1,213 @@
+//! The per-step products of the fused LSTM: a few batch rows times a weight matrix that
+//! stays where it is.
+//!
+//! A general GEMM packs its right operand on every call; per LSTM step that operand is
+//! the same `[H, 4H]` weight matrix, so packing it 200 times per sequence cost more than
+//! the arithmetic it arranged. Here the weights are read in their row-major layout
+//! (`w[k][n]`, columns contiguous), a block of 4 rows × 64 columns is held in 16 vector
+//! accumulators, and each row's operand element is broadcast against a row of weights.
+//!
+//! Every output element is one chain of fused multiply-adds over `k` in ascending order,
+//! operand after operand, starting from its [`Start`]: the same arithmetic whatever
+//! block, tail or instruction set computes it, so the result has the same bits on any
+//! x86-64 CPU (without AVX-512 the elements are computed one at a time with `mul_add`,
+//! which is correctly rounded in hardware or software alike).
+
+use std::ops::Range;
+
+/// Lanes of one vector accumulator (an AVX-512 register of `f32`).
+const LANES: usize = 16;
+
+/// One left operand and its weights: rows `a[r * a_rs .. r * a_rs + k]`, weights
+/// `w[k × n]` row-major with `n` the product's columns.
+#[derive(Clone, Copy)]
+pub struct Operand<'a> {
+    pub a: &'a [f32],
+    pub a_rs: usize,
+    pub k: usize,
+    pub w: &'a [f32],
+}
+
+/// What a product's chains start from.
+#[derive(Clone, Copy)]
+pub enum Start<'a> {
+    /// The same `n` values for every row (a bias).
+    Row(&'a [f32]),
+    /// Zero.
+    Zero,
+}
+
+impl Start<'_> {
+    #[inline(always)]
+    fn value(&self, col: usize) -> f32 {
+        match self {
+            Start::Row(row) => row[col],
+            Start::Zero => 0.0,
+        }
+    }
+}
+
+/// `dst[r][0..n] = start + Σ_parts a[r] · w` for `rows` rows, row `r` of `dst` at
+/// `r * dst_rs`.
+#[inline(always)]
+pub fn product(rows: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    if let Start::Row(row) = start {
+        assert!(row.len() >= n, "small_gemm: start row too short");
+    }
+    for p in parts {
+        assert!(p.k == 0 || rows == 0 || (rows - 1) * p.a_rs + p.k <= p.a.len(), "small_gemm: operand out of bounds");
+        assert!(p.w.len() >= p.k * n, "small_gemm: weights out of bounds");
+    }
+    if rows == 0 || n == 0 {
+        return;
+    }
+    assert!((rows - 1) * dst_rs + n <= dst.len(), "small_gemm: destination out of bounds");
+    // Column blocks outside, rows inside: a block's weights (k × 64 values) are read
+    // from memory once and from L1 for the other rows.
+    let mut c = 0;
+    while c + 4 * LANES <= n {
+        column_block::<4>(rows, c, n, dst, dst_rs, start, parts);
+        c += 4 * LANES;
+    }
+    match (n - c) / LANES {
+        3 => column_block::<3>(rows, c, n, dst, dst_rs, start, parts),
+        2 => column_block::<2>(rows, c, n, dst, dst_rs, start, parts),
+        1 => column_block::<1>(rows, c, n, dst, dst_rs, start, parts),
+        _ => {}
+    }
+    c += (n - c) / LANES * LANES;
+    columns(0..rows, c..n, n, dst, dst_rs, start, parts);
+}
+
+/// `V` vectors of columns from `col0`, every row: blocks of 4 rows, then the rest.
+#[inline(always)]
+fn column_block<const V: usize>(rows: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    let mut r = 0;
+    while r + 4 <= rows {
+        vector_block::<4, V>(r, col0, n, dst, dst_rs, start, parts);
+        r += 4;
+    }
+    match rows - r {
+        3 => vector_block::<3, V>(r, col0, n, dst, dst_rs, start, parts),
+        2 => vector_block::<2, V>(r, col0, n, dst, dst_rs, start, parts),
+        1 => vector_block::<1, V>(r, col0, n, dst, dst_rs, start, parts),
+        _ => {}
+    }
+}
+
+/// The columns `cols` of `rows`, one element at a time.
+#[inline(always)]
+fn columns(rows: Range<usize>, cols: Range<usize>, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    for col in cols {
+        for r in rows.clone() {
+            let mut acc = start.value(col);
+            for p in parts {
+                let a = &p.a[r * p.a_rs..r * p.a_rs + p.k];
+                for (kk, &a) in a.iter().enumerate() {
+                    acc = a.mul_add(p.w[kk * n + col], acc);
+                }
+            }
+            dst[r * dst_rs + col] = acc;
+        }
+    }
+}
+
+/// `R` rows × `V` vectors of columns from `col0`: in AVX-512 registers where the CPU has
+/// them (the compiler does not keep portable accumulators in registers reliably), one
+/// element at a time otherwise.
+#[inline(always)]
+fn vector_block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F.
+        return unsafe { avx512::block::<R, V>(row0, col0, n, dst, dst_rs, start, parts) };
+    }
+    columns(row0..row0 + R, col0..col0 + V * LANES, n, dst, dst_rs, start, parts)
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{LANES, Operand, Start};
+    use std::arch::x86_64::{__m512, _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_set1_ps, _mm512_setzero_ps, _mm512_storeu_ps};
+
+    /// See [`super::vector_block`]: 16 accumulators of 16 lanes at most (R 4, V 4), the
+    /// weights loaded once per `k` for all R rows.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::needless_range_loop)] // `kk` indexes every row's operand and the weights
+    pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+        let first: [__m512; V] = match start {
+            // SAFETY: the slice holds V·16 values.
+            Start::Row(row) => std::array::from_fn(|v| unsafe { _mm512_loadu_ps(row[col0 + v * LANES..col0 + (v + 1) * LANES].as_ptr()) }),
+            Start::Zero => [_mm512_setzero_ps(); V],
+        };
+        let mut acc = [first; R];
+        for p in parts {
+            let a: [&[f32]; R] = std::array::from_fn(|r| {
+                let at = (row0 + r) * p.a_rs;
+                &p.a[at..at + p.k]
+            });
+            for kk in 0..p.k {
+                let w = &p.w[kk * n + col0..kk * n + col0 + V * LANES];
+                let mut wv = [_mm512_setzero_ps(); V];
+                for (v, wv) in wv.iter_mut().enumerate() {
+                    // SAFETY: `w` holds V·16 values.
+                    *wv = unsafe { _mm512_loadu_ps(w[v * LANES..].as_ptr()) };
+                }
+                let w = wv;
+                for r in 0..R {
+                    let s = _mm512_set1_ps(a[r][kk]);
+                    for v in 0..V {
+                        acc[r][v] = _mm512_fmadd_ps(s, w[v], acc[r][v]);
+                    }
+                }
+            }
+        }
+        for (r, acc) in acc.iter().enumerate() {
+            let at = (row0 + r) * dst_rs + col0;
+            let row = &mut dst[at..at + V * LANES];
+            for (v, acc) in acc.iter().enumerate() {
+                // SAFETY: `row` holds V·16 values.
+                unsafe { _mm512_storeu_ps(row[v * LANES..].as_mut_ptr(), *acc) };
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shape of block and tail, from a bias row and from zero, against a plain
+    /// triple loop with the same chain of multiply-adds: equal bits, and the padding
+    /// between `dst`'s rows untouched.
+    #[test]
+    fn blocks_and_tails_compute_the_plain_chain() {
+        let value = |i: usize| ((i * 7919 + 13) % 997) as f32 / 997.0 - 0.5;
+        for (rows, n, k1, k2) in [(1, 1, 1, 0), (3, 20, 17, 5), (4, 64, 4, 64), (16, 256, 17, 64), (7, 83, 9, 33), (5, 128, 0, 32)] {
+            let (a1, a2): (Vec<f32>, Vec<f32>) = ((0..rows * (k1 + 3)).map(value).collect(), (0..rows * k2).map(|i| value(i + 5)).collect());
+            let (w1, w2): (Vec<f32>, Vec<f32>) = ((0..k1 * n).map(|i| value(i + 11)).collect(), (0..k2 * n).map(|i| value(i + 17)).collect());
+            let bias: Vec<f32> = (0..n).map(|i| value(i + 29)).collect();
+            let parts = [Operand { a: &a1, a_rs: k1 + 3, k: k1, w: &w1 }, Operand { a: &a2, a_rs: k2, k: k2, w: &w2 }];
+            let dst_rs = n + 2;
+            let init: Vec<f32> = (0..rows * dst_rs).map(|i| value(i + 23)).collect();
+            for (start, first) in [(Start::Row(&bias), bias.clone()), (Start::Zero, vec![0.0; n])] {
+                let mut got = init.clone();
+                product(rows, n, &mut got, dst_rs, start, &parts);
+                let mut want = init.clone();
+                for r in 0..rows {
+                    for c in 0..n {
+                        let mut acc = first[c];
+                        for kk in 0..k1 {
+                            acc = a1[r * (k1 + 3) + kk].mul_add(w1[kk * n + c], acc);
+                        }
+                        for kk in 0..k2 {
+                            acc = a2[r * k2 + kk].mul_add(w2[kk * n + c], acc);
+                        }
+                        want[r * dst_rs + c] = acc;
+                    }
+                }
+                assert_eq!(got, want, "rows {rows}, n {n}, k {k1}+{k2}");
+            }
+        }
+    }
+}
