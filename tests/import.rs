@@ -377,6 +377,12 @@ fn runs_study(dir: &Path, mode: &str) -> serde_json::Value {
 }
 
 fn runs_study_with(dir: &Path, mode: &str, fit: &str, methods: &str) -> serde_json::Value {
+    runs_study_full(dir, mode, fit, methods, "").0
+}
+
+/// As [`runs_study_with`] with `pointwise` lines added to its `[pointwise]` section; also
+/// returns the report's table.md.
+fn runs_study_full(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: &str) -> (serde_json::Value, String) {
     let runs = dir.join("runs");
     if !runs.is_dir() {
         let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
@@ -392,19 +398,21 @@ fn runs_study_with(dir: &Path, mode: &str, fit: &str, methods: &str) -> serde_js
         let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(output.status.success(), "{}", stderr(&output));
     }
-    let experiment = dir.join(format!("{mode}-{fit}.toml"));
+    let tag = pointwise.bytes().fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(u32::from(b)));
+    let experiment = dir.join(format!("{mode}-{fit}-{tag}.toml"));
     std::fs::write(
         &experiment,
         format!(
-            "name = \"runs\"\ndataset = \"ds\"\nmethods = {methods}\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\nfit = \"{fit}\"\n\n\
+            "name = \"runs\"\ndataset = \"ds\"\nmethods = {methods}\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\nfit = \"{fit}\"\n{pointwise}\n\
              [lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = 40\n"
         ),
     )
     .expect("written");
-    let out = dir.join(format!("results-{mode}-{fit}"));
+    let out = dir.join(format!("results-{mode}-{fit}-{tag}"));
     let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out), "--jobs", "2"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json")
+    let table = std::fs::read_to_string(out.join("table.md")).expect("table");
+    (serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json"), table)
 }
 
 #[test]
@@ -429,6 +437,29 @@ fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
     assert!(f1(&per_run, "hotelling_t2") > 0.5, "a T² per run: F1 {}", f1(&per_run, "hotelling_t2"));
     assert_eq!(per_run["rows"][0]["summary"]["threshold_c"], 0.0);
     assert_eq!(per_run["rows"][0]["chunks"][0].as_u64().map(|n| n >= 16 * 2), Some(true), "chunks of all 16 runs");
+}
+
+#[test]
+fn a_model_per_file_on_few_rows_fits_on_overlapping_chunks_and_says_so() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    // 400 training rows per run: 8 chunks of 50, about 6 to fit on.
+    let (adapted, table) = runs_study_full(tmp.path(), "auto", "per-series", "[\"lstm_vae\"]", "");
+    let plans = adapted["rows"][0]["plans"].as_array().expect("plans").clone();
+    assert_eq!(plans.len(), 16, "a plan per run's model");
+    for p in &plans {
+        assert_eq!(p["adapted"], true, "{p}");
+        assert!(p["stride"].as_u64().is_some_and(|s| s < 50), "overlapping fitting chunks: {p}");
+        assert!(p["fit_chunks"].as_u64().is_some_and(|n| n >= 20), "many more than the 6 plain ones: {p}");
+        assert!(p["patience"].as_u64().is_some_and(|n| n > 4), "patience long enough in updates: {p}");
+    }
+    assert!(table.contains("Small data") && table.contains("16 of 16 model fits"), "{table}");
+    // The study's own stride is kept; the plain chunks' count shows what was adapted.
+    let (own, table) = runs_study_full(tmp.path(), "auto", "per-series", "[\"lstm_vae\"]", "train_stride = 50");
+    let plans = own["rows"][0]["plans"].as_array().expect("plans").clone();
+    assert!(plans.iter().all(|p| p["stride"] == 50 && p["fit_chunks"].as_u64().is_some_and(|n| n < 8)), "{plans:?}");
+    assert!(table.contains("Small data"), "batch and patience still adapt: {table}");
+    let chunks = |v: &serde_json::Value| v["rows"][0]["chunks"].clone();
+    assert_eq!(chunks(&adapted)[1], chunks(&own)[1], "the same chunks held out for c");
 }
 
 #[test]

@@ -21,6 +21,7 @@ pub mod preprocess;
 pub mod rbf_sum;
 pub mod sampling;
 pub mod series;
+pub mod small_data;
 pub mod scores_file;
 pub mod threshold;
 

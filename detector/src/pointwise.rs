@@ -41,6 +41,10 @@ pub struct PointwiseConfig {
     /// overlapping ones, many more sequences from few training rows. Chunks held out to
     /// choose c never overlap a fitting chunk.
     pub train_stride: usize,
+    /// Whether small data adapts the fit (`crate::small_data`: overlapping fitting chunks
+    /// when `train_stride` is 0, the LSTM-VAE's batch and patience); `false` fits with the
+    /// settings as given (but a batch never larger than the chunks).
+    pub adapt_small_data: bool,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -72,6 +76,7 @@ impl Default for PointwiseConfig {
             fit: Fit::Pooled,
             warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
             train_stride: 0,
+            adapt_small_data: true,
         }
     }
 }

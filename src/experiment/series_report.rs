@@ -2,7 +2,8 @@
 //! (every test step's margin and alarm per method) and ROC/PR pictures per input.
 
 use super::report::{colour, curve_picture};
-use super::series_study::{SeriesResults, StepScores};
+use super::series_study::{SeriesResults, SeriesRow, StepScores};
+use feedlab_detector::small_data::FitPlan;
 use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
@@ -72,8 +73,47 @@ pub fn markdown(results: &SeriesResults) -> String {
                 s.best_f1_oracle,
             );
         }
+        let rows: Vec<&SeriesRow> = results.rows.iter().filter(|r| r.input == input).collect();
+        out += &plan_line(&rows);
     }
     out
+}
+
+/// `a` or `a–b` for the smallest and largest of `values`.
+fn span(values: impl Iterator<Item = usize>) -> String {
+    let v: Vec<usize> = values.collect();
+    match (v.iter().min(), v.iter().max()) {
+        (Some(a), Some(b)) if a == b => a.to_string(),
+        (Some(a), Some(b)) => format!("{a}–{b}"),
+        _ => "—".into(),
+    }
+}
+
+/// What the small-data rules changed for one input's models, in a sentence (nothing
+/// when they changed nothing).
+fn plan_line(rows: &[&SeriesRow]) -> String {
+    let Some(first) = rows.first() else { return String::new() };
+    let adapted: Vec<&FitPlan> = first.plans.iter().filter(|p| p.adapted).collect();
+    if adapted.is_empty() {
+        return String::new();
+    }
+    let mut line = format!(
+        "\nSmall data: {} of {} model fits were adapted (`pointwise.adapt_small_data`); they fitted on chunks starting every {} samples ({} chunks per fit)",
+        adapted.len(),
+        first.plans.len(),
+        span(adapted.iter().map(|p| p.stride)),
+        span(adapted.iter().map(|p| p.fit_chunks)),
+    );
+    if let Some(vae) = rows.iter().find(|r| r.method.is(Method::LstmVae) || r.method.is(Method::LstmVaeFixed)) {
+        let plans = &vae.plans;
+        line += &format!(
+            "; the LSTM-VAE trained with batch {}, patience {} epochs, at most {} epochs",
+            span(plans.iter().map(|p| p.batch_size)),
+            span(plans.iter().map(|p| p.patience)),
+            span(plans.iter().map(|p| p.max_epochs)),
+        );
+    }
+    line + ".\n"
 }
 
 /// The results as CSV, one row per (input, method).

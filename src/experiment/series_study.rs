@@ -14,6 +14,7 @@ use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins
 use feedlab_detector::normalise::{NormalisationReport, normalise};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
 use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
+use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -30,6 +31,10 @@ pub struct SeriesRow {
     pub summary: PointwiseSummary,
     /// Normal training chunks fitted on, and held out to choose c.
     pub chunks: (usize, usize),
+    /// How each model was fitted (one per file with `fit = "per-series"`): the study's
+    /// settings or their small-data adaptation.
+    #[serde(default)]
+    pub plans: Vec<FitPlan>,
     /// Wall time of fitting and scoring, s.
     pub duration_secs: f64,
 }
@@ -109,6 +114,7 @@ struct Part {
     c: f64,
     scored: Vec<ScoredSeries>,
     chunks: (usize, usize),
+    plan: FitPlan,
     secs: f64,
 }
 
@@ -139,7 +145,11 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     let p = &exp.file.pointwise;
     let (train, test) = (of_file(train, job.file.as_ref()), of_file(test, job.file.as_ref()));
     let whose = job.file.as_ref().map_or_else(String::new, |f| format!(" of {f}"));
-    let (fit_chunks, calibration) = fitting_and_held_out(&train, &job.input, p.steps, p.stride(), p.calibration_fraction, p.seed)?;
+    // Small data: overlapping fitting chunks when the plain ones are few (the chunks held
+    // out for c stay the same), then the LSTM-VAE's batch and patience for that many.
+    let plain = fitting_and_held_out(&train, &job.input, p.steps, p.steps, p.calibration_fraction, p.seed)?;
+    let stride = if p.adapt_small_data { small_data::stride(p.steps, p.train_stride, plain.0.len()) } else { p.stride() };
+    let (fit_chunks, calibration) = if stride == p.steps { plain } else { fitting_and_held_out(&train, &job.input, p.steps, stride, p.calibration_fraction, p.seed)? };
     if fit_chunks.len() < 2 || calibration.is_empty() {
         anyhow::bail!(
             "{} anomaly-free training chunks{whose} of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
@@ -147,9 +157,10 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
             p.steps
         );
     }
-    // Small data (a model per file): a batch is never larger than the data.
+    let training = &settings.lstm_vae.training;
+    let plan = if p.adapt_small_data { small_data::plan(fit_chunks.len(), stride, p.steps, p.train_stride, training) } else { small_data::as_given(fit_chunks.len(), p.steps, p.train_stride, training) };
     let mut settings = settings.clone();
-    settings.lstm_vae.training.batch_size = settings.lstm_vae.training.batch_size.min(fit_chunks.len());
+    settings.lstm_vae.training = plan.apply(&settings.lstm_vae.training);
     settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
     let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, &settings)?;
     let (test_windows, places) = scoring_chunks(&test, &job.input, p.steps, warmup(p.steps, p.warmup_fraction), 1 << 20)?;
@@ -163,7 +174,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         let c = quantile(&normal_margins, p.threshold_quantile);
         let stitched = stitch(&test, &places, &margins)?;
         let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
-        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), secs });
+        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, secs });
     }
     Ok(out)
 }
@@ -175,10 +186,12 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     let (input, method) = (parts[0].input.clone(), parts[0].method);
     let c = if per_file { 0.0 } else { parts[0].c };
     let mut chunks = (0, 0);
+    let mut plans = Vec::new();
     let mut secs = 0.0;
     let mut series: Vec<ScoredSeries> = Vec::new();
     for part in parts {
         chunks = (chunks.0 + part.chunks.0, chunks.1 + part.chunks.1);
+        plans.push(part.plan);
         secs += part.secs;
         let shift = if per_file { part.c } else { 0.0 };
         series.extend(part.scored.into_iter().map(|mut s| {
@@ -188,7 +201,7 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     }
     series.sort_by_key(|s| s.series_id);
     let summary = summary(&series, c, exp);
-    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
+    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, plans, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
 }
 
 /// The point-wise metrics of `series` at constant `c`, with the ROC-AUC's interval.
@@ -226,7 +239,7 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
         let summary = summary(&series, 0.0, exp);
         let method = MethodId::External(x.name.clone());
         out.push((
-            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), duration_secs: 0.0 },
+            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), plans: Vec::new(), duration_secs: 0.0 },
             StepScores { input: x.input.clone(), method, c: 0.0, series },
         ));
     }
