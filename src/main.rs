@@ -119,7 +119,9 @@ enum Command {
         record: recording::RecordArgs,
     },
     /// Online detection: CSV observations on stdin (header with channel names; a blank
-    /// line or `reset` starts a new execution), one line per step on stdout.
+    /// line or `reset` starts a new execution), one line per step on stdout. A model of
+    /// imported series restarts its state every `steps` samples, where `score` cuts the
+    /// series, so it never runs longer than the chunks it was trained on.
     Detect {
         /// Checkpoint folder.
         #[arg(long)]

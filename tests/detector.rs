@@ -308,3 +308,40 @@ fn detect(model: &str, input: &str) -> std::process::Output {
     child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("input written");
     child.wait_with_output().expect("detect ends")
 }
+
+/// A model of series chunks streams a long series in chunks of its training length: the
+/// model restarts every `steps` samples, where batch scoring cuts the series, so the
+/// stream's scores are the batch scores of consecutive chunks.
+#[test]
+fn a_series_model_streams_in_chunks_of_its_training_length() {
+    use feedlab_detector::channels::RawWindow;
+    let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
+    let steps = 20;
+    let values: Vec<Vec<f64>> = (0..400)
+        .map(|i| {
+            let t = i as f64 * 0.3;
+            vec![t.sin() + 0.02 * ((i * 7919 % 13) as f64 - 6.0), (0.5 * t).cos() + 0.01 * ((i * 104_729 % 7) as f64)]
+        })
+        .collect();
+    let windows: Vec<RawWindow> = values
+        .chunks(steps)
+        .enumerate()
+        .map(|(k, rows)| RawWindow { id: k as u32, times_s: (0..steps).map(|i| (k * steps + i) as f64).collect(), values: rows.to_vec() })
+        .collect();
+    let mut config = small_config();
+    config.model.steps = steps;
+    config.model.hidden = 8;
+    config.training.max_epochs = 3;
+    let detector = LstmVaeDetector::fit_windows(&windows[..16], &[], &channels, config, &mut |_| {}).expect("training runs");
+    let batch = detector.score_windows(&windows).expect("batch");
+    let mut stream = detector.stream(ThresholdKind::StateBased);
+    let mut restarted = 0;
+    for (i, row) in values.iter().enumerate() {
+        let step = stream.push(row).expect("step");
+        let expected = batch[i / steps].score[i % steps];
+        assert!((step.score - expected).abs() <= 1e-4 * expected.abs().max(1.0), "sample {i}: {} streamed, {expected} in its chunk", step.score);
+        assert_eq!(step.step, i, "one execution: the steps count on");
+        restarted += usize::from(i > 0 && i % steps == 0);
+    }
+    assert_eq!(restarted, 19, "every chunk boundary of the 400 samples was compared");
+}

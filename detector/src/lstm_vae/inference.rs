@@ -61,6 +61,13 @@ pub struct StreamStep {
 ///
 /// The observations must arrive at the model's step rate (20 Hz for the default of 140
 /// steps over the 7 s feeding window); the first one sets the offsets.
+///
+/// A model of imported series was trained on chunks of `steps` samples, each from a fresh
+/// state with its own first row's offsets. Its stream never runs longer than that: every
+/// `steps` samples the model state and the offsets restart (the alarm count goes on), at
+/// the chunk boundaries where `feedlab score` cuts the series, so streaming a series
+/// gives its batch scores (tested) and the LSTM never leaves the range of sequence
+/// lengths it was trained on.
 pub struct StreamingDetector<'a> {
     detector: &'a LstmVaeDetector,
     kind: ThresholdKind,
@@ -68,6 +75,10 @@ pub struct StreamingDetector<'a> {
     state: Option<HostState>,
     first: Option<Vec<f64>>,
     step: usize,
+    /// Samples after which the model state restarts (series models), and those since the
+    /// last restart.
+    horizon: Option<usize>,
+    since_restart: usize,
     counter: AlarmCounter,
 }
 
@@ -80,6 +91,8 @@ impl<'a> StreamingDetector<'a> {
             state: None,
             first: None,
             step: 0,
+            horizon: detector.preprocessor.channels.is_series().then_some(detector.preprocessor.steps),
+            since_restart: 0,
             counter: AlarmCounter::new(detector.config.threshold.min_alarm_steps),
         }
     }
@@ -96,6 +109,10 @@ impl<'a> StreamingDetector<'a> {
             return Err(DetectorError::ChannelCount { expected: pre.width(), names: pre.channels.joined(), got: row.len() });
         }
         check_finite("stream", &pre.channels.names, self.step, row)?;
+        if self.horizon == Some(self.since_restart) {
+            (self.state, self.first, self.since_restart) = (None, None, 0);
+        }
+        self.since_restart += 1;
         let first = self.first.get_or_insert_with(|| row.to_vec());
         let x = pre.row(row, first);
         let host = &self.detector.host;
