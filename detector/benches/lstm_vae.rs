@@ -201,7 +201,7 @@ fn scoring(c: &mut Criterion) {
                 ),
                 |b| {
                     b.iter(|| {
-                        black_box(score_sequences(&model, &batch, BATCH, &device).expect("scored"))
+                        black_box(score_sequences(&model, &batch, BATCH).expect("scored"))
                     })
                 },
             );

@@ -133,7 +133,7 @@ fn run_parallel<P: Send>(parts: Vec<P>, threads: usize, work: impl Fn(P) + Sync)
 /// `dst[m×n] (+)= lhs[m×k] · rhs[k×n]`, each operand given by its row and column strides
 /// (`dst`'s columns are contiguous). Bounds are checked here so the call below is sound.
 #[allow(clippy::too_many_arguments)]
-fn gemm(
+pub(crate) fn gemm(
     m: usize,
     n: usize,
     k: usize,

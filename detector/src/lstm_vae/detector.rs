@@ -8,7 +8,6 @@ use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 use burn::module::Module;
-use burn::prelude::*;
 use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
@@ -109,8 +108,8 @@ pub struct LstmVaeDetector {
     pub calibration: Calibration,
     /// How it was fitted.
     pub report: FitReport,
-    pub(crate) device: Device,
-    /// The model's step path on the host, for streaming.
+
+    /// The model on the host, for streaming (batch scoring makes its own from `model`).
     pub(crate) host: HostModel,
 }
 
@@ -229,11 +228,11 @@ impl LstmVaeDetector {
         // The SVR and c each come from normal executions of their own, which neither the
         // weights nor early stopping saw, so the false-alarm rate c was chosen for is
         // not optimistic.
-        let svr_scored = score_sequences(&model, &subset(&all, &parts.svr), t.batch_size, &device)?;
+        let svr_scored = score_sequences(&model, &subset(&all, &parts.svr), t.batch_size)?;
         let z: Vec<Vec<f32>> = svr_scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
         let scores: Vec<f32> = svr_scored.iter().flat_map(|s| s.score.iter().copied()).collect();
         let threshold = StateThreshold::fit(&z, &scores, &config.threshold, t.seed)?;
-        let scored = score_sequences(&model, &subset(&all, &parts.calibration), t.batch_size, &device)?;
+        let scored = score_sequences(&model, &subset(&all, &parts.calibration), t.batch_size)?;
         let min_steps = config.threshold.min_alarm_steps;
         let rate = config.threshold.target_false_alarm_rate;
         let calibration_scores: Vec<(Vec<f64>, Vec<f64>)> = scored
@@ -257,7 +256,7 @@ impl LstmVaeDetector {
             duration_secs: started.elapsed().as_secs_f64(),
         };
         let host = model.host()?;
-        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device, host })
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
     }
 
     pub(crate) fn from_parts(
@@ -269,7 +268,7 @@ impl LstmVaeDetector {
         report: FitReport,
     ) -> Result<LstmVaeDetector, DetectorError> {
         let host = model.host()?;
-        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, device: backend::device(), host })
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
     }
 
     /// The channels it reads.
@@ -288,7 +287,7 @@ impl LstmVaeDetector {
         let rows = windows.iter().map(|w| self.preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
         let steps = self.preprocessor.steps;
         let sequences = Sequences::from_rows(steps, channels.len(), rows);
-        let scored = score_sequences(&self.model, &sequences, self.config.training.batch_size, &self.device)?;
+        let scored = score_sequences(&self.model, &sequences, self.config.training.batch_size)?;
         Ok(windows
             .iter()
             .zip(scored)

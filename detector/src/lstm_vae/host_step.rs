@@ -1,7 +1,9 @@
-//! The streaming detector's model step on the host: both LSTM cells through the fused
-//! kernel (batch 1, one step), the heads and the NLL as plain loops, with no tensor
-//! allocation or operation dispatch per step. Batch scoring stays on burn tensors; the
-//! two agree within float rounding (tested in `tests/detector.rs`).
+//! The LSTM-VAE's inference on the host, with no tensor allocation or operation
+//! dispatch: the streaming detector's step (both LSTM cells through the fused kernel at
+//! batch 1, the heads and the NLL as plain loops) and batch scoring (both LSTMs over
+//! whole sequences by the fused kernel, each head one product over every step, the NLL
+//! per step). Training stays on burn tensors; the host paths read the same weights and
+//! agree with each other within float rounding (tested in `tests/detector.rs`).
 
 use burn::nn::Linear;
 
@@ -37,6 +39,27 @@ impl HostLinear {
         }
         y
     }
+
+    /// `rows` inputs of `width` values, `stride` apart in `x`: their outputs, row-major,
+    /// in one product.
+    fn forward_rows(&self, x: &[f32], stride: usize, width: usize, rows: usize) -> Vec<f32> {
+        let out = self.bias.len();
+        let mut y: Vec<f32> = self.bias.repeat(rows);
+        kernel::gemm(rows, out, width, &mut y, out, true, (x, stride, 1), (&self.weight, out, 1));
+        y
+    }
+}
+
+/// -log N(x; mean, softplus(raw) + min_variance), summed in f64: the terms are a few
+/// units each and of both signs.
+fn nll(x: &[f32], mean: &[f32], raw: &[f32], min_variance: f32) -> f64 {
+    let mut nll = 0.0f64;
+    for ((x, m), r) in x.iter().zip(mean).zip(raw) {
+        let v = (softplus(*r) + min_variance) as f64;
+        let e = (x - m) as f64;
+        nll += 0.5 * (e * e / v + v.ln() + LN_2PI);
+    }
+    nll
 }
 
 /// One LSTM layer's weights on the host.
@@ -54,8 +77,19 @@ impl HostLstm {
     /// One step from `state` (hidden | cell), which it replaces.
     fn step(&self, x: &[f32], state: &mut Vec<f32>) {
         let d = Dims { batch: 1, steps: 1, input: x.len(), hidden: self.hidden };
+        *state = kernel::states(d, x, state, self.weights(), 1);
+    }
+
+    /// Hidden | cell after every step of `batch` sequences `x [batch, steps, input]` from
+    /// zero state, on the thread budget.
+    fn sequences(&self, x: &[f32], batch: usize, steps: usize) -> Vec<f32> {
+        let d = Dims { batch, steps, input: x.len() / (batch * steps).max(1), hidden: self.hidden };
+        kernel::states(d, x, &vec![0.0; batch * 2 * self.hidden], self.weights(), crate::lstm::threads::budget())
+    }
+
+    fn weights(&self) -> Weights<'_> {
         let HostWeights { input, recurrent, bias } = &self.weights;
-        *state = kernel::states(d, x, state, Weights { input, recurrent, bias }, 1);
+        Weights { input, recurrent, bias }
     }
 }
 
@@ -121,14 +155,28 @@ impl HostModel {
         let hd = &state.decoder[..self.decoder.hidden];
         let mean = self.x_mean.forward(hd);
         let raw = self.x_variance.forward(hd);
-        // Summed in f64: the terms are a few units each and of both signs.
-        let mut nll = 0.0f64;
-        for ((x, m), r) in x.iter().zip(&mean).zip(&raw) {
-            let v = (softplus(*r) + self.min_variance) as f64;
-            let e = (x - m) as f64;
-            nll += 0.5 * (e * e / v + v.ln() + LN_2PI);
-        }
+        let nll = nll(x, &mean, &raw, self.min_variance);
         HostStep { score: nll, z }
+    }
+
+    /// Scores (`[batch·steps]`) and latent means (`[batch·steps, latent]`) of `batch`
+    /// sequences `x [batch, steps, channels]`, each from zero state.
+    pub(crate) fn score_batch(&self, x: &[f32], batch: usize, steps: usize) -> (Vec<f32>, Vec<f32>) {
+        let rows = batch * steps;
+        let width = x.len() / rows.max(1);
+        let (he, hd) = (self.encoder.hidden, self.decoder.hidden);
+        let encoded = self.encoder.sequences(x, batch, steps);
+        let z = self.z_mean.forward_rows(&encoded, 2 * he, he, rows);
+        let decoded = self.decoder.sequences(&z, batch, steps);
+        let mean = self.x_mean.forward_rows(&decoded, 2 * hd, hd, rows);
+        let raw = self.x_variance.forward_rows(&decoded, 2 * hd, hd, rows);
+        let scores = (0..rows)
+            .map(|r| {
+                let at = r * width..(r + 1) * width;
+                nll(&x[at.clone()], &mean[at.clone()], &raw[at], self.min_variance) as f32
+            })
+            .collect();
+        (scores, z)
     }
 }
 

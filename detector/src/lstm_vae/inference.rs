@@ -1,13 +1,10 @@
 //! Scoring: batch scores of whole sequences, and the streaming detector that carries
 //! the LSTM state from one 20 Hz step to the next.
 
-use burn::prelude::*;
-
 use super::data::Sequences;
 use super::detector::LstmVaeDetector;
 use super::host_step::HostState;
-use super::model::{LstmVae, gaussian_nll};
-use crate::backend::to_vec;
+use super::model::LstmVae;
 use crate::channels::check_finite;
 use crate::error::DetectorError;
 use crate::threshold::{AlarmCounter, ThresholdKind};
@@ -21,17 +18,16 @@ pub struct SequenceScores {
     pub z: Vec<Vec<f32>>,
 }
 
-/// Scores sequences in batches of `batch_size` with `model` (inference mode).
-pub fn score_sequences(model: &LstmVae, sequences: &Sequences, batch_size: usize, device: &Device) -> Result<Vec<SequenceScores>, DetectorError> {
+/// Scores sequences in batches of `batch_size` with `model`, on the host (see
+/// `host_step`): the same model as burn's forward pass, without its tensor operations.
+pub fn score_sequences(model: &LstmVae, sequences: &Sequences, batch_size: usize) -> Result<Vec<SequenceScores>, DetectorError> {
+    let host = model.host()?;
     let steps = sequences.steps;
     let mut out = Vec::with_capacity(sequences.len());
-    let indices: Vec<usize> = (0..sequences.len()).collect();
-    for chunk in indices.chunks(batch_size.max(1)) {
-        let x = sequences.batch(chunk, device);
-        let vae = model.forward(x.clone(), None);
-        let latent = vae.z_mean.dims()[2];
-        let scores = to_vec(gaussian_nll::<3, 2>(x, vae.x_mean, vae.x_variance))?;
-        let z = to_vec(vae.z_mean)?;
+    for chunk in sequences.data.chunks(batch_size.max(1)) {
+        let x: Vec<f32> = chunk.iter().flatten().copied().collect();
+        let (scores, z) = host.score_batch(&x, chunk.len(), steps);
+        let latent = z.len() / (chunk.len() * steps).max(1);
         for b in 0..chunk.len() {
             out.push(SequenceScores {
                 score: scores[b * steps..(b + 1) * steps].to_vec(),
@@ -127,5 +123,44 @@ impl<'a> StreamingDetector<'a> {
         let step = self.step;
         self.step += 1;
         Ok(StreamStep { step, score, threshold, z, alarm })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend;
+    use crate::lstm_vae::ModelConfig;
+    use crate::lstm_vae::model::gaussian_nll;
+
+    /// Host batch scoring against burn's forward pass of the same model (the training
+    /// graph's arithmetic, z at its mean): scores within 1e-4 relative, latent means
+    /// within 1e-5, on shapes with a partial last batch and H not a multiple of 16.
+    #[test]
+    fn host_scores_equal_burns_forward_pass() {
+        let device = backend::device();
+        for (hidden, latent, channels, steps, n) in [(16, 3, 17, 30, 5), (7, 2, 4, 9, 3)] {
+            let config = ModelConfig { hidden, latent, ..ModelConfig::default() };
+            let model = backend::seeded(&device, 3, || LstmVae::new(&config, channels, &device));
+            let value = |i: usize| ((i * 7919 + 17) % 1009) as f32 / 1009.0 * 2.0 - 1.0;
+            let data: Vec<Vec<f32>> = (0..n).map(|s| (0..steps * channels).map(|i| value(i + 1000 * s)).collect()).collect();
+            let sequences = Sequences { steps, width: channels, data };
+            let host = score_sequences(&model, &sequences, 2).expect("host scores");
+            let indices: Vec<usize> = (0..n).collect();
+            let x = sequences.batch(&indices, &device);
+            let vae = model.forward(x.clone(), None);
+            let burn_scores = backend::to_vec(gaussian_nll::<3, 2>(x, vae.x_mean, vae.x_variance)).expect("scores");
+            let burn_z = backend::to_vec(vae.z_mean).expect("z");
+            for (s, h) in host.iter().enumerate() {
+                for t in 0..steps {
+                    let want = burn_scores[s * steps + t];
+                    assert!((h.score[t] - want).abs() <= 1e-4 * want.abs().max(1.0), "sequence {s} step {t}: {} vs {want}", h.score[t]);
+                    for (k, z) in h.z[t].iter().enumerate() {
+                        let want = burn_z[(s * steps + t) * latent + k];
+                        assert!((z - want).abs() <= 1e-5, "z at {s}/{t}/{k}: {z} vs {want}");
+                    }
+                }
+            }
+        }
     }
 }
