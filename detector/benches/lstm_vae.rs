@@ -68,14 +68,22 @@ fn lstm_flops(steps: usize, hidden: usize, latent: usize, training: bool) -> f64
     if training { 3.0 * forward } else { forward }
 }
 
+/// A group measuring sequences of one batch per iteration.
+fn batch_group<'a>(c: &'a mut Criterion, name: &str, samples: usize, secs: u64) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut group = c.benchmark_group(name);
+    group.throughput(Throughput::Elements(BATCH as u64)).sample_size(samples).measurement_time(Duration::from_secs(secs));
+    group
+}
+
+/// A training or scoring line's name: backend, shape and threads.
+fn shape_name(steps: usize, hidden: usize, threads: usize) -> String {
+    format!("{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}", backend::name())
+}
+
 fn training(c: &mut Criterion) {
     // As the feedlab binary does at start.
     backend::keep_freed_memory();
-    let mut group = c.benchmark_group("lstm_vae_training");
-    group
-        .throughput(Throughput::Elements(BATCH as u64))
-        .sample_size(10)
-        .measurement_time(Duration::from_secs(15));
+    let mut group = batch_group(c, "lstm_vae_training", 10, 15);
     for (steps, hidden) in SHAPES {
         let config = shape_config(steps, hidden).check().expect("valid config");
         let device = backend::device().autodiff();
@@ -88,10 +96,7 @@ fn training(c: &mut Criterion) {
             let mut optim = burn::optim::AdamConfig::new().init();
             let mut next = 0;
             group.bench_function(
-                format!(
-                    "{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}",
-                    backend::name()
-                ),
+                shape_name(steps, hidden, threads),
                 |b| {
                     b.iter(|| {
                         let indices: Vec<usize> =
@@ -180,11 +185,7 @@ fn kernel(c: &mut Criterion) {
 
 /// Batched scoring (inference, no autodiff): the per-step NLL of whole sequences.
 fn scoring(c: &mut Criterion) {
-    let mut group = c.benchmark_group("lstm_vae_scoring");
-    group
-        .throughput(Throughput::Elements(BATCH as u64))
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(10));
+    let mut group = batch_group(c, "lstm_vae_scoring", 20, 10);
     for (steps, hidden) in SHAPES {
         let config = shape_config(steps, hidden).check().expect("valid config");
         let device = backend::device();
@@ -195,10 +196,7 @@ fn scoring(c: &mut Criterion) {
         for threads in THREADS {
             lstm::threads::set_budget(threads);
             group.bench_function(
-                format!(
-                    "{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}",
-                    backend::name()
-                ),
+                shape_name(steps, hidden, threads),
                 |b| {
                     b.iter(|| {
                         black_box(score_sequences(&model, &batch, BATCH).expect("scored"))

@@ -83,10 +83,7 @@ impl FusedLstm {
     }
 
     fn bias(&self) -> Tensor<1> {
-        match &self.input.bias {
-            Some(bias) => bias.val(),
-            None => Tensor::zeros([4 * self.hidden], &self.input.weight.device()),
-        }
+        bias_or_zeros(&self.input)
     }
 
     /// Hidden | cell after every step `[batch, steps, 2 hidden]` of `x [batch, steps,
@@ -132,6 +129,14 @@ impl FusedLstm {
     pub fn host_weights(&self) -> Result<HostWeights, crate::DetectorError> {
         use crate::backend::to_vec;
         Ok(HostWeights { input: to_vec(self.input.weight.val())?, recurrent: to_vec(self.recurrent.weight.val())?, bias: to_vec(self.bias())? })
+    }
+}
+
+/// `linear`'s bias, or zeros of its output width when it has none.
+pub(crate) fn bias_or_zeros(linear: &Linear) -> Tensor<1> {
+    match &linear.bias {
+        Some(bias) => bias.val(),
+        None => Tensor::zeros([linear.weight.dims()[1]], &linear.weight.device()),
     }
 }
 

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::config::{CheckedConfig, LstmVaeConfig};
 use super::data::Sequences;
 use super::host_step::HostModel;
-use super::inference::{StreamingDetector, score_sequences};
+use super::inference::{StreamingDetector, score_on_host};
 use super::model::LstmVae;
 use super::training::{EpochReport, StageReport, split, train_stage};
 use crate::backend;
@@ -109,7 +109,7 @@ pub struct LstmVaeDetector {
     /// How it was fitted.
     pub report: FitReport,
 
-    /// The model on the host, for streaming (batch scoring makes its own from `model`).
+    /// The model on the host, for streaming and batch scoring.
     pub(crate) host: HostModel,
 }
 
@@ -228,11 +228,12 @@ impl LstmVaeDetector {
         // The SVR and c each come from normal executions of their own, which neither the
         // weights nor early stopping saw, so the false-alarm rate c was chosen for is
         // not optimistic.
-        let svr_scored = score_sequences(&model, &subset(&all, &parts.svr), t.batch_size)?;
+        let host = model.host()?;
+        let svr_scored = score_on_host(&host, &subset(&all, &parts.svr), t.batch_size);
         let z: Vec<Vec<f32>> = svr_scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
         let scores: Vec<f32> = svr_scored.iter().flat_map(|s| s.score.iter().copied()).collect();
         let threshold = StateThreshold::fit(&z, &scores, &config.threshold, t.seed)?;
-        let scored = score_sequences(&model, &subset(&all, &parts.calibration), t.batch_size)?;
+        let scored = score_on_host(&host, &subset(&all, &parts.calibration), t.batch_size);
         let min_steps = config.threshold.min_alarm_steps;
         let rate = config.threshold.target_false_alarm_rate;
         let calibration_scores: Vec<(Vec<f64>, Vec<f64>)> = scored
@@ -255,7 +256,6 @@ impl LstmVaeDetector {
             backend: backend::name().to_string(),
             duration_secs: started.elapsed().as_secs_f64(),
         };
-        let host = model.host()?;
         Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
     }
 
@@ -287,7 +287,7 @@ impl LstmVaeDetector {
         let rows = windows.iter().map(|w| self.preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
         let steps = self.preprocessor.steps;
         let sequences = Sequences::from_rows(steps, channels.len(), rows);
-        let scored = score_sequences(&self.model, &sequences, self.config.training.batch_size)?;
+        let scored = score_on_host(&self.host, &sequences, self.config.training.batch_size);
         Ok(windows
             .iter()
             .zip(scored)

@@ -7,12 +7,11 @@
 
 use burn::nn::Linear;
 
+use super::model::LN_2PI;
 use crate::backend::to_vec;
 use crate::error::DetectorError;
-use crate::lstm::{FusedLstm, HostWeights};
+use crate::lstm::{FusedLstm, HostWeights, bias_or_zeros};
 use crate::lstm::kernel::{self, Dims, Weights};
-
-const LN_2PI: f64 = 1.837_877_066_409_345_3;
 
 /// A `Linear` on the host: `y = x·W + b`, `W [in, out]`.
 #[derive(Debug, Clone)]
@@ -23,13 +22,7 @@ struct HostLinear {
 
 impl HostLinear {
     fn read(linear: &Linear) -> Result<HostLinear, DetectorError> {
-        let weight = to_vec(linear.weight.val())?;
-        let outputs = linear.weight.dims()[1];
-        let bias = match &linear.bias {
-            Some(b) => to_vec(b.val())?,
-            None => vec![0.0; outputs],
-        };
-        Ok(HostLinear { weight, bias })
+        Ok(HostLinear { weight: to_vec(linear.weight.val())?, bias: to_vec(bias_or_zeros(linear))? })
     }
 
     fn forward(&self, x: &[f32]) -> Vec<f32> {
@@ -93,7 +86,7 @@ impl HostLstm {
     }
 }
 
-/// The LSTM-VAE's step path on the host.
+/// The LSTM-VAE on the host: its streaming step and batch scoring.
 #[derive(Debug, Clone)]
 pub(crate) struct HostModel {
     encoder: HostLstm,

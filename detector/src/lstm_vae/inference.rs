@@ -3,7 +3,7 @@
 
 use super::data::Sequences;
 use super::detector::LstmVaeDetector;
-use super::host_step::HostState;
+use super::host_step::{HostModel, HostState};
 use super::model::LstmVae;
 use crate::channels::check_finite;
 use crate::error::DetectorError;
@@ -21,7 +21,11 @@ pub struct SequenceScores {
 /// Scores sequences in batches of `batch_size` with `model`, on the host (see
 /// `host_step`): the same model as burn's forward pass, without its tensor operations.
 pub fn score_sequences(model: &LstmVae, sequences: &Sequences, batch_size: usize) -> Result<Vec<SequenceScores>, DetectorError> {
-    let host = model.host()?;
+    Ok(score_on_host(&model.host()?, sequences, batch_size))
+}
+
+/// [`score_sequences`] with the model already on the host.
+pub(crate) fn score_on_host(host: &HostModel, sequences: &Sequences, batch_size: usize) -> Vec<SequenceScores> {
     let steps = sequences.steps;
     let mut out = Vec::with_capacity(sequences.len());
     for chunk in sequences.data.chunks(batch_size.max(1)) {
@@ -35,7 +39,7 @@ pub fn score_sequences(model: &LstmVae, sequences: &Sequences, batch_size: usize
             });
         }
     }
-    Ok(out)
+    out
 }
 
 /// What the streaming detector says about one step.

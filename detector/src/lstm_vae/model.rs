@@ -8,7 +8,8 @@ use burn::tensor::activation::softplus;
 use super::config::ModelConfig;
 use crate::lstm::{FusedLstm, LstmCarry};
 
-const LN_2PI: f64 = 1.837_877_066_409_345_3;
+/// ln(2π), of the Gaussian NLL (here and on the host path).
+pub(crate) const LN_2PI: f64 = 1.837_877_066_409_345_3;
 
 /// The LSTM-VAE.
 #[derive(Module, Debug)]
@@ -89,7 +90,7 @@ impl LstmVae {
         VaeOutput { z_mean, z_variance, x_mean, x_variance }
     }
 
-    /// The step path on the host, for the streaming detector.
+    /// The model on the host, for streaming and batch scoring.
     pub(crate) fn host(&self) -> Result<super::host_step::HostModel, crate::DetectorError> {
         super::host_step::HostModel::read(&self.encoder, &self.z_mean, &self.decoder, &self.x_mean, &self.x_variance, self.min_variance)
     }
