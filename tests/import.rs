@@ -453,6 +453,21 @@ fn a_model_per_file_on_few_rows_fits_on_overlapping_chunks_and_says_so() {
         assert!(p["patience"].as_u64().is_some_and(|n| n > 4), "patience long enough in updates: {p}");
     }
     assert!(table.contains("Small data") && table.contains("16 of 16 model fits"), "{table}");
+    // How each fit's training ended is reported, and agrees with its plan: a fit stopped
+    // by the patience rule ran exactly `patience` epochs past its best one; any other ran
+    // into the epoch bound.
+    let trained = adapted["rows"][0]["trained"].as_array().expect("trained").clone();
+    assert_eq!(trained.len(), 16, "an outcome per run's model");
+    for (t, p) in trained.iter().zip(&plans) {
+        let (epochs, best) = (t["epochs"].as_u64().expect("epochs"), t["best_epoch"].as_u64().expect("best"));
+        assert!(best <= epochs && epochs <= p["max_epochs"].as_u64().expect("bound"), "{t} {p}");
+        if t["stopped_early"] == true {
+            assert_eq!(epochs - best, p["patience"].as_u64().expect("patience"), "{t} {p}");
+        } else {
+            assert_eq!(Some(epochs), p["max_epochs"].as_u64(), "{t} {p}");
+        }
+    }
+    assert!(table.contains("LSTM-VAE training:") && table.contains("16 fits stopped by the patience rule"), "{table}");
     // The study's own stride is kept; the plain chunks' count shows what was adapted.
     let (own, table) = runs_study_full(tmp.path(), "auto", "per-series", "[\"lstm_vae\"]", "train_stride = 50");
     let plans = own["rows"][0]["plans"].as_array().expect("plans").clone();

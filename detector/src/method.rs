@@ -144,6 +144,14 @@ impl Fitted {
         }
     }
 
+    /// How the LSTM-VAE's last training stage ended (None for the baselines).
+    pub fn training(&self) -> Option<crate::lstm_vae::Trained> {
+        match self {
+            Fitted::LstmVae(detector, _) => detector.report.stages.last().map(|s| s.outcome()),
+            Fitted::Baseline(_) => None,
+        }
+    }
+
     /// Per-step margins of the feeding windows of `executions`.
     pub fn margins_of(&self, executions: &[Execution], channels: &ChannelSet) -> Result<Vec<StepMargins>, DetectorError> {
         self.margins(&channels.windows(executions)?)

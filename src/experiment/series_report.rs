@@ -75,6 +75,7 @@ pub fn markdown(results: &SeriesResults) -> String {
         }
         let rows: Vec<&SeriesRow> = results.rows.iter().filter(|r| r.input == input).collect();
         out += &plan_line(&rows);
+        out += &training_line(&rows);
     }
     out
 }
@@ -112,6 +113,24 @@ fn plan_line(rows: &[&SeriesRow]) -> String {
             span(plans.iter().map(|p| p.patience)),
             span(plans.iter().map(|p| p.max_epochs)),
         );
+    }
+    line + ".\n"
+}
+
+/// How the LSTM-VAE's training ended for one input's fits, in a sentence, so that a fit
+/// cut short by the epoch bound is seen (nothing without an LSTM-VAE).
+fn training_line(rows: &[&SeriesRow]) -> String {
+    let Some(trained) = rows.iter().map(|r| &r.trained).find(|t| !t.is_empty()) else { return String::new() };
+    let bounded = trained.iter().filter(|t| !t.stopped_early).count();
+    let mut line = format!(
+        "\nLSTM-VAE training: {} epochs run, the weights of epoch {} kept; {} of {} fits stopped by the patience rule",
+        span(trained.iter().map(|t| t.epochs)),
+        span(trained.iter().map(|t| t.best_epoch)),
+        trained.len() - bounded,
+        trained.len(),
+    );
+    if bounded > 0 {
+        line += &format!(", {bounded} ran into `lstm_vae.training.max_epochs` (more epochs may help)");
     }
     line + ".\n"
 }

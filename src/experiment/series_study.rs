@@ -11,6 +11,7 @@ use anyhow::{Context, Result};
 use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
+use feedlab_detector::lstm_vae::Trained;
 use feedlab_detector::normalise::{NormalisationReport, normalise};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
 use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
@@ -35,6 +36,10 @@ pub struct SeriesRow {
     /// settings or their small-data adaptation.
     #[serde(default)]
     pub plans: Vec<FitPlan>,
+    /// How each LSTM-VAE fit's training ended, in the order of `plans` (empty for the
+    /// baselines).
+    #[serde(default)]
+    pub trained: Vec<Trained>,
     /// Wall time of fitting and scoring, s.
     pub duration_secs: f64,
 }
@@ -115,6 +120,7 @@ struct Part {
     scored: Vec<ScoredSeries>,
     chunks: (usize, usize),
     plan: FitPlan,
+    trained: Option<Trained>,
     secs: f64,
 }
 
@@ -174,7 +180,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         let c = quantile(&normal_margins, p.threshold_quantile);
         let stitched = stitch(&test, &places, &margins)?;
         let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
-        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, secs });
+        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained: fitted.training(), secs });
     }
     Ok(out)
 }
@@ -187,11 +193,13 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     let c = if per_file { 0.0 } else { parts[0].c };
     let mut chunks = (0, 0);
     let mut plans = Vec::new();
+    let mut trained = Vec::new();
     let mut secs = 0.0;
     let mut series: Vec<ScoredSeries> = Vec::new();
     for part in parts {
         chunks = (chunks.0 + part.chunks.0, chunks.1 + part.chunks.1);
         plans.push(part.plan);
+        trained.extend(part.trained);
         secs += part.secs;
         let shift = if per_file { part.c } else { 0.0 };
         series.extend(part.scored.into_iter().map(|mut s| {
@@ -201,7 +209,7 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     }
     series.sort_by_key(|s| s.series_id);
     let summary = summary(&series, c, exp);
-    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, plans, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
+    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, plans, trained, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
 }
 
 /// The point-wise metrics of `series` at constant `c`, with the ROC-AUC's interval.
@@ -239,7 +247,7 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
         let summary = summary(&series, 0.0, exp);
         let method = MethodId::External(x.name.clone());
         out.push((
-            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), plans: Vec::new(), duration_secs: 0.0 },
+            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), plans: Vec::new(), trained: Vec::new(), duration_secs: 0.0 },
             StepScores { input: x.input.clone(), method, c: 0.0, series },
         ));
     }

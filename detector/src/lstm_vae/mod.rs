@@ -13,3 +13,4 @@ pub mod training;
 pub use config::{CheckedConfig, LstmVaeConfig, ModelConfig, ThresholdConfig, TrainingConfig};
 pub use detector::{Calibration, ExecutionScores, FitReport, LstmVaeDetector};
 pub use inference::{StreamStep, StreamingDetector};
+pub use training::Trained;

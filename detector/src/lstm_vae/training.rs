@@ -56,6 +56,25 @@ pub struct StageReport {
     pub stopped_early: bool,
 }
 
+/// How a stage's training ended, in brief: what a report needs to show whether the
+/// epoch bound, rather than the patience rule, cut training short.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Trained {
+    /// Epochs run.
+    pub epochs: usize,
+    /// The epoch whose weights were kept (0: none improved on the initial weights).
+    pub best_epoch: usize,
+    /// Whether the patience rule ended it (false: it ran into `max_epochs`).
+    pub stopped_early: bool,
+}
+
+impl StageReport {
+    /// The stage's outcome in brief.
+    pub fn outcome(&self) -> Trained {
+        Trained { epochs: self.epochs.len(), best_epoch: self.best_epoch, stopped_early: self.stopped_early }
+    }
+}
+
 /// Validation loss: clean inputs, z at its mean, whole set in batches.
 fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior: &Tensor<3>, device: &Device) -> (f64, f64, f64) {
     let mut sums = (0.0, 0.0, 0.0);
