@@ -11,6 +11,7 @@ pub mod difficulty;
 pub mod error;
 pub mod evaluation;
 pub mod json_f64;
+mod ln;
 pub mod lstm;
 pub mod lstm_vae;
 pub mod method;

@@ -85,14 +85,15 @@ pub struct Grads {
     pub bias: Vec<f32>,
 }
 
-fn chunks(batch: usize) -> Vec<Range<usize>> {
+/// The batch rows of each chunk, in order.
+pub(crate) fn chunks(batch: usize) -> Vec<Range<usize>> {
     (0..batch.div_ceil(CHUNK_ROWS))
         .map(|k| k * CHUNK_ROWS..((k + 1) * CHUNK_ROWS).min(batch))
         .collect()
 }
 
 /// `buf` cut into one mutable piece per chunk, `row_len` values per batch row.
-fn split_rows<'a>(
+pub(crate) fn split_rows<'a>(
     mut buf: &'a mut [f32],
     ranges: &[Range<usize>],
     row_len: usize,
@@ -107,7 +108,7 @@ fn split_rows<'a>(
 }
 
 /// Runs `work` on every part, on up to `threads` threads.
-fn run_parallel<P: Send>(parts: Vec<P>, threads: usize, work: impl Fn(P) + Sync) {
+pub(crate) fn run_parallel<P: Send>(parts: Vec<P>, threads: usize, work: impl Fn(P) + Sync) {
     let threads = threads.clamp(1, parts.len().max(1));
     if threads == 1 {
         parts.into_iter().for_each(&work);

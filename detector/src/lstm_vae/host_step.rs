@@ -43,16 +43,22 @@ impl HostLinear {
     }
 }
 
-/// -log N(x; mean, softplus(raw) + min_variance), summed in f64: the terms are a few
-/// units each and of both signs.
-fn nll(x: &[f32], mean: &[f32], raw: &[f32], min_variance: f32) -> f64 {
-    let mut nll = 0.0f64;
-    for ((x, m), r) in x.iter().zip(mean).zip(raw) {
-        let v = (softplus(*r) + min_variance) as f64;
-        let e = (x - m) as f64;
-        nll += 0.5 * (e * e / v + v.ln() + LN_2PI);
+/// -log N(x; mean, softplus(raw) + min_variance) of every row of `width` channels
+/// (`x`, `mean` and `raw` hold the same rows), into `out`, one per row; `raw` is
+/// overwritten. Each channel's term is computed in f32, as burn's forward pass does,
+/// with a logarithm that vectorises; the terms, a few units each and of both signs, are
+/// summed in f64.
+fn nll_rows(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
+    for r in raw.iter_mut() {
+        *r = softplus(*r) + min_variance;
     }
-    nll
+    for ((v, x), m) in raw.iter_mut().zip(x).zip(mean) {
+        let e = x - m;
+        *v = e * e / *v + crate::ln::ln(*v);
+    }
+    for (terms, out) in raw.chunks_exact(width).zip(out) {
+        *out = (0.5 * (terms.iter().map(|&t| f64::from(t)).sum::<f64>() + width as f64 * LN_2PI)) as f32;
+    }
 }
 
 /// One LSTM layer's weights on the host.
@@ -74,10 +80,10 @@ impl HostLstm {
     }
 
     /// Hidden | cell after every step of `batch` sequences `x [batch, steps, input]` from
-    /// zero state, on the thread budget.
+    /// zero state, on the calling thread.
     fn sequences(&self, x: &[f32], batch: usize, steps: usize) -> Vec<f32> {
         let d = Dims { batch, steps, input: x.len() / (batch * steps).max(1), hidden: self.hidden };
-        kernel::states(d, x, &vec![0.0; batch * 2 * self.hidden], self.weights(), crate::lstm::threads::budget())
+        kernel::states(d, x, &vec![0.0; batch * 2 * self.hidden], self.weights(), 1)
     }
 
     fn weights(&self) -> Weights<'_> {
@@ -147,29 +153,49 @@ impl HostModel {
         self.decoder.step(&z, &mut state.decoder);
         let hd = &state.decoder[..self.decoder.hidden];
         let mean = self.x_mean.forward(hd);
-        let raw = self.x_variance.forward(hd);
-        let nll = nll(x, &mean, &raw, self.min_variance);
-        HostStep { score: nll, z }
+        let mut raw = self.x_variance.forward(hd);
+        let mut score = [0.0f32];
+        nll_rows(x, &mean, &mut raw, x.len(), self.min_variance, &mut score);
+        HostStep { score: f64::from(score[0]), z }
     }
 
     /// Scores (`[batch·steps]`) and latent means (`[batch·steps, latent]`) of `batch`
     /// sequences `x [batch, steps, channels]`, each from zero state.
+    ///
+    /// The batch is cut into chunks of [`kernel::CHUNK_ROWS`] sequences, by its size
+    /// alone, and each chunk runs the whole model (both LSTMs, the heads, the NLL) on one
+    /// thread of the budget: no step waits for another thread, the serial heads and NLL
+    /// are shared out too, and the thread count never changes a bit of the result.
     pub(crate) fn score_batch(&self, x: &[f32], batch: usize, steps: usize) -> (Vec<f32>, Vec<f32>) {
+        let width = x.len() / (batch * steps).max(1);
+        let latent = self.z_mean.bias.len();
+        let ranges = kernel::chunks(batch);
+        let mut scores = vec![0.0f32; batch * steps];
+        let mut z = vec![0.0f32; batch * steps * latent];
+        let parts: Vec<_> = ranges
+            .iter()
+            .cloned()
+            .zip(kernel::split_rows(&mut scores, &ranges, steps))
+            .zip(kernel::split_rows(&mut z, &ranges, steps * latent))
+            .collect();
+        kernel::run_parallel(parts, crate::lstm::threads::budget(), |((r, scores), z)| {
+            let rows = r.start * steps * width..r.end * steps * width;
+            self.score_chunk(&x[rows], r.len(), steps, scores, z);
+        });
+        (scores, z)
+    }
+
+    /// [`Self::score_batch`] of one chunk on the calling thread, into `scores` and `z`.
+    fn score_chunk(&self, x: &[f32], batch: usize, steps: usize, scores: &mut [f32], z: &mut [f32]) {
         let rows = batch * steps;
         let width = x.len() / rows.max(1);
         let (he, hd) = (self.encoder.hidden, self.decoder.hidden);
         let encoded = self.encoder.sequences(x, batch, steps);
-        let z = self.z_mean.forward_rows(&encoded, 2 * he, he, rows);
-        let decoded = self.decoder.sequences(&z, batch, steps);
+        z.copy_from_slice(&self.z_mean.forward_rows(&encoded, 2 * he, he, rows));
+        let decoded = self.decoder.sequences(z, batch, steps);
         let mean = self.x_mean.forward_rows(&decoded, 2 * hd, hd, rows);
-        let raw = self.x_variance.forward_rows(&decoded, 2 * hd, hd, rows);
-        let scores = (0..rows)
-            .map(|r| {
-                let at = r * width..(r + 1) * width;
-                nll(&x[at.clone()], &mean[at.clone()], &raw[at], self.min_variance) as f32
-            })
-            .collect();
-        (scores, z)
+        let mut raw = self.x_variance.forward_rows(&decoded, 2 * hd, hd, rows);
+        nll_rows(x, &mean, &mut raw, width, self.min_variance, scores);
     }
 }
 

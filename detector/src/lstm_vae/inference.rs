@@ -167,4 +167,26 @@ mod tests {
             }
         }
     }
+
+    /// Batch scoring cuts the batch into chunks by its size alone and runs each chunk
+    /// whole on one thread: 1, 2 and 3 threads give the same bits (batch 40: two full
+    /// chunks and a partial one).
+    #[test]
+    fn host_scores_are_bit_identical_whatever_the_thread_count() {
+        let device = backend::device();
+        let config = ModelConfig { hidden: 9, ..ModelConfig::default() };
+        let model = backend::seeded(&device, 5, || LstmVae::new(&config, 4, &device));
+        let (steps, n) = (11, 40);
+        let data = (0..n).map(|s| (0..steps * 4).map(|i| ((i * 31 + s * 7) % 97) as f32 / 97.0).collect()).collect();
+        let sequences = Sequences { steps, width: 4, data };
+        let bits = |threads: usize| {
+            crate::lstm::threads::set_budget(threads);
+            let scored = score_sequences(&model, &sequences, n).expect("host scores");
+            scored.iter().flat_map(|s| s.score.iter().map(|v| v.to_bits()).chain(s.z.iter().flatten().map(|v| v.to_bits()))).collect::<Vec<u32>>()
+        };
+        let one = bits(1);
+        assert_eq!(one, bits(2));
+        assert_eq!(one, bits(3));
+        crate::lstm::threads::set_budget(crate::lstm::threads::cores());
+    }
 }
