@@ -21,6 +21,7 @@ use std::ops::Range;
 
 use super::activation::{sigmoid, tanh};
 use super::small_gemm::{self, Operand, Start};
+use crate::multiversion::multiversion;
 
 /// Rows of the batch one thread carries through the whole sequence.
 pub const CHUNK_ROWS: usize = 16;
@@ -192,36 +193,6 @@ pub(crate) fn gemm(
             gemm::Parallelism::None,
         );
     }
-}
-
-/// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and
-/// picks the widest the CPU has at run time. The bodies' only fused multiply-adds are
-/// explicit `mul_add`s (correctly rounded everywhere) and the compiler never contracts
-/// the others, so every version gives the same bits.
-macro_rules! multiversion {
-    ($name:ident => $body:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
-        #[allow(clippy::too_many_arguments)]
-        fn $name($($arg: $ty),*) {
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx512f")]
-                #[allow(clippy::too_many_arguments)]
-                unsafe fn wide($($arg: $ty),*) { $body($($arg),*) }
-                #[target_feature(enable = "avx2,fma")]
-                #[allow(clippy::too_many_arguments)]
-                unsafe fn narrow($($arg: $ty),*) { $body($($arg),*) }
-                if std::arch::is_x86_feature_detected!("avx512f") {
-                    // SAFETY: the CPU has the features `wide` was compiled for.
-                    return unsafe { wide($($arg),*) };
-                }
-                if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-                    // SAFETY: as above, for `narrow`.
-                    return unsafe { narrow($($arg),*) };
-                }
-            }
-            $body($($arg),*)
-        }
-    };
 }
 
 /// One row's step: activates `gates` in place and writes hidden | cell to `out`.

@@ -128,24 +128,30 @@ fn vector_block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usi
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
     use super::{LANES, Operand, Start};
-    use std::arch::x86_64::{__m512, _mm512_fmadd_ps, _mm512_loadu_ps, _mm512_set1_ps, _mm512_setzero_ps, _mm512_storeu_ps};
+    use std::arch::x86_64::{_mm512_fmadd_ps, _mm512_loadu_ps, _mm512_set1_ps, _mm512_setzero_ps, _mm512_storeu_ps};
 
     /// See [`super::vector_block`]: 16 accumulators of 16 lanes at most (R 4, V 4), the
     /// weights loaded once per `k` for all R rows.
     #[target_feature(enable = "avx512f")]
     #[allow(clippy::needless_range_loop)] // `kk` indexes every row's operand and the weights
     pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
-        let first: [__m512; V] = match start {
-            // SAFETY: the slice holds V·16 values.
-            Start::Row(row) => std::array::from_fn(|v| unsafe { _mm512_loadu_ps(row[col0 + v * LANES..col0 + (v + 1) * LANES].as_ptr()) }),
-            Start::Zero => [_mm512_setzero_ps(); V],
-        };
+        // Plain loops rather than `array::from_fn`, which was not inlined here: its
+        // array of slices went through memory, a store-forwarding stall per call (6% of
+        // batch scoring, perf).
+        let mut first = [_mm512_setzero_ps(); V];
+        if let Start::Row(row) = start {
+            for (v, first) in first.iter_mut().enumerate() {
+                // SAFETY: the slice holds 16 values.
+                *first = unsafe { _mm512_loadu_ps(row[col0 + v * LANES..col0 + (v + 1) * LANES].as_ptr()) };
+            }
+        }
         let mut acc = [first; R];
         for p in parts {
-            let a: [&[f32]; R] = std::array::from_fn(|r| {
+            let mut a: [&[f32]; R] = [&[]; R];
+            for (r, a) in a.iter_mut().enumerate() {
                 let at = (row0 + r) * p.a_rs;
-                &p.a[at..at + p.k]
-            });
+                *a = &p.a[at..at + p.k];
+            }
             for kk in 0..p.k {
                 let w = &p.w[kk * n + col0..kk * n + col0 + V * LANES];
                 let mut wv = [_mm512_setzero_ps(); V];

@@ -10,6 +10,8 @@ use burn::nn::Linear;
 use super::model::LN_2PI;
 use crate::backend::to_vec;
 use crate::error::DetectorError;
+use crate::multiversion::multiversion;
+use crate::vector_math;
 use crate::lstm::{FusedLstm, HostWeights, bias_or_zeros};
 use crate::lstm::kernel::{self, Dims, Weights};
 
@@ -46,20 +48,23 @@ impl HostLinear {
 /// -log N(x; mean, softplus(raw) + min_variance) of every row of `width` channels
 /// (`x`, `mean` and `raw` hold the same rows), into `out`, one per row; `raw` is
 /// overwritten. Each channel's term is computed in f32, as burn's forward pass does,
-/// with a logarithm that vectorises; the terms, a few units each and of both signs, are
+/// with a softplus and a logarithm that vectorise; the terms, a few units each and of both signs, are
 /// summed in f64.
-fn nll_rows(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
+#[inline(always)]
+fn nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
     for r in raw.iter_mut() {
-        *r = softplus(*r) + min_variance;
+        *r = vector_math::softplus(*r) + min_variance;
     }
     for ((v, x), m) in raw.iter_mut().zip(x).zip(mean) {
         let e = x - m;
-        *v = e * e / *v + crate::ln::ln(*v);
+        *v = e * e / *v + vector_math::ln(*v);
     }
     for (terms, out) in raw.chunks_exact(width).zip(out) {
         *out = (0.5 * (terms.iter().map(|&t| f64::from(t)).sum::<f64>() + width as f64 * LN_2PI)) as f32;
     }
 }
+
+multiversion!(nll_rows => nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]));
 
 /// One LSTM layer's weights on the host.
 #[derive(Debug, Clone)]
@@ -199,7 +204,3 @@ impl HostModel {
     }
 }
 
-/// ln(1 + eˣ), the identity above 20 as burn's softplus.
-fn softplus(x: f32) -> f32 {
-    if x > 20.0 { x } else { x.exp().ln_1p() }
-}
