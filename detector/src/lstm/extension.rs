@@ -111,7 +111,7 @@ impl<B: Backend> HostCall<B> {
             &self.x,
             &self.state0,
             self.weights(),
-            threads::budget(),
+            threads::training_budget(),
         )
     }
 
@@ -151,7 +151,7 @@ impl<B: Backend> Backward<B, 5> for LstmSequence {
             &saved.forward,
             &d_states,
             x.is_some(),
-            threads::budget(),
+            threads::training_budget(),
         );
         let (h4, s2) = (4 * d.hidden, 2 * d.hidden);
         let outputs = [

@@ -121,8 +121,13 @@ pub(crate) fn run_parallel<P: Send>(parts: Vec<P>, threads: usize, work: impl Fn
     }
     // rayon's threads persist between calls (a thread spawned per call measured slower
     // than one thread: each new thread starts cold, with its own GEMM packing buffers).
+    // The calling thread takes the first lane itself (`in_place_scope`): `rayon::scope`
+    // from outside the pool hands the whole closure to a pool thread and sleeps, so
+    // training's 2-thread steps paid two wake-ups per call, the caller's cache went cold
+    // for the states it reads next, and the spawned lane was often run by the same pool
+    // thread after its own (perf: 2 threads took 1.8x the time of 1 at T 140).
     let work = &work;
-    rayon::scope(|scope| {
+    rayon::in_place_scope(|scope| {
         let mut lanes = lanes.into_iter();
         let mine = lanes.next();
         for lane in lanes {

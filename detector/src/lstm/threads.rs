@@ -7,6 +7,14 @@
 //!
 //! The thread count never changes a result: the batch is cut into chunks by its size
 //! alone and chunk results are summed in chunk order, whichever thread made them.
+//!
+//! Training's calls (the autodiff op's forward and backward) use
+//! [`training_budget`], one thread unless [`set_training_budget`] says otherwise: the
+//! rest of a training step is burn's single-threaded operations, which then read the
+//! states and gates the other core made, and on this project's 2-core machine that cost
+//! more than the split saved (2-thread steps took 1.4x as long as 1-thread ones at the
+//! paper's shape and as long at T 200: `examples/lstm_training`). The second core pays
+//! in training through `experiment --jobs`, which runs folds side by side.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -26,6 +34,23 @@ pub fn budget() -> usize {
         0 => cores(),
         n => n,
     }
+}
+
+/// 0 means "not set": one thread.
+static TRAINING_BUDGET: AtomicUsize = AtomicUsize::new(0);
+
+/// Threads one training call (forward with gates kept, backward) may use: 1, or what
+/// [`set_training_budget`] allowed, within the [`budget`].
+pub fn training_budget() -> usize {
+    match TRAINING_BUDGET.load(Ordering::Relaxed) {
+        0 => 1,
+        n => n.min(budget()),
+    }
+}
+
+/// Lets training calls use up to `threads` threads (within the [`budget`]).
+pub fn set_training_budget(threads: usize) {
+    TRAINING_BUDGET.store(threads.max(1), Ordering::Relaxed);
 }
 
 /// Sets the threads one LSTM call may use (at least 1).
