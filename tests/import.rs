@@ -475,6 +475,12 @@ fn a_model_per_file_on_few_rows_fits_on_overlapping_chunks_and_says_so() {
     assert!(table.contains("Small data"), "batch and patience still adapt: {table}");
     let chunks = |v: &serde_json::Value| v["rows"][0]["chunks"].clone();
     assert_eq!(chunks(&adapted)[1], chunks(&own)[1], "the same chunks held out for c");
+    // With the rules off the settings are as given but for a batch capped at the chunks,
+    // and the report does not call that adapting.
+    let (given, table) = runs_study_full(tmp.path(), "auto", "per-series", "[\"lstm_vae\"]", "adapt_small_data = false");
+    let plans = given["rows"][0]["plans"].as_array().expect("plans").clone();
+    assert!(plans.iter().all(|p| p["stride"] == 50 && p["patience"] == 4 && p["max_epochs"] == 40), "{plans:?}");
+    assert!(table.contains("had their batch capped") && !table.contains("were adapted"), "{table}");
 }
 
 #[test]

@@ -74,7 +74,7 @@ pub fn markdown(results: &SeriesResults) -> String {
             );
         }
         let rows: Vec<&SeriesRow> = results.rows.iter().filter(|r| r.input == input).collect();
-        out += &plan_line(&rows);
+        out += &plan_line(&rows, p.adapt_small_data);
         out += &training_line(&rows);
     }
     out
@@ -91,15 +91,17 @@ fn span(values: impl Iterator<Item = usize>) -> String {
 }
 
 /// What the small-data rules changed for one input's models, in a sentence (nothing
-/// when they changed nothing).
-fn plan_line(rows: &[&SeriesRow]) -> String {
+/// when they changed nothing). With the rules off (`adapt`) only the LSTM-VAE's batch
+/// can differ from the study's, capped at the chunks there are, and the line says so.
+fn plan_line(rows: &[&SeriesRow], adapt: bool) -> String {
     let Some(first) = rows.first() else { return String::new() };
     let adapted: Vec<&FitPlan> = first.plans.iter().filter(|p| p.adapted).collect();
     if adapted.is_empty() {
         return String::new();
     }
+    let what = if adapt { "were adapted (`pointwise.adapt_small_data`)" } else { "had their batch capped at their chunks (`pointwise.adapt_small_data = false`: otherwise as given)" };
     let mut line = format!(
-        "\nSmall data: {} of {} model fits were adapted (`pointwise.adapt_small_data`); they fitted on chunks starting every {} samples ({} chunks per fit)",
+        "\nSmall data: {} of {} model fits {what}; they fitted on chunks starting every {} samples ({} chunks per fit)",
         adapted.len(),
         first.plans.len(),
         span(adapted.iter().map(|p| p.stride)),
