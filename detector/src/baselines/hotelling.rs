@@ -7,7 +7,7 @@
 //!   make Σ singular.
 //! - T² + Q: Σ's principal components that explain [`EXPLAINED`] of the variance give
 //!   T²ₖ = Σⱼ tⱼ² / λⱼ, and the squared residual outside them Q (the SPE); the margin is
-//!   T²ₖ / k + Q / E[Q], each divided by its mean on normal data, so neither dominates
+//!   T²ₖ / k + Q / E\[Q\], each divided by its mean on normal data, so neither dominates
 //!   by scale (the alarm constant c is then chosen as for every method).
 
 use super::{Baseline, BaselineConfig, prepare, sequences};

@@ -2,7 +2,7 @@
 //! backward, for any backend that can hand over its data.
 //!
 //! Forward: per step, the input and recurrent products of the chunk's rows in one pass
-//! over weights that are never repacked ([`small_gemm`]), then one pass computes the
+//! over weights that are never repacked (`small_gemm`), then one pass computes the
 //! four gates, the cell and the output. Training keeps every step's gates for backward;
 //! scoring ([`states`]) keeps one step's, in cache.
 //! Backward: BPTT by hand, one pass per step for the gate gradients and one small product

@@ -114,7 +114,7 @@ impl FusedLstm {
         }
     }
 
-    /// [`FusedLstm::states`] by [`reference`], for tests.
+    /// [`FusedLstm::states`] by [`reference`](fn@reference), for tests.
     pub fn reference(&self, x: Tensor<3>, state0: Tensor<2>) -> Tensor<3> {
         reference(
             x,

@@ -48,8 +48,8 @@ impl HostLinear {
 /// -log N(x; mean, softplus(raw) + min_variance) of every row of `width` channels
 /// (`x`, `mean` and `raw` hold the same rows), into `out`, one per row; `raw` is
 /// overwritten. Each channel's term is computed in f32, as burn's forward pass does,
-/// with a softplus and a logarithm that vectorise; the terms, a few units each and of both signs, are
-/// summed in f64.
+/// with a softplus and a logarithm that vectorise; the terms, a few units each and of
+/// both signs, are summed in f64.
 #[inline(always)]
 fn nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
     for r in raw.iter_mut() {

@@ -104,7 +104,7 @@ impl LstmVae {
     }
 
     /// One step `[batch, channels]` with the latent mean, carrying the state, through
-    /// burn tensors. The streaming detector runs [`LstmVae::host`]'s step instead; this
+    /// burn tensors. The streaming detector runs `LstmVae::host`'s step instead; this
     /// one is the benchmark's tensor-path comparison.
     pub fn step(&self, x: Tensor<2>, state: StepState) -> (StepOutput, StepState) {
         let encoder = self.encoder.step(x, state.encoder);
