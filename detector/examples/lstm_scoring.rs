@@ -9,12 +9,16 @@ use feedlab_detector::lstm_vae::inference::score_sequences;
 use feedlab_detector::lstm_vae::model::LstmVae;
 use feedlab_detector::lstm_vae::LstmVaeConfig;
 use feedlab_detector::backend;
-use std::time::Instant;
+
+mod common;
+
+use common::{Args, time};
+use std::time::Duration;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     backend::keep_freed_memory();
-    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let arg = |i: usize, default: usize| args.get(i).copied().unwrap_or(default);
+    let args = Args::read();
+    let arg = |i: usize, default: usize| args.get(i, default);
     let (batch, steps, hidden, calls) = (arg(0, 32), arg(1, 140), arg(2, 32), arg(3, 200));
     let mut config = LstmVaeConfig::default();
     config.model.steps = steps;
@@ -26,16 +30,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = (0..batch).map(|b| (0..steps * width).map(|i| ((i * 7919 + b * 31) % 1000) as f32 / 1000.0).collect()).collect();
     let sequences = Sequences { steps, width, data };
     println!("batch {batch}, T {steps}, H {hidden}: fastest / median of {calls} batches, ms");
+    // The same input every call: one that scores once scores every time.
+    score_sequences(&model, &sequences, batch)?;
     for threads in [1, 2, 1, 2] {
         lstm::threads::set_budget(threads);
-        let mut ms: Vec<f64> = (0..calls)
-            .map(|_| {
-                let started = Instant::now();
-                std::hint::black_box(score_sequences(&model, &sequences, batch)).map(|_| started.elapsed().as_secs_f64() * 1e3)
-            })
-            .collect::<Result<_, _>>()?;
-        ms.sort_by(f64::total_cmp);
-        println!("threads {threads}: {:.3} / {:.3}", ms[0], ms[calls / 2]);
+        let (fastest, median) = time(calls, Duration::ZERO, || {
+            std::hint::black_box(score_sequences(&model, &sequences, batch)).ok();
+        });
+        println!("threads {threads}: {fastest:.3} / {median:.3}");
     }
     Ok(())
 }

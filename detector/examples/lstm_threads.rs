@@ -5,26 +5,14 @@
 //! calls (untimed), as training does while burn runs the rest of the model, so the
 //! second thread's wake-up is part of each call.
 use feedlab_detector::lstm::kernel::{self, Dims, Weights};
-use std::time::Instant;
+mod common;
 
-/// Fastest and median milliseconds of `n` calls, `idle` apart.
-fn time(n: usize, idle: std::time::Duration, mut call: impl FnMut()) -> (f64, f64) {
-    let mut ms: Vec<f64> = (0..n)
-        .map(|_| {
-            std::thread::sleep(idle);
-            let started = Instant::now();
-            call();
-            started.elapsed().as_secs_f64() * 1e3
-        })
-        .collect();
-    ms.sort_by(f64::total_cmp);
-    (ms[0], ms[n / 2])
-}
+use common::{Args, time};
 
 fn main() {
     feedlab_detector::backend::keep_freed_memory();
-    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let arg = |i: usize, default: usize| args.get(i).copied().unwrap_or(default);
+    let args = Args::read();
+    let arg = |i: usize, default: usize| args.get(i, default);
     let d = Dims { batch: arg(0, 32), steps: arg(1, 200), input: 17, hidden: arg(2, 64) };
     let idle = std::time::Duration::from_millis(arg(3, 0) as u64);
     let v = |n: usize| -> Vec<f32> { (0..n).map(|i| ((i * 7919) % 1000) as f32 / 1000.0 - 0.5).collect() };

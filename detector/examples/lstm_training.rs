@@ -12,12 +12,16 @@ use feedlab_detector::lstm_vae::model::{LstmVae, progress_prior};
 use feedlab_detector::lstm_vae::training::train_batch;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::time::Instant;
+use std::time::Duration;
+
+mod common;
+
+use common::{Args, time};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     backend::keep_freed_memory();
-    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let arg = |i: usize, default: usize| args.get(i).copied().unwrap_or(default);
+    let args = Args::read();
+    let arg = |i: usize, default: usize| args.get(i, default);
     let (threads, batch, steps, hidden, batches) = (arg(0, 1), arg(1, 32), arg(2, 200), arg(3, 64), arg(4, 60));
     lstm::threads::set_budget(threads);
     lstm::threads::set_training_budget(threads);
@@ -35,16 +39,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut model = Some(LstmVae::new(&config.model, width, &device));
     let mut optim = burn::optim::AdamConfig::new().init();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let mut ms = Vec::with_capacity(batches);
-    for _ in 0..batches {
-        let started = Instant::now();
-        let x = sequences.batch(&indices, &device);
-        let (m, loss) = train_batch(model.take().ok_or("model")?, &mut optim, x, &prior, &config, &mut rng);
-        model = Some(m);
-        std::hint::black_box(loss);
-        ms.push(started.elapsed().as_secs_f64() * 1e3);
-    }
-    ms.sort_by(f64::total_cmp);
-    println!("threads {threads}, batch {batch}, T {steps}, H {hidden}: fastest / median of {batches} training steps {:.2} / {:.2} ms", ms[0], ms[batches / 2]);
+    let (fastest, median) = time(batches, Duration::ZERO, || {
+        // train_batch takes the model and gives it back; it is always there to take.
+        if let Some(m) = model.take() {
+            let x = sequences.batch(&indices, &device);
+            let (m, loss) = train_batch(m, &mut optim, x, &prior, &config, &mut rng);
+            model = Some(m);
+            std::hint::black_box(loss);
+        }
+    });
+    println!("threads {threads}, batch {batch}, T {steps}, H {hidden}: fastest / median of {batches} training steps {fastest:.2} / {median:.2} ms");
     Ok(())
 }

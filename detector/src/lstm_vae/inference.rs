@@ -137,6 +137,17 @@ mod tests {
     use crate::lstm_vae::ModelConfig;
     use crate::lstm_vae::model::gaussian_nll;
 
+    /// A seeded model of `hidden` units and `latent` dimensions on `channels`, and `n`
+    /// sequences of `steps` values in [-1, 1).
+    fn model_and_sequences(hidden: usize, latent: usize, channels: usize, steps: usize, n: usize) -> (LstmVae, Sequences) {
+        let device = backend::device();
+        let config = ModelConfig { hidden, latent, ..ModelConfig::default() };
+        let model = backend::seeded(&device, 3, || LstmVae::new(&config, channels, &device));
+        let value = |i: usize| ((i * 7919 + 17) % 1009) as f32 / 1009.0 * 2.0 - 1.0;
+        let data = (0..n).map(|s| (0..steps * channels).map(|i| value(i + 1000 * s)).collect()).collect();
+        (model, Sequences { steps, width: channels, data })
+    }
+
     /// Host batch scoring against burn's forward pass of the same model (the training
     /// graph's arithmetic, z at its mean): scores within 1e-4 relative, latent means
     /// within 1e-5, on shapes with a partial last batch and H not a multiple of 16.
@@ -144,11 +155,7 @@ mod tests {
     fn host_scores_equal_burns_forward_pass() {
         let device = backend::device();
         for (hidden, latent, channels, steps, n) in [(16, 3, 17, 30, 5), (7, 2, 4, 9, 3)] {
-            let config = ModelConfig { hidden, latent, ..ModelConfig::default() };
-            let model = backend::seeded(&device, 3, || LstmVae::new(&config, channels, &device));
-            let value = |i: usize| ((i * 7919 + 17) % 1009) as f32 / 1009.0 * 2.0 - 1.0;
-            let data: Vec<Vec<f32>> = (0..n).map(|s| (0..steps * channels).map(|i| value(i + 1000 * s)).collect()).collect();
-            let sequences = Sequences { steps, width: channels, data };
+            let (model, sequences) = model_and_sequences(hidden, latent, channels, steps, n);
             let host = score_sequences(&model, &sequences, 2).expect("host scores");
             let indices: Vec<usize> = (0..n).collect();
             let x = sequences.batch(&indices, &device);
@@ -173,12 +180,8 @@ mod tests {
     /// chunks and a partial one).
     #[test]
     fn host_scores_are_bit_identical_whatever_the_thread_count() {
-        let device = backend::device();
-        let config = ModelConfig { hidden: 9, ..ModelConfig::default() };
-        let model = backend::seeded(&device, 5, || LstmVae::new(&config, 4, &device));
-        let (steps, n) = (11, 40);
-        let data = (0..n).map(|s| (0..steps * 4).map(|i| ((i * 31 + s * 7) % 97) as f32 / 97.0).collect()).collect();
-        let sequences = Sequences { steps, width: 4, data };
+        let n = 40;
+        let (model, sequences) = model_and_sequences(9, 3, 4, 11, n);
         let bits = |threads: usize| {
             crate::lstm::threads::set_budget(threads);
             let scored = score_sequences(&model, &sequences, n).expect("host scores");
