@@ -20,7 +20,7 @@
 use std::ops::Range;
 
 use super::activation::{sigmoid, tanh};
-use super::small_gemm::{self, Operand, Start};
+use super::small_gemm::{self, Operand, Panels, Start};
 use crate::multiversion::multiversion;
 
 /// Rows of the batch one thread carries through the whole sequence.
@@ -257,35 +257,62 @@ fn cell_backward(
     }
 }
 
-/// One chunk's whole sequence: per step, the gates start at the bias, take the input and
-/// the recurrent products in one pass over the weights, then one pass computes the four
-/// gates, the cell and the output. One step's gates live in `scratch` (`[rows, 4H]`,
-/// which stays in cache); training appends each step's to `kept` for backward.
-#[inline(always)]
-fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
-    let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
-    let rows = state0.len() / s2;
-    let g_t = &mut scratch[..rows * g4];
-    for t in 0..t_len {
-        let (h_prev, h_rs) = if t == 0 { (state0, s2) } else { (&states[(t - 1) * s2..], t_len * s2) };
-        let parts = [
-            Operand { a: &x[t * d.input..], a_rs: t_len * d.input, k: d.input, w: w.input },
-            Operand { a: h_prev, a_rs: h_rs, k: h, w: w.recurrent },
-        ];
-        small_gemm::product(rows, g4, g_t, g4, Start::Row(w.bias), &parts);
-        for (b, g) in g_t.chunks_exact_mut(g4).enumerate() {
-            let r = b * t_len + t;
-            let (before, now) = states.split_at_mut(r * s2);
-            let c_prev = if t == 0 { &state0[b * s2 + h..(b + 1) * s2] } else { &before[(r - 1) * s2 + h..r * s2] };
-            cell_forward(g, c_prev, &mut now[..s2]);
-        }
-        if let Some(kept) = kept.as_deref_mut() {
-            kept.extend_from_slice(g_t);
-        }
+/// A layer's weights packed for the per-step products: once per layer call in training,
+/// once per model for scoring.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Packed {
+    input: Panels,
+    recurrent: Panels,
+    bias: Vec<f32>,
+}
+
+impl Packed {
+    pub(crate) fn pack(w: Weights) -> Packed {
+        let (g4, h) = (w.bias.len(), w.bias.len() / 4);
+        let d = w.input.len() / g4.max(1);
+        Packed { input: Panels::pack(w.input, d, g4), recurrent: Panels::pack(w.recurrent, h, g4), bias: w.bias.to_vec() }
     }
 }
 
-multiversion!(forward_chunk => forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: Weights, states: &mut [f32], scratch: &mut [f32], kept: Option<&mut Vec<f32>>));
+/// One step of `rows` rows: the gates start at the bias and take the input product of
+/// `x`'s rows (`x_rs` apart, `D` values each) and the recurrent product of `prev`'s
+/// hidden halves in one pass over the weights, into `gates` (`[rows, 4H]`); then one
+/// pass per row activates them and writes hidden | cell to `next`. `prev` and `next`
+/// are `[rows, 2H]`. Every forward pass steps through this: training's, scoring's and
+/// the streaming detector's, so they share their bits.
+#[inline(always)]
+pub(crate) fn step_rows(x: &[f32], x_rs: usize, prev: &[f32], w: &Packed, gates: &mut [f32], next: &mut [f32]) {
+    let (g4, h) = (w.bias.len(), w.bias.len() / 4);
+    let rows = prev.len() / (2 * h).max(1);
+    let g_t = &mut gates[..rows * g4];
+    let parts = [Operand { a: x, a_rs: x_rs, w: &w.input }, Operand { a: prev, a_rs: 2 * h, w: &w.recurrent }];
+    small_gemm::product(rows, g4, g_t, g4, Start::Row(&w.bias), &parts);
+    for ((g, prev), next) in g_t.chunks_exact_mut(g4).zip(prev.chunks_exact(2 * h)).zip(next.chunks_exact_mut(2 * h)) {
+        cell_forward(g, &prev[h..], next);
+    }
+}
+
+/// One chunk's whole sequence through [`step_rows`], the state carried in two buffers
+/// that stay in cache and copied into `states` after each step. One step's gates live in
+/// `scratch` (`[rows, 4H]`); training appends each step's to `kept` for backward.
+#[inline(always)]
+fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
+    let (t_len, s2) = (d.steps, d.state());
+    let mut prev = state0.to_vec();
+    let mut next = vec![0.0f32; state0.len()];
+    for t in 0..t_len {
+        step_rows(&x[t * d.input..], t_len * d.input, &prev, w, scratch, &mut next);
+        for (b, row) in next.chunks_exact(s2).enumerate() {
+            states[(b * t_len + t) * s2..(b * t_len + t + 1) * s2].copy_from_slice(row);
+        }
+        if let Some(kept) = kept.as_deref_mut() {
+            kept.extend_from_slice(&scratch[..next.len() / s2 * d.gates()]);
+        }
+        std::mem::swap(&mut prev, &mut next);
+    }
+}
+
+multiversion!(forward_chunk => forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], kept: Option<&mut Vec<f32>>));
 
 /// One chunk's weight gradients, summed over chunks afterwards.
 struct WeightGrads {
@@ -313,7 +340,7 @@ struct ChunkIn<'a> {
 /// Backpropagation through time over one chunk: fills `d_gates` (pre-activation gate
 /// gradients of every step) and `d_state0`.
 #[inline(always)]
-fn bptt(d: Dims, recurrent_t: &[f32], c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
+fn bptt(d: Dims, recurrent_t: &Panels, c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
     let rows = c.state0.len() / s2;
     let mut dh = vec![0.0f32; rows * h];
@@ -328,7 +355,7 @@ fn bptt(d: Dims, recurrent_t: &[f32], c: ChunkIn, d_state0: &mut [f32], d_gates:
             cell_backward(gates, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h], d_g);
         }
         // dL/dh of the step before (of the initial state at t = 0): dG_t · W_hhᵀ.
-        small_gemm::product(rows, h, &mut dh, h, Start::Zero, &[Operand { a: d_gates_t, a_rs: g4, k: g4, w: recurrent_t }]);
+        small_gemm::product(rows, h, &mut dh, h, Start::Zero, &[Operand { a: d_gates_t, a_rs: g4, w: recurrent_t }]);
     }
     for b in 0..rows {
         d_state0[b * s2..b * s2 + h].copy_from_slice(&dh[b * h..(b + 1) * h]);
@@ -370,12 +397,12 @@ fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut [f32]
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &[f32], c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads) {
+fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads) {
     bptt(d, recurrent_t, c, d_state0, d_gates);
     products(d, w, c, d_gates, inputs, d_x, out);
 }
 
-multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, recurrent_t: &[f32], c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads));
+multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads));
 
 fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
     let (g4, s2) = (d.gates(), d.state());
@@ -412,6 +439,7 @@ fn run_forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize, k
     let mut states = vec![0.0f32; d.batch * d.steps * s2];
     let mut scratch = vec![0.0f32; d.batch * d.gates()];
     let ranges = chunks(d.batch);
+    let w = &Packed::pack(w);
     let kept: Vec<Option<&mut Vec<f32>>> = match kept {
         Some(kept) => kept.iter_mut().map(Some).collect(),
         None => ranges.iter().map(|_| None).collect(),
@@ -460,6 +488,7 @@ pub fn backward(
     for (j, row) in w.recurrent.chunks_exact(g4).enumerate() {
         row.iter().enumerate().for_each(|(g, &v)| recurrent_t[g * d.hidden + j] = v);
     }
+    let recurrent_t = Panels::pack(&recurrent_t, g4, d.hidden);
     let mut d_x = need_x.then(|| vec![0.0f32; x.len()]);
     let mut d_state0 = vec![0.0f32; state0.len()];
     // Every buffer is allocated here, on the calling thread: page faults of fresh memory

@@ -11,7 +11,7 @@ pub mod activation;
 #[allow(deprecated)]
 pub mod extension;
 pub mod kernel;
-mod small_gemm;
+pub(crate) mod small_gemm;
 pub mod threads;
 
 #[cfg(test)]

@@ -3,9 +3,12 @@
 //!
 //! A general GEMM packs its right operand on every call; per LSTM step that operand is
 //! the same `[H, 4H]` weight matrix, so packing it 200 times per sequence cost more than
-//! the arithmetic it arranged. Here the weights are read in their row-major layout
-//! (`w[k][n]`, columns contiguous), a block of 4 rows × 64 columns is held in 16 vector
-//! accumulators, and each row's operand element is broadcast against a row of weights.
+//! the arithmetic it arranged. Here the weights are packed once per layer call (once per
+//! model when scoring) into [`Panels`] of 64 columns whose rows are contiguous, a block
+//! of 4 rows × 64 columns is held in 16 vector accumulators, and each row's operand
+//! element is broadcast against a row of the panel. Row-major weights read in place
+//! were a strided stream the prefetcher missed: at H 64 (81 kB of weights, more than L1)
+//! the product ran at 105 GFLOP/s against 139 for weights that fit.
 //!
 //! Every output element is one chain of fused multiply-adds over `k` in ascending order,
 //! operand after operand, starting from its [`Start`]: the same arithmetic whatever
@@ -18,14 +21,45 @@ use std::ops::Range;
 /// Lanes of one vector accumulator (an AVX-512 register of `f32`).
 const LANES: usize = 16;
 
-/// One left operand and its weights: rows `a[r * a_rs .. r * a_rs + k]`, weights
-/// `w[k × n]` row-major with `n` the product's columns.
+/// Columns of one panel: the widest block of accumulators.
+const PANEL: usize = 4 * LANES;
+
+/// A `[k, n]` weight matrix in panels of [`PANEL`] columns (the last one narrower), each
+/// panel's `k` rows contiguous: the order the product reads them in.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panels {
+    data: Vec<f32>,
+    k: usize,
+    n: usize,
+}
+
+impl Panels {
+    /// Packs `w`, `[k, n]` row-major.
+    pub fn pack(w: &[f32], k: usize, n: usize) -> Panels {
+        assert_eq!(w.len(), k * n, "small_gemm: weights of another shape");
+        let mut data = Vec::with_capacity(k * n);
+        for c0 in (0..n).step_by(PANEL) {
+            let c1 = (c0 + PANEL).min(n);
+            (0..k).for_each(|kk| data.extend_from_slice(&w[kk * n + c0..kk * n + c1]));
+        }
+        Panels { data, k, n }
+    }
+
+    /// The panel holding column `col0`, as `(rows of the panel, its width)`; `col0` is
+    /// a panel's first column or lies in the last panel.
+    #[inline(always)]
+    fn panel(&self, col0: usize) -> (&[f32], usize) {
+        let start = col0 / PANEL * PANEL;
+        (&self.data[start * self.k..], (self.n - start).min(PANEL))
+    }
+}
+
+/// One left operand and its weights: rows `a[r * a_rs .. r * a_rs + w.k]`.
 #[derive(Clone, Copy)]
 pub struct Operand<'a> {
     pub a: &'a [f32],
     pub a_rs: usize,
-    pub k: usize,
-    pub w: &'a [f32],
+    pub w: &'a Panels,
 }
 
 /// What a product's chains start from.
@@ -48,63 +82,66 @@ impl Start<'_> {
 }
 
 /// `dst[r][0..n] = start + Σ_parts a[r] · w` for `rows` rows, row `r` of `dst` at
-/// `r * dst_rs`.
+/// `r * dst_rs`; every part's weights have `n` columns.
 #[inline(always)]
 pub fn product(rows: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
     if let Start::Row(row) = start {
         assert!(row.len() >= n, "small_gemm: start row too short");
     }
     for p in parts {
-        assert!(p.k == 0 || rows == 0 || (rows - 1) * p.a_rs + p.k <= p.a.len(), "small_gemm: operand out of bounds");
-        assert!(p.w.len() >= p.k * n, "small_gemm: weights out of bounds");
+        let k = p.w.k;
+        assert!(k == 0 || rows == 0 || (rows - 1) * p.a_rs + k <= p.a.len(), "small_gemm: operand out of bounds");
+        assert_eq!(p.w.n, n, "small_gemm: weights of another width");
     }
     if rows == 0 || n == 0 {
         return;
     }
     assert!((rows - 1) * dst_rs + n <= dst.len(), "small_gemm: destination out of bounds");
-    // Column blocks outside, rows inside: a block's weights (k × 64 values) are read
-    // from memory once and from L1 for the other rows.
+    // Column blocks outside, rows inside: a panel (k × 64 values) is read from memory
+    // once and from L1 for the other rows.
     let mut c = 0;
-    while c + 4 * LANES <= n {
-        column_block::<4>(rows, c, n, dst, dst_rs, start, parts);
-        c += 4 * LANES;
+    while c + PANEL <= n {
+        column_block::<4>(rows, c, dst, dst_rs, start, parts);
+        c += PANEL;
     }
     match (n - c) / LANES {
-        3 => column_block::<3>(rows, c, n, dst, dst_rs, start, parts),
-        2 => column_block::<2>(rows, c, n, dst, dst_rs, start, parts),
-        1 => column_block::<1>(rows, c, n, dst, dst_rs, start, parts),
+        3 => column_block::<3>(rows, c, dst, dst_rs, start, parts),
+        2 => column_block::<2>(rows, c, dst, dst_rs, start, parts),
+        1 => column_block::<1>(rows, c, dst, dst_rs, start, parts),
         _ => {}
     }
     c += (n - c) / LANES * LANES;
-    columns(0..rows, c..n, n, dst, dst_rs, start, parts);
+    columns(0..rows, c..n, dst, dst_rs, start, parts);
 }
 
 /// `V` vectors of columns from `col0`, every row: blocks of 4 rows, then the rest.
 #[inline(always)]
-fn column_block<const V: usize>(rows: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+fn column_block<const V: usize>(rows: usize, col0: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
     let mut r = 0;
     while r + 4 <= rows {
-        vector_block::<4, V>(r, col0, n, dst, dst_rs, start, parts);
+        vector_block::<4, V>(r, col0, dst, dst_rs, start, parts);
         r += 4;
     }
     match rows - r {
-        3 => vector_block::<3, V>(r, col0, n, dst, dst_rs, start, parts),
-        2 => vector_block::<2, V>(r, col0, n, dst, dst_rs, start, parts),
-        1 => vector_block::<1, V>(r, col0, n, dst, dst_rs, start, parts),
+        3 => vector_block::<3, V>(r, col0, dst, dst_rs, start, parts),
+        2 => vector_block::<2, V>(r, col0, dst, dst_rs, start, parts),
+        1 => vector_block::<1, V>(r, col0, dst, dst_rs, start, parts),
         _ => {}
     }
 }
 
 /// The columns `cols` of `rows`, one element at a time.
 #[inline(always)]
-fn columns(rows: Range<usize>, cols: Range<usize>, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+fn columns(rows: Range<usize>, cols: Range<usize>, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
     for col in cols {
         for r in rows.clone() {
             let mut acc = start.value(col);
             for p in parts {
-                let a = &p.a[r * p.a_rs..r * p.a_rs + p.k];
+                let (panel, width) = p.w.panel(col);
+                let at = col % PANEL;
+                let a = &p.a[r * p.a_rs..r * p.a_rs + p.w.k];
                 for (kk, &a) in a.iter().enumerate() {
-                    acc = a.mul_add(p.w[kk * n + col], acc);
+                    acc = a.mul_add(panel[kk * width + at], acc);
                 }
             }
             dst[r * dst_rs + col] = acc;
@@ -116,13 +153,13 @@ fn columns(rows: Range<usize>, cols: Range<usize>, n: usize, dst: &mut [f32], ds
 /// them (the compiler does not keep portable accumulators in registers reliably), one
 /// element at a time otherwise.
 #[inline(always)]
-fn vector_block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+fn vector_block<const R: usize, const V: usize>(row0: usize, col0: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
         // SAFETY: the CPU has AVX-512F.
-        return unsafe { avx512::block::<R, V>(row0, col0, n, dst, dst_rs, start, parts) };
+        return unsafe { avx512::block::<R, V>(row0, col0, dst, dst_rs, start, parts) };
     }
-    columns(row0..row0 + R, col0..col0 + V * LANES, n, dst, dst_rs, start, parts)
+    columns(row0..row0 + R, col0..col0 + V * LANES, dst, dst_rs, start, parts)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -134,7 +171,7 @@ mod avx512 {
     /// weights loaded once per `k` for all R rows.
     #[target_feature(enable = "avx512f")]
     #[allow(clippy::needless_range_loop)] // `kk` indexes every row's operand and the weights
-    pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, n: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
         // Plain loops rather than `array::from_fn`, which was not inlined here: its
         // array of slices went through memory, a store-forwarding stall per call (6% of
         // batch scoring, perf).
@@ -147,13 +184,16 @@ mod avx512 {
         }
         let mut acc = [first; R];
         for p in parts {
+            let k = p.w.k;
             let mut a: [&[f32]; R] = [&[]; R];
             for (r, a) in a.iter_mut().enumerate() {
                 let at = (row0 + r) * p.a_rs;
-                *a = &p.a[at..at + p.k];
+                *a = &p.a[at..at + k];
             }
-            for kk in 0..p.k {
-                let w = &p.w[kk * n + col0..kk * n + col0 + V * LANES];
+            // `col0` is the panel's first column: its rows start at `kk * width`.
+            let (panel, width) = p.w.panel(col0);
+            for kk in 0..k {
+                let w = &panel[kk * width..kk * width + V * LANES];
                 let mut wv = [_mm512_setzero_ps(); V];
                 for (v, wv) in wv.iter_mut().enumerate() {
                     // SAFETY: `w` holds V·16 values.
@@ -193,7 +233,8 @@ mod tests {
             let (a1, a2): (Vec<f32>, Vec<f32>) = ((0..rows * (k1 + 3)).map(value).collect(), (0..rows * k2).map(|i| value(i + 5)).collect());
             let (w1, w2): (Vec<f32>, Vec<f32>) = ((0..k1 * n).map(|i| value(i + 11)).collect(), (0..k2 * n).map(|i| value(i + 17)).collect());
             let bias: Vec<f32> = (0..n).map(|i| value(i + 29)).collect();
-            let parts = [Operand { a: &a1, a_rs: k1 + 3, k: k1, w: &w1 }, Operand { a: &a2, a_rs: k2, k: k2, w: &w2 }];
+            let (p1, p2) = (Panels::pack(&w1, k1, n), Panels::pack(&w2, k2, n));
+            let parts = [Operand { a: &a1, a_rs: k1 + 3, w: &p1 }, Operand { a: &a2, a_rs: k2, w: &p2 }];
             let dst_rs = n + 2;
             let init: Vec<f32> = (0..rows * dst_rs).map(|i| value(i + 23)).collect();
             for (start, first) in [(Start::Row(&bias), bias.clone()), (Start::Zero, vec![0.0; n])] {

@@ -175,6 +175,24 @@ mod tests {
         }
     }
 
+    /// The streaming step is batch scoring's step at one row: a sequence pushed through
+    /// it step by step gets its batch scores' and latent means' bits.
+    #[test]
+    fn streamed_steps_give_the_batch_bits() {
+        let (channels, steps) = (4, 11);
+        let (model, sequences) = model_and_sequences(9, 3, channels, steps, 3);
+        let host = model.host().expect("host model");
+        let batch = score_on_host(&host, &sequences, 3);
+        for (s, scored) in batch.iter().enumerate() {
+            let mut state = host.initial_state();
+            for t in 0..steps {
+                let step = host.step(&sequences.data[s][t * channels..(t + 1) * channels], &mut state);
+                assert_eq!(step.score.to_bits(), f64::from(scored.score[t]).to_bits(), "sequence {s} step {t}");
+                assert_eq!(step.z, scored.z[t], "sequence {s} step {t}");
+            }
+        }
+    }
+
     /// Batch scoring cuts the batch into chunks by its size alone and runs each chunk
     /// whole on one thread: 1, 2 and 3 threads give the same bits (batch 40: two full
     /// chunks and a partial one).
