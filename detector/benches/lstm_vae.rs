@@ -90,16 +90,15 @@ fn training(c: &mut Criterion) {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let data = sequences(&mut rng, steps);
         let prior = progress_prior(&config.model, &device);
-        // Training keeps its kernel on one thread unless told otherwise (see
-        // `lstm::threads`); the last line measures the split it declines.
-        for (threads, training_threads, split) in [(1, 1, ""), (2, 1, ""), (2, 2, "_kernel_split")] {
+        // The threads share a training step by the batch's parts of 16 rows (see
+        // `lstm::threads`), each part's LSTM calls on its own thread.
+        for threads in [1, 2] {
             lstm::threads::set_budget(threads);
-            lstm::threads::set_training_budget(training_threads);
             let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
             let mut optim = burn::optim::AdamConfig::new().init();
             let mut next = 0;
             group.bench_function(
-                shape_name(steps, hidden, threads) + split,
+                shape_name(steps, hidden, threads),
                 |b| {
                     b.iter(|| {
                         let indices: Vec<usize> =

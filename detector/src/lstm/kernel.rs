@@ -88,8 +88,13 @@ pub struct Grads {
 
 /// The batch rows of each chunk, in order.
 pub(crate) fn chunks(batch: usize) -> Vec<Range<usize>> {
-    (0..batch.div_ceil(CHUNK_ROWS))
-        .map(|k| k * CHUNK_ROWS..((k + 1) * CHUNK_ROWS).min(batch))
+    chunks_of(batch, CHUNK_ROWS)
+}
+
+/// `0..batch` in pieces of `rows` (the last one shorter), in order.
+pub(crate) fn chunks_of(batch: usize, rows: usize) -> Vec<Range<usize>> {
+    (0..batch.div_ceil(rows))
+        .map(|k| k * rows..((k + 1) * rows).min(batch))
         .collect()
 }
 

@@ -8,13 +8,15 @@
 //! The thread count never changes a result: the batch is cut into chunks by its size
 //! alone and chunk results are summed in chunk order, whichever thread made them.
 //!
-//! Training's calls (the autodiff op's forward and backward) use
+//! Training's LSTM calls (the autodiff op's forward and backward) use
 //! [`training_budget`], one thread unless [`set_training_budget`] says otherwise: the
 //! rest of a training step is burn's single-threaded operations, which then read the
 //! states and gates the other core made, and on this project's 2-core machine that cost
 //! more than the split saved (2-thread steps took 1.4x as long as 1-thread ones at the
-//! paper's shape and as long at T 200: `examples/lstm_training`). The second core pays
-//! in training through `experiment --jobs`, which runs folds side by side.
+//! paper's shape and as long at T 200: `examples/lstm_training`). The cores share a
+//! training step instead by its batch: `lstm_vae::training::train_batch` runs each part
+//! of 16 rows, forward and backward, on its own thread of the [`budget`], so each core
+//! reads only what it made.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 

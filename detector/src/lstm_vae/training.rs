@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use rand::SeedableRng;
@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use super::config::CheckedConfig;
 use super::data::{Sequences, normal_noise};
 use super::model::{LstmVae, loss, progress_prior};
+use crate::lstm::{kernel, threads};
 
 /// Losses of one epoch (per sequence: summed over steps, averaged over sequences).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -92,9 +93,20 @@ fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior:
     (sums.0 / n, sums.1 / n, sums.2 / n)
 }
 
+/// Rows of a mini-batch that one thread backpropagates on its own copy of the model
+/// (its own autodiff graph, see [`train_batch`]).
+const PART_ROWS: usize = kernel::CHUNK_ROWS;
+
 /// One optimiser step on the clean batch `x` `[batch, steps, channels]` (on an autodiff
 /// device): corrupt, sample z, backpropagate the whole sequence, update. Returns the
 /// updated model and the batch's loss.
+///
+/// A batch of more than [`PART_ROWS`] rows is cut into parts of that many, by its size
+/// alone; each part runs forward and backward on its own fork of the model, on the
+/// threads of the budget (`lstm::threads::budget`), and the parts' gradients are summed
+/// in part order. So both cores train, each on data it made itself, and the thread count
+/// never changes a bit of the weights. (Splitting the LSTM calls alone across the cores
+/// left the rest of the step to one of them, reading what the other had made: slower.)
 pub fn train_batch<R: rand::Rng>(
     model: LstmVae,
     optim: &mut ModuleOptimizer,
@@ -107,11 +119,70 @@ pub fn train_batch<R: rand::Rng>(
     let dims = x.dims();
     let corrupted = x.clone() + normal_noise(rng, dims, config.model.noise_sigma, &device);
     let latent_noise = normal_noise(rng, [dims[0], dims[1], config.model.latent], 1.0, &device);
-    let out = model.forward(corrupted, Some(latent_noise));
-    let (total, _, _) = loss(x, &out, prior.clone());
-    let value = total.clone().into_scalar::<f32>() as f64;
-    let grads = GradientsParams::from_grads(total.backward(), &model);
+    let (grads, value) = gradients(&model, x, corrupted, latent_noise, prior, PART_ROWS, threads::budget());
     (optim.step(config.training.learning_rate, model, grads), value)
+}
+
+/// The loss of `model` on the clean batch `x` given its corrupted copy and latent noise,
+/// and its gradients: in one graph when the batch has at most `part_rows` rows, else per
+/// part on `threads` threads, summed in part order.
+fn gradients(
+    model: &LstmVae,
+    x: Tensor<3>,
+    corrupted: Tensor<3>,
+    latent_noise: Tensor<3>,
+    prior: &Tensor<3>,
+    part_rows: usize,
+    threads: usize,
+) -> (GradientsParams, f64) {
+    let batch = x.dims()[0];
+    if batch <= part_rows {
+        let out = model.forward(corrupted, Some(latent_noise));
+        let (total, _, _) = loss(x, &out, prior.clone());
+        let value = total.clone().into_scalar::<f32>() as f64;
+        return (GradientsParams::from_grads(total.backward(), model), value);
+    }
+    let device = x.device();
+    let ranges = kernel::chunks_of(batch, part_rows);
+    let mut results: Vec<Option<(GradientsParams, f64)>> = ranges.iter().map(|_| None).collect();
+    let parts: Vec<_> = ranges.into_iter().zip(results.iter_mut()).collect();
+    kernel::run_parallel(parts, threads, |(rows, slot)| {
+        let part = model.clone().fork(&device);
+        let share = rows.len() as f64 / batch as f64;
+        let out = part.forward(corrupted.clone().slice(rows.clone()), Some(latent_noise.clone().slice(rows.clone())));
+        // The part's mean loss weighted by its share: the parts sum to the batch mean.
+        let (total, _, _) = loss(x.clone().slice(rows), &out, prior.clone());
+        let total = total.mul_scalar(share);
+        let value = total.clone().into_scalar::<f32>() as f64;
+        *slot = Some((GradientsParams::from_grads(total.backward(), &part), value));
+    });
+    let mut results = results.into_iter().flatten();
+    let (mut sum, mut value) = results.next().expect("a batch of more than one part");
+    for (mut grads, v) in results {
+        model.visit(&mut AddGrads { sum: &mut sum, other: &mut grads });
+        value += v;
+    }
+    (sum, value)
+}
+
+/// Adds `other`'s gradient of each visited parameter to `sum`'s.
+struct AddGrads<'a> {
+    sum: &'a mut GradientsParams,
+    other: &'a mut GradientsParams,
+}
+
+impl ModuleVisitor for AddGrads<'_> {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let id = param.id;
+        match (self.sum.remove::<D>(id), self.other.remove::<D>(id)) {
+            (Some(a), Some(b)) => self.sum.register(id, a + b),
+            (a, b) => {
+                if let Some(g) = a.or(b) {
+                    self.sum.register(id, g);
+                }
+            }
+        }
+    }
 }
 
 /// Trains `model` (on an autodiff device) on `train`, stopping by the patience rule on
@@ -195,4 +266,61 @@ pub fn split(n: usize, fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
     let n_valid = ((n as f64 * fraction).round() as usize).clamp(usize::from(n >= 2), n.saturating_sub(1));
     let valid = order.split_off(n - n_valid);
     (order, valid)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend;
+    use crate::lstm_vae::LstmVaeConfig;
+
+    /// Every parameter's gradient, in the model's order.
+    struct Collect<'a> {
+        grads: &'a GradientsParams,
+        out: Vec<Vec<f32>>,
+    }
+
+    impl ModuleVisitor for Collect<'_> {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            let g = self.grads.get::<D>(param.id).expect("a gradient per parameter");
+            self.out.push(backend::to_vec(g).expect("gradient values"));
+        }
+    }
+
+    /// A batch of 40 rows (parts of 16, 16 and 8): the same loss and gradients, bit for
+    /// bit, on 1 and 2 threads; and within float rounding of one graph over the batch.
+    #[test]
+    fn a_batch_split_into_parts_gives_the_whole_batchs_gradients_on_any_thread_count() {
+        let (batch, steps, channels) = (40, 7, 4);
+        let mut config = LstmVaeConfig::default();
+        config.model.steps = steps;
+        config.model.hidden = 9;
+        let config = config.check().expect("valid config");
+        let device = backend::device().autodiff();
+        let model = backend::seeded(&device, 2, || LstmVae::new(&config.model, channels, &device));
+        let value = |i: usize| ((i * 7919 + 3) % 1013) as f32 / 1013.0 * 2.0 - 1.0;
+        let data = (0..batch).map(|b| (0..steps * channels).map(|i| value(i + 97 * b)).collect()).collect();
+        let sequences = Sequences { steps, width: channels, data };
+        let x = sequences.batch(&(0..batch).collect::<Vec<_>>(), &device);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let corrupted = x.clone() + normal_noise(&mut rng, [batch, steps, channels], 0.1, &device);
+        let latent_noise = normal_noise(&mut rng, [batch, steps, config.model.latent], 1.0, &device);
+        let prior = progress_prior(&config.model, &device);
+        let run = |part_rows: usize, threads: usize| {
+            let (grads, loss) = gradients(&model, x.clone(), corrupted.clone(), latent_noise.clone(), &prior, part_rows, threads);
+            let mut collect = Collect { grads: &grads, out: Vec::new() };
+            model.visit(&mut collect);
+            (collect.out, loss)
+        };
+        let one = run(PART_ROWS, 1);
+        assert_eq!(one, run(PART_ROWS, 2), "1 and 2 threads");
+        let (whole, whole_loss) = run(batch, 1);
+        assert!((one.1 - whole_loss).abs() <= 1e-5 * whole_loss.abs(), "loss {} vs {whole_loss}", one.1);
+        for (p, (parts, whole)) in one.0.iter().zip(&whole).enumerate() {
+            let scale = whole.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+            for (a, b) in parts.iter().zip(whole) {
+                assert!((a - b).abs() <= 1e-4 * scale, "parameter {p}: {a} vs {b}");
+            }
+        }
+    }
 }
