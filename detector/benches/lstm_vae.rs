@@ -304,9 +304,20 @@ fn streaming(c: &mut Criterion) {
     group.finish();
 }
 
+/// The PyTorch comparison before burn's lines and again after them: PyTorch's speed
+/// on this machine moves by half from run to run, and the two give its spread within
+/// the run.
+fn pytorch_before(_c: &mut Criterion) {
+    pytorch("before burn");
+}
+
+fn pytorch_after(_c: &mut Criterion) {
+    pytorch("after burn");
+}
+
 /// The PyTorch comparison, in the environment `scripts/setup-torch.sh` makes (run here
-/// when it is missing).
-fn pytorch(_c: &mut Criterion) {
+/// when it is missing), each line tagged with `when`.
+fn pytorch(when: &str) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let python = root.join(".deps/torch-venv/bin/python");
     if !python.is_file() {
@@ -339,9 +350,11 @@ fn pytorch(_c: &mut Criterion) {
             );
             return;
         }
-        print!("{}", String::from_utf8_lossy(&output.stdout));
+        for line in String::from_utf8_lossy(&output.stdout).lines() {
+            println!("{line} ({when})");
+        }
     }
 }
 
-criterion_group!(benches, kernel, training, scoring, streaming, pytorch);
+criterion_group!(benches, pytorch_before, kernel, training, scoring, streaming, pytorch_after);
 criterion_main!(benches);

@@ -237,12 +237,18 @@ impl HostModel {
     /// Scores (`[batch·steps]`) and latent means (`[batch·steps, latent]`) of `batch`
     /// sequences `x [batch, steps, channels]`, each from zero state.
     ///
-    /// The batch is cut into chunks of [`kernel::CHUNK_ROWS`] sequences, by its size
-    /// alone, and each chunk runs the whole model on one thread of the budget: no step
-    /// waits for another thread, and the thread count never changes a bit of the result.
+    /// The batch is cut into one chunk per thread of the budget (16 to 32 sequences
+    /// each), and each chunk runs the whole model on its thread: no step waits for
+    /// another thread. A sequence's arithmetic does not depend on the chunk it is in (every
+    /// product element is one chain of multiply-adds, every other pass is per row), so
+    /// the thread count never changes a bit of the result (tested). Each step reads all
+    /// the weights once per chunk: at one thread, chunks of 32 scored 3–4% faster than
+    /// chunks of 16, and more rows would push a step's gates out of L1.
     pub(crate) fn score_batch(&self, x: &[f32], batch: usize, steps: usize) -> (Vec<f32>, Vec<f32>) {
         let width = self.channels;
-        let ranges = kernel::chunks(batch);
+        let threads = crate::lstm::threads::budget();
+        let rows = batch.div_ceil(threads).next_multiple_of(4).clamp(kernel::CHUNK_ROWS, 2 * kernel::CHUNK_ROWS);
+        let ranges = kernel::chunks_of(batch, rows);
         let mut scores = vec![0.0f32; batch * steps];
         let mut z = vec![0.0f32; batch * steps * self.latent];
         let parts: Vec<_> = ranges
@@ -251,7 +257,7 @@ impl HostModel {
             .zip(kernel::split_rows(&mut scores, &ranges, steps))
             .zip(kernel::split_rows(&mut z, &ranges, steps * self.latent))
             .collect();
-        kernel::run_parallel(parts, crate::lstm::threads::budget(), |((r, scores), z)| {
+        kernel::run_parallel(parts, threads, |((r, scores), z)| {
             let rows = r.start * steps * width..r.end * steps * width;
             run_steps(self, &x[rows], steps, &mut self.state(r.len()), scores, z);
         });

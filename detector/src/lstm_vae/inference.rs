@@ -193,9 +193,9 @@ mod tests {
         }
     }
 
-    /// Batch scoring cuts the batch into chunks by its size alone and runs each chunk
-    /// whole on one thread: 1, 2 and 3 threads give the same bits (batch 40: two full
-    /// chunks and a partial one).
+    /// Batch scoring runs each chunk whole on one thread, the chunks cut by the thread
+    /// count: 1, 2 and 3 threads give the same bits (batch 40 in chunks of 32 and 8, of
+    /// 20 and 20, of 16, 16 and 8).
     #[test]
     fn host_scores_are_bit_identical_whatever_the_thread_count() {
         let n = 40;
