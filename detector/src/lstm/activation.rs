@@ -8,8 +8,11 @@
 //! the result never leaves [-1, 1]. The sigmoid is `(1 + tanh(x/2))/2`, so its error is
 //! half of that.
 //!
-//! Only IEEE adds, multiplies, divisions and min/max are used (no fused multiply-add),
-//! so every instruction set gives the same bits.
+//! Only IEEE divisions, min/max and explicit fused multiply-adds (`mul_add`, correctly
+//! rounded in hardware or software alike) are used, so every instruction set gives the
+//! same bits. The polynomials in fused multiply-adds took batch scoring at T 200 from
+//! 6.7–6.9 to 6.2–6.3 ms per batch on one thread (`examples/lstm_scoring`, alternating);
+//! the kernel's `multiversion` builds have FMA, a CPU without it calls libm's `fmaf`.
 
 /// The largest absolute error of [`tanh`] against the exact tanh.
 pub const TANH_MAX_ERROR: f32 = 4.0e-7;
@@ -31,8 +34,8 @@ const Q: [f32; 4] = [1.0, 0.464_366_25, 0.024_580_845, 0.000_257_718_6];
 pub fn tanh(x: f32) -> f32 {
     let x = x.clamp(-CLAMP, CLAMP);
     let u = x * x;
-    let p = ((((((P[6] * u + P[5]) * u + P[4]) * u + P[3]) * u + P[2]) * u + P[1]) * u) + P[0];
-    let q = ((Q[3] * u + Q[2]) * u + Q[1]) * u + Q[0];
+    let p = P[6].mul_add(u, P[5]).mul_add(u, P[4]).mul_add(u, P[3]).mul_add(u, P[2]).mul_add(u, P[1]).mul_add(u, P[0]);
+    let q = Q[3].mul_add(u, Q[2]).mul_add(u, Q[1]).mul_add(u, Q[0]);
     (x * p / q).clamp(-1.0, 1.0)
 }
 
