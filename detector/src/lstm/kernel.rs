@@ -1,11 +1,11 @@
 //! The fused LSTM on host `f32` buffers: a whole layer over a whole sequence, forward and
 //! backward, for any backend that can hand over its data.
 //!
-//! Forward: per step ([`step_rows`]), the input and recurrent products of the chunk's
+//! Forward: per step (`step_rows`), the input and recurrent products of the chunk's
 //! rows in one pass over weights packed once per call (`small_gemm::Panels`), then one
 //! pass computes the four gates, the cell and the output. Training keeps every step's
 //! gates for backward; [`states`] keeps one step's, in cache. The LSTM-VAE's host
-//! scoring and streaming step through [`step_rows`] themselves, with weights packed once
+//! scoring and streaming step through `step_rows` themselves, with weights packed once
 //! per model.
 //! Backward: BPTT by hand, one pass per step for the gate gradients and one small product
 //! for the recurrent dh; the weight gradients are merged GEMMs (`gemm`) after the loop.

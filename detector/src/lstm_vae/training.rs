@@ -101,7 +101,7 @@ const PART_ROWS: usize = kernel::CHUNK_ROWS;
 /// device): corrupt, sample z, backpropagate the whole sequence, update. Returns the
 /// updated model and the batch's loss.
 ///
-/// A batch of more than [`PART_ROWS`] rows is cut into parts of that many, by its size
+/// A batch of more than 16 rows (`PART_ROWS`) is cut into parts of that many, by its size
 /// alone; each part runs forward and backward on its own fork of the model, on the
 /// threads of the budget (`lstm::threads::budget`), and the parts' gradients are summed
 /// in part order. So both cores train, each on data it made itself, and the thread count
