@@ -440,6 +440,26 @@ fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
 }
 
 #[test]
+fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
+    // The example's runs mix 3 process variables into 8 sensors with gains of their own:
+    // standardised, a pooled model has to learn every run's mixing; whitened by each
+    // run's own training covariance, the runs share one frame.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let f1 = |v: &serde_json::Value, method: &str| -> f64 {
+        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"]["f1"].as_f64()).unwrap_or(f64::NAN)
+    };
+    let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
+    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "");
+    let (white, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "whiten = true");
+    let (vae, vae_white, t2) = (f1(&plain, "lstm_vae"), f1(&white, "lstm_vae"), f1(&plain, "hotelling_t2"));
+    eprintln!("LSTM-VAE F1 {vae:.3} standardised, {vae_white:.3} whitened; T² {t2:.3} standardised, {:.3} whitened", f1(&white, "hotelling_t2"));
+    assert!(vae_white > vae + 0.05, "whitening helps the LSTM-VAE: {vae} -> {vae_white}");
+    assert!(vae_white > t2, "the whitened LSTM-VAE beats the standardised T²: {vae_white} against {t2}");
+    assert!(table.contains("whitened (`whiten = true`) by the covariance"), "{table}");
+    assert_eq!(white["config"]["pointwise"]["whiten"], true);
+}
+
+#[test]
 fn a_model_per_file_on_few_rows_fits_on_overlapping_chunks_and_says_so() {
     let tmp = tempfile::tempdir().expect("temp dir");
     // 400 training rows per run: 8 chunks of 50, about 6 to fit on.

@@ -144,6 +144,14 @@ impl ChannelSet {
         }).collect()
     }
 
+    /// The series columns this set reads (a series set only; other sources are skipped).
+    pub fn columns(&self) -> Vec<usize> {
+        self.sources.iter().filter_map(|s| match *s {
+            Source::Column(i) => Some(i),
+            Source::Signal(_) | Source::Feature(_) => None,
+        }).collect()
+    }
+
     /// Number of channels.
     pub fn len(&self) -> usize {
         self.names.len()

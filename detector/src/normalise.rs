@@ -4,8 +4,15 @@
 //! statistics of its own file's training rows removes them before any method sees the
 //! data — one mechanism for the LSTM-VAE's preprocessing and every baseline, which then
 //! scale the standardised channels as they always do.
+//!
+//! [`whiten`] goes one step further for a set of channels: it decorrelates them by the
+//! covariance of the same training rows (ZCA whitening, so each channel stays closest to
+//! its sensor). Runs whose sensors mix the process with run-specific gains then share
+//! one frame in which the process and the sensor noise both have unit variance, and a
+//! pooled model of the dynamics no longer has to learn every run's mixing.
 
 use feedlab_dataset::series::{Series, TEST_SET, TRAIN_SET};
+use nalgebra::{DMatrix, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -91,35 +98,129 @@ impl Moments {
 /// ```
 pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, NormalisationReport) {
     let width = series.first().and_then(|s| s.values.first()).map_or(0, Vec::len);
-    let train = || series.iter().filter(|s| s.set == TRAIN_SET);
-    let mut by_file: BTreeMap<&str, Vec<&Vec<f64>>> = BTreeMap::new();
-    for s in train() {
-        by_file.entry(s.file.as_str()).or_default().extend(&s.values);
-    }
-    let own: BTreeMap<&str, Moments> = by_file.iter().filter_map(|(f, rows)| Some((*f, Moments::of(rows.iter().copied(), width)?))).collect();
-    let pooled = Moments::of(train().flat_map(|s| s.values.iter()), width);
-    let test_files: Vec<&str> = series.iter().filter(|s| s.set == TEST_SET).map(|s| s.file.as_str()).collect();
     let per_series = match mode {
-        Normalise::Auto => test_files.iter().all(|f| own.contains_key(f)),
+        Normalise::Auto => {
+            let own = training_rows_by_file(series);
+            series.iter().filter(|s| s.set == TEST_SET).all(|s| own.contains_key(s.file.as_str()) && own[s.file.as_str()].len() >= 2)
+        }
         Normalise::PerSeries => true,
         Normalise::Pooled => false,
     };
+    let statistics = Statistics::fit(series, per_series, |rows| Moments::of(rows.iter().copied(), width));
     let mut report = NormalisationReport { applied: if per_series { "per-series" } else { "pooled" }.into(), ..NormalisationReport::default() };
-    let out = series
-        .iter()
-        .map(|s| {
-            let moments = if per_series { own.get(s.file.as_str()).or(pooled.as_ref()) } else { pooled.as_ref() };
-            if per_series && s.set == TEST_SET {
-                if own.contains_key(s.file.as_str()) {
-                    report.own_statistics += 1;
-                } else if !report.pooled_fallback.contains(&s.file) {
-                    report.pooled_fallback.push(s.file.clone());
-                }
-            }
-            moments.map_or_else(|| s.clone(), |m| m.apply(s))
-        })
-        .collect();
+    for s in series.iter().filter(|s| per_series && s.set == TEST_SET) {
+        if statistics.own.contains_key(s.file.as_str()) {
+            report.own_statistics += 1;
+        } else if !report.pooled_fallback.contains(&s.file) {
+            report.pooled_fallback.push(s.file.clone());
+        }
+    }
+    let out = series.iter().map(|s| statistics.of(s).map_or_else(|| s.clone(), |m| m.apply(s))).collect();
     (out, report)
+}
+
+/// Whitens `columns` of `series` (already standardised by [`normalise`], whose `report`
+/// says per-series or pooled): each series' columns are centred and multiplied by the
+/// inverse square root of their covariance over the same training rows its
+/// standardisation used. The
+/// other columns are left alone; a direction in which those rows do not vary (an
+/// eigenvalue below 1e-9 of the largest) keeps its scale.
+///
+/// # Examples
+/// ```
+/// use feedlab_dataset::series::Series;
+/// use feedlab_detector::normalise::{Normalise, normalise, whiten};
+/// // Two channels that move together in training, with a little noise of their own.
+/// let values: Vec<Vec<f64>> = (0..200).map(|i| {
+///     let (p, e) = ((i as f64 * 0.3).sin(), 0.01 * ((i * 7919 % 13) as f64 - 6.0));
+///     vec![p + e, p - e]
+/// }).collect();
+/// let run = |id, set: &str, values: Vec<Vec<f64>>| Series {
+///     series_id: id, file: "run-a.csv".into(), set: set.into(),
+///     time_s: (0..values.len()).map(|i| i as f64).collect(),
+///     anomalous: vec![false; values.len()], change_point: vec![false; values.len()], values,
+/// };
+/// // A test step that breaks the correlation, and one that follows it.
+/// let data = [run(0, "train", values), run(1, "test", vec![vec![0.6, 0.2], vec![0.4, 0.4]])];
+/// let (standardised, report) = normalise(&data, Normalise::Auto);
+/// let white = whiten(&standardised, &[0, 1], &report);
+/// let size = |r: &Vec<f64>| r.iter().map(|v| v * v).sum::<f64>();
+/// assert!(size(&white[1].values[0]) > 20.0 * size(&white[1].values[1]), "{:?}", white[1].values);
+/// ```
+pub fn whiten(series: &[Series], columns: &[usize], report: &NormalisationReport) -> Vec<Series> {
+    let statistics = Statistics::fit(series, report.applied == "per-series", |rows| Whitening::of(rows, columns));
+    series.iter().map(|s| statistics.of(s).map_or_else(|| s.clone(), |w| w.apply(s))).collect()
+}
+
+/// The training rows of each file.
+fn training_rows_by_file(series: &[Series]) -> BTreeMap<&str, Vec<&Vec<f64>>> {
+    let mut by_file: BTreeMap<&str, Vec<&Vec<f64>>> = BTreeMap::new();
+    for s in series.iter().filter(|s| s.set == TRAIN_SET) {
+        by_file.entry(s.file.as_str()).or_default().extend(&s.values);
+    }
+    by_file
+}
+
+/// A transform fitted on each file's own training rows and on all of them.
+struct Statistics<'a, T> {
+    own: BTreeMap<&'a str, T>,
+    pooled: Option<T>,
+    per_series: bool,
+}
+
+impl<'a, T> Statistics<'a, T> {
+    fn fit(series: &'a [Series], per_series: bool, fit: impl Fn(&[&Vec<f64>]) -> Option<T>) -> Statistics<'a, T> {
+        let own = if per_series { training_rows_by_file(series).into_iter().filter_map(|(f, rows)| Some((f, fit(&rows)?))).collect() } else { BTreeMap::new() };
+        let all: Vec<&Vec<f64>> = series.iter().filter(|s| s.set == TRAIN_SET).flat_map(|s| s.values.iter()).collect();
+        Statistics { own, pooled: fit(&all), per_series }
+    }
+
+    /// The transform of `s`: its file's own, or the pooled one.
+    fn of(&self, s: &Series) -> Option<&T> {
+        if self.per_series { self.own.get(s.file.as_str()).or(self.pooled.as_ref()) } else { self.pooled.as_ref() }
+    }
+}
+
+/// ZCA whitening of some columns: `x[columns] ← W x[columns]`, W = Σ^(-1/2).
+struct Whitening {
+    columns: Vec<usize>,
+    mean: Vec<f64>,
+    matrix: DMatrix<f64>,
+}
+
+impl Whitening {
+    fn of(rows: &[&Vec<f64>], columns: &[usize]) -> Option<Whitening> {
+        let (n, d) = (rows.len(), columns.len());
+        if n < 2 || d == 0 {
+            return None;
+        }
+        let pick = |r: &Vec<f64>| DMatrix::from_iterator(d, 1, columns.iter().map(|&c| r[c]));
+        let mean = rows.iter().fold(DMatrix::zeros(d, 1), |acc, r| acc + pick(r)) / n as f64;
+        let covariance = rows.iter().fold(DMatrix::zeros(d, d), |acc, r| {
+            let x = pick(r) - &mean;
+            acc + &x * x.transpose()
+        }) / (n - 1) as f64;
+        let eigen = SymmetricEigen::new(covariance);
+        let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
+        let scale = eigen.eigenvalues.map(|l| if l > 1e-9 * largest { 1.0 / l.sqrt() } else { 1.0 });
+        let matrix = &eigen.eigenvectors * DMatrix::from_diagonal(&scale) * eigen.eigenvectors.transpose();
+        Some(Whitening { columns: columns.to_vec(), mean: mean.iter().copied().collect(), matrix })
+    }
+
+    fn apply(&self, series: &Series) -> Series {
+        let values = series
+            .values
+            .iter()
+            .map(|row| {
+                let mut out = row.clone();
+                for (i, &c) in self.columns.iter().enumerate() {
+                    out[c] = self.columns.iter().enumerate().map(|(j, &k)| self.matrix[(i, j)] * (row[k] - self.mean[j])).sum();
+                }
+                out
+            })
+            .collect();
+        Series { values, ..series.clone() }
+    }
 }
 
 #[cfg(test)]
@@ -157,6 +258,49 @@ mod tests {
         assert_eq!(per[2].values[0], vec![0.0, 0.0], "a's test row at a's training mean");
         assert_eq!(per[3].values[1], vec![2.0, 2.0], "b's spike in b's standard deviations");
         assert_eq!(per[2].anomalous, data[2].anomalous, "labels and times are kept");
+    }
+
+    #[test]
+    fn whitening_gives_each_runs_training_rows_unit_covariance_and_leaves_other_columns() {
+        // Two runs mixing one process into channels 0 and 1 with their own gains; channel 2
+        // is not whitened.
+        let run = |id, file: &str, set: &str, gain: f64, rows: usize| {
+            let mut s = series(id, file, set, vec![0.0; rows]);
+            s.values = (0..rows)
+                .map(|i| {
+                    let (p, e) = ((i as f64 * 0.37).sin(), ((i * 7919 % 17) as f64 - 8.0) * 0.01);
+                    vec![p + e, gain * p - e, i as f64]
+                })
+                .collect();
+            s
+        };
+        let data = vec![run(0, "a", TRAIN_SET, 1.0, 300), run(1, "b", TRAIN_SET, -0.5, 300), run(2, "a", TEST_SET, 1.0, 10), run(3, "b", TEST_SET, -0.5, 10)];
+        let (standardised, report) = normalise(&data, Normalise::Auto);
+        let white = whiten(&standardised, &[0, 1], &report);
+        for s in white.iter().filter(|s| s.set == TRAIN_SET) {
+            let n = s.values.len() as f64;
+            let mean = |c: usize| s.values.iter().map(|r| r[c]).sum::<f64>() / n;
+            let cov = |a: usize, b: usize| s.values.iter().map(|r| (r[a] - mean(a)) * (r[b] - mean(b))).sum::<f64>() / (n - 1.0);
+            assert!(mean(0).abs() < 1e-9 && mean(1).abs() < 1e-9, "centred");
+            for (a, b, want) in [(0, 0, 1.0), (1, 1, 1.0), (0, 1, 0.0)] {
+                assert!((cov(a, b) - want).abs() < 1e-9, "file {}: cov({a}, {b}) = {}", s.file, cov(a, b));
+            }
+            assert_eq!(s.values.iter().map(|r| r[2]).collect::<Vec<_>>(), standardised[s.series_id as usize].values.iter().map(|r| r[2]).collect::<Vec<_>>(), "channel 2 kept");
+        }
+        // Pooled: the two runs' different mixing no longer whitens either exactly.
+        let (pooled, report) = normalise(&data, Normalise::Pooled);
+        let white = whiten(&pooled, &[0, 1], &report);
+        let corr = white[0].values.iter().map(|r| r[0] * r[1]).sum::<f64>() / 299.0;
+        assert!(corr.abs() > 0.1, "run a alone is not decorrelated by the pooled covariance: {corr}");
+    }
+
+    #[test]
+    fn a_direction_without_training_variance_keeps_its_scale() {
+        let data = vec![series(0, "a", TRAIN_SET, vec![1.0, 2.0, 3.0, 4.0]), series(1, "a", TEST_SET, vec![5.0])];
+        // Channel 1 is twice channel 0: their difference never varies.
+        let (standardised, report) = normalise(&data, Normalise::Auto);
+        let white = whiten(&standardised, &[0, 1], &report);
+        assert!(white.iter().flat_map(|s| s.values.iter().flatten()).all(|v| v.is_finite() && v.abs() < 10.0), "{white:?}");
     }
 
     fn auto_std(data: &[Series]) -> f64 {

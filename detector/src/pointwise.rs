@@ -27,6 +27,9 @@ pub struct PointwiseConfig {
     /// How series are standardised first: `auto` (per-series when every test series has
     /// training rows of its own file), `per-series` or `pooled`.
     pub normalise: crate::normalise::Normalise,
+    /// Whether each input's channels are also decorrelated (ZCA-whitened) by the
+    /// covariance of the same training rows ([`crate::normalise::whiten`]).
+    pub whiten: bool,
     /// `pooled`: one model per method on every training series; `per-series`: one model
     /// per file, fitted on that file's own training rows and tested on its test rows.
     pub fit: Fit,
@@ -73,6 +76,7 @@ impl Default for PointwiseConfig {
             calibration_fraction: 0.3,
             seed: 0,
             normalise: crate::normalise::Normalise::Auto,
+            whiten: false,
             fit: Fit::Pooled,
             warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
             train_stride: 0,

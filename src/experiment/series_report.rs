@@ -45,6 +45,12 @@ pub fn markdown(results: &SeriesResults) -> String {
         p.steps,
     );
     out += &normalisation_line(&results.normalisation, p.normalise);
+    if p.whiten {
+        out += &format!(
+            "Each input's channels were then whitened (`whiten = true`) by the covariance of the same training rows ({}).\n",
+            if results.normalisation.applied == "per-series" { "each file's own" } else { "all of them" }
+        );
+    }
     if p.fit == feedlab_detector::pointwise::Fit::PerSeries {
         out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below.\n";
     }

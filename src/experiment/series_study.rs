@@ -12,7 +12,7 @@ use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::lstm_vae::Trained;
-use feedlab_detector::normalise::{NormalisationReport, normalise};
+use feedlab_detector::normalise::{NormalisationReport, normalise, whiten};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
 use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
 use feedlab_detector::small_data::{self, FitPlan};
@@ -97,8 +97,15 @@ pub struct StepScores {
     pub series: Vec<ScoredSeries>,
 }
 
+/// The training and the test series of one set.
+fn split(all: &[Series]) -> (Vec<&Series>, Vec<&Series>) {
+    (all.iter().filter(|s| s.set == TRAIN_SET).collect(), all.iter().filter(|s| s.set == TEST_SET).collect())
+}
+
 struct Job {
     input: ChannelSet,
+    /// Index of the input's series (whitened per input when `whiten` is on).
+    data: usize,
     methods: Vec<Method>,
     /// With `fit = "per-series"`: the file whose rows this job fits and tests on.
     file: Option<String>,
@@ -262,8 +269,18 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
     let started = Instant::now();
     let names = dataset.manifest.channel_names();
     let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
-    let train: Vec<&Series> = standardised.iter().filter(|s| s.set == TRAIN_SET).collect();
-    let test: Vec<&Series> = standardised.iter().filter(|s| s.set == TEST_SET).collect();
+    let mut inputs = Vec::new();
+    for spec in &exp.file.inputs {
+        inputs.push(ChannelSet::of_columns(spec, &names).context("inputs")?);
+    }
+    // Whitening mixes the channels it is given, so each input gets its own.
+    let whitened: Vec<Vec<Series>> = if exp.file.pointwise.whiten {
+        inputs.iter().map(|input| whiten(&standardised, &input.columns(), &normalisation)).collect()
+    } else {
+        Vec::new()
+    };
+    let data: Vec<(Vec<&Series>, Vec<&Series>)> = if whitened.is_empty() { vec![split(&standardised)] } else { whitened.iter().map(|w| split(w)).collect() };
+    let (train, test) = (&data[0].0, &data[0].1);
     if train.is_empty() || test.is_empty() {
         anyhow::bail!("{}: needs both training and test series ({} and {})", dataset.dir.display(), train.len(), test.len());
     }
@@ -290,15 +307,14 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
         }
     };
     let mut work = Vec::new();
-    for spec in &exp.file.inputs {
-        let input = ChannelSet::of_columns(spec, &names).context("inputs")?;
+    for (k, input) in inputs.iter().enumerate() {
         for methods in super::folds::method_groups(&exp.file.methods) {
             for file in &files {
-                work.push(Job { input: input.clone(), methods: methods.clone(), file: file.clone() });
+                work.push(Job { input: input.clone(), data: if whitened.is_empty() { 0 } else { k }, methods: methods.clone(), file: file.clone() });
             }
         }
     }
-    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &train, &test, exp, &settings))?;
+    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &data[job.data].0, &data[job.data].1, exp, &settings))?;
     // Gathered per (input, method), in the order of the work list.
     let mut grouped: Vec<((String, Method), Vec<Part>)> = Vec::new();
     for part in done.into_iter().flatten() {
