@@ -98,15 +98,12 @@ impl Moments {
 /// ```
 pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, NormalisationReport) {
     let width = series.first().and_then(|s| s.values.first()).map_or(0, Vec::len);
+    let statistics = Statistics::fit(series, |rows| Moments::of(rows.iter().copied(), width));
     let per_series = match mode {
-        Normalise::Auto => {
-            let own = training_rows_by_file(series);
-            series.iter().filter(|s| s.set == TEST_SET).all(|s| own.contains_key(s.file.as_str()) && own[s.file.as_str()].len() >= 2)
-        }
+        Normalise::Auto => series.iter().filter(|s| s.set == TEST_SET).all(|s| statistics.own.contains_key(s.file.as_str())),
         Normalise::PerSeries => true,
         Normalise::Pooled => false,
     };
-    let statistics = Statistics::fit(series, per_series, |rows| Moments::of(rows.iter().copied(), width));
     let mut report = NormalisationReport { applied: if per_series { "per-series" } else { "pooled" }.into(), ..NormalisationReport::default() };
     for s in series.iter().filter(|s| per_series && s.set == TEST_SET) {
         if statistics.own.contains_key(s.file.as_str()) {
@@ -115,15 +112,14 @@ pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, Normalisat
             report.pooled_fallback.push(s.file.clone());
         }
     }
-    let out = series.iter().map(|s| statistics.of(s).map_or_else(|| s.clone(), |m| m.apply(s))).collect();
+    let out = series.iter().map(|s| statistics.of(s, per_series).map_or_else(|| s.clone(), |m| m.apply(s))).collect();
     (out, report)
 }
 
 /// Whitens `columns` of `series` (already standardised by [`normalise`], whose `report`
 /// says per-series or pooled): each series' columns are centred and multiplied by the
 /// inverse square root of their covariance over the same training rows its
-/// standardisation used. The
-/// other columns are left alone; a direction in which those rows do not vary (an
+/// standardisation used. The other columns are left alone; a direction in which those rows do not vary (an
 /// eigenvalue below 1e-9 of the largest) keeps its scale.
 ///
 /// # Examples
@@ -148,36 +144,34 @@ pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, Normalisat
 /// assert!(size(&white[1].values[0]) > 20.0 * size(&white[1].values[1]), "{:?}", white[1].values);
 /// ```
 pub fn whiten(series: &[Series], columns: &[usize], report: &NormalisationReport) -> Vec<Series> {
-    let statistics = Statistics::fit(series, report.applied == "per-series", |rows| Whitening::of(rows, columns));
-    series.iter().map(|s| statistics.of(s).map_or_else(|| s.clone(), |w| w.apply(s))).collect()
+    let statistics = Statistics::fit(series, |rows| Whitening::of(rows, columns));
+    let per_series = report.applied == "per-series";
+    series.iter().map(|s| statistics.of(s, per_series).map_or_else(|| s.clone(), |w| w.apply(s))).collect()
 }
 
-/// The training rows of each file.
-fn training_rows_by_file(series: &[Series]) -> BTreeMap<&str, Vec<&Vec<f64>>> {
-    let mut by_file: BTreeMap<&str, Vec<&Vec<f64>>> = BTreeMap::new();
-    for s in series.iter().filter(|s| s.set == TRAIN_SET) {
-        by_file.entry(s.file.as_str()).or_default().extend(&s.values);
-    }
-    by_file
-}
-
-/// A transform fitted on each file's own training rows and on all of them.
+/// A transform fitted on each file's own training rows (files too short to fit on have
+/// none) and on all of them.
 struct Statistics<'a, T> {
     own: BTreeMap<&'a str, T>,
     pooled: Option<T>,
-    per_series: bool,
 }
 
 impl<'a, T> Statistics<'a, T> {
-    fn fit(series: &'a [Series], per_series: bool, fit: impl Fn(&[&Vec<f64>]) -> Option<T>) -> Statistics<'a, T> {
-        let own = if per_series { training_rows_by_file(series).into_iter().filter_map(|(f, rows)| Some((f, fit(&rows)?))).collect() } else { BTreeMap::new() };
+    fn fit(series: &'a [Series], fit: impl Fn(&[&Vec<f64>]) -> Option<T>) -> Statistics<'a, T> {
+        let mut by_file: BTreeMap<&str, Vec<&Vec<f64>>> = BTreeMap::new();
+        for s in series.iter().filter(|s| s.set == TRAIN_SET) {
+            by_file.entry(s.file.as_str()).or_default().extend(&s.values);
+        }
+        let own = by_file.iter().filter_map(|(f, rows)| Some((*f, fit(rows)?))).collect();
+        // In the series' order, as the pooled sums always were.
         let all: Vec<&Vec<f64>> = series.iter().filter(|s| s.set == TRAIN_SET).flat_map(|s| s.values.iter()).collect();
-        Statistics { own, pooled: fit(&all), per_series }
+        Statistics { own, pooled: fit(&all) }
     }
 
-    /// The transform of `s`: its file's own, or the pooled one.
-    fn of(&self, s: &Series) -> Option<&T> {
-        if self.per_series { self.own.get(s.file.as_str()).or(self.pooled.as_ref()) } else { self.pooled.as_ref() }
+    /// The transform of `s`: per series its file's own (the pooled one where it has
+    /// none), else the pooled one.
+    fn of(&self, s: &Series, per_series: bool) -> Option<&T> {
+        if per_series { self.own.get(s.file.as_str()).or(self.pooled.as_ref()) } else { self.pooled.as_ref() }
     }
 }
 
