@@ -300,20 +300,26 @@ pub(crate) fn step_rows(x: &[f32], x_rs: usize, prev: &[f32], w: &Packed, gates:
 }
 
 /// One chunk's whole sequence through [`step_rows`], the state carried in two buffers
-/// that stay in cache and copied into `states` after each step. One step's gates live in
-/// `scratch` (`[rows, 4H]`); training appends each step's to `kept` for backward.
+/// that stay in cache and copied into `states` after each step. Scoring keeps one step's
+/// gates in `scratch` (`[rows, 4H]`); training writes each step's straight into `kept`
+/// (`[T, rows, 4H]`), for backward.
 #[inline(always)]
 fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
     let (t_len, s2) = (d.steps, d.state());
+    let step_gates = state0.len() / s2 * d.gates();
+    if let Some(kept) = kept.as_deref_mut() {
+        kept.resize(t_len * step_gates, 0.0);
+    }
     let mut prev = state0.to_vec();
     let mut next = vec![0.0f32; state0.len()];
     for t in 0..t_len {
-        step_rows(&x[t * d.input..], t_len * d.input, &prev, w, scratch, &mut next);
+        let gates = match kept.as_deref_mut() {
+            Some(kept) => &mut kept[t * step_gates..(t + 1) * step_gates],
+            None => &mut scratch[..step_gates],
+        };
+        step_rows(&x[t * d.input..], t_len * d.input, &prev, w, gates, &mut next);
         for (b, row) in next.chunks_exact(s2).enumerate() {
             states[(b * t_len + t) * s2..(b * t_len + t + 1) * s2].copy_from_slice(row);
-        }
-        if let Some(kept) = kept.as_deref_mut() {
-            kept.extend_from_slice(&scratch[..next.len() / s2 * d.gates()]);
         }
         std::mem::swap(&mut prev, &mut next);
     }
