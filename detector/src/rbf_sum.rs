@@ -1,16 +1,21 @@
 //! The state-based threshold's SVR evaluated for the streaming detector's every step:
 //! `Σ_i α_i · exp(-|sv_i - z|² / ε) - ρ` over support vectors kept column by column,
-//! so the squared distances of all of them are one vectorised pass per latent dimension.
+//! so the squared distances of all of them are one vectorised pass per latent dimension,
+//! and the kernel values another.
 //!
-//! linfa's `predict` walks an ndarray view per support vector and filters the weights
-//! on every call. The values here are the same bits as linfa's: each distance adds the
-//! same squares in the same order, the same `exp`, the same sum over support vectors in
-//! their order (tested in `threshold`).
+//! linfa's `predict` walks an ndarray view per support vector, filters the weights on
+//! every call and calls libm's `exp` per support vector: two thirds of the streaming
+//! detector's step. Here the distances add the same squares in the same order, the
+//! exponential is the crate's own `exp_f64` (within 2 ulps of libm's) and the sum runs in
+//! 8 lanes added in a fixed order, so the value is linfa's within float rounding
+//! (tested in `threshold`) and the same bits on every CPU.
 
 use linfa_svm::Svm;
 use serde_json::Value;
 
 use crate::error::DetectorError;
+use crate::multiversion::multiversion;
+use crate::vector_math::exp_f64;
 
 /// What linfa counts as a support vector's weight (`Svm::weighted_sum`'s filter).
 fn is_support(alpha: f64) -> bool {
@@ -52,15 +57,35 @@ impl RbfSum {
 
     /// The SVR's value at `z` (`dims` values).
     pub fn predict(&self, z: &[f64]) -> f64 {
-        let n = self.weights.len();
-        let mut distance = vec![0.0f64; n];
-        for (column, &z_k) in self.columns.iter().zip(z).take(self.dims) {
-            for (d, &v) in distance.iter_mut().zip(column) {
-                let diff = v - z_k;
-                *d += diff * diff;
-            }
-        }
-        let eps = self.eps;
-        distance.iter().zip(&self.weights).map(|(&d, &a)| (-d / eps).exp() * a).sum::<f64>() - self.rho
+        let mut value = 0.0;
+        predict(self, z, &mut value);
+        value
     }
+}
+
+multiversion!(predict => predict_body(sum: &RbfSum, z: &[f64], value: &mut f64));
+
+/// Lanes of the sum over support vectors.
+const LANES: usize = 8;
+
+#[inline(always)]
+fn predict_body(sum: &RbfSum, z: &[f64], value: &mut f64) {
+    let n = sum.weights.len();
+    let mut distance = vec![0.0f64; n];
+    for (column, &z_k) in sum.columns.iter().zip(z).take(sum.dims) {
+        for (d, &v) in distance.iter_mut().zip(column) {
+            let diff = v - z_k;
+            *d += diff * diff;
+        }
+    }
+    let eps = sum.eps;
+    let mut lanes = [0.0f64; LANES];
+    let (d_chunks, a_chunks) = (distance.chunks(LANES), sum.weights.chunks(LANES));
+    for (d, a) in d_chunks.zip(a_chunks) {
+        for ((lane, &d), &a) in lanes.iter_mut().zip(d).zip(a) {
+            *lane += exp_f64(-d / eps) * a;
+        }
+    }
+    let [l0, l1, l2, l3, l4, l5, l6, l7] = lanes;
+    *value = (((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))) - sum.rho;
 }

@@ -182,10 +182,11 @@ pub fn c_for_false_alarm_rate(statistics: &[f64], rate: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The laid-out SVR gives linfa's bits at fitted, nearby and far states, before and
-    /// after a save and load.
+    /// The laid-out SVR gives linfa's value within float rounding (1e-13 of the sum of
+    /// the terms' magnitudes, which bounds it) at fitted, nearby and far states, before
+    /// and after a save and load, and the same bits after the load.
     #[test]
-    fn the_prepared_svr_equals_linfa_bit_for_bit() {
+    fn the_prepared_svr_equals_linfa() {
         let value = |i: usize| ((i * 7919 + 13) % 997) as f32 / 997.0 - 0.5;
         let z: Vec<Vec<f32>> = (0..300).map(|i| (0..3).map(|k| 2.0 * value(3 * i + k)).collect()).collect();
         let scores: Vec<f32> = z.iter().map(|z| z[0] * z[0] - 0.5 * z[1] + 0.1 * z[2].sin()).collect();
@@ -193,10 +194,11 @@ mod tests {
         let loaded: StateThreshold = serde_json::from_str(&serde_json::to_string(&fitted).expect("save")).expect("load");
         assert_eq!(loaded, fitted);
         let probes: Vec<Vec<f32>> = z.iter().take(50).cloned().chain((0..50).map(|i| (0..3).map(|k| 5.0 * value(i + 101 * k)).collect())).collect();
+        let scale = fitted.score_std * (fitted.svr.alpha.iter().map(|a| a.abs()).sum::<f64>() + fitted.svr.rho.abs());
         for p in &probes {
-            let linfa = fitted.expected_by_linfa(p);
-            assert_eq!(fitted.expected(p).to_bits(), linfa.to_bits(), "at {p:?}");
-            assert_eq!(loaded.expected(p).to_bits(), linfa.to_bits(), "loaded, at {p:?}");
+            let (linfa, got) = (fitted.expected_by_linfa(p), fitted.expected(p));
+            assert!((got - linfa).abs() <= 1e-13 * (scale + fitted.score_mean.abs()), "at {p:?}: {got} vs linfa's {linfa}");
+            assert_eq!(loaded.expected(p).to_bits(), got.to_bits(), "loaded, at {p:?}");
         }
         assert!(fitted.prepared.0.get().is_some_and(Option::is_some), "the SVR was laid out");
     }

@@ -1,4 +1,5 @@
-//! The logarithm, the exponential and softplus of f32s, branch-free so that a loop over
+//! The logarithm, the exponential and softplus of f32s, and the exponential of f64s
+//! ([`exp_f64`], for the SVR threshold), branch-free so that a loop over
 //! a slice vectorises (libm's `logf`, `expf` and `log1pf` are a call per value: a fifth
 //! of batch scoring before these).
 //!
@@ -59,6 +60,54 @@ pub fn exp(x: f32) -> f32 {
     y * f32::from_bits(((n as i32 + 127) as u32) << 23)
 }
 
+/// 1/k! for k = 13 down to 0: [`exp_f64`]'s Taylor polynomial, whose first omitted term
+/// is below 4e-18 on |r| ≤ ln 2 / 2.
+const EXP_F64_TAYLOR: [f64; 14] = [
+    1.605_904_383_682_161_3e-10,
+    2.087_675_698_786_81e-9,
+    2.505_210_838_544_172e-8,
+    2.755_731_922_398_589e-7,
+    2.755_731_922_398_589_3e-6,
+    2.480_158_730_158_73e-5,
+    1.984_126_984_126_984e-4,
+    1.388_888_888_888_889e-3,
+    8.333_333_333_333_333e-3,
+    4.166_666_666_666_666_4e-2,
+    1.666_666_666_666_666_6e-1,
+    0.5,
+    1.0,
+    1.0,
+];
+
+/// eˣ in f64 for any x (below −745 it is 0, above 709.8 infinity, as in libm), within
+/// 2 ulps of libm's `exp` (tested), branch-free with explicit fused multiply-adds, so a
+/// loop over a slice vectorises and every instruction set gives the same bits (libm's
+/// bits depend on the C library's version).
+///
+/// x = n·ln 2 + r with |r| ≤ ln 2 / 2 (fdlibm's split of ln 2: n·ln2_high is exact),
+/// eʳ by Taylor's polynomial to r¹³, and 2ⁿ applied as two factors 2^⌊n/2⌋·2^⌈n/2⌉ so
+/// that subnormal results come out right.
+#[inline(always)]
+pub fn exp_f64(x: f64) -> f64 {
+    const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²
+    const LN_2_HIGH: f64 = 6.931_471_803_691_238_2e-1;
+    const LN_2_LOW: f64 = 1.908_214_929_270_587_7e-10;
+    let x = x.clamp(-746.0, 710.0);
+    // n = round(x·log₂e), as a float and, from the same sum's low bits, as an integer
+    // (an f64-to-integer conversion does not vectorise without AVX-512).
+    let t = x * std::f64::consts::LOG2_E + ROUND;
+    let n = t - ROUND;
+    let n_biased = (t.to_bits().wrapping_sub(ROUND.to_bits()) as i64 + 2048) as u64;
+    let r = (-n).mul_add(LN_2_HIGH, x);
+    let r = (-n).mul_add(LN_2_LOW, r);
+    let p = EXP_F64_TAYLOR[1..].iter().fold(EXP_F64_TAYLOR[0], |y, &c| y.mul_add(r, c));
+    // n + 2048 in [971, 3073]; its halves ⌊n/2⌋ + 1024 and ⌈n/2⌉ + 1024, in [485, 1537],
+    // are a normal number's exponent field plus one.
+    let half = n_biased >> 1;
+    let pow2 = |biased: u64| f64::from_bits((biased - 1) << 52);
+    p * pow2(half) * pow2(n_biased - half)
+}
+
 /// ln(1 + eˣ).
 #[inline(always)]
 pub fn softplus(x: f32) -> f32 {
@@ -115,6 +164,32 @@ mod tests {
         assert!(e <= EXP_MAX_ERROR, "exp: error {e:e} at {x}");
         assert_eq!(exp(0.0), 1.0);
         assert!(exp(-200.0) > 0.0 && exp(-200.0) < 2e-38, "clamped below");
+    }
+
+    /// [`exp_f64`] against libm: on every 2³⁸th bit pattern of magnitude below 709 (about
+    /// 17 million), both signs, and a fine grid around 0, relative within 2 ulps; in the
+    /// subnormal range within 2 of its units; beyond the range 0 and infinity.
+    #[test]
+    fn exp_f64_is_within_two_ulps_of_libm() {
+        let grid = |max: f64| (0..max.to_bits()).step_by(1 << 38).map(f64::from_bits).flat_map(|x| [x, -x]);
+        let mut worst = (0.0f64, 0.0f64);
+        for x in grid(709.0).chain((-20_000..20_000).map(|k| k as f64 * 1e-4)) {
+            let (got, want) = (exp_f64(x), x.exp());
+            let e = (got - want).abs() / want;
+            if e > worst.0 {
+                worst = (e, x);
+            }
+        }
+        eprintln!("exp_f64: worst relative error {:e} at {}", worst.0, worst.1);
+        assert!(worst.0 <= 2.0 * f64::EPSILON, "exp_f64: {:e} at {}", worst.0, worst.1);
+        for k in 0..10_000 {
+            let x = -708.0 - k as f64 * 3.7e-3;
+            let (got, want) = (exp_f64(x), x.exp());
+            assert!((got - want).abs() <= 2.0 * f64::from_bits(1), "subnormal at {x}: {got:e} vs {want:e}");
+        }
+        assert_eq!(exp_f64(0.0), 1.0);
+        assert_eq!((exp_f64(-746.0), exp_f64(-1e300), exp_f64(710.0), exp_f64(1e300)), (0.0, 0.0, f64::INFINITY, f64::INFINITY));
+        assert!(exp_f64(f64::NAN).is_nan());
     }
 
     #[test]
