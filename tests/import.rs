@@ -460,6 +460,30 @@ fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
 }
 
 #[test]
+fn smoothing_the_margins_lifts_the_t2s_roc_auc_on_the_runs() {
+    // Many anomalous steps of the example (the quiet halves of noise bursts, the start of
+    // a ramp) look normal one at a time; a causal mean over a few steps keeps a lasting
+    // anomaly's margin up and averages single-step noise away.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let summary = |v: &serde_json::Value, key: &str| v["rows"][0]["summary"][key].as_f64().unwrap_or(f64::NAN);
+    let methods = "[\"hotelling_t2\"]";
+    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "");
+    let (smoothed, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "smooth_steps = 3");
+    let (auc, auc_smoothed) = (summary(&plain, "roc_auc"), summary(&smoothed, "roc_auc"));
+    eprintln!(
+        "T²: ROC-AUC {auc:.3} -> {auc_smoothed:.3}, F1 {:.3} -> {:.3}, false-alarm rate {:.3} -> {:.3}",
+        summary(&plain, "f1"),
+        summary(&smoothed, "f1"),
+        summary(&plain, "false_alarm_rate"),
+        summary(&smoothed, "false_alarm_rate")
+    );
+    assert!(auc_smoothed > auc + 0.02, "smoothing lifts the ROC-AUC: {auc} -> {auc_smoothed}");
+    assert!(summary(&smoothed, "f1") > summary(&plain, "f1"), "and the F1");
+    assert!(table.contains("causal moving mean over 3 steps"), "{table}");
+    assert_eq!(smoothed["config"]["pointwise"]["smooth_steps"], 3);
+}
+
+#[test]
 fn a_model_per_file_on_few_rows_fits_on_overlapping_chunks_and_says_so() {
     let tmp = tempfile::tempdir().expect("temp dir");
     // 400 training rows per run: 8 chunks of 50, about 6 to fit on.

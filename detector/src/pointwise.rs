@@ -48,6 +48,11 @@ pub struct PointwiseConfig {
     /// when `train_stride` is 0, the LSTM-VAE's batch and patience); `false` fits with the
     /// settings as given (but a batch never larger than the chunks).
     pub adapt_small_data: bool,
+    /// Steps of the causal moving mean taken of every margin series before c is chosen
+    /// and alarms are counted ([`smooth`]): 1 (the default) leaves margins as scored.
+    /// A step whose deviation is one sample of noise is hard to tell from a normal one;
+    /// an anomaly lasting several steps keeps its margin up in the mean.
+    pub smooth_steps: usize,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -81,6 +86,7 @@ impl Default for PointwiseConfig {
             warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
             train_stride: 0,
             adapt_small_data: true,
+            smooth_steps: 1,
         }
     }
 }
@@ -104,8 +110,32 @@ impl PointwiseConfig {
         if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));
         }
+        if self.smooth_steps == 0 || self.smooth_steps > self.steps {
+            return Err(DetectorError::param("pointwise.smooth_steps", format!("must be from 1 (no smoothing) to the chunk length {}, got {}", self.steps, self.smooth_steps)));
+        }
         Ok(())
     }
+}
+
+/// The causal moving mean of `margins` over `steps` steps: each step's value is the mean
+/// of itself and the `steps - 1` before it (fewer at the start), so an alarm never waits
+/// for a later sample. Summed afresh per step, in order, so the value does not depend on
+/// what came before the window. A NaN stays in every mean it enters.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::pointwise::smooth;
+/// assert_eq!(smooth(&[3.0, 0.0, 6.0, 0.0], 2), vec![3.0, 1.5, 3.0, 3.0]);
+/// assert_eq!(smooth(&[3.0, 0.0], 1), vec![3.0, 0.0]);
+/// ```
+pub fn smooth(margins: &[f64], steps: usize) -> Vec<f64> {
+    let steps = steps.max(1);
+    (0..margins.len())
+        .map(|t| {
+            let window = &margins[(t + 1).saturating_sub(steps)..=t];
+            window.iter().sum::<f64>() / window.len() as f64
+        })
+        .collect()
 }
 
 /// One step of a precision-recall curve.
@@ -429,6 +459,24 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `smooth_steps` out of its range is refused by name; the smoothing is causal (a
+    /// step never sees a later one) and a NaN stays in the means it enters.
+    #[test]
+    fn smoothing_is_checked_and_causal() {
+        for bad in [0, 65] {
+            let config = PointwiseConfig { smooth_steps: bad, ..PointwiseConfig::default() };
+            let e = config.check().expect_err("refused").to_string();
+            assert!(e.contains("pointwise.smooth_steps") && e.contains(&bad.to_string()), "{e}");
+        }
+        assert!(PointwiseConfig { smooth_steps: 64, ..PointwiseConfig::default() }.check().is_ok());
+        let margins = [1.0, 2.0, 3.0, 4.0, 100.0];
+        let smoothed = smooth(&margins, 3);
+        assert_eq!(&smoothed[..4], &[1.0, 1.5, 2.0, 3.0], "the spike at the end moves nothing before it");
+        assert_eq!(smoothed[4], (3.0 + 4.0 + 100.0) / 3.0);
+        let with_nan = smooth(&[1.0, f64::NAN, 1.0, 1.0, 1.0], 2);
+        assert!(with_nan[1].is_nan() && with_nan[2].is_nan() && with_nan[3] == 1.0, "{with_nan:?}");
+    }
 
     /// Ten steps worked by hand: labels 0001111000, margins below; c = 0.5.
     #[test]

@@ -51,6 +51,12 @@ pub fn markdown(results: &SeriesResults) -> String {
             if results.normalisation.applied == "per-series" { "each file's own" } else { "all of them" }
         );
     }
+    if p.smooth_steps > 1 {
+        out += &format!(
+            "Every margin series (held-out chunks and test series alike; not external scores) was smoothed by a causal moving mean over {} steps (`smooth_steps`) before c was chosen and the metrics taken.\n",
+            p.smooth_steps
+        );
+    }
     if p.fit == feedlab_detector::pointwise::Fit::PerSeries {
         out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below.\n";
     }

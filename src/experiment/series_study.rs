@@ -13,7 +13,7 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::lstm_vae::Trained;
 use feedlab_detector::normalise::{NormalisationReport, normalise, whiten};
-use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, summarise};
+use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, smooth, summarise};
 use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
 use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
@@ -182,11 +182,12 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
     let mut out = Vec::new();
     for ((method, calibration), (_, margins)) in calibration_margins.into_iter().zip(test_margins) {
-        // c comes from normal training data the model was not fitted on, never from test labels.
-        let normal_margins: Vec<f64> = calibration.iter().flat_map(|m| m.margin.iter().copied()).collect();
+        // c comes from normal training data the model was not fitted on, never from test
+        // labels; held-out chunks and test series are smoothed alike.
+        let normal_margins: Vec<f64> = calibration.iter().flat_map(|m| smooth(&m.margin, p.smooth_steps)).collect();
         let c = quantile(&normal_margins, p.threshold_quantile);
         let stitched = stitch(&test, &places, &margins)?;
-        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
+        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, smooth(&margin, p.smooth_steps))).collect();
         out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained: fitted.training(), secs });
     }
     Ok(out)
