@@ -48,14 +48,15 @@ impl LstmBackend for Flex {}
 #[allow(deprecated)]
 impl LstmBackend for NdArray {}
 
-/// A tensor's values on the host. The CPU backends read synchronously and every model
-/// tensor is f32, so a failure here is a broken invariant, not bad input.
-fn host<B: Backend>(t: FloatTensor<B>) -> Vec<f32> {
+/// A tensor's values on the host (here and for the LSTM-VAE's Gaussian operations). The
+/// CPU backends read synchronously and every model tensor is f32, so a failure here is a
+/// broken invariant, not bad input.
+pub(crate) fn host<B: Backend>(t: FloatTensor<B>) -> Vec<f32> {
     let data = burn::tensor::try_read_sync(B::float_into_data(t))
-        .unwrap_or_else(|| panic!("lstm: a CPU backend failed to read synchronously"))
-        .unwrap_or_else(|e| panic!("lstm: reading a tensor failed: {e:?}"));
+        .unwrap_or_else(|| panic!("fused op: a CPU backend failed to read synchronously"))
+        .unwrap_or_else(|e| panic!("fused op: reading a tensor failed: {e:?}"));
     data.try_into_vec::<f32>()
-        .unwrap_or_else(|e| panic!("lstm: the fused LSTM runs on f32 tensors: {e:?}"))
+        .unwrap_or_else(|e| panic!("fused op: the fused operations run on f32 tensors: {e:?}"))
 }
 
 /// One call's operands on the host.

@@ -2,17 +2,16 @@
 //! dispatch. One step mechanism serves the streaming detector (one row) and batch
 //! scoring (each chunk's rows): per step, both LSTM cells through the fused kernel's
 //! step, the latent mean and the two output heads as one small product each, and the
-//! NLL; so a stream gets its batch scores' bits. Training stays on burn tensors; the host
-//! path reads the same weights and agrees with burn's forward pass within float rounding
-//! (tested below and in `tests/detector.rs`).
+//! NLL (`gaussian`, training's NLL too); so a stream gets its batch scores' bits. Training
+//! stays on burn tensors; the host path reads the same weights and agrees with burn's
+//! forward pass within float rounding (tested below and in `tests/detector.rs`).
 
 use burn::nn::Linear;
 
-use super::model::LN_2PI;
+use super::gaussian::nll_rows_body;
 use crate::backend::to_vec;
 use crate::error::DetectorError;
 use crate::multiversion::multiversion;
-use crate::vector_math;
 use crate::lstm::{FusedLstm, HostWeights, bias_or_zeros};
 use crate::lstm::kernel;
 use crate::lstm::small_gemm::{self, Operand, Panels, Start};
@@ -60,25 +59,6 @@ impl HostHeads {
 
 /// Lanes of the vectors the heads are padded to.
 const LANES: usize = 16;
-
-/// -log N(x; mean, softplus(raw) + min_variance) of every row of `width` channels
-/// (`x`, `mean` and `raw` hold the same rows), into `out`, one per row; `raw` is
-/// overwritten. Each channel's term is computed in f32, as burn's forward pass does,
-/// with a softplus and a logarithm that vectorise; the terms, a few units each and of
-/// both signs, are summed in f64.
-#[inline(always)]
-fn nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
-    for r in raw.iter_mut() {
-        *r = vector_math::softplus(*r) + min_variance;
-    }
-    for ((v, x), m) in raw.iter_mut().zip(x).zip(mean) {
-        let e = x - m;
-        *v = e * e / *v + vector_math::ln(*v);
-    }
-    for (terms, out) in raw.chunks_exact(width).zip(out) {
-        *out = (0.5 * (terms.iter().map(|&t| f64::from(t)).sum::<f64>() + width as f64 * LN_2PI)) as f32;
-    }
-}
 
 /// One LSTM layer's weights on the host.
 #[derive(Debug, Clone)]

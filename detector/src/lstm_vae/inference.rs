@@ -160,7 +160,7 @@ mod tests {
             let indices: Vec<usize> = (0..n).collect();
             let x = sequences.batch(&indices, &device);
             let vae = model.forward(x.clone(), None);
-            let burn_scores = backend::to_vec(gaussian_nll::<3, 2>(x, vae.x_mean, vae.x_variance)).expect("scores");
+            let burn_scores = backend::to_vec(gaussian_nll::<3, 2>(x, vae.x_mean.clone(), vae.x_variance())).expect("scores");
             let burn_z = backend::to_vec(vae.z_mean).expect("z");
             for (s, h) in host.iter().enumerate() {
                 for t in 0..steps {

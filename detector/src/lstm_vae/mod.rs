@@ -5,6 +5,8 @@ pub mod checkpoint;
 pub mod config;
 pub mod data;
 pub mod detector;
+mod gaussian;
+pub mod gaussian_op;
 mod host_step;
 pub mod inference;
 pub mod model;

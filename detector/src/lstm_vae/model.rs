@@ -3,9 +3,8 @@
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
-use burn::tensor::activation::softplus;
-
 use super::config::ModelConfig;
+use super::gaussian_op::{gaussian_nll_of_raw, softplus_variance};
 use crate::lstm::{FusedLstm, LstmCarry};
 
 /// ln(2π), of the Gaussian NLL (here and on the host path).
@@ -32,8 +31,18 @@ pub struct VaeOutput {
     pub z_variance: Tensor<3>,
     /// Reconstruction mean.
     pub x_mean: Tensor<3>,
+    /// The reconstruction variance's head output before softplus and the floor: the loss
+    /// takes the NLL from it in one operation ([`VaeOutput::x_variance`] gives the variance).
+    pub x_raw_variance: Tensor<3>,
+    /// The variance floor.
+    pub min_variance: f32,
+}
+
+impl VaeOutput {
     /// Reconstruction variance.
-    pub x_variance: Tensor<3>,
+    pub fn x_variance(&self) -> Tensor<3> {
+        softplus_variance(self.x_raw_variance.clone(), self.min_variance)
+    }
 }
 
 /// The carried state of both LSTMs for step-by-step scoring.
@@ -70,7 +79,7 @@ impl LstmVae {
     }
 
     fn variance<const D: usize>(&self, raw: Tensor<D>) -> Tensor<D> {
-        softplus(raw, 1.0).add_scalar(self.min_variance)
+        softplus_variance(raw, self.min_variance as f32)
     }
 
     /// A whole batch of sequences. `latent_noise` (standard normal, `[batch, steps,
@@ -86,8 +95,8 @@ impl LstmVae {
         };
         let hd = self.decoder.forward(z);
         let x_mean = self.x_mean.forward(hd.clone());
-        let x_variance = self.variance(self.x_variance.forward(hd));
-        VaeOutput { z_mean, z_variance, x_mean, x_variance }
+        let x_raw_variance = self.x_variance.forward(hd);
+        VaeOutput { z_mean, z_variance, x_mean, x_raw_variance, min_variance: self.min_variance as f32 }
     }
 
     /// The model on the host, for streaming and batch scoring.
@@ -118,7 +127,9 @@ impl LstmVae {
 }
 
 /// Per-step negative log-likelihood of `x` under N(mean, diag(variance)), summed over
-/// the last dimension: the anomaly score. `[b, s, d]` in, `[b, s]` out.
+/// the last dimension: the anomaly score. `[b, s, d]` in, `[b, s]` out. In burn tensor
+/// operations; training and scoring compute it in one fused pass from the raw variance
+/// (`gaussian_op`, `gaussian`), which the tests hold to this.
 pub fn gaussian_nll<const D: usize, const R: usize>(x: Tensor<D>, mean: Tensor<D>, variance: Tensor<D>) -> Tensor<R> {
     let squared = (x - mean).powi_scalar(2) / variance.clone();
     let per_channel = (squared + variance.log()).add_scalar(LN_2PI).mul_scalar(0.5);
@@ -130,7 +141,7 @@ pub fn gaussian_nll<const D: usize, const R: usize>(x: Tensor<D>, mean: Tensor<D
 /// summed over steps, averaged over the batch. Returns (loss, nll, kl) as scalars.
 pub fn loss(x: Tensor<3>, out: &VaeOutput, prior: Tensor<3>) -> (Tensor<1>, Tensor<1>, Tensor<1>) {
     let batch = x.dims()[0] as f64;
-    let nll: Tensor<2> = gaussian_nll(x, out.x_mean.clone(), out.x_variance.clone());
+    let nll: Tensor<2> = gaussian_nll_of_raw(x, out.x_mean.clone(), out.x_raw_variance.clone(), out.min_variance);
     let nll = nll.sum().div_scalar(batch);
     let v = out.z_variance.clone();
     let kl = (v.clone() + (out.z_mean.clone() - prior).powi_scalar(2) - v.log()).sub_scalar(1.0).mul_scalar(0.5);
