@@ -5,11 +5,13 @@
 /// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and
 /// picks the widest the CPU has at run time. The bodies' only fused multiply-adds are
 /// explicit `mul_add`s (correctly rounded everywhere) and the compiler never contracts
-/// the others, so every version gives the same bits.
+/// the others, so every version gives the same bits. Attributes (a doc comment) and a
+/// visibility before the name go on the picking function.
 macro_rules! multiversion {
-    ($name:ident => $body:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
+    ($(#[$meta:meta])* $vis:vis $name:ident => $body:ident ($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$meta])*
         #[allow(clippy::too_many_arguments)]
-        fn $name($($arg: $ty),*) {
+        $vis fn $name($($arg: $ty),*) {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx512f")]

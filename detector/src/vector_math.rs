@@ -90,7 +90,7 @@ const EXP_F64_TAYLOR: [f64; 14] = [
 #[inline(always)]
 pub fn exp_f64(x: f64) -> f64 {
     const ROUND: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²
-    const LN_2_HIGH: f64 = 6.931_471_803_691_238_2e-1;
+    const LN_2_HIGH: f64 = 6.931_471_803_691_238e-1;
     const LN_2_LOW: f64 = 1.908_214_929_270_587_7e-10;
     let x = x.clamp(-746.0, 710.0);
     // n = round(x·log₂e), as a float and, from the same sum's low bits, as an integer

@@ -25,12 +25,10 @@ fn variance_body(raw: &mut [f32], min_variance: f32) {
     }
 }
 
-multiversion!(variance_in_place => variance_body(raw: &mut [f32], min_variance: f32));
-
-/// softplus(raw) + min_variance of every value, in place.
-pub(crate) fn variance(raw: &mut [f32], min_variance: f32) {
-    variance_in_place(raw, min_variance);
-}
+multiversion!(
+    /// softplus(raw) + min_variance of every value, in place.
+    pub(crate) variance => variance_body(raw: &mut [f32], min_variance: f32)
+);
 
 #[inline(always)]
 fn variance_backward_body(raw: &[f32], d_variance: &mut [f32]) {
@@ -39,13 +37,11 @@ fn variance_backward_body(raw: &[f32], d_variance: &mut [f32]) {
     }
 }
 
-multiversion!(variance_backward_in_place => variance_backward_body(raw: &[f32], d_variance: &mut [f32]));
-
-/// The gradient of [`variance`] with respect to `raw`: `d_variance` (the output's
-/// gradient) is overwritten by it.
-pub(crate) fn variance_backward(raw: &[f32], d_variance: &mut [f32]) {
-    variance_backward_in_place(raw, d_variance);
-}
+multiversion!(
+    /// The gradient of [`variance`] with respect to `raw`: `d_variance` (the output's
+    /// gradient) is overwritten by it.
+    pub(crate) variance_backward => variance_backward_body(raw: &[f32], d_variance: &mut [f32])
+);
 
 /// −log N(x; mean, softplus(raw) + min_variance) of every row of `width` channels (`x`,
 /// `mean` and `raw` hold the same rows), into `out`, one per row; `raw` is overwritten.
@@ -64,12 +60,10 @@ pub(crate) fn nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usi
     }
 }
 
-multiversion!(nll_rows_in_place => nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]));
-
-/// The NLL of every row (see `nll_rows_body`); `raw` is overwritten.
-pub(crate) fn nll_rows(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32]) {
-    nll_rows_in_place(x, mean, raw, width, min_variance, out);
-}
+multiversion!(
+    /// The NLL of every row (see `nll_rows_body`); `raw` is overwritten.
+    pub(crate) nll_rows => nll_rows_body(x: &[f32], mean: &[f32], raw: &mut [f32], width: usize, min_variance: f32, out: &mut [f32])
+);
 
 /// Gradients of [`nll_rows`] given each row's output gradient `d_out`: with
 /// v = softplus(raw) + min_variance and e = x − mean, d mean = −g·e/v, d x = g·e/v and

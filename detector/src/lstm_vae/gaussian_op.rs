@@ -26,10 +26,7 @@ use crate::lstm::extension::host;
 pub trait GaussianBackend: Backend {
     /// softplus(raw) + min_variance, element-wise.
     fn softplus_variance(raw: FloatTensor<Self>, min_variance: f32) -> FloatTensor<Self> {
-        let (shape, device) = (raw.shape(), raw.device());
-        let mut values = host::<Self>(raw);
-        gaussian::variance(&mut values, min_variance);
-        Self::float_from_data(TensorData::new(values, shape), &device)
+        VarianceCall::<Self>::read(raw).variance(min_variance)
     }
 
     /// −log N(x; mean, diag(softplus(raw) + min_variance)) over the last dimension:
@@ -46,6 +43,27 @@ impl GaussianBackend for Flex {}
 #[cfg(feature = "ndarray")]
 #[allow(deprecated)]
 impl GaussianBackend for NdArray {}
+
+/// One variance call's operand on the host.
+#[derive(Debug)]
+struct VarianceCall<B: Backend> {
+    shape: Vec<usize>,
+    raw: Vec<f32>,
+    device: B::Device,
+}
+
+impl<B: Backend> VarianceCall<B> {
+    fn read(raw: FloatTensor<B>) -> VarianceCall<B> {
+        let (shape, device) = (raw.shape().to_vec(), raw.device());
+        VarianceCall { shape, raw: host::<B>(raw), device }
+    }
+
+    fn variance(&self, min_variance: f32) -> FloatTensor<B> {
+        let mut values = self.raw.clone();
+        gaussian::variance(&mut values, min_variance);
+        B::float_from_data(TensorData::new(values, self.shape.clone()), &self.device)
+    }
+}
 
 /// One NLL call's operands on the host.
 #[derive(Debug)]
@@ -85,20 +103,20 @@ impl<B: Backend> NllCall<B> {
     }
 }
 
-/// The variance's autodiff node: its state is the raw values and where they live.
+/// The variance's autodiff node: its state is the call.
 #[derive(Debug)]
 struct SoftplusVariance;
 
 impl<B: Backend> Backward<B, 1> for SoftplusVariance {
-    type State = Arc<(Vec<f32>, Vec<usize>, B::Device)>;
+    type State = Arc<VarianceCall<B>>;
 
     fn backward(self, ops: Ops<Self::State, 1>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
-        let (raw, shape, device) = &*ops.state;
+        let call = ops.state;
         let mut d = host::<B>(grads.consume::<B>(&ops.node));
         let [parent] = ops.parents;
         if let Some(node) = parent {
-            gaussian::variance_backward(raw, &mut d);
-            grads.register::<B>(node.id, B::float_from_data(TensorData::new(d, shape.clone()), device));
+            gaussian::variance_backward(&call.raw, &mut d);
+            grads.register::<B>(node.id, B::float_from_data(TensorData::new(d, call.shape.clone()), &call.device));
         }
     }
 }
@@ -132,13 +150,9 @@ impl<B: GaussianBackend, C: CheckpointStrategy> GaussianBackend for Autodiff<B, 
     fn softplus_variance(raw: FloatTensor<Self>, min_variance: f32) -> FloatTensor<Self> {
         match SoftplusVariance.prepare::<C>([raw.node()]).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
-                let inner = raw.into_primitive();
-                let (shape, device) = (inner.shape(), inner.device());
-                let values = host::<B>(inner);
-                let mut variance = values.clone();
-                gaussian::variance(&mut variance, min_variance);
-                let out = B::float_from_data(TensorData::new(variance, shape.clone()), &device);
-                prep.finish(Arc::new((values, shape.to_vec(), device)), out)
+                let call = VarianceCall::<B>::read(raw.into_primitive());
+                let out = call.variance(min_variance);
+                prep.finish(Arc::new(call), out)
             }
             OpsKind::UnTracked(prep) => prep.finish(B::softplus_variance(raw.into_primitive(), min_variance)),
         }
