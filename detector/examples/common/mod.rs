@@ -1,5 +1,8 @@
 //! What the timing examples share: their numeric arguments, and the fastest and the
 //! median time of repeated calls (the fastest is what a noisy machine hides least).
+
+// Each example uses only some of these.
+#![allow(dead_code)]
 use std::time::{Duration, Instant};
 
 /// The command line's numeric arguments, by position.

@@ -89,13 +89,8 @@ impl FusedLstm {
     /// Hidden | cell after every step `[batch, steps, 2 hidden]` of `x [batch, steps,
     /// d_input]` from `state0 [batch, 2 hidden]`: one fused operation.
     pub fn states(&self, x: Tensor<3>, state0: Tensor<2>) -> Tensor<3> {
-        extension::lstm_sequence(
-            x,
-            state0,
-            self.input.weight.val(),
-            self.recurrent.weight.val(),
-            self.bias(),
-        )
+        let (input, recurrent, bias) = self.weight_tensors();
+        extension::lstm_sequence(x, state0, input, recurrent, bias)
     }
 
     /// The hidden states `[batch, steps, hidden]` of a whole sequence from zero state.
@@ -112,6 +107,12 @@ impl FusedLstm {
         LstmCarry {
             state: states.reshape([batch, 2 * self.hidden]),
         }
+    }
+
+    /// The input weights, the recurrent weights and the bias, as the fused operations
+    /// take them (`[D, 4H]`, `[H, 4H]`, `[4H]`).
+    pub(crate) fn weight_tensors(&self) -> (Tensor<2>, Tensor<2>, Tensor<1>) {
+        (self.input.weight.val(), self.recurrent.weight.val(), self.bias())
     }
 
     /// [`FusedLstm::states`] by [`reference`](fn@reference), for tests.

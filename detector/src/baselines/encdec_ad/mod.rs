@@ -2,6 +2,16 @@
 //! window (in reverse order, from the encoder's final state); the error vector of the
 //! newest step is scored under a Gaussian with diagonal covariance fitted on normal
 //! validation windows.
+//!
+//! The network's reconstruction error is one burn operation with its own backward pass
+//! (`op`), over host arithmetic (`reconstruction`) that runs both LSTMs through the fused
+//! kernel; `Net::reference_error` is the same network in burn's tensor operations, which
+//! the tests hold it to.
+
+mod op;
+mod reconstruction;
+#[cfg(test)]
+mod tests;
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
@@ -35,9 +45,23 @@ impl Net {
         }
     }
 
-    /// `[batch, window * channels]` → absolute reconstruction error of the same shape
-    /// (`[batch, window, channels]` flattened), in the input's time order.
+    /// `[batch, window * channels]` → reconstruction − input, `[batch, window, channels]`
+    /// in the input's time order: one fused operation (`op`).
+    fn error(&self, flat: Tensor<2>) -> Tensor<3> {
+        let [b, _] = flat.dims();
+        let x = flat.reshape([b, self.window, self.channels]);
+        op::reconstruction_error(x, &self.encoder, &self.decoder, &self.output)
+    }
+
+    /// The absolute reconstruction error, what the scores are made of.
     fn abs_error(&self, flat: Tensor<2>) -> Tensor<3> {
+        self.error(flat).abs()
+    }
+
+    /// [`Net::error`] with burn's tensor operations around the two LSTM nodes: the
+    /// reference the fused operation is tested against.
+    #[cfg(test)]
+    fn reference_error(&self, flat: Tensor<2>) -> Tensor<3> {
         let [b, _] = flat.dims();
         let x = flat.reshape([b, self.window, self.channels]);
         let units = self.encoder.hidden();
@@ -47,8 +71,7 @@ impl Net {
         // The decoder sees zeros and unrolls from the encoder's summary, newest step first.
         let zeros = Tensor::zeros([b, self.window, self.channels], &device);
         let h = self.decoder.states(zeros, summary).narrow(2, 0, units);
-        let reversed = self.output.forward(h).flip([1]);
-        (reversed - x).abs()
+        self.output.forward(h).flip([1]) - x
     }
 }
 
@@ -68,7 +91,7 @@ impl EncDecAd {
         let d = channels.len();
         let device = backend::device().autodiff();
         let net = backend::seeded(&device, config.seed, || Net::new(config.window, d, config.encdec_hidden, &device));
-        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.abs_error(x).powi_scalar(2).mean());
+        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.error(x).powi_scalar(2).mean());
         let plain = backend::device();
         let errors = newest_errors(&net, &valid_w, &plain)?;
         let n = errors.len().max(1) as f64;
