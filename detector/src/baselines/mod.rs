@@ -5,6 +5,8 @@
 
 pub mod autoencoder;
 pub mod encdec_ad;
+#[cfg(test)]
+mod grad_check;
 pub mod hmm_gp;
 pub mod hotelling;
 pub mod nn;

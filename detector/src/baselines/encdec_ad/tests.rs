@@ -1,25 +1,12 @@
 //! The fused reconstruction error against burn's composition of the same network.
 
-use burn::module::{ModuleVisitor, Param};
 use burn::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::Net;
 use crate::backend;
-
-/// Every float parameter's gradient, in the module's order.
-struct ParamGrads<'a> {
-    grads: &'a burn::tensor::Gradients,
-    out: Vec<Vec<f32>>,
-}
-
-impl ModuleVisitor for ParamGrads<'_> {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        let grad = param.val().grad(self.grads).expect("every parameter has a gradient");
-        self.out.push(backend::to_vec(grad).expect("read"));
-    }
-}
+use crate::baselines::grad_check::{param_grads, worst_relative};
 
 type Error = fn(&Net, Tensor<2>) -> Tensor<3>;
 
@@ -35,16 +22,8 @@ fn run(seed: u64, [b, l, d, h]: [usize; 4], f: Error) -> Vec<Vec<f32>> {
     let error = f(&net, x.clone());
     let w = Tensor::<3>::from_data(TensorData::new(w, [b, l, d]), &device);
     let grads = (error.clone() * w).sum().backward();
-    let mut visitor = ParamGrads { grads: &grads, out: Vec::new() };
-    net.visit(&mut visitor);
     let x_grad = backend::to_vec(x.grad(&grads).expect("input gradient")).expect("read");
-    [backend::to_vec(error).expect("read"), x_grad].into_iter().chain(visitor.out).collect()
-}
-
-/// Largest |a − b| / max(1, |b|).
-fn worst_relative(a: &[f32], b: &[f32]) -> f32 {
-    assert_eq!(a.len(), b.len());
-    a.iter().zip(b).map(|(a, b)| (a - b).abs() / b.abs().max(1.0)).fold(0.0, f32::max)
+    [backend::to_vec(error).expect("read"), x_grad].into_iter().chain(param_grads(&net, &grads)).collect()
 }
 
 /// The error and every gradient (the input's, both LSTMs', the read-out's) equal burn's

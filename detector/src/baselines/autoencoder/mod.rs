@@ -1,6 +1,15 @@
 //! AE: a dense autoencoder on sliding windows of normal data; score = squared
 //! reconstruction error of the window, normalised per channel by its mean on normal
 //! validation windows.
+//!
+//! The network's squared error is one burn operation with its own backward pass (`op`,
+//! over the dense layers of `dense`); `Net::reference_squared_error` is the same network
+//! in burn's tensor operations, which the tests hold it to.
+
+mod dense;
+mod op;
+#[cfg(test)]
+mod tests;
 
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
@@ -31,15 +40,18 @@ impl Net {
         }
     }
 
-    fn forward(&self, x: Tensor<2>) -> Tensor<2> {
-        let h = self.encode.forward(x).tanh();
-        let z = self.latent.forward(h);
-        let h = self.decode.forward(z).tanh();
-        self.output.forward(h)
+    /// (AE(x) − x)², element-wise: one fused operation.
+    fn squared_error(&self, x: Tensor<2>) -> Tensor<2> {
+        op::squared_error(x, [&self.encode, &self.latent, &self.decode, &self.output])
     }
 
-    fn squared_error(&self, x: Tensor<2>) -> Tensor<2> {
-        (self.forward(x.clone()) - x).powi_scalar(2)
+    /// [`Net::squared_error`] with burn's tensor operations, for tests.
+    #[cfg(test)]
+    fn reference_squared_error(&self, x: Tensor<2>) -> Tensor<2> {
+        let h = self.encode.forward(x.clone()).tanh();
+        let z = self.latent.forward(h);
+        let h = self.decode.forward(z).tanh();
+        (self.output.forward(h) - x).powi_scalar(2)
     }
 }
 
