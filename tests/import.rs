@@ -383,6 +383,11 @@ fn runs_study_with(dir: &Path, mode: &str, fit: &str, methods: &str) -> serde_js
 /// As [`runs_study_with`] with `pointwise` lines added to its `[pointwise]` section; also
 /// returns the report's table.md.
 fn runs_study_full(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: &str) -> (serde_json::Value, String) {
+    runs_study_epochs(dir, mode, fit, methods, pointwise, 40)
+}
+
+/// [`runs_study_full`] with the LSTM-VAE trained for at most `max_epochs`.
+fn runs_study_epochs(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: &str, max_epochs: usize) -> (serde_json::Value, String) {
     let runs = dir.join("runs");
     if !runs.is_dir() {
         let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
@@ -398,13 +403,13 @@ fn runs_study_full(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: 
         let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(output.status.success(), "{}", stderr(&output));
     }
-    let tag = pointwise.bytes().fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(u32::from(b)));
+    let tag = format!("{pointwise}{max_epochs}").bytes().fold(0u32, |h, b| h.wrapping_mul(31).wrapping_add(u32::from(b)));
     let experiment = dir.join(format!("{mode}-{fit}-{tag}.toml"));
     std::fs::write(
         &experiment,
         format!(
             "name = \"runs\"\ndataset = \"ds\"\nmethods = {methods}\n\n[pointwise]\nsteps = 50\nnormalise = \"{mode}\"\nfit = \"{fit}\"\n{pointwise}\n\
-             [lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = 40\n"
+             [lstm_vae.model]\nhidden = 16\n\n[lstm_vae.training]\nbatch_size = 8\nlearning_rate = 0.005\nmax_epochs = {max_epochs}\n"
         ),
     )
     .expect("written");
@@ -457,6 +462,50 @@ fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
     assert!(vae_white > t2, "the whitened LSTM-VAE beats the standardised T²: {vae_white} against {t2}");
     assert!(table.contains("whitened (`whiten = true`) by the covariance"), "{table}");
     assert_eq!(white["config"]["pointwise"]["whiten"], true);
+}
+
+#[test]
+fn relative_margins_keep_the_thresholds_promise_and_lift_the_lstm_vae_past_the_t2() {
+    // The runs drift slowly away from their training rows: absolute margins of later rows
+    // pass a c chosen on held-out training chunks far more often than those promised;
+    // taken relative to each series' own past, they do not.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let get = |v: &serde_json::Value, method: &str, key: &str| -> f64 {
+        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"][key].as_f64()).unwrap_or(f64::NAN)
+    };
+    let far = |v: &serde_json::Value, method: &str| {
+        let counts = &v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).expect("row")["summary"]["counts"];
+        let (fp, tn) = (counts["fp"].as_f64().unwrap_or(f64::NAN), counts["tn"].as_f64().unwrap_or(f64::NAN));
+        fp / (fp + tn)
+    };
+    let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
+    let base = "whiten = true\nsmooth_steps = 3";
+    let (absolute, _) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, base, 1000);
+    let (rel, table) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, &format!("{base}\nrelative_steps = 200"), 1000);
+    let (standardised, _) = runs_study_epochs(tmp.path(), "auto", "pooled", "[\"hotelling_t2\"]", "smooth_steps = 3\nrelative_steps = 200", 1000);
+    let (vae, t2, t2_std) = (get(&rel, "lstm_vae", "f1"), get(&rel, "hotelling_t2", "f1"), get(&standardised, "hotelling_t2", "f1"));
+    eprintln!(
+        "F1 LSTM-VAE {:.3} -> {vae:.3}, T² {:.3} -> {t2:.3}, standardised T² {t2_std:.3}; false alarms LSTM-VAE {:.3} -> {:.3}, T² {:.3} -> {:.3}, standardised T² {:.3}",
+        get(&absolute, "lstm_vae", "f1"),
+        get(&absolute, "hotelling_t2", "f1"),
+        far(&absolute, "lstm_vae"),
+        far(&rel, "lstm_vae"),
+        far(&absolute, "hotelling_t2"),
+        far(&rel, "hotelling_t2"),
+        far(&standardised, "hotelling_t2")
+    );
+    assert!(far(&absolute, "lstm_vae") > 0.1, "absolute margins break the 0.01 promise: {}", far(&absolute, "lstm_vae"));
+    for (v, m) in [(&rel, "lstm_vae"), (&rel, "hotelling_t2"), (&standardised, "hotelling_t2")] {
+        assert!(far(v, m) <= 0.02, "{m}: relative margins keep near the 0.01 promised: {}", far(v, m));
+    }
+    // Measured 0.009 against the whitened T²'s 0.015 (the standardised T²'s 0.010 is too
+    // close to hold a test to).
+    assert!(far(&rel, "lstm_vae") <= far(&rel, "hotelling_t2"), "the LSTM-VAE alarms falsely no more often than the T² on the same channels");
+    assert!(vae > 0.8 && vae > get(&absolute, "lstm_vae", "f1") + 0.1, "the LSTM-VAE's F1: {vae}");
+    // Issue 14's bar: the per-series (standardised) T², itself made relative. Measured
+    // 0.823 against 0.769 (and the whitened T²'s 0.816, too close to hold a test to).
+    assert!(vae >= t2_std && get(&rel, "lstm_vae", "roc_auc") > 0.9, "F1 {vae} against the standardised T²'s {t2_std} (whitened {t2})");
+    assert!(table.contains("relative to its own series' past (`relative_steps`)"), "{table}");
 }
 
 #[test]

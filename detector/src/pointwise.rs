@@ -53,6 +53,12 @@ pub struct PointwiseConfig {
     /// A step whose deviation is one sample of noise is hard to tell from a normal one;
     /// an anomaly lasting several steps keeps its margin up in the mean.
     pub smooth_steps: usize,
+    /// Margins taken relative to their own series' recent past ([`relative`]): each
+    /// (after smoothing) becomes its robust z against the last `relative_steps` margins of
+    /// its series, the file's held-out training margins first; 0 (the default) leaves
+    /// them absolute. Slow drift of a run away from its training rows then moves the
+    /// window with it instead of every later margin past c.
+    pub relative_steps: usize,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -87,6 +93,7 @@ impl Default for PointwiseConfig {
             train_stride: 0,
             adapt_small_data: true,
             smooth_steps: 1,
+            relative_steps: 0,
         }
     }
 }
@@ -113,8 +120,55 @@ impl PointwiseConfig {
         if self.smooth_steps == 0 || self.smooth_steps > self.steps {
             return Err(DetectorError::param("pointwise.smooth_steps", format!("must be from 1 (no smoothing) to the chunk length {}, got {}", self.steps, self.smooth_steps)));
         }
+        if self.relative_steps == 1 || self.relative_steps == 2 {
+            return Err(DetectorError::param("pointwise.relative_steps", format!("must be 0 (absolute margins) or at least 3, got {}", self.relative_steps)));
+        }
         Ok(())
     }
+}
+
+/// Each of `margins` as its robust z against its recent past: (m − median) / MAD over the
+/// window of the last `steps` values of `history` followed by `margins`, up to and
+/// including it. Causal, and free of labels: `history` is what came before `margins` in
+/// the same series (the file's held-out training margins). A window with no spread
+/// (MAD 0, as at the very start) gives 0; NaNs stay NaN and are left out of windows.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::pointwise::relative;
+/// // The same jump scores alike after a low and after a high stretch.
+/// let low = relative(&[11.0], &[1.0, 2.0, 1.0, 2.0], 5);
+/// let high = relative(&[110.0], &[100.0, 101.0, 100.0, 101.0], 5);
+/// assert_eq!(low, high);
+/// assert_eq!(relative(&[4.0], &[], 5), vec![0.0]);
+/// ```
+pub fn relative(margins: &[f64], history: &[f64], steps: usize) -> Vec<f64> {
+    let all: Vec<f64> = history.iter().chain(margins).copied().collect();
+    let mut window = Vec::with_capacity(steps);
+    (history.len()..all.len())
+        .map(|t| {
+            if all[t].is_nan() {
+                return f64::NAN;
+            }
+            window.clear();
+            window.extend(all[(t + 1).saturating_sub(steps)..=t].iter().copied().filter(|v| !v.is_nan()));
+            let mid = median(&mut window);
+            window.iter_mut().for_each(|v| *v = (*v - mid).abs());
+            let mad = median(&mut window);
+            if mad > 0.0 { (all[t] - mid) / mad } else { 0.0 }
+        })
+        .collect()
+}
+
+/// The median of `values` (reordered), NaN-free and non-empty.
+fn median(values: &mut [f64]) -> f64 {
+    let n = values.len();
+    let (_, &mut upper, _) = values.select_nth_unstable_by(n / 2, f64::total_cmp);
+    if n % 2 == 1 {
+        return upper;
+    }
+    let lower = values[..n / 2].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lower + upper) / 2.0
 }
 
 /// The causal moving mean of `margins` over `steps` steps: each step's value is the mean
@@ -476,6 +530,39 @@ mod tests {
         assert_eq!(smoothed[4], (3.0 + 4.0 + 100.0) / 3.0);
         let with_nan = smooth(&[1.0, f64::NAN, 1.0, 1.0, 1.0], 2);
         assert!(with_nan[1].is_nan() && with_nan[2].is_nan() && with_nan[3] == 1.0, "{with_nan:?}");
+    }
+
+    /// `relative_steps` of 1 or 2 is refused by name; relative margins are causal, do not
+    /// see an offset or a scale shared by the window, follow a slow drift, and keep a
+    /// jump standing out.
+    #[test]
+    fn relative_margins_are_checked_causal_and_follow_drift() {
+        for bad in [1, 2] {
+            let e = PointwiseConfig { relative_steps: bad, ..PointwiseConfig::default() }.check().expect_err("refused").to_string();
+            assert!(e.contains("pointwise.relative_steps") && e.contains(&bad.to_string()), "{e}");
+        }
+        assert!(PointwiseConfig { relative_steps: 3, ..PointwiseConfig::default() }.check().is_ok());
+        // A noisy level that drifts upward, with one jump of 5 at step 300.
+        let noise = |t: usize| ((t * 7919 % 1000) as f64 / 1000.0 - 0.5) * 0.2;
+        let mut margins: Vec<f64> = (0..400).map(|t| t as f64 * 0.002 + noise(t)).collect();
+        margins[300] += 5.0;
+        let history: Vec<f64> = (0..50).map(|t| noise(t + 1000)).collect();
+        let z = relative(&margins, &history, 50);
+        assert_eq!(z.len(), margins.len());
+        let mut later = margins.clone();
+        later[399] += 100.0;
+        assert_eq!(&relative(&later, &history, 50)[..399], &z[..399], "a later margin moves nothing before it");
+        let scaled: Vec<f64> = margins.iter().map(|m| 3.0 * m + 7.0).collect();
+        let history_scaled: Vec<f64> = history.iter().map(|m| 3.0 * m + 7.0).collect();
+        let z_scaled = relative(&scaled, &history_scaled, 50);
+        assert!(z.iter().zip(&z_scaled).all(|(a, b)| (a - b).abs() < 1e-9), "offset and scale do not matter");
+        // The drift takes the absolute margins from 0 to 0.8, eight times the noise;
+        // relative ones stay small.
+        let quiet = z.iter().enumerate().filter(|&(t, _)| t != 300).map(|(_, v)| v.abs()).fold(0.0, f64::max);
+        assert!(quiet < 4.0, "drift followed: largest |z| off the jump {quiet}");
+        assert!(z[300] > 2.0 * quiet, "the jump stands out: {} against {quiet}", z[300]);
+        let with_nan = relative(&[1.0, f64::NAN, 2.0], &[], 3);
+        assert!(with_nan[1].is_nan() && with_nan[2].is_finite(), "{with_nan:?}");
     }
 
     /// Ten steps worked by hand: labels 0001111000, margins below; c = 0.5.

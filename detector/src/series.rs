@@ -111,33 +111,36 @@ fn overlap(a: &ChunkPlace, b: &ChunkPlace, steps: usize) -> bool {
     a.series == b.series && a.start < b.start + steps && b.start < a.start + steps
 }
 
+/// Training chunks split into those models fit on and those held out to choose c.
+#[derive(Debug, Clone)]
+pub struct Split {
+    pub fitting: Vec<RawWindow>,
+    pub held_out: Vec<RawWindow>,
+    /// Where each held-out chunk lies, in the same order.
+    pub held_out_places: Vec<ChunkPlace>,
+}
+
 /// The anomaly-free training chunks of `series` split into those models fit on and those
 /// held out to choose c: `held_out_fraction` of the non-overlapping chunks (drawn with
 /// `seed`) are held out; the fitting chunks start every `stride` samples (the chunk
 /// length: the other non-overlapping chunks) and never share a sample with a held-out
 /// one, so c is chosen on rows the model never saw.
-pub fn fitting_and_held_out(
-    series: &[&Series],
-    channels: &ChannelSet,
-    steps: usize,
-    stride: usize,
-    held_out_fraction: f64,
-    seed: u64,
-) -> Result<(Vec<RawWindow>, Vec<RawWindow>), DetectorError> {
+pub fn fitting_and_held_out(series: &[&Series], channels: &ChannelSet, steps: usize, stride: usize, held_out_fraction: f64, seed: u64) -> Result<Split, DetectorError> {
     let normal = normal_chunks_placed(series, channels, steps, steps, 0)?;
     let (fit_idx, held_idx) = crate::lstm_vae::training::split(normal.len(), held_out_fraction, seed);
     let pick = |idx: &[usize]| idx.iter().map(|&i| normal[i].0.clone()).collect::<Vec<_>>();
-    if stride == steps {
-        return Ok((pick(&fit_idx), pick(&held_idx)));
-    }
-    let held: Vec<ChunkPlace> = held_idx.iter().map(|&i| normal[i].1).collect();
-    // Their own ids, apart from the held-out chunks'.
-    let fitting = normal_chunks_placed(series, channels, steps, stride, 1 << 19)?
-        .into_iter()
-        .filter(|(_, place)| !held.iter().any(|h| overlap(h, place, steps)))
-        .map(|(w, _)| w)
-        .collect();
-    Ok((fitting, pick(&held_idx)))
+    let held_out_places: Vec<ChunkPlace> = held_idx.iter().map(|&i| normal[i].1).collect();
+    let fitting = if stride == steps {
+        pick(&fit_idx)
+    } else {
+        // Their own ids, apart from the held-out chunks'.
+        normal_chunks_placed(series, channels, steps, stride, 1 << 19)?
+            .into_iter()
+            .filter(|(_, place)| !held_out_places.iter().any(|h| overlap(h, place, steps)))
+            .map(|(w, _)| w)
+            .collect()
+    };
+    Ok(Split { fitting, held_out: pick(&held_idx), held_out_places })
 }
 
 /// One margin per sample of each series, from the margins of its chunks (in the order
@@ -201,9 +204,12 @@ mod tests {
         let mut s = series(200);
         s.anomalous = vec![false; 200];
         let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
-        let (plain_fit, plain_held) = fitting_and_held_out(&[&s], &channels, 10, 10, 0.3, 1).expect("split");
+        let plain = fitting_and_held_out(&[&s], &channels, 10, 10, 0.3, 1).expect("split");
+        let (plain_fit, plain_held) = (plain.fitting, plain.held_out);
+        assert!(plain.held_out_places.iter().zip(&plain_held).all(|(p, w)| w.times_s[0] == s.time_s[p.start]), "the places are the held-out chunks'");
         assert_eq!(plain_fit.len() + plain_held.len(), 20, "non-overlapping chunks, split");
-        let (fit, held) = fitting_and_held_out(&[&s], &channels, 10, 2, 0.3, 1).expect("split");
+        let split = fitting_and_held_out(&[&s], &channels, 10, 2, 0.3, 1).expect("split");
+        let (fit, held) = (split.fitting, split.held_out);
         assert_eq!(held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), plain_held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), "the same chunks held out");
         assert!(fit.len() > 2 * plain_fit.len(), "many more fitting chunks: {} against {}", fit.len(), plain_fit.len());
         for f in &fit {

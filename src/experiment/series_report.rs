@@ -57,6 +57,12 @@ pub fn markdown(results: &SeriesResults) -> String {
             p.smooth_steps
         );
     }
+    if p.relative_steps > 0 {
+        out += &format!(
+            "Every margin was then taken relative to its own series' past (`relative_steps`): its robust z, (margin - median) / MAD over the last {} margins of its series, a file's held-out training chunks in time order coming before its test series; c was chosen on the held-out chunks' relative margins.\n",
+            p.relative_steps
+        );
+    }
     if p.fit == feedlab_detector::pointwise::Fit::PerSeries {
         out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below.\n";
     }

@@ -13,8 +13,8 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::lstm_vae::Trained;
 use feedlab_detector::normalise::{NormalisationReport, normalise, whiten};
-use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, smooth, summarise};
-use feedlab_detector::series::{fitting_and_held_out, scoring_chunks, stitch, warmup};
+use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, relative, smooth, summarise};
+use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, scoring_chunks, stitch, warmup};
 use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
@@ -161,8 +161,9 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     // Small data: overlapping fitting chunks when the plain ones are few (the chunks held
     // out for c stay the same), then the LSTM-VAE's batch and patience for that many.
     let plain = fitting_and_held_out(&train, &job.input, p.steps, p.steps, p.calibration_fraction, p.seed)?;
-    let stride = if p.adapt_small_data { small_data::stride(p.steps, p.train_stride, plain.0.len()) } else { p.stride() };
-    let (fit_chunks, calibration) = if stride == p.steps { plain } else { fitting_and_held_out(&train, &job.input, p.steps, stride, p.calibration_fraction, p.seed)? };
+    let stride = if p.adapt_small_data { small_data::stride(p.steps, p.train_stride, plain.fitting.len()) } else { p.stride() };
+    let split = if stride == p.steps { plain } else { fitting_and_held_out(&train, &job.input, p.steps, stride, p.calibration_fraction, p.seed)? };
+    let (fit_chunks, calibration) = (&split.fitting, &split.held_out);
     if fit_chunks.len() < 2 || calibration.is_empty() {
         anyhow::bail!(
             "{} anomaly-free training chunks{whose} of {} samples: too few to fit and to choose c (import more training rows or lower pointwise.steps)",
@@ -175,22 +176,42 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     let mut settings = settings.clone();
     settings.lstm_vae.training = plan.apply(&settings.lstm_vae.training);
     settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
-    let fitted = method::fit_windows(job.methods[0], &fit_chunks, &[], &job.input, &settings)?;
+    let fitted = method::fit_windows(job.methods[0], fit_chunks, &[], &job.input, &settings)?;
     let (test_windows, places) = scoring_chunks(&test, &job.input, p.steps, warmup(p.steps, p.warmup_fraction), 1 << 20)?;
-    let calibration_margins = margins_of(&fitted, &job.methods, &calibration)?;
+    let calibration_margins = margins_of(&fitted, &job.methods, calibration)?;
     let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
     let mut out = Vec::new();
     for ((method, calibration), (_, margins)) in calibration_margins.into_iter().zip(test_margins) {
         // c comes from normal training data the model was not fitted on, never from test
-        // labels; held-out chunks and test series are smoothed alike.
-        let normal_margins: Vec<f64> = calibration.iter().flat_map(|m| smooth(&m.margin, p.smooth_steps)).collect();
+        // labels; held-out chunks and test series are smoothed (and made relative) alike.
+        let held_out: Vec<Vec<f64>> = calibration.iter().map(|m| smooth(&m.margin, p.smooth_steps)).collect();
+        let stitched: Vec<Vec<f64>> = stitch(&test, &places, &margins)?.iter().map(|m| smooth(m, p.smooth_steps)).collect();
+        let (normal_margins, stitched) = relative_to_own_past(&train, &test, &split.held_out_places, held_out, stitched, p.relative_steps);
         let c = quantile(&normal_margins, p.threshold_quantile);
-        let stitched = stitch(&test, &places, &margins)?;
-        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, smooth(&margin, p.smooth_steps))).collect();
+        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
         out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained: fitted.training(), secs });
     }
     Ok(out)
+}
+
+/// The held-out margins (flattened, for c) and the test series' margins, each made
+/// relative to its own series' past over `steps` margins ([`relative`]; 0: as they
+/// are). A file's held-out chunks, in time order, are one history: their own windows
+/// for c, and what comes before that file's test series.
+fn relative_to_own_past(train: &[&Series], test: &[&Series], places: &[ChunkPlace], held_out: Vec<Vec<f64>>, test_margins: Vec<Vec<f64>>, steps: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    if steps == 0 {
+        return (held_out.into_iter().flatten().collect(), test_margins);
+    }
+    let mut order: Vec<usize> = (0..held_out.len()).collect();
+    order.sort_by_key(|&i| (places[i].series, places[i].start));
+    let mut history: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for i in order {
+        history.entry(train[places[i].series].file.as_str()).or_default().extend(&held_out[i]);
+    }
+    let normal = history.values().flat_map(|h| relative(h, &[], steps)).collect();
+    let test_margins = test.iter().zip(test_margins).map(|(s, m)| relative(&m, history.get(s.file.as_str()).map_or(&[][..], Vec::as_slice), steps)).collect();
+    (normal, test_margins)
 }
 
 /// The parts of one (input, method) as one row: a single pooled model's margins with
