@@ -363,7 +363,7 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
             channels: names,
             sample_rate_hz: dataset.manifest.sample_rate_hz,
             series: (train.len(), test.len()),
-            samples: (samples(&train), samples(&test)),
+            samples: (samples(train), samples(test)),
             anomalous_samples: test.iter().map(|s| s.anomalous.iter().filter(|&&a| a).count()).sum(),
             segments: test.iter().map(|s| s.segments().len()).sum(),
             content_sha256: dataset.manifest.content_sha256.clone(),

@@ -151,7 +151,7 @@ mod tests {
         let mut scratch = raw;
         let mut out = [0.0f32; 2];
         nll_rows(&x, &mean, &mut scratch, 2, 1e-2, &mut out);
-        for row in 0..2 {
+        for (row, &got) in out.iter().enumerate() {
             let want: f64 = (2 * row..2 * row + 2)
                 .map(|i| {
                     let v = (1.0 + f64::from(raw[i]).exp()).ln() + 1e-2;
@@ -159,7 +159,7 @@ mod tests {
                     0.5 * (e * e / v + v.ln() + LN_2PI)
                 })
                 .sum();
-            assert!((f64::from(out[row]) - want).abs() <= 1e-5 * want.abs().max(1.0), "row {row}: {} vs {want}", out[row]);
+            assert!((f64::from(got) - want).abs() <= 1e-5 * want.abs().max(1.0), "row {row}: {got} vs {want}");
         }
     }
 }
