@@ -114,7 +114,9 @@ fn overlap(a: &ChunkPlace, b: &ChunkPlace, steps: usize) -> bool {
 /// Training chunks split into those models fit on and those held out to choose c.
 #[derive(Debug, Clone)]
 pub struct Split {
+    /// The chunks models fit on.
     pub fitting: Vec<RawWindow>,
+    /// The chunks c is chosen on.
     pub held_out: Vec<RawWindow>,
     /// Where each held-out chunk lies, in the same order.
     pub held_out_places: Vec<ChunkPlace>,
