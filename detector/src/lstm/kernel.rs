@@ -207,6 +207,16 @@ pub(crate) fn gemm(
     }
 }
 
+/// The sum of `matrix`'s rows (`width` values each), added up in row order: a bias
+/// gradient.
+pub(crate) fn column_sums(matrix: &[f32], width: usize) -> Vec<f32> {
+    let mut sums = vec![0.0f32; width];
+    for row in matrix.chunks_exact(width) {
+        sums.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
+    }
+    sums
+}
+
 /// One row's step: activates `gates` in place and writes hidden | cell to `out`.
 /// Every slice is cut to exactly `h` first, so the loops have no bounds checks and
 /// vectorise.
@@ -393,10 +403,7 @@ fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut [f32]
     }
     let WeightGrads { stacked, bias } = out;
     gemm(k, g4, rows * t_len, stacked, g4, false, (inputs, 1, k), (d_gates, g4, 1));
-    bias.fill(0.0);
-    for row in d_gates.chunks_exact(g4) {
-        bias.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
-    }
+    *bias = column_sums(d_gates, g4);
     if let Some(d_x) = d_x {
         // dG · W_ihᵀ, step-major into the gathered rows (no longer needed), then back to
         // the batch-major input's layout.

@@ -6,7 +6,7 @@
 //! `[in, out]`, biases `[out]`.
 
 use crate::lstm::activation;
-use crate::lstm::kernel::gemm;
+use crate::lstm::kernel::{column_sums, gemm};
 use crate::multiversion::multiversion;
 
 /// One layer's weights and shape.
@@ -65,11 +65,7 @@ pub(crate) fn backward(rows: usize, x: &[f32], layers: &[Layer], outputs: &[Vec<
         let input = if i == 0 { x } else { &outputs[i - 1] };
         let mut weight = vec![0.0f32; layer.inputs * layer.outputs];
         gemm(layer.inputs, layer.outputs, rows, &mut weight, layer.outputs, false, (input, 1, layer.inputs), (&d_out, layer.outputs, 1));
-        let mut bias = vec![0.0f32; layer.outputs];
-        for row in d_out.chunks_exact(layer.outputs) {
-            bias.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
-        }
-        grads.push(LayerGrads { weight, bias });
+        grads.push(LayerGrads { weight, bias: column_sums(&d_out, layer.outputs) });
         if i > 0 || need_x {
             let mut d_in = vec![0.0f32; rows * layer.inputs];
             gemm(rows, layer.inputs, layer.outputs, &mut d_in, layer.inputs, false, (&d_out, layer.outputs, 1), (layer.weight, 1, layer.outputs));

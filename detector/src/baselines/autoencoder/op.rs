@@ -45,7 +45,7 @@ pub trait AutoencoderBackend: Backend {
         output_bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
         let call = Call::<Self>::read([x, encode_weight, encode_bias, latent_weight, latent_bias, decode_weight, decode_bias, output_weight, output_bias]);
-        let outputs = dense::forward(call.rows, &call.x, &call.layers());
+        let outputs = dense::forward(call.rows(), &call.x, &call.layers());
         call.tensor(call.squared_error(&outputs), call.x_shape.clone())
     }
 }
@@ -59,7 +59,7 @@ impl AutoencoderBackend for NdArray {}
 /// One call's operands on the host: `x`, then each layer's weight and bias.
 #[derive(Debug)]
 struct Call<B: Backend> {
-    rows: usize,
+    /// `[B, W]`.
     x_shape: Vec<usize>,
     x: Vec<f32>,
     /// `[weight, bias]` of each layer, with the weight's `[in, out]`.
@@ -77,7 +77,11 @@ impl<B: Backend> Call<B> {
             (host::<B>(w), host::<B>(b), dims)
         };
         let params = [param(e_w, e_b), param(l_w, l_b), param(d_w, d_b), param(o_w, o_b)];
-        Call { rows: x_shape[0], x_shape, x: host::<B>(x), params, device }
+        Call { x_shape, x: host::<B>(x), params, device }
+    }
+
+    fn rows(&self) -> usize {
+        self.x_shape[0]
     }
 
     fn layers(&self) -> Vec<Layer<'_>> {
@@ -113,7 +117,7 @@ impl<B: Backend> Backward<B, 9> for SquaredError {
         // d(y − x)²/dy = 2(y − x); x enters the error with the opposite sign.
         let d_y: Vec<f32> = d_error.iter().zip(y).zip(&call.x).map(|((d, y), x)| d * (2.0 * (y - x))).collect();
         let [x, params @ ..] = ops.parents;
-        let (layer_grads, d_x) = dense::backward(call.rows, &call.x, &call.layers(), outputs, d_y.clone(), x.is_some());
+        let (layer_grads, d_x) = dense::backward(call.rows(), &call.x, &call.layers(), outputs, d_y.clone(), x.is_some());
         if let (Some(node), Some(mut d_x)) = (x, d_x) {
             d_x.iter_mut().zip(&d_y).for_each(|(v, d)| *v -= d);
             grads.register::<B>(node.id, call.tensor(d_x, call.x_shape.clone()));
@@ -143,7 +147,7 @@ impl<B: AutoencoderBackend, C: CheckpointStrategy> AutoencoderBackend for Autodi
         match SquaredError.prepare::<C>(operands.each_ref().map(|t| t.node())).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let call = Call::<B>::read(operands.map(|t| t.into_primitive()));
-                let outputs = dense::forward(call.rows, &call.x, &call.layers());
+                let outputs = dense::forward(call.rows(), &call.x, &call.layers());
                 let out = call.tensor(call.squared_error(&outputs), call.x_shape.clone());
                 prep.finish(Arc::new((call, outputs)), out)
             }

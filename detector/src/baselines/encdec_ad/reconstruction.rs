@@ -125,10 +125,7 @@ pub(crate) fn backward(s: Shape, x: &[f32], w: &NetWeights, saved: &Saved, d_err
     let decoded = &saved.decoder.states;
     let mut output = vec![0.0f32; h * c];
     kernel::gemm(h, c, rows, &mut output, c, false, (decoded, 1, 2 * h), (&d_out, c, 1));
-    let mut output_bias = vec![0.0f32; c];
-    for row in d_out.chunks_exact(c) {
-        output_bias.iter_mut().zip(row).for_each(|(acc, v)| *acc += v);
-    }
+    let output_bias = kernel::column_sums(&d_out, c);
     // dL/d(decoder's hidden states): d_out · outputᵀ; the cells' halves stay zero.
     let mut d_decoded = vec![0.0f32; rows * 2 * h];
     kernel::gemm(rows, h, c, &mut d_decoded, 2 * h, false, (&d_out, c, 1), (w.output, 1, c));
