@@ -29,9 +29,13 @@ fn main() {
         let scoring = time(40, idle, || {
             std::hint::black_box(kernel::states(d, &x, &s0, w, threads));
         });
+        // Backward uses its forward pass up: one copy per call, made before timing.
         let f = kernel::forward(d, &x, &s0, w, threads);
+        let mut saved: Vec<_> = (0..40).map(|_| f.clone()).collect();
         let bwd = time(40, idle, || {
-            std::hint::black_box(kernel::backward(d, &x, &s0, w, &f, &ds, false, threads));
+            if let Some(f) = saved.pop() {
+                std::hint::black_box(kernel::backward(d, &x, &s0, w, f, &ds, false, threads));
+            }
         });
         println!(
             "threads {threads}: forward {:.2} / {:.2}, scoring {:.2} / {:.2}, backward {:.2} / {:.2}",

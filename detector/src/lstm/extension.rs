@@ -60,7 +60,7 @@ pub(crate) fn host<B: Backend>(t: FloatTensor<B>) -> Vec<f32> {
 }
 
 /// One call's operands on the host.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct HostCall<B: Backend> {
     dims: Dims,
     x: Vec<f32>,
@@ -140,8 +140,9 @@ impl<B: Backend> Backward<B, 5> for LstmSequence {
         grads: &mut Gradients,
         _checkpointer: &mut Checkpointer,
     ) {
-        let saved = ops.state;
-        let (call, d) = (&saved.call, saved.call.dims);
+        // The graph holds the only reference once it runs this node; a copy otherwise.
+        let Saved { call, forward } = Arc::try_unwrap(ops.state).unwrap_or_else(|shared| Saved { call: shared.call.clone(), forward: shared.forward.clone() });
+        let d = call.dims;
         let d_states = host::<B>(grads.consume::<B>(&ops.node));
         let [x, state0, w_input, w_recurrent, bias] = ops.parents;
         let g = kernel::backward(
@@ -149,7 +150,7 @@ impl<B: Backend> Backward<B, 5> for LstmSequence {
             &call.x,
             &call.state0,
             call.weights(),
-            &saved.forward,
+            forward,
             &d_states,
             x.is_some(),
             threads::training_budget(),

@@ -236,33 +236,20 @@ fn cell_forward(gates: &mut [f32], c_prev: &[f32], out: &mut [f32]) {
     }
 }
 
-/// One row's gate gradients at one step. `dh` and `dc` carry the gradients from step
-/// t+1 in and leave with `dc` for step t-1 (`dh` is rewritten by the caller's GEMM).
+/// One row's gate gradients at one step, written over its activated gates (each
+/// position is read before it is written). `dh` and `dc` carry the gradients from step
+/// t+1 in and leave with `dc` for step t-1 (`dh` is rewritten by the caller's product).
 #[inline(always)]
-fn cell_backward(
-    gates: &[f32],
-    cell: &[f32],
-    c_prev: &[f32],
-    d_out: &[f32],
-    dh: &[f32],
-    dc: &mut [f32],
-    d_gates: &mut [f32],
-) {
+fn cell_backward(gates: &mut [f32], cell: &[f32], c_prev: &[f32], d_out: &[f32], dh: &[f32], dc: &mut [f32]) {
     let h = cell.len();
-    let (input, forget, output, cand) = (
-        &gates[..h],
-        &gates[h..2 * h],
-        &gates[2 * h..3 * h],
-        &gates[3 * h..4 * h],
-    );
-    let (d_hidden, d_cell) = (&d_out[..h], &d_out[h..2 * h]);
-    let (c_prev, dh, dc) = (&c_prev[..h], &dh[..h], &mut dc[..h]);
-    let (d_input, rest) = d_gates[..4 * h].split_at_mut(h);
+    let (d_input, rest) = gates[..4 * h].split_at_mut(h);
     let (d_forget, rest) = rest.split_at_mut(h);
     let (d_output, d_cand) = rest.split_at_mut(h);
     let (d_forget, d_output, d_cand) = (&mut d_forget[..h], &mut d_output[..h], &mut d_cand[..h]);
+    let (d_hidden, d_cell) = (&d_out[..h], &d_out[h..2 * h]);
+    let (c_prev, dh, dc) = (&c_prev[..h], &dh[..h], &mut dc[..h]);
     for j in 0..h {
-        let (i, f, o, g) = (input[j], forget[j], output[j], cand[j]);
+        let (i, f, o, g) = (d_input[j], d_forget[j], d_output[j], d_cand[j]);
         let dh_j = dh[j] + d_hidden[j];
         let tc = tanh(cell[j]);
         let dc_j = dc[j] + d_cell[j] + dh_j * o * (1.0 - tc * tc);
@@ -317,14 +304,16 @@ pub(crate) fn step_rows(x: &[f32], x_rs: usize, prev: &[f32], w: &Packed, gates:
 fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
     let (t_len, s2) = (d.steps, d.state());
     let step_gates = state0.len() / s2 * d.gates();
-    if let Some(kept) = kept.as_deref_mut() {
-        kept.resize(t_len * step_gates, 0.0);
-    }
     let mut prev = state0.to_vec();
     let mut next = vec![0.0f32; state0.len()];
     for t in 0..t_len {
         let gates = match kept.as_deref_mut() {
-            Some(kept) => &mut kept[t * step_gates..(t + 1) * step_gates],
+            // Grown a step at a time: its zeros are written in cache, just before the
+            // product overwrites them, instead of a pass over the whole buffer first.
+            Some(kept) => {
+                kept.resize((t + 1) * step_gates, 0.0);
+                &mut kept[t * step_gates..]
+            }
             None => &mut scratch[..step_gates],
         };
         step_rows(&x[t * d.input..], t_len * d.input, &prev, w, gates, &mut next);
@@ -356,26 +345,25 @@ struct ChunkIn<'a> {
     x: &'a [f32],
     state0: &'a [f32],
     states: &'a [f32],
-    gates: &'a [f32],
     d_states: &'a [f32],
 }
 
-/// Backpropagation through time over one chunk: fills `d_gates` (pre-activation gate
-/// gradients of every step) and `d_state0`.
+/// Backpropagation through time over one chunk: turns `gates` (the activated gates of
+/// every step, `[T, rows, 4H]`) into their pre-activation gradients in place, and fills
+/// `d_state0`.
 #[inline(always)]
-fn bptt(d: Dims, recurrent_t: &Panels, c: ChunkIn, d_state0: &mut [f32], d_gates: &mut [f32]) {
+fn bptt(d: Dims, recurrent_t: &Panels, c: ChunkIn, d_state0: &mut [f32], gates: &mut [f32]) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
     let rows = c.state0.len() / s2;
     let mut dh = vec![0.0f32; rows * h];
     let mut dc = vec![0.0f32; rows * h];
     for t in (0..t_len).rev() {
-        let step = t * rows * g4..(t + 1) * rows * g4;
-        let (gates_t, d_gates_t) = (&c.gates[step.clone()], &mut d_gates[step]);
-        for (b, (gates, d_g)) in gates_t.chunks_exact(g4).zip(d_gates_t.chunks_exact_mut(g4)).enumerate() {
+        let d_gates_t = &mut gates[t * rows * g4..(t + 1) * rows * g4];
+        for (b, d_g) in d_gates_t.chunks_exact_mut(g4).enumerate() {
             let r = b * t_len + t;
             let c_prev = if t == 0 { &c.state0[b * s2 + h..(b + 1) * s2] } else { &c.states[(r - 1) * s2 + h..r * s2] };
             let (cell, d_out) = (&c.states[r * s2 + h..(r + 1) * s2], &c.d_states[r * s2..(r + 1) * s2]);
-            cell_backward(gates, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h], d_g);
+            cell_backward(d_g, cell, c_prev, d_out, &dh[b * h..(b + 1) * h], &mut dc[b * h..(b + 1) * h]);
         }
         // dL/dh of the step before (of the initial state at t = 0): dG_t · W_hhᵀ.
         small_gemm::product(rows, h, &mut dh, h, Start::Zero, &[Operand { a: d_gates_t, a_rs: g4, w: recurrent_t }]);
@@ -389,17 +377,19 @@ fn bptt(d: Dims, recurrent_t: &Panels, c: ChunkIn, d_state0: &mut [f32], d_gates
 /// The weight gradients of one chunk as merged products over all its steps, and the
 /// input gradient when asked for.
 #[inline(always)]
-fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut [f32], d_x: Option<&mut [f32]>, out: &mut WeightGrads) {
+fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut Vec<f32>, d_x: Option<&mut [f32]>, out: &mut WeightGrads) {
     let (t_len, h, g4, s2) = (d.steps, d.hidden, d.gates(), d.state());
     let (rows, k) = (c.state0.len() / s2, d.input + d.hidden);
     // Each step's gate gradients pair with that step's input and the hidden state before
     // it (the initial state's at t = 0): gathered step-major like the gates, one
-    // `[rows·T, D + H]` matrix, so both weight gradients are one GEMM.
-    for (i, dst) in inputs.chunks_exact_mut(k).enumerate() {
+    // `[rows·T, D + H]` matrix, so both weight gradients are one GEMM. Appended row by
+    // row, so that no pass zeroes it first.
+    inputs.clear();
+    for i in 0..rows * t_len {
         let (t, b) = (i / rows, i % rows);
         let h_prev = if t == 0 { &c.state0[b * s2..] } else { &c.states[(b * t_len + t - 1) * s2..] };
-        dst[..d.input].copy_from_slice(&c.x[(b * t_len + t) * d.input..(b * t_len + t + 1) * d.input]);
-        dst[d.input..].copy_from_slice(&h_prev[..h]);
+        inputs.extend_from_slice(&c.x[(b * t_len + t) * d.input..(b * t_len + t + 1) * d.input]);
+        inputs.extend_from_slice(&h_prev[..h]);
     }
     let WeightGrads { stacked, bias } = out;
     gemm(k, g4, rows * t_len, stacked, g4, false, (inputs, 1, k), (d_gates, g4, 1));
@@ -417,12 +407,12 @@ fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut [f32]
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads) {
-    bptt(d, recurrent_t, c, d_state0, d_gates);
-    products(d, w, c, d_gates, inputs, d_x, out);
+fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], gates: &mut [f32], inputs: &mut Vec<f32>, out: &mut WeightGrads) {
+    bptt(d, recurrent_t, c, d_state0, gates);
+    products(d, w, c, gates, inputs, d_x, out);
 }
 
-multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], d_gates: &mut [f32], inputs: &mut [f32], out: &mut WeightGrads));
+multiversion!(backward_chunk => backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], gates: &mut [f32], inputs: &mut Vec<f32>, out: &mut WeightGrads));
 
 fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
     let (g4, s2) = (d.gates(), d.state());
@@ -479,14 +469,15 @@ fn run_forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize, k
 }
 
 /// The gradients of a loss with `d_states = dL/d(forward's states)` (`[B, T, 2H]`);
-/// the input's only when `need_x`.
+/// the input's only when `need_x`. `saved` is used up: its gates become their
+/// gradients in place.
 #[allow(clippy::too_many_arguments)]
 pub fn backward(
     d: Dims,
     x: &[f32],
     state0: &[f32],
     w: Weights,
-    saved: &Forward,
+    saved: Forward,
     d_states: &[f32],
     need_x: bool,
     threads: usize,
@@ -513,8 +504,8 @@ pub fn backward(
     let mut d_state0 = vec![0.0f32; state0.len()];
     // Every buffer is allocated here, on the calling thread: page faults of fresh memory
     // in worker threads serialise on the process's memory map and cost the second thread.
-    let mut d_gates = vec![0.0f32; d.batch * t_len * g4];
-    let mut inputs = vec![0.0f32; d.batch * t_len * (d.input + d.hidden)];
+    let Forward { states, mut gates } = saved;
+    let mut inputs: Vec<Vec<f32>> = ranges.iter().map(|r| Vec::with_capacity(r.len() * t_len * (d.input + d.hidden))).collect();
     let mut partials: Vec<WeightGrads> = ranges.iter().map(|_| WeightGrads::zeros(d)).collect();
     let d_x_parts: Vec<Option<&mut [f32]>> = match d_x.as_mut() {
         Some(buf) => split_rows(buf, &ranges, t_len * d.input)
@@ -527,19 +518,17 @@ pub fn backward(
         .iter()
         .zip(d_x_parts)
         .zip(split_rows(&mut d_state0, &ranges, s2))
-        .zip(split_rows(&mut d_gates, &ranges, t_len * g4))
-        .zip(split_rows(&mut inputs, &ranges, t_len * (d.input + d.hidden)))
+        .zip(gates.iter_mut())
+        .zip(inputs.iter_mut())
         .zip(partials.iter_mut())
-        .zip(&saved.gates)
-        .map(|((((((r, dx), ds), dg), hp), out), gates)| (r.clone(), dx, ds, dg, hp, out, gates))
+        .map(|(((((r, dx), ds), dg), hp), out)| (r.clone(), dx, ds, dg, hp, out))
         .collect();
-    run_parallel(parts, threads, |(r, dx, ds, dg, hp, out, gates)| {
+    run_parallel(parts, threads, |(r, dx, ds, dg, hp, out)| {
         let rows = |per_row: usize| r.start * per_row..r.end * per_row;
         let c = ChunkIn {
             x: &x[rows(t_len * d.input)],
             state0: &state0[rows(s2)],
-            states: &saved.states[rows(t_len * s2)],
-            gates,
+            states: &states[rows(t_len * s2)],
             d_states: &d_states[rows(t_len * s2)],
         };
         backward_chunk(d, w, &recurrent_t, c, dx, ds, dg, hp, out);

@@ -52,7 +52,7 @@ impl Case {
     }
 
     fn backward(&self, saved: &kernel::Forward, need_x: bool, threads: usize) -> kernel::Grads {
-        kernel::backward(self.d, &self.x, &self.state0, self.weights(), saved, &self.loss_weights, need_x, threads)
+        kernel::backward(self.d, &self.x, &self.state0, self.weights(), saved.clone(), &self.loss_weights, need_x, threads)
     }
 
     fn weights(&self) -> Weights<'_> {

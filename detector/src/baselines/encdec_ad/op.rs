@@ -57,7 +57,7 @@ impl EncDecBackend for NdArray {}
 
 /// One call's operands on the host: the windows, then the eight weights in the order of
 /// [`EncDecBackend::encdec_error`]'s arguments.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Call<B: Backend> {
     shape: Shape,
     x: Vec<f32>,
@@ -107,7 +107,8 @@ impl<B: Backend> Backward<B, 9> for EncDecError {
     type State = Arc<(Call<B>, Saved)>;
 
     fn backward(self, ops: Ops<Self::State, 9>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
-        let (call, saved) = &*ops.state;
+        // The graph holds the only reference once it runs this node; a copy otherwise.
+        let (call, saved) = Arc::try_unwrap(ops.state).unwrap_or_else(|shared| (shared.0.clone(), shared.1.clone()));
         let d_error = host::<B>(grads.consume::<B>(&ops.node));
         let [x, weights @ ..] = ops.parents;
         let g = reconstruction::backward(call.shape, &call.x, &call.weights(), saved, &d_error, x.is_some(), threads::training_budget());

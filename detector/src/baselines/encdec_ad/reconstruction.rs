@@ -48,7 +48,7 @@ pub(crate) struct NetWeights<'a> {
 }
 
 /// What backward needs of a training forward pass.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub(crate) struct Saved {
     encoder: Forward,
     decoder: Forward,
@@ -111,8 +111,8 @@ fn read_out(s: Shape, w: &NetWeights, decoded: &[f32], x: &[f32]) -> Vec<f32> {
 }
 
 /// The gradients of a loss with `d_error = dL/d(error)` (`[B, L, D]`); `x`'s only when
-/// `need_x`.
-pub(crate) fn backward(s: Shape, x: &[f32], w: &NetWeights, saved: &Saved, d_error: &[f32], need_x: bool, threads: usize) -> Grads {
+/// `need_x`. `saved` is used up, as by [`kernel::backward`].
+pub(crate) fn backward(s: Shape, x: &[f32], w: &NetWeights, saved: Saved, d_error: &[f32], need_x: bool, threads: usize) -> Grads {
     let (l, c, h, rows) = (s.window, s.channels, s.hidden, s.rows());
     assert_eq!(d_error.len(), rows * c, "encdec: error gradient size");
     // The error's step t reads the dense layer at step L-1-t.
@@ -130,14 +130,15 @@ pub(crate) fn backward(s: Shape, x: &[f32], w: &NetWeights, saved: &Saved, d_err
     let mut d_decoded = vec![0.0f32; rows * 2 * h];
     kernel::gemm(rows, h, c, &mut d_decoded, 2 * h, false, (&d_out, c, 1), (w.output, 1, c));
     let d = s.lstm();
-    let decoder = kernel::backward(d, &vec![0.0; x.len()], &saved.summary, w.decoder, &saved.decoder, &d_decoded, false, threads);
+    let Saved { encoder, decoder, summary } = saved;
+    let decoder = kernel::backward(d, &vec![0.0; x.len()], &summary, w.decoder, decoder, &d_decoded, false, threads);
     // The summary is the encoder's last state: its gradient enters there alone.
     let s2 = 2 * h;
     let mut d_encoded = vec![0.0f32; rows * s2];
     for (window, d_summary) in d_encoded.chunks_exact_mut(l * s2).zip(decoder.state0.chunks_exact(s2)) {
         window[(l - 1) * s2..].copy_from_slice(d_summary);
     }
-    let encoder = kernel::backward(d, x, &vec![0.0; s.batch * s2], w.encoder, &saved.encoder, &d_encoded, need_x, threads);
+    let encoder = kernel::backward(d, x, &vec![0.0; s.batch * s2], w.encoder, encoder, &d_encoded, need_x, threads);
     let x_grad = encoder.x.map(|mut d_x| {
         d_x.iter_mut().zip(d_error).for_each(|(v, e)| *v -= e);
         d_x
