@@ -1,12 +1,12 @@
 //! The fused LSTM on host `f32` buffers: a whole layer over a whole sequence, forward and
 //! backward, for any backend that can hand over its data.
 //!
-//! Forward: per step (`step_rows`), the input and recurrent products of the chunk's
+//! Forward: per step (`gate_products`), the input and recurrent products of the chunk's
 //! rows in one pass over weights packed once per call (`small_gemm::Panels`), then one
-//! pass computes the four gates, the cell and the output. Training keeps every step's
-//! gates for backward; [`states`] keeps one step's, in cache. The LSTM-VAE's host
-//! scoring and streaming step through `step_rows` themselves, with weights packed once
-//! per model.
+//! pass (`cell_forward`) computes the four gates, the cell and the output, written
+//! straight into the output. Training keeps every step's gates for backward; [`states`]
+//! keeps one step's, in cache. The LSTM-VAE's host scoring and streaming step through
+//! `step_rows` themselves, with weights packed once per model.
 //! Backward: BPTT by hand, one pass per step for the gate gradients and one small product
 //! for the recurrent dh; the weight gradients are merged GEMMs (`gemm`) after the loop.
 //!
@@ -278,34 +278,41 @@ impl Packed {
     }
 }
 
-/// One step of `rows` rows: the gates start at the bias and take the input product of
-/// `x`'s rows (`x_rs` apart, `D` values each) and the recurrent product of `prev`'s
-/// hidden halves in one pass over the weights, into `gates` (`[rows, 4H]`); then one
-/// pass per row activates them and writes hidden | cell to `next`. `prev` and `next`
-/// are `[rows, 2H]`. Every forward pass steps through this: training's, scoring's and
-/// the streaming detector's, so they share their bits.
+/// The gates of one step of `rows` rows, into `gates` (`[rows, 4H]`): they start at the
+/// bias and take the input product of `x`'s rows (`x_rs` apart, `D` values each) and
+/// the recurrent product of the hidden halves of the previous states (`prev_rs` apart)
+/// in one pass over the weights. Every forward pass steps through this and
+/// [`cell_forward`], training's, scoring's and the streaming detector's, so they share
+/// their bits.
+#[inline(always)]
+fn gate_products(x: &[f32], x_rs: usize, prev: &[f32], prev_rs: usize, rows: usize, w: &Packed, gates: &mut [f32]) {
+    let g4 = w.bias.len();
+    let parts = [Operand { a: x, a_rs: x_rs, w: &w.input }, Operand { a: prev, a_rs: prev_rs, w: &w.recurrent }];
+    small_gemm::product(rows, g4, &mut gates[..rows * g4], g4, Start::Row(&w.bias), &parts);
+}
+
+/// One step of `rows` rows from `prev` to `next` (both `[rows, 2H]`, hidden | cell):
+/// [`gate_products`], then one pass per row activates the gates and writes the new
+/// state.
 #[inline(always)]
 pub(crate) fn step_rows(x: &[f32], x_rs: usize, prev: &[f32], w: &Packed, gates: &mut [f32], next: &mut [f32]) {
     let (g4, h) = (w.bias.len(), w.bias.len() / 4);
     let rows = prev.len() / (2 * h).max(1);
-    let g_t = &mut gates[..rows * g4];
-    let parts = [Operand { a: x, a_rs: x_rs, w: &w.input }, Operand { a: prev, a_rs: 2 * h, w: &w.recurrent }];
-    small_gemm::product(rows, g4, g_t, g4, Start::Row(&w.bias), &parts);
-    for ((g, prev), next) in g_t.chunks_exact_mut(g4).zip(prev.chunks_exact(2 * h)).zip(next.chunks_exact_mut(2 * h)) {
+    gate_products(x, x_rs, prev, 2 * h, rows, w, gates);
+    for ((g, prev), next) in gates[..rows * g4].chunks_exact_mut(g4).zip(prev.chunks_exact(2 * h)).zip(next.chunks_exact_mut(2 * h)) {
         cell_forward(g, &prev[h..], next);
     }
 }
 
-/// One chunk's whole sequence through [`step_rows`], the state carried in two buffers
-/// that stay in cache and copied into `states` after each step. Scoring keeps one step's
-/// gates in `scratch` (`[rows, 4H]`); training writes each step's straight into `kept`
-/// (`[T, rows, 4H]`), for backward.
+/// One chunk's whole sequence, each step's states written straight into `states`
+/// (`[rows, T, 2H]`) and the next step's products reading them there. Scoring keeps
+/// one step's gates in `scratch` (`[rows, 4H]`); training writes each step's straight
+/// into `kept` (`[T, rows, 4H]`), for backward.
 #[inline(always)]
 fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
-    let (t_len, s2) = (d.steps, d.state());
-    let step_gates = state0.len() / s2 * d.gates();
-    let mut prev = state0.to_vec();
-    let mut next = vec![0.0f32; state0.len()];
+    let (t_len, s2, h, g4) = (d.steps, d.state(), d.hidden, d.gates());
+    let rows = state0.len() / s2;
+    let step_gates = rows * g4;
     for t in 0..t_len {
         let gates = match kept.as_deref_mut() {
             // Grown a step at a time: its zeros are written in cache, just before the
@@ -316,11 +323,15 @@ fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &m
             }
             None => &mut scratch[..step_gates],
         };
-        step_rows(&x[t * d.input..], t_len * d.input, &prev, w, gates, &mut next);
-        for (b, row) in next.chunks_exact(s2).enumerate() {
-            states[(b * t_len + t) * s2..(b * t_len + t + 1) * s2].copy_from_slice(row);
+        // The state before: the initial one, or this chunk's at step t-1, rows T·2H apart.
+        let (prev, prev_rs) = if t == 0 { (state0, s2) } else { (&states[(t - 1) * s2..], t_len * s2) };
+        gate_products(&x[t * d.input..], t_len * d.input, prev, prev_rs, rows, w, gates);
+        for (b, g) in gates[..step_gates].chunks_exact_mut(g4).enumerate() {
+            let at = (b * t_len + t) * s2;
+            let (before, after) = states.split_at_mut(at);
+            let c_prev = if t == 0 { &state0[b * s2 + h..(b + 1) * s2] } else { &before[at - s2 + h..at] };
+            cell_forward(g, c_prev, &mut after[..s2]);
         }
-        std::mem::swap(&mut prev, &mut next);
     }
 }
 
