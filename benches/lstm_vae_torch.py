@@ -1,10 +1,16 @@
 """The LSTM-VAE of detector/src/lstm_vae/model.rs in PyTorch, for the speed comparison
 in detector/benches/lstm_vae.rs: training throughput (sequences/s, one epoch over
 random sequences), batched scoring (sequences/s, no gradients) and streaming latency (us/step, batch 1, LSTM state carried).
-Prints one line of key=value pairs."""
+Prints one line of key=value pairs.
+
+With --serve it instead answers commands on stdin, one per line, so that the benchmark
+can alternate its rounds with burn's in one run: `train STEPS HIDDEN THREADS BATCHES` or
+`score STEPS HIDDEN THREADS BATCHES` times that many batches (after one untimed batch
+the first time a shape is used) and prints `seq_per_s=X`."""
 
 import argparse
 import math
+import sys
 import time
 
 import torch
@@ -40,6 +46,62 @@ def loss(x, z_mean, z_var, x_mean, x_var, prior):
     return (nll.sum() + kl.sum()) / x.shape[0]
 
 
+class Setup:
+    """One shape's model, optimiser, data and prior, as `main` and `serve` use them."""
+
+    def __init__(self, steps, hidden, channels=17, latent=3, batch=32, sequences=1000):
+        torch.manual_seed(0)
+        self.steps, self.latent, self.batch, self.sequences = steps, latent, batch, sequences
+        self.data = (0.5 + torch.cumsum(torch.empty(sequences, steps, channels).uniform_(-0.02, 0.02), 1)).clamp(0, 1)
+        self.prior = torch.zeros(1, steps, latent)
+        self.prior[0, :, -1] = torch.linspace(-1, 1, steps)
+        self.model = LstmVae(channels, hidden, latent)
+        self.optim = torch.optim.Adam(self.model.parameters(), lr=1e-3)
+        self.next = 0
+
+    def train_batch(self):
+        i = self.next % (self.sequences - self.batch + 1)
+        self.next += self.batch
+        x = self.data[i : i + self.batch]
+        noisy = x + 0.05 * torch.randn_like(x)
+        out = self.model(noisy, torch.randn(x.shape[0], self.steps, self.latent))
+        l = loss(x, *out, self.prior)
+        self.optim.zero_grad()
+        l.backward()
+        self.optim.step()
+
+    def score_batch(self):
+        """The per-step NLL of whole sequences with z at its mean."""
+        with torch.no_grad():
+            x = self.data[: self.batch]
+            _, _, x_mean, x_var = self.model(x, torch.zeros(x.shape[0], self.steps, self.latent))
+            return (0.5 * ((x - x_mean) ** 2 / x_var + x_var.log() + LN_2PI)).sum(-1)
+
+
+def timed(call, batches, batch):
+    """Sequences per second of `batches` calls of `call`."""
+    started = time.perf_counter()
+    for _ in range(batches):
+        call()
+    return batches * batch / (time.perf_counter() - started)
+
+
+def serve():
+    setups, warm = {}, set()
+    for line in sys.stdin:
+        what, steps, hidden, threads, batches = line.split()
+        steps, hidden, threads, batches = int(steps), int(hidden), int(threads), int(batches)
+        torch.set_num_threads(threads)
+        s = setups.get((steps, hidden))
+        if s is None:
+            s = setups[(steps, hidden)] = Setup(steps, hidden)
+        call = s.train_batch if what == "train" else s.score_batch
+        if (what, steps, hidden) not in warm:
+            call()
+            warm.add((what, steps, hidden))
+        print(f"seq_per_s={timed(call, batches, s.batch):.1f}", flush=True)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--threads", type=int, default=1)
@@ -49,49 +111,23 @@ def main():
     p.add_argument("--latent", type=int, default=3)
     p.add_argument("--batch", type=int, default=32)
     p.add_argument("--sequences", type=int, default=1000)
+    p.add_argument("--serve", action="store_true")
     a = p.parse_args()
+    if a.serve:
+        return serve()
     torch.set_num_threads(a.threads)
-    torch.manual_seed(0)
+    s = Setup(a.steps, a.hidden, a.channels, a.latent, a.batch, a.sequences)
 
-    data = (0.5 + torch.cumsum(torch.empty(a.sequences, a.steps, a.channels).uniform_(-0.02, 0.02), 1)).clamp(0, 1)
-    prior = torch.zeros(1, a.steps, a.latent)
-    prior[0, :, -1] = torch.linspace(-1, 1, a.steps)
-    model = LstmVae(a.channels, a.hidden, a.latent)
-    optim = torch.optim.Adam(model.parameters(), lr=1e-3)
+    for _ in range(3):  # warm-up
+        s.train_batch()
+    s.next = 0
+    train_seq_per_s = timed(s.train_batch, a.sequences // a.batch, a.batch)
 
-    def train_batch(i):
-        x = data[i : i + a.batch]
-        noisy = x + 0.05 * torch.randn_like(x)
-        out = model(noisy, torch.randn(x.shape[0], a.steps, a.latent))
-        l = loss(x, *out, prior)
-        optim.zero_grad()
-        l.backward()
-        optim.step()
+    for _ in range(3):
+        s.score_batch()
+    score_seq_per_s = timed(s.score_batch, 30, a.batch)
 
-    for i in range(0, 3 * a.batch, a.batch):  # warm-up
-        train_batch(i)
-    started = time.perf_counter()
-    for i in range(0, a.sequences, a.batch):
-        train_batch(i)
-    train_seq_per_s = a.sequences / (time.perf_counter() - started)
-
-    # Batched scoring: the per-step NLL of whole sequences with z at its mean.
-    with torch.no_grad():
-        x = data[: a.batch]
-        zeros = torch.zeros(x.shape[0], a.steps, a.latent)
-
-        def score_batch():
-            _, _, x_mean, x_var = model(x, zeros)
-            return (0.5 * ((x - x_mean) ** 2 / x_var + x_var.log() + LN_2PI)).sum(-1)
-
-        for _ in range(3):
-            score_batch()
-        rounds = 30
-        started = time.perf_counter()
-        for _ in range(rounds):
-            score_batch()
-        score_seq_per_s = rounds * a.batch / (time.perf_counter() - started)
-
+    model = s.model
     enc = nn.LSTMCell(a.channels, a.hidden)
     dec = nn.LSTMCell(a.latent, a.hidden)
     enc.load_state_dict({k[:-3]: v for k, v in model.encoder.state_dict().items()})
@@ -100,7 +136,7 @@ def main():
     with torch.no_grad():
         he = ce = torch.zeros(1, a.hidden)
         hd = cd = torch.zeros(1, a.hidden)
-        rows = data[0].repeat(steps // a.steps + 1, 1)
+        rows = s.data[0].repeat(steps // a.steps + 1, 1)
         started = time.perf_counter()
         for t in range(steps):
             x = rows[t : t + 1]

@@ -2,7 +2,9 @@
 //! channels, batch 32, at T 200 / hidden 64 and at the paper's T 140 / hidden 32, with
 //! 1 and 2 kernel threads) and streaming latency (per step, batch 1), then the same
 //! architecture in PyTorch with 1 and 2 threads for comparison
-//! (`benches/lstm_vae_torch.py`, in the environment `scripts/setup-torch.sh` makes).
+//! (`benches/lstm_vae_torch.py`, in the environment `scripts/setup-torch.sh` makes):
+//! once before and once after burn's lines, and then paired, burn and PyTorch
+//! alternating round by round on every training and scoring line (see [`paired`]).
 
 use burn::prelude::*;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -20,9 +22,10 @@ use feedlab_detector::threshold::ThresholdKind;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
-use std::path::Path;
-use std::process::Command;
-use std::time::Duration;
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
 
 const STEPS: usize = 200;
 const SEQUENCES: usize = 1000;
@@ -173,12 +176,13 @@ fn kernel(c: &mut Criterion) {
         let saved = kernel::forward(d, &x, &state0, w, threads);
         group.bench_function(
             format!("backward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"),
+            // Backward uses its forward pass up: each call gets a copy, made untimed.
             |bench| {
-                bench.iter(|| {
-                    black_box(kernel::backward(
-                        d, &x, &state0, w, &saved, &d_states, false, threads,
-                    ))
-                })
+                bench.iter_batched(
+                    || saved.clone(),
+                    |saved| black_box(kernel::backward(d, &x, &state0, w, saved, &d_states, false, threads)),
+                    criterion::BatchSize::LargeInput,
+                )
             },
         );
     }
@@ -315,9 +319,9 @@ fn pytorch_after(_c: &mut Criterion) {
     pytorch("after burn");
 }
 
-/// The PyTorch comparison, in the environment `scripts/setup-torch.sh` makes (run here
-/// when it is missing), each line tagged with `when`.
-fn pytorch(when: &str) {
+/// The Python of the environment `scripts/setup-torch.sh` makes (run here when it is
+/// missing), or `None` when it cannot be made.
+fn torch_python() -> Option<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let python = root.join(".deps/torch-venv/bin/python");
     if !python.is_file() {
@@ -325,12 +329,22 @@ fn pytorch(when: &str) {
         let status = Command::new(root.join("scripts/setup-torch.sh")).status();
         if !status.is_ok_and(|s| s.success()) || !python.is_file() {
             eprintln!("pytorch comparison skipped: scripts/setup-torch.sh failed");
-            return;
+            return None;
         }
     }
+    Some(python)
+}
+
+fn torch_script() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/lstm_vae_torch.py")
+}
+
+/// The PyTorch comparison, each line tagged with `when`.
+fn pytorch(when: &str) {
+    let Some(python) = torch_python() else { return };
     for ((steps, hidden), threads) in SHAPES.iter().flat_map(|&shape| THREADS.map(|t| (shape, t))) {
         let output = Command::new(&python)
-            .arg(root.join("benches/lstm_vae_torch.py"))
+            .arg(torch_script())
             .args(["--threads", &threads.to_string()])
             .args([
                 "--steps",
@@ -356,5 +370,180 @@ fn pytorch(when: &str) {
     }
 }
 
-criterion_group!(benches, pytorch_before, kernel, training, scoring, streaming, pytorch_after);
+/// Rounds of the paired comparison per line: odd, so that the median is one round's,
+/// and enough for a 95% interval of it that leaves out the two extremes.
+const ROUNDS: usize = 9;
+
+/// Batches per side and round: about a second of training at T 200 on one core.
+fn paired_batches(training: bool) -> usize {
+    if training { 12 } else { 40 }
+}
+
+/// PyTorch answering `benches/lstm_vae_torch.py --serve` commands.
+struct TorchServer {
+    child: std::process::Child,
+    answers: BufReader<std::process::ChildStdout>,
+}
+
+impl TorchServer {
+    fn start(python: &Path) -> Option<TorchServer> {
+        let mut child = Command::new(python)
+            .arg(torch_script())
+            .arg("--serve")
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .ok()?;
+        let answers = BufReader::new(child.stdout.take()?);
+        Some(TorchServer { child, answers })
+    }
+
+    /// Sequences per second of `batches` batches of `what` (`train` or `score`).
+    fn run(&mut self, what: &str, steps: usize, hidden: usize, threads: usize, batches: usize) -> Option<f64> {
+        let stdin = self.child.stdin.as_mut()?;
+        writeln!(stdin, "{what} {steps} {hidden} {threads} {batches}").ok()?;
+        let mut line = String::new();
+        self.answers.read_line(&mut line).ok()?;
+        line.trim().strip_prefix("seq_per_s=")?.parse().ok()
+    }
+}
+
+impl Drop for TorchServer {
+    fn drop(&mut self) {
+        // Closing stdin ends its loop.
+        drop(self.child.stdin.take());
+        let _ = self.child.wait();
+    }
+}
+
+/// Burn's side of one line: sequences per second of `batches` batches.
+type BurnLine = Box<dyn FnMut(usize) -> f64>;
+
+fn burn_training(steps: usize, hidden: usize) -> BurnLine {
+    let config = shape_config(steps, hidden).check().expect("valid config");
+    let device = backend::device().autodiff();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let data = sequences(&mut rng, steps);
+    let prior = progress_prior(&config.model, &device);
+    let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let mut next = 0;
+    Box::new(move |batches| {
+        let started = Instant::now();
+        for _ in 0..batches {
+            let indices: Vec<usize> = (next..next + BATCH).map(|i| i % SEQUENCES).collect();
+            next += BATCH;
+            let x = data.batch(&indices, &device);
+            let (m, loss) = train_batch(model.take().expect("model"), &mut optim, x, &prior, &config, &mut rng);
+            model = Some(m);
+            black_box(loss);
+        }
+        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
+    })
+}
+
+fn burn_scoring(steps: usize, hidden: usize) -> BurnLine {
+    let config = shape_config(steps, hidden).check().expect("valid config");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut batch = sequences(&mut rng, steps);
+    batch.data.truncate(BATCH);
+    let model = LstmVae::new(&config.model, N_SIGNALS, &backend::device());
+    Box::new(move |batches| {
+        let started = Instant::now();
+        for _ in 0..batches {
+            black_box(score_sequences(&model, &batch, BATCH).expect("scored"));
+        }
+        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
+    })
+}
+
+/// burn against PyTorch with the two alternating, round by round, on every training
+/// and scoring line: this machine's speed moves by half within minutes (both sides'),
+/// so a ratio of two figures taken minutes apart says more about the machine than
+/// about either. Each round runs the same number of batches on each side, the one
+/// that goes first alternating; the line's ratio is the median of its rounds' ratios,
+/// with a distribution-free confidence interval of that median ([`median_interval`]).
+fn paired(_c: &mut Criterion) {
+    backend::keep_freed_memory();
+    let Some(python) = torch_python() else { return };
+    let Some(mut torch) = TorchServer::start(&python) else {
+        eprintln!("paired comparison skipped: PyTorch did not start");
+        return;
+    };
+    for training in [true, false] {
+        let what = if training { "train" } else { "score" };
+        for (steps, hidden) in SHAPES {
+            for threads in THREADS {
+                lstm::threads::set_budget(threads);
+                let mut burn = if training { burn_training(steps, hidden) } else { burn_scoring(steps, hidden) };
+                let batches = paired_batches(training);
+                // Untimed: the first batches of each side warm its caches and pools.
+                burn(2);
+                let mut rounds = Vec::with_capacity(ROUNDS);
+                for round in 0..ROUNDS {
+                    let (b, t) = if round % 2 == 0 {
+                        let b = burn(batches);
+                        (b, torch.run(what, steps, hidden, threads, batches))
+                    } else {
+                        let t = torch.run(what, steps, hidden, threads, batches);
+                        (burn(batches), t)
+                    };
+                    let Some(t) = t else {
+                        eprintln!("paired comparison stopped: PyTorch gave no answer");
+                        return;
+                    };
+                    rounds.push((b, t));
+                }
+                println!("{}", paired_line(what, steps, hidden, threads, &rounds));
+            }
+        }
+    }
+}
+
+/// One line's report: the median ratio and its interval, both sides' medians, every
+/// round's ratio in the order they ran.
+fn paired_line(what: &str, steps: usize, hidden: usize, threads: usize, rounds: &[(f64, f64)]) -> String {
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let ratios: Vec<f64> = rounds.iter().map(|(b, t)| b / t).collect();
+    let each: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
+    let (k, coverage) = median_interval(ratios.len());
+    let ordered = sorted(ratios);
+    let n = ordered.len();
+    format!(
+        "paired {what} T{steps} H{hidden} threads{threads}: burn/pytorch median {:.2}x, {:.0}% interval [{:.2}, {:.2}] over {n} rounds; burn {:.0} seq/s, pytorch {:.0} seq/s (medians); rounds {}",
+        ordered[n / 2],
+        100.0 * coverage,
+        ordered[k],
+        ordered[n - 1 - k],
+        sorted(rounds.iter().map(|r| r.0).collect())[n / 2],
+        sorted(rounds.iter().map(|r| r.1).collect())[n / 2],
+        each.join(" ")
+    )
+}
+
+/// The median's distribution-free confidence interval from `n` values: the `k`th
+/// smallest to the `k`th largest (0-based `k`), the narrowest whose coverage,
+/// 1 − 2·P(Binomial(n, ½) ≤ k), is still at least 95% (the whole range when none is).
+/// Returns `k` and that coverage.
+fn median_interval(n: usize) -> (usize, f64) {
+    // P(Binomial(n, ½) ≤ j) for every j, from the binomial coefficients.
+    let mut below = Vec::with_capacity(n + 1);
+    let (mut coefficient, mut sum) = (1.0f64, 0.0f64);
+    for j in 0..=n {
+        sum += coefficient;
+        below.push(sum / 2f64.powi(n as i32));
+        coefficient = coefficient * (n - j) as f64 / (j + 1) as f64;
+    }
+    let coverage = |k: usize| 1.0 - 2.0 * below[k];
+    let mut k = 0;
+    while 2 * (k + 1) < n && coverage(k + 1) >= 0.95 {
+        k += 1;
+    }
+    (k, coverage(k))
+}
+
+criterion_group!(benches, pytorch_before, kernel, training, scoring, streaming, pytorch_after, paired);
 criterion_main!(benches);
