@@ -83,48 +83,63 @@ fn shape_name(steps: usize, hidden: usize, threads: usize) -> String {
     format!("{}_T{steps}_D{N_SIGNALS}_H{hidden}_batch{BATCH}_threads{threads}", backend::name())
 }
 
+/// burn on one training or scoring line, its state kept between calls: sequences per
+/// second of `batches` batches. Criterion's lines and the paired rounds both run these.
+type BurnLine = Box<dyn FnMut(usize) -> f64>;
+
+fn burn_training(steps: usize, hidden: usize) -> BurnLine {
+    let config = shape_config(steps, hidden).check().expect("valid config");
+    let device = backend::device().autodiff();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let data = sequences(&mut rng, steps);
+    let prior = progress_prior(&config.model, &device);
+    let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let mut next = 0;
+    Box::new(move |batches| {
+        let started = Instant::now();
+        for _ in 0..batches {
+            let indices: Vec<usize> = (next..next + BATCH).map(|i| i % SEQUENCES).collect();
+            next += BATCH;
+            let x = data.batch(&indices, &device);
+            let (m, loss) = train_batch(model.take().expect("model"), &mut optim, x, &prior, &config, &mut rng);
+            model = Some(m);
+            black_box(loss);
+        }
+        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
+    })
+}
+
+fn burn_scoring(steps: usize, hidden: usize) -> BurnLine {
+    let config = shape_config(steps, hidden).check().expect("valid config");
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut batch = sequences(&mut rng, steps);
+    batch.data.truncate(BATCH);
+    let model = LstmVae::new(&config.model, N_SIGNALS, &backend::device());
+    Box::new(move |batches| {
+        let started = Instant::now();
+        for _ in 0..batches {
+            black_box(score_sequences(&model, &batch, BATCH).expect("scored"));
+        }
+        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
+    })
+}
+
 fn training(c: &mut Criterion) {
     // As the feedlab binary does at start.
     backend::keep_freed_memory();
     let mut group = batch_group(c, "lstm_vae_training", 10, 15);
     for (steps, hidden) in SHAPES {
-        let config = shape_config(steps, hidden).check().expect("valid config");
-        let device = backend::device().autodiff();
-        let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let data = sequences(&mut rng, steps);
-        let prior = progress_prior(&config.model, &device);
         // The threads share a training step by the batch's parts of 16 rows (see
         // `lstm::threads`), each part's LSTM calls on its own thread.
-        for threads in [1, 2] {
+        for threads in THREADS {
             lstm::threads::set_budget(threads);
-            let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
-            let mut optim = burn::optim::AdamConfig::new().init();
-            let mut next = 0;
-            group.bench_function(
-                shape_name(steps, hidden, threads),
-                |b| {
-                    b.iter(|| {
-                        let indices: Vec<usize> =
-                            (next..next + BATCH).map(|i| i % SEQUENCES).collect();
-                        next += BATCH;
-                        let x = data.batch(&indices, &device);
-                        let (m, loss) = train_batch(
-                            model.take().expect("model"),
-                            &mut optim,
-                            x,
-                            &prior,
-                            &config,
-                            &mut rng,
-                        );
-                        model = Some(m);
-                        black_box(loss)
-                    })
-                },
-            );
+            let mut line = burn_training(steps, hidden);
+            group.bench_function(shape_name(steps, hidden, threads), |b| b.iter(|| black_box(line(1))));
         }
         println!(
             "lstm_flops_per_training_batch T{steps} H{hidden}: {:.3e}",
-            lstm_flops(steps, hidden, config.model.latent, true)
+            lstm_flops(steps, hidden, shape_config(steps, hidden).model.latent, true)
         );
     }
     group.finish();
@@ -193,26 +208,14 @@ fn kernel(c: &mut Criterion) {
 fn scoring(c: &mut Criterion) {
     let mut group = batch_group(c, "lstm_vae_scoring", 20, 10);
     for (steps, hidden) in SHAPES {
-        let config = shape_config(steps, hidden).check().expect("valid config");
-        let device = backend::device();
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut batch = sequences(&mut rng, steps);
-        batch.data.truncate(BATCH);
-        let model = LstmVae::new(&config.model, N_SIGNALS, &device);
         for threads in THREADS {
             lstm::threads::set_budget(threads);
-            group.bench_function(
-                shape_name(steps, hidden, threads),
-                |b| {
-                    b.iter(|| {
-                        black_box(score_sequences(&model, &batch, BATCH).expect("scored"))
-                    })
-                },
-            );
+            let mut line = burn_scoring(steps, hidden);
+            group.bench_function(shape_name(steps, hidden, threads), |b| b.iter(|| black_box(line(1))));
         }
         println!(
             "lstm_flops_per_scoring_batch T{steps} H{hidden}: {:.3e}",
-            lstm_flops(steps, hidden, config.model.latent, false)
+            lstm_flops(steps, hidden, shape_config(steps, hidden).model.latent, false)
         );
     }
     group.finish();
@@ -414,47 +417,6 @@ impl Drop for TorchServer {
         drop(self.child.stdin.take());
         let _ = self.child.wait();
     }
-}
-
-/// Burn's side of one line: sequences per second of `batches` batches.
-type BurnLine = Box<dyn FnMut(usize) -> f64>;
-
-fn burn_training(steps: usize, hidden: usize) -> BurnLine {
-    let config = shape_config(steps, hidden).check().expect("valid config");
-    let device = backend::device().autodiff();
-    let mut rng = ChaCha8Rng::seed_from_u64(1);
-    let data = sequences(&mut rng, steps);
-    let prior = progress_prior(&config.model, &device);
-    let mut model = Some(LstmVae::new(&config.model, N_SIGNALS, &device));
-    let mut optim = burn::optim::AdamConfig::new().init();
-    let mut next = 0;
-    Box::new(move |batches| {
-        let started = Instant::now();
-        for _ in 0..batches {
-            let indices: Vec<usize> = (next..next + BATCH).map(|i| i % SEQUENCES).collect();
-            next += BATCH;
-            let x = data.batch(&indices, &device);
-            let (m, loss) = train_batch(model.take().expect("model"), &mut optim, x, &prior, &config, &mut rng);
-            model = Some(m);
-            black_box(loss);
-        }
-        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
-    })
-}
-
-fn burn_scoring(steps: usize, hidden: usize) -> BurnLine {
-    let config = shape_config(steps, hidden).check().expect("valid config");
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let mut batch = sequences(&mut rng, steps);
-    batch.data.truncate(BATCH);
-    let model = LstmVae::new(&config.model, N_SIGNALS, &backend::device());
-    Box::new(move |batches| {
-        let started = Instant::now();
-        for _ in 0..batches {
-            black_box(score_sequences(&model, &batch, BATCH).expect("scored"));
-        }
-        (batches * BATCH) as f64 / started.elapsed().as_secs_f64()
-    })
 }
 
 /// burn against PyTorch with the two alternating, round by round, on every training
