@@ -420,12 +420,15 @@ fn runs_study_epochs(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise
     (serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json"), table)
 }
 
+/// `key` of `method`'s row summary in a study's results (NaN when missing).
+fn summary_of(v: &serde_json::Value, method: &str, key: &str) -> f64 {
+    v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"][key].as_f64()).unwrap_or(f64::NAN)
+}
+
 #[test]
 fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let f1 = |v: &serde_json::Value, method: &str| -> f64 {
-        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"]["f1"].as_f64()).unwrap_or(f64::NAN)
-    };
+    let f1 = |v: &serde_json::Value, method: &str| summary_of(v, method, "f1");
     let auto = runs_study(tmp.path(), "auto");
     let pooled = runs_study(tmp.path(), "pooled");
     assert_eq!(auto["normalisation"]["applied"], "per-series", "every test run has training rows of its own: auto standardises per series");
@@ -450,9 +453,7 @@ fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
     // standardised, a pooled model has to learn every run's mixing; whitened by each
     // run's own training covariance, the runs share one frame.
     let tmp = tempfile::tempdir().expect("temp dir");
-    let f1 = |v: &serde_json::Value, method: &str| -> f64 {
-        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"]["f1"].as_f64()).unwrap_or(f64::NAN)
-    };
+    let f1 = |v: &serde_json::Value, method: &str| summary_of(v, method, "f1");
     let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
     let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "");
     let (white, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "whiten = true");
@@ -470,14 +471,8 @@ fn relative_margins_keep_the_thresholds_promise_and_lift_the_lstm_vae_past_the_t
     // pass a c chosen on held-out training chunks far more often than those promised;
     // taken relative to each series' own past, they do not.
     let tmp = tempfile::tempdir().expect("temp dir");
-    let get = |v: &serde_json::Value, method: &str, key: &str| -> f64 {
-        v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).and_then(|r| r["summary"][key].as_f64()).unwrap_or(f64::NAN)
-    };
-    let far = |v: &serde_json::Value, method: &str| {
-        let counts = &v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == method).expect("row")["summary"]["counts"];
-        let (fp, tn) = (counts["fp"].as_f64().unwrap_or(f64::NAN), counts["tn"].as_f64().unwrap_or(f64::NAN));
-        fp / (fp + tn)
-    };
+    let get = summary_of;
+    let far = |v: &serde_json::Value, method: &str| summary_of(v, method, "false_alarm_rate");
     let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
     let base = "whiten = true\nsmooth_steps = 3";
     let (absolute, _) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, base, 1000);
