@@ -125,7 +125,7 @@ impl<B: Backend> HostCall<B> {
 #[derive(Debug)]
 struct LstmSequence;
 
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Saved<B: Backend> {
     call: HostCall<B>,
     forward: Forward,
@@ -141,7 +141,7 @@ impl<B: Backend> Backward<B, 5> for LstmSequence {
         _checkpointer: &mut Checkpointer,
     ) {
         // The graph holds the only reference once it runs this node; a copy otherwise.
-        let Saved { call, forward } = Arc::try_unwrap(ops.state).unwrap_or_else(|shared| Saved { call: shared.call.clone(), forward: shared.forward.clone() });
+        let Saved { call, forward } = Arc::unwrap_or_clone(ops.state);
         let d = call.dims;
         let d_states = host::<B>(grads.consume::<B>(&ops.node));
         let [x, state0, w_input, w_recurrent, bias] = ops.parents;

@@ -108,7 +108,7 @@ impl<B: Backend> Backward<B, 9> for EncDecError {
 
     fn backward(self, ops: Ops<Self::State, 9>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
         // The graph holds the only reference once it runs this node; a copy otherwise.
-        let (call, saved) = Arc::try_unwrap(ops.state).unwrap_or_else(|shared| (shared.0.clone(), shared.1.clone()));
+        let (call, saved) = Arc::unwrap_or_clone(ops.state);
         let d_error = host::<B>(grads.consume::<B>(&ops.node));
         let [x, weights @ ..] = ops.parents;
         let g = reconstruction::backward(call.shape, &call.x, &call.weights(), saved, &d_error, x.is_some(), threads::training_budget());
