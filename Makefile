@@ -1,5 +1,5 @@
 # The two commands of the README. Both set up what is missing first.
-#   make demo   generate the quick scenario's dataset, train the LSTM-VAE on it, score it
+#   make demo   generate the realistic quick scenario's dataset, train the LSTM-VAE on it, score it
 #   make test   run the whole test suite
 #
 # Both build through `cargo test --workspace`, so they share one build: a plain
@@ -21,13 +21,15 @@ build: setup
 	$(CARGO) test --workspace --no-run
 
 demo: build
-	$(FEEDLAB) generate --scenario scenarios/quick.toml --out out/quick --force
-	$(FEEDLAB) inspect out/quick --plot out/quick-signals.png
-	$(FEEDLAB) train --data out/quick --pretrain out/quick --channels raw17 --out out/quick-model --force
-	$(FEEDLAB) score --model out/quick-model --data out/quick --set test --out out/quick-scores.parquet --plot out/quick-scores.png
+	$(FEEDLAB) generate --scenario scenarios/quick-realistic.toml --out out/quick-realistic --force
+	$(FEEDLAB) inspect out/quick-realistic --plot out/quick-realistic-signals.png
+	$(FEEDLAB) train --data out/quick-realistic --pretrain out/quick-realistic --channels raw17 --out out/quick-realistic-model --force
+	$(FEEDLAB) score --model out/quick-realistic-model --data out/quick-realistic --set test --out out/quick-realistic-scores.parquet --plot out/quick-realistic-scores.png
+	@echo "next: every detector on these 10 people, leave-one-person-out, with intervals: $(FEEDLAB) experiment experiments/quick-realistic.toml --jobs 2"
 
 test: setup
 	$(CARGO) test --workspace
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
 
 bench: setup
 	@./scripts/setup-torch.sh
@@ -37,4 +39,4 @@ bench: setup
 # Mutation fuzzing of every reader for about 10 minutes (13 targets x 45 s), printing the
 # cases each ran; the test suite runs 300 cases per in-process target, 30 per process one.
 fuzz: setup
-	FEEDLAB_FUZZ_SECS=45 $(CARGO) test --workspace --test fuzz -- --nocapture --test-threads 1
+	FEEDLAB_FUZZ_SECS=45 $(CARGO) test --workspace --test integration -- fuzz:: --nocapture --test-threads 1

@@ -6,7 +6,7 @@
 # --save`).
 # The native viewer renders with Mesa's software Vulkan (lavapipe) into a virtual X
 # display (Xvfb); both come from Debian's packages, installed here when missing (root).
-# Needs `make demo` first (out/quick, out/quick-model).
+# Needs `out/quick` and `out/quick-model` (the ideal quick scenario: `feedlab generate --scenario scenarios/quick.toml --out out/quick`, then `feedlab train`).
 #   scripts/rerun-screenshots.sh [EXECUTION_ID]   (default 236: utensil_miss_by_user)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -38,6 +38,6 @@ shot() {
   fi
   echo "rerun-screenshots: $2"
 }
-shot "$tmp/execution.rrd" docs/rerun-execution.png
-shot "$tmp/fr3.rrd" docs/rerun-fr3-execution.png
-shot "$tmp/results.rrd" docs/rerun-results.png
+shot "$tmp/execution.rrd" docs/src/pictures/rerun-execution.png
+shot "$tmp/fr3.rrd" docs/src/pictures/rerun-fr3-execution.png
+shot "$tmp/results.rrd" docs/src/pictures/rerun-results.png

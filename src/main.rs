@@ -55,7 +55,7 @@ enum Command {
         dir: PathBuf,
     },
     /// Replay one execution of a dataset into a Rerun recording (re-simulated for the 3D
-    /// scene); opens a viewer unless --save or --connect says otherwise.
+    /// scene); opens a viewer unless --save, --connect or --web says otherwise.
     View {
         /// Dataset folder.
         dir: PathBuf,
@@ -317,9 +317,16 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // On SIGINT or SIGTERM destructors do not run: remove what this run was staging, so
     // an interrupted run leaves nothing half-written behind.
+    // The handler writes with `writeln!`, not `eprintln!`: standard error may be a pipe
+    // nobody reads any more, and a panic here would leave the process running.
     if let Err(e) = ctrlc::set_handler(|| {
+        use std::io::Write;
+        if recording::web::stop() {
+            let _ = writeln!(std::io::stderr(), "stopped the web viewer");
+            std::process::exit(0);
+        }
         let removed = feedlab_dataset::staging::remove_active();
-        eprintln!("interrupted: removed {removed} half-written output(s)");
+        let _ = writeln!(std::io::stderr(), "interrupted: removed {removed} half-written output(s)");
         std::process::exit(130);
     }) {
         eprintln!("warning: no signal handler ({e}); an interrupted run may leave a staging folder, which the next run removes");
@@ -373,6 +380,9 @@ fn main() -> ExitCode {
         }
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };
+    // With --web the recording is served once the work is done, until Ctrl-C.
+    let result = result.and_then(|()| recording::web::serve_until_stopped());
+    recording::web::stop();
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

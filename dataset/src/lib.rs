@@ -18,6 +18,21 @@
 //! Imported data (`feedlab import`: CSV or Parquet files of any channels, labelled per
 //! row) is a second kind of dataset folder, described in [`series`]; [`import`] reads
 //! the files and [`series_store`] writes and reads the folder.
+//!
+//! # Example
+//!
+//! Read a dataset that `feedlab generate` wrote (every part's SHA-256 is checked
+//! against the manifest):
+//!
+//! ```no_run
+//! let dataset = feedlab_dataset::store::read("out/quick".as_ref())?;
+//! for execution in &dataset.executions {
+//!     if let Some(kind) = &execution.label.anomaly_type {
+//!         println!("execution {}: {kind} from {:?} s", execution.info.execution_id, execution.label.onset_s);
+//!     }
+//! }
+//! # Ok::<(), feedlab_dataset::DatasetError>(())
+//! ```
 
 pub mod atomic;
 pub mod channels;

@@ -38,7 +38,7 @@ pub fn chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id:
 /// margins depend on the place in the chunk (HMM-GP's left-to-right states, the
 /// LSTM-VAE's progress prior) were fitted on chunks starting every `steps` samples, and
 /// overlapping scoring chunks start elsewhere; on a signal periodic in `steps`, half a
-/// chunk of warm-up raised HMM-GP's false-alarm rate from 0.07 to 0.31 (README).
+/// chunk of warm-up raised HMM-GP's false-alarm rate from 0.07 to 0.31 (docs/src/own-data.md).
 pub const DEFAULT_WARMUP_FRACTION: f64 = 0.0;
 
 /// The warm-up of chunks of `steps` samples for `fraction` of context.

@@ -5,6 +5,21 @@
 //! Data flows scenario → [`population`] → [`execution`] → [`generate`] → dataset;
 //! the dataset format itself lives in `feedlab-dataset`, so nothing downstream links
 //! MuJoCo.
+//!
+//! # Example
+//!
+//! Simulate every execution of a scenario on two threads (what `feedlab generate` does,
+//! before it writes the parts of the dataset as they come):
+//!
+//! ```no_run
+//! use feedlab_sim::{Scenario, Scene, generate};
+//!
+//! let scenario = Scenario::load("scenarios/quick.toml".as_ref())?;
+//! let scene = Scene::for_scenario(&scenario)?;
+//! let executions = generate::run(&scenario, &scene, 2, &|done| eprintln!("{done} simulated"))?;
+//! println!("{} executions, the first with {} samples", executions.len(), executions[0].samples.len());
+//! # Ok::<(), feedlab_sim::SimError>(())
+//! ```
 
 pub mod anomaly;
 pub mod behaviour;

@@ -1,6 +1,6 @@
 //! The `[realism]` section of a scenario: how the sensors, the clock and the people
 //! depart from an ideal simulation, each a named knob with a default taken from a
-//! public specification or, where none exists, a stated estimate (README, "Realism").
+//! public specification or, where none exists, a stated estimate (docs/src/realism.md).
 //!
 //! Left out, the section means the sourced defaults. `ideal = true` turns every model
 //! off and gives back the simulator's ideal sensors, exact clock, scripted person and

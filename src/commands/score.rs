@@ -31,6 +31,8 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
     let min_steps = detector.config.threshold.min_alarm_steps;
     println!("scores: {} ({} executions)", out.display(), executions.len());
     let mut curves = Vec::new();
+    // The anomalous execution furthest below the state-based c: what to look at first.
+    let mut worst: Option<(f64, u32, String)> = None;
     for kind in [ThresholdKind::StateBased, ThresholdKind::Fixed] {
         let c = detector.calibration.c(kind);
         let (mut pos, mut neg) = (Vec::new(), Vec::new());
@@ -41,6 +43,10 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
             let statistic = s.statistic(kind, min_steps, onset);
             if e.label.is_anomalous() {
                 pos.push(statistic);
+                let below = c - statistic;
+                if kind == ThresholdKind::StateBased && worst.as_ref().is_none_or(|(b, _, _)| below > *b) {
+                    worst = Some((below, e.info.execution_id, e.label.anomaly_type.clone().unwrap_or_default()));
+                }
                 // When the online alarm came, relative to the onset (or the window's
                 // start, if it came earlier); negative: before the anomaly.
                 if let (Some(k), Some(&first)) = (s.alarm_step(kind, c, min_steps), s.time_s.first()) {
@@ -99,5 +105,25 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
         super::score_plot::draw(&curves, &shown).save(path)?;
         println!("plot: {} (and {})", path.display(), path.with_extension("svg").display());
     }
+    print_next(model, data, plot, worst);
     Ok(())
+}
+
+/// The last line: what to open next (the picture, then the worst miss in Rerun).
+fn print_next(model: &Path, data: &Path, plot: Option<&Path>, worst: Option<(f64, u32, String)>) {
+    let mut next = Vec::new();
+    if let Some(path) = plot {
+        next.push(format!("open {}", path.display()));
+    }
+    if let Some((below, id, kind)) = worst {
+        let what = if below >= 0.0 { "the worst miss" } else { "the closest call (every anomalous execution was detected)" };
+        next.push(format!(
+            "look at {what}, execution {id} ({kind}), in Rerun: feedlab view {} --execution {id} --model {} (--web on a machine with no display)",
+            data.display(),
+            model.display()
+        ));
+    }
+    if !next.is_empty() {
+        println!("next: {}", next.join("; "));
+    }
 }

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// With no destination given, open a viewer, as `rerun::clap::RerunArgs` does.
 fn destination(args: &RecordArgs) -> RecordArgs {
-    if args.save.is_none() && args.connect.is_none() { RecordArgs { spawn: true, ..args.clone() } } else { args.clone() }
+    if args.save.is_none() && args.connect.is_none() && !args.web { RecordArgs { spawn: true, ..args.clone() } } else { args.clone() }
 }
 
 /// One series of an imported dataset: its signals and label, and the detector's margin
@@ -77,15 +77,17 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
         bail!("no recording destination");
     };
     let stream = &recording.stream;
-    let mut logger = SceneLogger::new(stream, execution_id);
-    let replayed = execution::simulate_with(&scene, &spec, &TaskTiming::default(), Some(&mut logger))?;
-    if let Some(e) = logger.error.take() {
-        return Err(e).context("logging the scene");
-    }
+    // The stored signals and the detector's view first: a viewer that takes the recording
+    // in slowly (the web viewer on a software renderer) shows them before the 3D scene.
     rec_execution::log(stream, stored)?;
     if let Some(detector) = &detector {
         let scores = detector.score(std::slice::from_ref(stored))?;
         crate::recording::detector::log(stream, detector, &scores[0])?;
+    }
+    let mut logger = SceneLogger::new(stream, execution_id);
+    let replayed = execution::simulate_with(&scene, &spec, &TaskTiming::default(), Some(&mut logger))?;
+    if let Some(e) = logger.error.take() {
+        return Err(e).context("logging the scene");
     }
     if replayed.samples != stored.samples {
         eprintln!(

@@ -6,6 +6,7 @@ pub mod execution;
 pub mod results;
 pub mod scene3d;
 pub mod series;
+pub mod web;
 
 use anyhow::{Context, Result};
 use rerun::RecordingStream;
@@ -24,6 +25,13 @@ pub struct RecordArgs {
     /// Stream to a running Rerun viewer (default rerun+http://127.0.0.1:9876/proxy).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = "rerun+http://127.0.0.1:9876/proxy")]
     pub connect: Option<String>,
+    /// Serve the recording in Rerun's web viewer (for a machine with no display): prints
+    /// the page's URL, and after the command's work serves until Ctrl-C.
+    #[arg(long, conflicts_with_all = ["save", "spawn", "connect"])]
+    pub web: bool,
+    /// The web viewer's HTTP port (its gRPC server takes a free one).
+    #[arg(long, value_name = "PORT", default_value_t = 9090, requires = "web")]
+    pub web_port: u16,
 }
 
 /// The Rerun application id of feedlab's recordings.
@@ -32,7 +40,7 @@ pub const APP_ID: &str = "feedlab";
 impl RecordArgs {
     /// Whether any recording was asked for.
     pub fn requested(&self) -> bool {
-        self.save.is_some() || self.spawn || self.connect.is_some()
+        self.save.is_some() || self.spawn || self.connect.is_some() || self.web
     }
 
     /// Opens the recording the flags ask for, with `blueprint` as its layout; `None`
@@ -40,7 +48,10 @@ impl RecordArgs {
     /// place by [`Recording::finish`], so an interrupted run leaves no `.rrd` that looks whole.
     pub fn open(&self, blueprint: rerun::blueprint::Blueprint) -> Result<Option<Recording>> {
         let builder = rerun::RecordingStreamBuilder::new(APP_ID).with_blueprint(blueprint);
-        let (stream, save) = if let Some(path) = &self.save {
+        let (stream, save) = if self.web {
+            let grpc_url = web::start(self.web_port)?;
+            (builder.connect_grpc_opts(grpc_url).context("connecting to the web viewer's gRPC server")?, None)
+        } else if let Some(path) = &self.save {
             let tmp = path.with_extension(format!("rrd.partial-{}", std::process::id()));
             let stream = builder.save(&tmp).with_context(|| format!("opening {} for the recording", path.display()))?;
             (stream, Some((tmp, path.clone())))
@@ -63,7 +74,8 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Flushes the recording and, for a file, renames it into place.
+    /// Flushes the recording and, for a file, renames it into place. A web viewer's
+    /// server keeps what was sent; `main` serves it once the command is done.
     pub fn finish(mut self) -> Result<()> {
         self.stream.flush_blocking().context("flushing the Rerun recording")?;
         if let Some((tmp, path)) = self.save.take() {

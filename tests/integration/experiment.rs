@@ -1,0 +1,434 @@
+//! The Table I study scaled down (experiments/quick.toml): one command from scenario to
+//! report, resumable, independent of the thread count, and gated by the committed
+//! baseline so a change that weakens any detector fails the suite.
+
+use crate::common;
+
+use crate::common::{feedlab, root, stderr};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+struct Run {
+    _dir: tempfile::TempDir,
+    dir: PathBuf,
+    experiment: PathBuf,
+    out: PathBuf,
+}
+
+/// experiments/quick.toml with its scenario and dataset moved so the run writes only
+/// into `dir` (the dataset into `data`), with `edit` applied to its text.
+fn copy_experiment_as(dir: &Path, data: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("experiments/quick.toml")).expect("quick experiment");
+    let scenario = root().join("scenarios/quick.toml");
+    let text = text
+        .replace("scenario = \"../scenarios/quick.toml\"", &format!("scenario = {:?}", scenario.display().to_string()))
+        .replace("dataset = \"../out/quick\"", &format!("dataset = {:?}", data.display().to_string()));
+    let path = dir.join(name);
+    std::fs::write(&path, edit(text)).expect("experiment written");
+    path
+}
+
+fn copy_experiment(dir: &Path) -> PathBuf {
+    copy_experiment_as(dir, &dir.join("data"), "quick.toml", |t| t)
+}
+
+/// The gate as the suite runs it: re-run the quick experiment against the baseline.
+fn gated_run() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let experiment = copy_experiment(dir.path());
+        let out = dir.path().join("results");
+        let output = feedlab(&[
+            "regress",
+            "--baseline",
+            "experiments/baselines/quick.json",
+            "--experiment",
+            &experiment.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+            "--jobs",
+            "2",
+        ]);
+        assert!(
+            output.status.success(),
+            "the quick experiment fell below its baseline:\n{}\n{}",
+            String::from_utf8_lossy(&output.stdout),
+            stderr(&output)
+        );
+        Run { dir: dir.path().to_path_buf(), _dir: dir, experiment, out }
+    })
+}
+
+fn results(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("results.json")).expect("JSON")
+}
+
+fn aucs(v: &Value) -> Vec<(String, String, f64)> {
+    v["rows"]
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| (r["input"].as_str().unwrap().to_string(), r["method"].as_str().unwrap().to_string(), r["summary"]["auc"].as_f64().unwrap()))
+        .collect()
+}
+
+#[test]
+fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
+    let run = gated_run();
+    for file in ["table.md", "results.csv", "results.json", "experiment.toml", "roc_features4.png", "roc_raw17.png", "thresholds_raw17.png"] {
+        assert!(run.out.join(file).is_file(), "{file} missing");
+    }
+    let v = results(&run.out.join("results.json"));
+    let rows = aucs(&v);
+    assert_eq!(rows.len(), 2 * 8, "every method on both inputs");
+    let table = std::fs::read_to_string(run.out.join("table.md")).expect("table");
+    assert!(table.contains("| features4 |") && table.contains("LSTM-VAE"));
+    for row in v["rows"].as_array().expect("rows") {
+        let (auc, lo, hi) = (
+            row["summary"]["auc"].as_f64().unwrap(),
+            row["summary"]["auc_interval"]["lo"].as_f64().unwrap(),
+            row["summary"]["auc_interval"]["hi"].as_f64().unwrap(),
+        );
+        assert!(lo <= auc && auc <= hi, "{}: {auc} outside [{lo}, {hi}]", row["method"]);
+        // The gate is sized so that the LSTM-VAE's interval on the 17 signals is at
+        // most +-0.03 (on the 4 features, where people differ more, it is wider).
+        if row["method"] == "lstm_vae" && row["input"] == "raw17" {
+            assert!((hi - lo) / 2.0 <= 0.03, "{}: interval [{lo}, {hi}] wider than +-0.03", row["input"]);
+        }
+    }
+    assert_eq!(v["comparisons"].as_array().expect("comparisons").len(), 2 * 28, "every pair of methods on both inputs");
+    // The difficulty report: a one-liner per anomaly type, the nuisance cues (3 + 17
+    // initial values), the ICC of each descriptor, and detection by size per method.
+    let d = &v["difficulty"];
+    assert_eq!(d["one_liner_per_type"].as_object().expect("one-liners").len(), 12);
+    assert_eq!(d["nuisance"].as_array().expect("nuisance").len(), 20);
+    assert_eq!(d["icc"].as_object().expect("icc").len(), 7);
+    for row in v["rows"].as_array().expect("rows") {
+        assert_eq!(row["by_severity"].as_object().expect("terciles").len(), 12, "{}", row["method"]);
+    }
+    assert!(table.contains("## Difficulty") && table.contains("Best one-liner per anomaly type"), "{table}");
+    assert!(table.contains("Paired AUC differences") && table.contains("test false-alarm rate"), "{table}");
+    // RANDOM is chance, whatever the data; every learnt method must beat it.
+    for (input, method, auc) in &rows {
+        assert!((0.0..=1.0).contains(auc), "{input} {method}: {auc}");
+        if method != "random" {
+            assert!(*auc > 0.6, "{input} {method}: AUC {auc}");
+        }
+    }
+}
+
+#[test]
+fn a_second_run_resumes_from_the_cached_folds_and_one_thread_gives_the_same_table() {
+    let run = gated_run();
+    let first = results(&run.out.join("results.json"));
+    let again = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &run.out.display().to_string()]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let second = results(&run.out.join("results.json"));
+    assert_eq!(aucs(&first), aucs(&second));
+    assert!(second["duration_secs"].as_f64().unwrap() < first["duration_secs"].as_f64().unwrap() / 4.0, "the cached folds were not reused");
+
+    let single = run.dir.join("single");
+    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &single.display().to_string(), "--jobs", "1"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert_eq!(aucs(&first), aucs(&results(&single.join("results.json"))));
+}
+
+#[test]
+fn the_study_can_be_looked_at_in_rerun() {
+    let run = gated_run();
+    let rrd_path = run.dir.join("study.rrd");
+    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &run.out.display().to_string(), "--save", &rrd_path.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let rows = common::rows(&rrd_path, &run.dir);
+    let v = results(&run.out.join("results.json"));
+    for row in v["rows"].as_array().expect("rows") {
+        let (input, method) = (row["input"].as_str().unwrap(), row["method"].as_str().unwrap());
+        let points = row["summary"]["roc"].as_array().expect("roc").len();
+        assert_eq!(common::count(&rows, &format!("/results/{input}/roc/{method}"), "Scalars:scalars"), points, "{input} {method}");
+    }
+    assert_eq!(common::count(&rows, "/results/table", "TextDocument"), 1);
+    // RANDOM misses or falsely flags some executions at any operating point.
+    let failures = rows.keys().filter(|(e, c)| e.starts_with("/failures/") && e.ends_with("/summary") && c.contains("TextDocument")).count();
+    assert!(failures > 0, "no failure entity");
+    let random = rows.keys().find(|(e, _)| e.starts_with("/failures/raw17/random/")).expect("a RANDOM failure").0.clone();
+    let id = random.split('/').nth(4).expect("an execution id");
+    let dataset = feedlab_dataset::store::read(&run.dir.join("data")).expect("dataset");
+    let n = dataset.executions.iter().find(|e| format!("{:04}", e.info.execution_id) == id).expect("the execution").samples.len();
+    assert_eq!(common::count(&rows, &format!("/executions/{id}/signals/force/force_z_n"), "Scalars:scalars"), n, "the failed execution's signals");
+}
+
+fn regress_results(baseline: &Value, current: &Value, dir: &Path) -> std::process::Output {
+    let (b, c) = (dir.join("baseline.json"), dir.join("current.json"));
+    std::fs::write(&b, serde_json::to_string(baseline).unwrap()).unwrap();
+    std::fs::write(&c, serde_json::to_string(current).unwrap()).unwrap();
+    feedlab(&["regress", "--baseline", &b.display().to_string(), "--results", &c.display().to_string()])
+}
+
+fn row_mut<'a>(v: &'a mut Value, input: &str, method: &str) -> &'a mut Value {
+    v["rows"].as_array_mut().expect("rows").iter_mut().find(|r| r["input"] == input && r["method"] == method).expect("row")
+}
+
+#[test]
+fn the_gate_fails_with_a_readable_diff_when_an_auc_really_falls() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let baseline = results(&root().join("experiments/baselines/quick.json"));
+    let output = regress_results(&baseline, &baseline, dir.path());
+    assert!(output.status.success(), "the baseline against itself: {}", stderr(&output));
+    // Half of the anomalous executions of every participant lose their lead: a real
+    // fall, on every participant, that no resampling explains.
+    let mut weaker = baseline.clone();
+    let row = row_mut(&mut weaker, "raw17", "lstm_vae");
+    let mut i = 0;
+    for s in row["summary"]["statistics"].as_array_mut().expect("statistics") {
+        if !s["anomaly_type"].is_null() {
+            i += 1;
+            if i % 2 == 0 {
+                s["statistic"] = Value::from(-1e9);
+            }
+        }
+    }
+    let output = regress_results(&baseline, &weaker, dir.path());
+    assert!(!output.status.success(), "a real fall passed the gate");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("raw17") && stdout.contains("lstm_vae") && stdout.contains("overall") && stdout.contains("interval"), "{stdout}");
+    assert!(stderr(&output).contains("fell below"), "{}", stderr(&output));
+
+    // A NaN AUC fails.
+    let mut nan = baseline.clone();
+    row_mut(&mut nan, "features4", "ae")["summary"]["auc"] = Value::from("NaN");
+    let output = regress_results(&baseline, &nan, dir.path());
+    assert!(!output.status.success(), "a NaN AUC passed the gate");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("NaN"));
+
+    // A baseline of another protocol version is refused.
+    let mut old = baseline.clone();
+    old.as_object_mut().unwrap().remove("protocol_version");
+    let output = regress_results(&old, &baseline, dir.path());
+    assert!(!output.status.success() && stderr(&output).contains("protocol version 1"), "{}", stderr(&output));
+}
+
+/// The committed baseline restricted to the LSTM-VAE on raw17, for the re-runs below.
+fn lstm_vae_raw17_baseline() -> Value {
+    let mut v = results(&root().join("experiments/baselines/quick.json"));
+    v["rows"].as_array_mut().unwrap().retain(|r| r["input"] == "raw17" && r["method"] == "lstm_vae");
+    v
+}
+
+fn lstm_vae_raw17_only(text: String) -> String {
+    text.replace("inputs = [\"features4\", \"raw17\"]", "inputs = [\"raw17\"]")
+        .replace(
+            "methods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\", \"encdec_ad\", \"lstm_vae\", \"lstm_vae_fixed\"]",
+            "methods = [\"lstm_vae\"]",
+        )
+}
+
+fn regress_rerun(baseline: &Value, experiment: &Path, dir: &Path) -> std::process::Output {
+    let b = dir.join(format!("{}-baseline.json", experiment.file_stem().unwrap().to_string_lossy()));
+    std::fs::write(&b, serde_json::to_string(baseline).unwrap()).unwrap();
+    let out = dir.join(format!("{}-results", experiment.file_stem().unwrap().to_string_lossy()));
+    feedlab(&["regress", "--baseline", &b.display().to_string(), "--experiment", &experiment.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"])
+}
+
+#[test]
+fn the_gate_passes_another_training_seed_and_fails_a_model_trained_for_one_epoch() {
+    let run = gated_run();
+    let baseline = lstm_vae_raw17_baseline();
+    let data = run.dir.join("data");
+    // Noise: the same code with another training seed.
+    let reseeded = copy_experiment_as(&run.dir, &data, "reseeded.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 100\nseed = 99")));
+    let output = regress_rerun(&baseline, &reseeded, &run.dir);
+    assert!(output.status.success(), "another seed failed the gate:\n{}\n{}", String::from_utf8_lossy(&output.stdout), stderr(&output));
+    // A real fall: one epoch of training.
+    let weakened = copy_experiment_as(&run.dir, &data, "weakened.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 1")));
+    let output = regress_rerun(&baseline, &weakened, &run.dir);
+    assert!(!output.status.success(), "a model trained for one epoch passed the gate:\n{}", String::from_utf8_lossy(&output.stdout));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("lstm_vae"), "{}", String::from_utf8_lossy(&output.stdout));
+}
+
+#[test]
+fn a_study_that_would_pretrain_on_its_test_set_is_refused() {
+    let run = gated_run();
+    let overlapping = copy_experiment_as(&run.dir, &run.dir.join("data"), "overlap.toml", |t| t.replace("pretrain_set = \"pretrain\"", "pretrain_set = \"train\""));
+    let out = run.dir.join("overlap-results");
+    let output = feedlab(&["experiment", &overlapping.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(!output.status.success(), "a study pre-training on its evaluated set ran");
+    assert!(stderr(&output).contains("both `train`"), "{}", stderr(&output));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_fold_cached_by_another_build_is_recomputed_not_served() {
+    let run = gated_run();
+    let copy = run.dir.join("stale");
+    let folds = copy.join("folds");
+    std::fs::create_dir_all(&folds).unwrap();
+    for entry in std::fs::read_dir(run.out.join("folds")).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), folds.join(entry.file_name())).unwrap();
+    }
+    // As another build would have left it: its own key and code, and other margins.
+    let path = folds.join("raw17-random-p0.json");
+    let mut cached: Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("the RANDOM fold is cached")).unwrap();
+    cached["key"] = Value::from("another build's key");
+    cached["code"] = Value::from("feedlab 0.0.0 build 000000000000");
+    for o in cached["outcomes"]["random"].as_array_mut().unwrap() {
+        for m in o["margins"]["margin"].as_array_mut().unwrap() {
+            *m = Value::from(0.0);
+        }
+    }
+    std::fs::write(&path, serde_json::to_string(&cached).unwrap()).unwrap();
+    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &copy.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    assert!(String::from_utf8_lossy(&output.stdout).contains("recomputed 1 cached fold"), "{}", String::from_utf8_lossy(&output.stdout));
+    assert_eq!(aucs(&results(&run.out.join("results.json"))), aucs(&results(&copy.join("results.json"))));
+}
+
+#[test]
+fn a_malformed_experiment_is_named_and_nothing_is_written() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("bad.toml");
+    std::fs::write(&path, "name = \"bad\"\nscenario = \"x.toml\"\ndataset = \"d\"\ninputs = [\"raw17\"]\nmethods = [\"lstm_vae\", \"magic\"]\n").unwrap();
+    let out = dir.path().join("out");
+    let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("bad.toml") && stderr(&output).contains("magic"), "{}", stderr(&output));
+    assert!(!out.exists());
+}
+
+fn statistics(v: &Value) -> Vec<Value> {
+    v["rows"].as_array().expect("rows").iter().map(|r| r["summary"]["statistics"].clone()).collect()
+}
+
+#[test]
+fn a_study_killed_with_sigkill_resumes_to_the_same_results() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let study = common::small_study(dir.path());
+    let whole = dir.path().join("whole");
+    let output = feedlab(&["experiment", &study.display().to_string(), "--out", &whole.display().to_string(), "--jobs", "2"]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let expected = results(&whole.join("results.json"));
+    let mut interrupted = 0;
+    // Killed once 1, 5 and 12 of its 24 folds are cached.
+    for (k, cached) in [1usize, 5, 12].into_iter().enumerate() {
+        let out = dir.path().join(format!("killed-{k}"));
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
+            .args(["experiment", &study.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"])
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("spawned");
+        let folds = out.join("folds");
+        let count = || std::fs::read_dir(&folds).map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".json")).count());
+        let started = std::time::Instant::now();
+        while count() < cached && !out.join("results.json").exists() && started.elapsed().as_secs() < 120 {
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        child.kill().expect("SIGKILL");
+        child.wait().expect("reaped");
+        // Killed half-way: some folds cached, no report yet.
+        interrupted += usize::from(out.join("folds").is_dir() && !out.join("results.json").exists());
+        let output = feedlab(&["experiment", &study.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"]);
+        assert!(output.status.success(), "rerun after a kill at {cached} cached folds: {}", stderr(&output));
+        let again = results(&out.join("results.json"));
+        assert_eq!(aucs(&again), aucs(&expected), "killed at {cached} cached folds");
+        assert_eq!(statistics(&again), statistics(&expected), "killed at {cached} cached folds");
+        let debris: Vec<String> = std::fs::read_dir(out.join("folds"))
+            .expect("folds")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".partial-"))
+            .collect();
+        assert!(debris.is_empty(), "killed at {cached} cached folds, left {debris:?}");
+    }
+    assert!(interrupted > 0, "no kill landed half-way through the study");
+}
+
+/// Runs a Python snippet in the example detector's environment (created on first use).
+fn python(args: &[&str]) -> std::process::Output {
+    let setup = std::process::Command::new(root().join("examples/python-detector/setup.sh")).output().expect("setup.sh runs");
+    assert!(setup.status.success(), "setup.sh: {}", stderr(&setup));
+    let interpreter = String::from_utf8_lossy(&setup.stdout).trim().to_string();
+    std::process::Command::new(interpreter).args(args).output().expect("python runs")
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("folder");
+    for entry in std::fs::read_dir(from).expect("listing") {
+        let entry = entry.expect("entry");
+        std::fs::copy(entry.path(), to.join(entry.file_name())).expect("copied");
+    }
+}
+
+/// The open door, end to end on the quick study: `feedlab folds`, the example Python
+/// detector, `feedlab evaluate`, and `feedlab regress` gating the external method.
+#[test]
+fn an_external_python_detector_goes_through_the_study_and_its_gate() {
+    let run = gated_run();
+    let dir = run.dir.join("external");
+    let (results_dir, folds, scores) = (dir.join("results"), dir.join("folds.parquet"), dir.join("scores.parquet"));
+    // Our methods' folds come from the gated run's cache: only the external part runs.
+    copy_dir(&run.out.join("folds"), &results_dir.join("folds"));
+    let exp = run.experiment.display().to_string();
+    let output = feedlab(&["folds", &exp, "--out", &folds.display().to_string()]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let detector = root().join("examples/python-detector/detector.py").display().to_string();
+    let output = python(&[&detector, &folds.display().to_string(), &run.dir.join("data").display().to_string(), &scores.display().to_string()]);
+    assert!(output.status.success(), "detector.py: {}", stderr(&output));
+    let evaluate = |scores: &Path, out: &Path| {
+        feedlab(&["evaluate", &exp, "--scores", &format!("progress_band={}", scores.display()), "--input", "raw17", "--out", &out.display().to_string()])
+    };
+    let output = evaluate(&scores, &results_dir);
+    assert!(output.status.success(), "{}", stderr(&output));
+
+    let v = results(&results_dir.join("results.json"));
+    let row = v["rows"].as_array().expect("rows").iter().find(|r| r["method"] == "progress_band").expect("the external row");
+    assert_eq!(row["input"], "raw17");
+    let s = &row["summary"];
+    let (auc, lo, hi) = (s["auc"].as_f64().unwrap(), s["auc_interval"]["lo"].as_f64().unwrap(), s["auc_interval"]["hi"].as_f64().unwrap());
+    assert!(auc > 0.75 && lo <= auc && auc <= hi, "progress_band AUC {auc} [{lo}, {hi}]");
+    assert_eq!(s["auc_per_type"].as_object().expect("per type").len(), 12);
+    assert!(s["delay_median_s"].as_f64().is_some(), "no delays: {s}");
+    // Its own threshold is held to the study's target false-alarm rate.
+    assert_eq!(s["calibration"]["target_false_alarm_rate"].as_f64(), Some(0.05), "{s}");
+    assert_eq!(row["by_severity"].as_object().expect("terciles").len(), 12);
+    // Ours are all there and unchanged; every pair on raw17 now includes it.
+    assert_eq!(aucs(&v).into_iter().filter(|r| r.1 != "progress_band").collect::<Vec<_>>(), aucs(&results(&run.out.join("results.json"))));
+    let pairs = v["comparisons"].as_array().expect("comparisons").iter().filter(|c| c["first"] == "progress_band" || c["second"] == "progress_band").count();
+    assert_eq!(pairs, 8);
+    let table = std::fs::read_to_string(results_dir.join("table.md")).expect("table");
+    assert!(table.contains("progress_band"), "{table}");
+    assert!(results_dir.join("roc_raw17.png").is_file());
+
+    // The gate: the external method against itself passes; the same detector with its
+    // margins turned upside down fails, naming it.
+    let baseline = results_dir.join("results.json").display().to_string();
+    let output = feedlab(&["regress", "--baseline", &baseline, "--results", &baseline]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let flipped = dir.join("flipped.parquet");
+    let edit = |code: &str, to: &Path| {
+        let snippet = format!("import pandas as pd, sys\ns = pd.read_parquet(sys.argv[1])\n{code}\ns.to_parquet(sys.argv[2], index=False)");
+        let output = python(&["-c", &snippet, &scores.display().to_string(), &to.display().to_string()]);
+        assert!(output.status.success(), "{}", stderr(&output));
+    };
+    edit("s['margin'] = -s['margin']\ns = s.drop(columns='threshold')", &flipped);
+    let worse = dir.join("worse");
+    copy_dir(&run.out.join("folds"), &worse.join("folds"));
+    let output = evaluate(&flipped, &worse);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let output = feedlab(&["regress", "--baseline", &baseline, "--results", &worse.join("results.json").display().to_string()]);
+    assert!(!output.status.success(), "a detector turned upside down passed the gate");
+    assert!(String::from_utf8_lossy(&output.stdout).contains("progress_band"));
+
+    // A bad scores file is refused by row and column before any fold runs: nothing is
+    // written.
+    let bad = dir.join("bad.parquet");
+    edit("s.loc[5, 'margin'] = float('nan')", &bad);
+    let refused = dir.join("refused");
+    let output = evaluate(&bad, &refused);
+    assert!(!output.status.success());
+    let err = stderr(&output);
+    assert!(err.contains("progress_band") && err.contains("row 5") && err.contains("`margin`") && err.contains("NaN"), "{err}");
+    assert!(!refused.exists(), "a refused evaluation wrote {}", refused.display());
+}

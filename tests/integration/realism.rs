@@ -1,0 +1,140 @@
+//! The realistic simulator end to end: `ideal = true` gives back the ideal simulator's
+//! bytes, the default sensor chains show in the stored signals, a bad knob is named,
+//! and the difficulty report's one-liner search never sees the participant it tests.
+
+
+use crate::common::{feedlab, generate, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
+use feedlab_dataset::channels::index;
+use feedlab_dataset::{Execution, store};
+use feedlab_detector::bootstrap::BootstrapConfig;
+use feedlab_detector::difficulty::assess;
+use sha2::{Digest, Sha256};
+
+fn sha256(path: &std::path::Path) -> String {
+    Sha256::digest(std::fs::read(path).expect("read")).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// SHA-256 of the tables the ideal simulator writes for [`twelve_types`]. First pinned on
+/// 2026-12-16 before the sensor, clock and person models existed (commit 5db3f1d:
+/// steps 3e99ada6…, executions 7ed8ce4b…); re-pinned the same day when the arm came to
+/// be built from its URDF (issue 18), which moved stored values by float rounding only
+/// (at most 4.2e-11 N m, 1.1e-11 N and 7e-14 m on the quick dataset, README).
+const IDEAL_STEPS_SHA256: &str = "7da6ea7e85f156883d3c5d72bbfb45226fafb2f55a57d455c0bffb53b70d0adc";
+const IDEAL_EXECUTIONS_SHA256: &str = "1a45d6f5c2071eda7abdfc2ebb76c7838e9189bf14365b35dc0c542135c3092d";
+
+/// 3 people, 2 normal executions and one of each of the 12 anomaly types.
+fn twelve_types() -> String {
+    small_scenario(3, 2).replace("normal = 2", "normal = 2\nanomalous = 12")
+}
+
+#[test]
+fn ideal_gives_back_the_ideal_simulators_bytes() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "ideal.toml", &(twelve_types() + "\n[realism]\nideal = true\n"));
+    let out = tmp.path().join("d");
+    generate(&scenario, &out, &["--jobs", "2"]);
+    // 30 executions: one part, whose files are what the single tables were before parts.
+    let (steps, executions) = feedlab_dataset::parts::files(0);
+    assert_eq!(sha256(&out.join(steps)), IDEAL_STEPS_SHA256);
+    assert_eq!(sha256(&out.join(executions)), IDEAL_EXECUTIONS_SHA256);
+    // The default is not ideal.
+    let real = write_scenario(tmp.path(), "real.toml", &twelve_types());
+    let out = tmp.path().join("r");
+    generate(&real, &out, &["--jobs", "2"]);
+    assert_ne!(sha256(&out.join(feedlab_dataset::parts::files(0).0)), IDEAL_STEPS_SHA256);
+}
+
+fn window(e: &Execution) -> Vec<&feedlab_dataset::Sample> {
+    e.feeding_window().collect()
+}
+
+#[test]
+fn the_default_sensor_chains_show_in_the_stored_signals() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(3, 9));
+    let out = tmp.path().join("d");
+    generate(&scenario, &out, &[]);
+    let dataset = store::read(&out).expect("dataset");
+    let (mut changes, mut back_to_back, mut pairs, mut off_grid, mut samples, mut negative_sound) = (0, 0, 0, 0, 0, 0);
+    let mut lengths = std::collections::BTreeSet::new();
+    for e in &dataset.executions {
+        lengths.insert(window(e).len());
+        for w in e.samples.windows(3) {
+            let changed = |a: &feedlab_dataset::Sample, b: &feedlab_dataset::Sample| a.signals[index::FORCE] != b.signals[index::FORCE];
+            pairs += 1;
+            changes += usize::from(changed(&w[0], &w[1]));
+            back_to_back += usize::from(changed(&w[0], &w[1]) && changed(&w[1], &w[2]));
+        }
+        for s in &e.samples {
+            samples += 1;
+            // F/T resolution: 1/48 N on x and y, 1/16 N on z.
+            let (fx, fz) = (s.signals[index::FORCE], s.signals[index::FORCE + 2]);
+            assert!((fx * 48.0 - (fx * 48.0).round()).abs() < 1e-9, "force x {fx} is not a multiple of 1/48 N");
+            assert!((fz * 16.0 - (fz * 16.0).round()).abs() < 1e-9, "force z {fz} is not a multiple of 1/16 N");
+            off_grid += usize::from((s.time_s * 20.0 - (s.time_s * 20.0).round()).abs() > 1e-6);
+            negative_sound += usize::from(s.signals[index::SOUND] < 0.0);
+        }
+    }
+    // Published at 10 Hz into a 20 Hz log: the force changes, but (a late logger tick
+    // aside) never on two samples in a row.
+    assert!(changes as f64 > 0.1 * pairs as f64, "the force changed on {changes} of {pairs} samples");
+    assert!((back_to_back as f64) < 0.02 * changes as f64, "{back_to_back} of {changes} changes follow another");
+    // The logger's loop wakes late, on the nearest 2 ms physics step: by more than 1 ms
+    // in 4.6% of ticks (half-normal jitter of 0.5 ms beyond 2 sigma) plus 1% spikes.
+    let late = off_grid as f64 / samples as f64;
+    assert!(late > 0.03 && late < 0.09, "{late} of samples are off the 20 Hz grid");
+    // Actions start late by varying latencies: feeding windows differ in length.
+    assert!(lengths.len() > 1, "every feeding window has {lengths:?} samples");
+    // The audio node subtracts 1.2 x the room's floor: quiet buffers read below zero.
+    assert!(negative_sound > 0, "no sound energy below zero");
+}
+
+#[test]
+fn a_bad_realism_knob_is_named_and_nothing_is_written() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = small_scenario(2, 2) + "\n[realism.camera]\ndropout = 1.5\n";
+    let scenario = write_scenario(tmp.path(), "bad.toml", &text);
+    let out = tmp.path().join("d");
+    let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("realism.camera.dropout"), "{}", stderr(&output));
+    assert!(!out.exists());
+    let text = small_scenario(2, 2) + "\n[realism.camera]\ndropuot = 0.1\n";
+    let scenario = write_scenario(tmp.path(), "typo.toml", &text);
+    let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string()]);
+    assert!(!output.status.success());
+    assert!(stderr(&output).contains("dropuot"), "{}", stderr(&output));
+}
+
+#[test]
+fn the_one_liner_search_never_sees_the_participant_it_tests() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let types = ["touch_by_user", "sound_from_user", "system_freeze"];
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario_with_anomalies(4, 12, &types).replace("anomalous = 3", "anomalous = 12"));
+    let out = tmp.path().join("d");
+    generate(&scenario, &out, &["--jobs", "2"]);
+    let executions = store::read(&out).expect("dataset").executions;
+    let bootstrap = BootstrapConfig { resamples: 50, ..BootstrapConfig::default() };
+    let before = assess(&executions, &bootstrap);
+    for held_out in 0..4u32 {
+        // Shuffle the held-out participant's labels (rotate them among its executions).
+        let mut shuffled = executions.clone();
+        let idx: Vec<usize> = (0..shuffled.len()).filter(|&i| shuffled[i].info.participant_id == held_out).collect();
+        let labels: Vec<_> = idx.iter().map(|&i| shuffled[i].label.clone()).collect();
+        for (k, &i) in idx.iter().enumerate() {
+            shuffled[i].label = labels[(k + 1) % labels.len()].clone();
+        }
+        assert_ne!(labels, idx.iter().map(|&i| shuffled[i].label.clone()).collect::<Vec<_>>(), "the shuffle changed nothing");
+        let after = assess(&shuffled, &bootstrap);
+        for t in types {
+            let choice = |d: &feedlab_detector::difficulty::Difficulty| {
+                d.one_liner_per_type[t].choices.iter().find(|c| c.participant_id == held_out).map(|c| c.cue.clone())
+            };
+            assert_eq!(choice(&before), choice(&after), "{t}: fold {held_out} chose by its own labels");
+        }
+        let pooled = |d: &feedlab_detector::difficulty::Difficulty| {
+            d.one_liner_pooled.choices.iter().find(|c| c.participant_id == held_out).map(|c| c.cue.clone())
+        };
+        assert_eq!(pooled(&before), pooled(&after), "pooled: fold {held_out}");
+    }
+}
