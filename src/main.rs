@@ -88,7 +88,7 @@ enum Command {
         /// Channels: raw17, features4, or comma-separated names.
         #[arg(long, default_value = "raw17")]
         channels: String,
-        /// Detector config TOML (sections [model], [training], [threshold]); defaults otherwise.
+        /// Detector config TOML (sections `[model]`, `[training]`, `[threshold]`); defaults otherwise.
         #[arg(long)]
         config: Option<PathBuf>,
         /// Output checkpoint folder (written atomically).

@@ -22,9 +22,11 @@ async function main() {
   page.on('response', r => { if (r.url().endsWith('.wasm') && r.status() === 200) wasm += 1; });
   page.on('request', r => { if (new URL(r.url()).port === grpcPort) grpc += 1; });
   page.on('console', m => { if (m.type() === 'error') errors.push(m.text().slice(0, 300)); });
-  const response = await page.goto(url, { waitUntil: 'load', timeout: 60000 });
+  // Generous timeouts: on 2 busy cores (the test suite runs other tests beside this one)
+  // the software rasteriser may take tens of seconds for a frame.
+  const response = await page.goto(url, { waitUntil: 'load', timeout: 180000 });
   await page.waitForTimeout(Number(waitSecs) * 1000);
-  await page.screenshot({ path: out });
+  await page.screenshot({ path: out, timeout: 300000 });
   console.log(JSON.stringify({ status: response ? response.status() : 0, wasm, grpc, errors: errors.slice(0, 10) }));
   await browser.close();
 }

@@ -26,11 +26,11 @@ pub struct ForceTorqueSpec {
     pub resolution_xy_n: f64,
     /// Resolution of Fz, N (ATI: 1/16 N).
     pub resolution_z_n: f64,
-    /// White noise per axis, N ([EST] 1.5 counts of 1/192 N).
+    /// White noise per axis, N (\[EST\] 1.5 counts of 1/192 N).
     pub noise_n: f64,
-    /// Bias at the start of an execution, std. dev. per axis, N ([EST]; removed offline by taring).
+    /// Bias at the start of an execution, std. dev. per axis, N (\[EST\]; removed offline by taring).
     pub bias_n: f64,
-    /// Drift over an execution, std. dev. of the rate per axis, N/s ([EST] 0.02 N per 30 s).
+    /// Drift over an execution, std. dev. of the rate per axis, N/s (\[EST\] 0.02 N per 30 s).
     pub drift_n_per_s: f64,
     /// Rate the driver publishes at, Hz (HRL feeding launch file: 10 Hz).
     pub publish_hz: f64,
@@ -56,11 +56,11 @@ pub struct JointEffortSpec {
     /// Torque at the joint per ampere, N m/A, shoulder pan to wrist roll
     /// (`actuators.conf` Kt × pr2_description reductions).
     pub torque_per_amp_nm: [f64; 7],
-    /// Resolution of the current measurement, A ([EST]: not published).
+    /// Resolution of the current measurement, A (\[EST\]: not published).
     pub current_resolution_a: f64,
-    /// White noise of the effort, N m ([EST] 0.05–0.2 N m).
+    /// White noise of the effort, N m (\[EST\] 0.05–0.2 N m).
     pub noise_nm: f64,
-    /// Coulomb friction of each joint, N m ([EST] 0.3–1.5 N m proximal), which the
+    /// Coulomb friction of each joint, N m (\[EST\] 0.3–1.5 N m proximal), which the
     /// current-based estimate cannot tell from load.
     pub coulomb_nm: [f64; 7],
 }
@@ -82,15 +82,15 @@ impl Default for JointEffortSpec {
 pub struct CameraSpec {
     /// Rate of the mouth-pose loop, Hz (HRL `mouth_pose_detector.py`: 10 Hz).
     pub detector_hz: f64,
-    /// Exposure-to-output latency, s ([EST] 60–150 ms).
+    /// Exposure-to-output latency, s (\[EST\] 60–150 ms).
     pub latency_s: f64,
     /// Poses in the per-axis median filter (HRL `mouth_pose_filter.py`: 4).
     pub median_of: usize,
-    /// Landmark jitter, px ([EST] 1–2 px; dlib is deterministic, jitter is pixel noise).
+    /// Landmark jitter, px (\[EST\] 1–2 px; dlib is deterministic, jitter is pixel noise).
     pub landmark_px: f64,
     /// Focal length of the colour stream, px (SR300 VGA colour, 68° horizontal FoV).
     pub focal_px: f64,
-    /// Depth noise coefficient: std. dev. = k × distance², 1/m ([EST] 1–3 mm at 0.2–0.5 m).
+    /// Depth noise coefficient: std. dev. = k × distance², 1/m (\[EST\] 1–3 mm at 0.2–0.5 m).
     pub depth_noise_per_m: f64,
     /// Nearest depth the camera measures, m (SR300: 0.2 m).
     pub min_range_m: f64,
@@ -98,15 +98,15 @@ pub struct CameraSpec {
     pub max_range_m: f64,
     /// Half of the depth field of view, rad (SR300: 68° vertical, the narrower axis).
     pub half_fov_rad: f64,
-    /// Chance a frame gives no face, nominal ([EST] 2–10%).
+    /// Chance a frame gives no face, nominal (\[EST\] 2–10%).
     pub dropout: f64,
-    /// Chance a frame gives no face while the spoon is within `occlusion_radius_m` of the lips ([EST]).
+    /// Chance a frame gives no face while the spoon is within `occlusion_radius_m` of the lips (\[EST\]).
     pub occluded_dropout: f64,
-    /// Distance from the lips within which the spoon hides them, m ([EST]).
+    /// Distance from the lips within which the spoon hides them, m (\[EST\]).
     pub occlusion_radius_m: f64,
-    /// Chance a frame's landmarks lock onto something else ([EST]).
+    /// Chance a frame's landmarks lock onto something else (\[EST\]).
     pub false_detection: f64,
-    /// How far a false detection lands from the mouth, m ([EST]: a face-sized error).
+    /// How far a false detection lands from the mouth, m (\[EST\]: a face-sized error).
     pub false_offset_m: f64,
 }
 
@@ -135,21 +135,21 @@ impl Default for CameraSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MicrophoneSpec {
-    /// Sensitivity, dBFS at 94 dB SPL ([EST] −26 dBFS, a typical MEMS microphone, InvenSense AN-1112).
+    /// Sensitivity, dBFS at 94 dB SPL (\[EST\] −26 dBFS, a typical MEMS microphone, InvenSense AN-1112).
     pub sensitivity_dbfs: f64,
-    /// Self-noise, dBA ([EST] 29 dBA).
+    /// Self-noise, dBA (\[EST\] 29 dBA).
     pub self_noise_dba: f64,
     /// Room tone of a session, drawn per session, dBA (WHO 1999: 35 dBA; Busch-Vishniac 2005: 50–60 dBA).
     pub room_dba: [f64; 2],
-    /// Chance a session has ventilation running ([EST]).
+    /// Chance a session has ventilation running (\[EST\]).
     pub hvac_chance: f64,
-    /// Ventilation level when running, dBA ([EST]).
+    /// Ventilation level when running, dBA (\[EST\]).
     pub hvac_dba: [f64; 2],
-    /// Distant speech bursts per second in a session, drawn per session ([EST]).
+    /// Distant speech bursts per second in a session, drawn per session (\[EST\]).
     pub speech_per_s: [f64; 2],
-    /// Level of distant speech at the microphone, dBA ([EST]).
+    /// Level of distant speech at the microphone, dBA (\[EST\]).
     pub speech_dba: [f64; 2],
-    /// Length of a burst of distant speech, s ([EST]).
+    /// Length of a burst of distant speech, s (\[EST\]).
     pub speech_s: [f64; 2],
     /// Floor subtracted: this factor × the mean RMS of the session's first buffers
     /// (HRL `pubWristAudio.py`: 1.2).
@@ -176,13 +176,13 @@ impl Default for MicrophoneSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClockSpec {
-    /// Jitter of a loop tick, std. dev., s ([EST] 0.2–1 ms for a `rospy.Rate` loop).
+    /// Jitter of a loop tick, std. dev., s (\[EST\] 0.2–1 ms for a `rospy.Rate` loop).
     pub jitter_s: f64,
-    /// Chance a tick is late by a scheduling spike ([EST]).
+    /// Chance a tick is late by a scheduling spike (\[EST\]).
     pub spike_chance: f64,
-    /// Size of a spike, s ([EST] 5–20 ms).
+    /// Size of a spike, s (\[EST\] 5–20 ms).
     pub spike_s: [f64; 2],
-    /// Latency from one motion's end to the next one's start (action goal, IK, planning), s ([EST]).
+    /// Latency from one motion's end to the next one's start (action goal, IK, planning), s (\[EST\]).
     pub action_latency_s: [f64; 2],
 }
 
@@ -196,31 +196,31 @@ impl Default for ClockSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PersonSpec {
-    /// Head motion, RMS per axis, drawn per participant, m ([EST] 2–5 mm).
+    /// Head motion, RMS per axis, drawn per participant, m (\[EST\] 2–5 mm).
     pub head_motion_m: [f64; 2],
-    /// Correlation time of head motion, s ([EST]: 0.1–1 Hz).
+    /// Correlation time of head motion, s (\[EST\]: 0.1–1 Hz).
     pub head_motion_time_s: f64,
-    /// Breathing rate, Hz ([EST] 0.2–0.3 Hz).
+    /// Breathing rate, Hz (\[EST\] 0.2–0.3 Hz).
     pub breathing_hz: [f64; 2],
-    /// Fore-aft head motion of breathing, amplitude, m ([EST]).
+    /// Fore-aft head motion of breathing, amplitude, m (\[EST\]).
     pub breathing_m: f64,
-    /// Posture corrections per second ([EST]).
+    /// Posture corrections per second (\[EST\]).
     pub corrections_per_s: f64,
-    /// Size of a posture correction, std. dev. per axis, m ([EST]).
+    /// Size of a posture correction, std. dev. per axis, m (\[EST\]).
     pub correction_m: f64,
-    /// Most a person leans toward the spoon in the last second, drawn per take, m ([EST] 1–5 cm).
+    /// Most a person leans toward the spoon in the last second, drawn per take, m (\[EST\] 1–5 cm).
     pub lean_m: [f64; 2],
-    /// Variation of lip force, take delay and take duration between takes, ± share ([EST] 30%).
+    /// Variation of lip force, take delay and take duration between takes, ± share (\[EST\] 30%).
     pub take_variation: f64,
-    /// Chance the lips close a second time on the spoon ([EST]).
+    /// Chance the lips close a second time on the spoon (\[EST\]).
     pub retake_chance: f64,
-    /// Still chewing the last spoonful when the next execution starts, s, drawn per take ([EST]).
+    /// Still chewing the last spoonful when the next execution starts, s, drawn per take (\[EST\]).
     pub chewing_s: [f64; 2],
-    /// Chewing rate, Hz ([EST] 1–2 Hz).
+    /// Chewing rate, Hz (\[EST\] 1–2 Hz).
     pub chewing_hz: f64,
-    /// Chewing sound at the microphone, dBA ([EST]).
+    /// Chewing sound at the microphone, dBA (\[EST\]).
     pub chewing_dba: f64,
-    /// Spoonful size, share of the food's nominal mass, drawn per take ([EST]).
+    /// Spoonful size, share of the food's nominal mass, drawn per take (\[EST\]).
     pub spoonful: [f64; 2],
 }
 
@@ -250,9 +250,9 @@ impl Default for PersonSpec {
 pub struct SessionSpec {
     /// Executions of one participant in one session.
     pub executions: u32,
-    /// Seat (and so mouth) offset of a session, std. dev. per axis, m ([EST]).
+    /// Seat (and so mouth) offset of a session, std. dev. per axis, m (\[EST\]).
     pub seat_m: f64,
-    /// Lip force of a session, ± share ([EST]).
+    /// Lip force of a session, ± share (\[EST\]).
     pub lip_force_variation: f64,
 }
 

@@ -2,8 +2,17 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
+use std::sync::{Mutex, MutexGuard};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+/// Held by the tests that need both cores for minutes at a time (the Slurm cluster's
+/// jobs, the headless browser's software rendering), so that they never run at the same
+/// time as each other inside the one test binary.
+pub fn exclusive() -> MutexGuard<'static, ()> {
+    static CORES: Mutex<()> = Mutex::new(());
+    CORES.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 /// The project root.
 pub fn root() -> PathBuf {

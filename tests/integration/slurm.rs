@@ -67,6 +67,7 @@ fn logs(dirs: &[PathBuf]) -> String {
 
 #[test]
 fn the_quick_scenario_and_study_run_as_slurm_arrays_and_equal_one_process() {
+    let _cores = crate::common::exclusive();
     // Only root can install and start the daemons (CI runs as root).
     let uid = Command::new("id").arg("-u").output().expect("id runs");
     if String::from_utf8_lossy(&uid.stdout).trim() != "0" {

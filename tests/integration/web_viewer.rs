@@ -103,6 +103,7 @@ fn served_url(child: &mut Child) -> String {
 
 #[test]
 fn view_web_serves_the_recording_to_a_headless_browser() {
+    let _cores = common::exclusive();
     let setup = Command::new(root().join("scripts/setup-browser.sh")).output().expect("setup-browser.sh runs");
     assert!(setup.status.success(), "setup-browser.sh failed: {}", stderr(&setup));
     let tmp = tempfile::tempdir().expect("temp dir");
