@@ -14,7 +14,7 @@ use std::os::unix::process::CommandExt;
 use std::net::{Ipv4Addr, SocketAddrV4, TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 /// The Rerun version our recordings are written with; the viewer must match it.
@@ -24,6 +24,11 @@ const START_TIMEOUT_SECS: u64 = 30;
 
 /// The one running web-viewer server of this process, if any.
 static SERVER: Mutex<Option<Server>> = Mutex::new(None);
+
+/// The server's slot; a panic elsewhere while it was held leaves it usable.
+fn server() -> MutexGuard<'static, Option<Server>> {
+    SERVER.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 struct Server {
     child: Child,
@@ -79,7 +84,7 @@ pub fn start(http_port: u16) -> Result<String> {
         .with_context(|| format!("starting {} --serve-web", tool.display()))?;
     let grpc_url = format!("rerun+http://127.0.0.1:{grpc_port}/proxy");
     let page_url = format!("http://127.0.0.1:{http_port}/?url={}", grpc_url.replace(':', "%3A").replace('/', "%2F").replace('+', "%2B"));
-    *SERVER.lock().unwrap_or_else(|e| e.into_inner()) = Some(Server { child, page_url: page_url.clone(), serving_only: false });
+    *server() = Some(Server { child, page_url: page_url.clone(), serving_only: false });
     let started = Instant::now();
     for port in [grpc_port, http_port] {
         while TcpStream::connect(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port)).is_err() {
@@ -103,16 +108,16 @@ pub fn start(http_port: u16) -> Result<String> {
 /// Returns at once when no web viewer was started.
 pub fn serve_until_stopped() -> Result<()> {
     let page_url = {
-        let mut guard = SERVER.lock().unwrap_or_else(|e| e.into_inner());
-        let Some(server) = guard.as_mut() else { return Ok(()) };
-        server.serving_only = true;
-        server.page_url.clone()
+        let mut guard = server();
+        let Some(running) = guard.as_mut() else { return Ok(()) };
+        running.serving_only = true;
+        running.page_url.clone()
     };
     // Not `println!`: a closed standard output must not panic a server that runs for hours.
     let _ = writeln!(std::io::stdout(), "serving the recording at {page_url} (Ctrl-C stops)");
     let _ = std::io::stdout().flush();
     loop {
-        if SERVER.lock().unwrap_or_else(|e| e.into_inner()).is_none() {
+        if server().is_none() {
             // Stopped by the signal handler, which exits the process itself.
             return Ok(());
         }
@@ -125,7 +130,7 @@ pub fn serve_until_stopped() -> Result<()> {
 
 /// The server's exit status once it has ended (and forgets it).
 fn exited() -> Option<std::process::ExitStatus> {
-    let mut guard = SERVER.lock().unwrap_or_else(|e| e.into_inner());
+    let mut guard = server();
     let status = guard.as_mut().and_then(|s| s.child.try_wait().ok().flatten());
     if status.is_some() {
         *guard = None;
@@ -136,11 +141,9 @@ fn exited() -> Option<std::process::ExitStatus> {
 /// Stops the server if one runs. Returns whether the command was only serving (its work
 /// was done), so that stopping is the normal end of the command.
 pub fn stop() -> bool {
-    let mut guard = SERVER.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(mut server) = guard.take() else { return false };
-    // The server may already have had the signal (Ctrl-C reaches the whole process
-    // group); killing an exited child is harmless.
-    let _ = server.child.kill();
-    let _ = server.child.wait();
-    server.serving_only
+    let Some(mut running) = server().take() else { return false };
+    // It may have exited by itself already; killing an exited child is harmless.
+    let _ = running.child.kill();
+    let _ = running.child.wait();
+    running.serving_only
 }

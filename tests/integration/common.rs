@@ -106,6 +106,12 @@ normal = {executions}
     )
 }
 
+/// Keeps the Rerun tool's settings (analytics notice, caches) inside `home`, a test's
+/// folder, instead of the user's.
+pub fn sandboxed(command: &mut Command, home: &Path) {
+    command.env("XDG_CONFIG_HOME", home.join("config")).env("XDG_DATA_HOME", home.join("data")).env("XDG_CACHE_HOME", home.join("cache"));
+}
+
 pub fn rerun_cli() -> PathBuf {
     let bin = root().join(".deps/rerun/rerun");
     assert!(bin.exists(), "{} is missing: run `make setup` (scripts/setup-rerun.sh)", bin.display());
@@ -114,13 +120,10 @@ pub fn rerun_cli() -> PathBuf {
 
 /// Runs `rerun rrd SUBCOMMAND FILE` with its settings kept in a temporary folder.
 pub fn rrd(subcommand: &str, file: &Path, home: &Path) -> (bool, String) {
-    let output = Command::new(rerun_cli())
-        .args(["rrd", subcommand])
-        .arg(file)
-        .env("XDG_CONFIG_HOME", home.join("config"))
-        .env("XDG_DATA_HOME", home.join("data"))
-        .output()
-        .expect("the rerun tool runs");
+    let mut command = Command::new(rerun_cli());
+    command.args(["rrd", subcommand]).arg(file);
+    sandboxed(&mut command, home);
+    let output = command.output().expect("the rerun tool runs");
     let text = String::from_utf8_lossy(&output.stdout).into_owned() + &String::from_utf8_lossy(&output.stderr);
     (output.status.success(), text)
 }

@@ -29,11 +29,6 @@ fn listening(port: u16) -> bool {
     TcpStream::connect(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port)).is_ok()
 }
 
-/// Keeps Rerun's settings (analytics notice, caches) inside the test's folder.
-fn sandboxed(command: &mut Command, home: &Path) {
-    command.env("XDG_CONFIG_HOME", home.join("config")).env("XDG_DATA_HOME", home.join("data")).env("XDG_CACHE_HOME", home.join("cache"));
-}
-
 /// What the browser saw: the JSON line of `scripts/browser/screenshot.cjs`.
 fn browse(url: &str, shot: &Path, grpc_port: u16) -> serde_json::Value {
     let output = Command::new("node")
@@ -115,7 +110,7 @@ fn view_web_serves_the_recording_to_a_headless_browser() {
     let mut view = Command::new(env!("CARGO_BIN_EXE_feedlab"));
     view.args(["view", &data.display().to_string(), "--execution", "0", "--web", "--web-port", &http_port.to_string()]);
     view.current_dir(root()).stdout(Stdio::piped()).stderr(Stdio::piped());
-    sandboxed(&mut view, tmp.path());
+    common::sandboxed(&mut view, tmp.path());
     let mut child = KillOnDrop(view.spawn().expect("feedlab view --web starts"));
     let url = served_url(&mut child.0);
     assert!(url.starts_with(&format!("http://127.0.0.1:{http_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A")), "{url}");
@@ -132,7 +127,7 @@ fn view_web_serves_the_recording_to_a_headless_browser() {
     let mut bare = Command::new(common::rerun_cli());
     bare.args(["--serve-web", "--bind", "127.0.0.1", "--web-viewer-port", &empty_http.to_string(), "--port", &empty_grpc.to_string()]);
     bare.stdout(Stdio::null()).stderr(Stdio::null());
-    sandboxed(&mut bare, tmp.path());
+    common::sandboxed(&mut bare, tmp.path());
     let bare = KillOnDrop(bare.spawn().expect("a bare Rerun server starts"));
     let started = Instant::now();
     while !listening(empty_http) && started.elapsed() < Duration::from_secs(30) {
