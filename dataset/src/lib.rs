@@ -45,6 +45,7 @@ pub mod parquet_io;
 pub mod parts;
 pub mod record;
 pub mod series;
+pub mod selection;
 pub mod series_store;
 pub mod shards;
 pub mod staging;

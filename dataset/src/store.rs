@@ -170,19 +170,111 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
     Ok(manifest)
 }
 
-/// Reads the dataset at `dir`: manifest, content hashes, every part of both tables, counts.
+/// Reads the dataset at `dir` whole: manifest, content hashes, every part of both
+/// tables, counts. Holds every execution: a command that can take them part by part
+/// reads through [`Reader`] instead, in memory that does not grow with the dataset.
 pub fn read(dir: &Path) -> Result<Dataset, DatasetError> {
-    let manifest = read_manifest(dir)?;
-    let parts = crate::parts::listed(dir, &manifest.content_sha256)?;
-    let mut files = read_verified(dir, &manifest.content_sha256)?;
-    let mut executions = Vec::with_capacity(manifest.counts.executions);
-    for part in 0..parts {
-        executions.extend(crate::parts::read(dir, part, &mut files)?);
+    let reader = Reader::open(dir)?;
+    let mut executions = Vec::with_capacity(reader.manifest.counts.executions);
+    for part in reader.parts() {
+        executions.extend(part?);
     }
-    if Counts::of(&executions) != manifest.counts {
-        return Err(DatasetError::invalid(dir, "the tables' counts differ from manifest.json"));
+    let Reader { dir, manifest, .. } = reader;
+    Ok(Dataset { dir, manifest, executions })
+}
+
+/// A feeding dataset opened to be read part by part ([`crate::parts`]): the manifest is
+/// checked when it is opened, each part's two files against their SHA-256 when that
+/// part is read, and the counts of all parts against the manifest after the last one.
+///
+/// # Examples
+/// ```no_run
+/// let reader = feedlab_dataset::store::Reader::open("out/quick".as_ref())?;
+/// let mut normal = 0;
+/// for part in reader.parts() {
+///     normal += part?.iter().filter(|e| !e.label.is_anomalous()).count();
+/// }
+/// println!("{normal} of {} executions are normal", reader.manifest.counts.executions);
+/// # Ok::<(), feedlab_dataset::DatasetError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Reader {
+    /// The folder.
+    pub dir: PathBuf,
+    /// Its manifest.
+    pub manifest: Manifest,
+    parts: usize,
+}
+
+impl Reader {
+    /// Opens the dataset at `dir`: reads and checks its manifest and the list of parts.
+    pub fn open(dir: &Path) -> Result<Reader, DatasetError> {
+        let manifest = read_manifest(dir)?;
+        let parts = crate::parts::listed(dir, &manifest.content_sha256)?;
+        Ok(Reader { dir: dir.to_path_buf(), manifest, parts })
     }
-    Ok(Dataset { dir: dir.to_path_buf(), manifest, executions })
+
+    /// Number of parts.
+    pub fn part_count(&self) -> usize {
+        self.parts
+    }
+
+    /// Part `part`'s executions, in id order, from files checked against the manifest.
+    pub fn part(&self, part: usize) -> Result<Vec<Execution>, DatasetError> {
+        let (steps, table) = crate::parts::files(part);
+        let hashes: BTreeMap<String, String> =
+            [steps, table].into_iter().filter_map(|f| self.manifest.content_sha256.get(&f).map(|h| (f, h.clone()))).collect();
+        let mut files = read_verified(&self.dir, &hashes)?;
+        crate::parts::read(&self.dir, part, &mut files)
+    }
+
+    /// Every part in order; after the last, an error if the parts' counts differ from
+    /// the manifest's.
+    pub fn parts(&self) -> Parts<'_> {
+        Parts { reader: self, next: 0, counts: Counts::default(), checked: false }
+    }
+
+    /// The executions `keep` accepts, each made into what the caller holds by `map`, in
+    /// id order, reading one part at a time: what lives in memory is what `map` keeps.
+    pub fn select<T>(&self, mut keep: impl FnMut(&Execution) -> bool, mut map: impl FnMut(Execution) -> T) -> Result<Vec<T>, DatasetError> {
+        let mut chosen = Vec::new();
+        for part in self.parts() {
+            chosen.extend(part?.into_iter().filter(|e| keep(e)).map(&mut map));
+        }
+        Ok(chosen)
+    }
+}
+
+/// The parts of a [`Reader`]'s dataset, one `Vec` of executions each.
+#[derive(Debug)]
+pub struct Parts<'a> {
+    reader: &'a Reader,
+    next: usize,
+    counts: Counts,
+    checked: bool,
+}
+
+impl Iterator for Parts<'_> {
+    type Item = Result<Vec<Execution>, DatasetError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.next < self.reader.parts {
+            let part = self.reader.part(self.next);
+            self.next += 1;
+            match &part {
+                Ok(executions) => self.counts.add(&Counts::of(executions)),
+                // An error ends the parts: nothing after it is counted or checked.
+                Err(_) => (self.next, self.checked) = (self.reader.parts, true),
+            }
+            return Some(part);
+        }
+        if self.checked {
+            return None;
+        }
+        self.checked = true;
+        (self.counts != self.reader.manifest.counts)
+            .then(|| Err(DatasetError::invalid(&self.reader.dir, "the tables' counts differ from manifest.json")))
+    }
 }
 
 #[cfg(test)]
@@ -275,5 +367,80 @@ mod tests {
         assert_eq!(read(&dir).expect("old data intact").executions, first);
         write(&dir, Manifest::new(source(), &second), &second, true).expect("replaced");
         assert_eq!(read(&dir).expect("new data").executions, second);
+    }
+
+    /// Enough executions for three parts, with people 0, 1, 2 in turn.
+    fn three_parts() -> Vec<Execution> {
+        (0..70).map(|id| {
+            let mut e = execution(id, id as f64);
+            e.info.participant_id = id % 3;
+            e
+        }).collect()
+    }
+
+    #[test]
+    fn a_reader_gives_the_parts_in_order_and_checks_each_part_and_the_counts() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let executions = three_parts();
+        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let reader = Reader::open(&dir).expect("opens");
+        assert_eq!(reader.part_count(), 3);
+        let parts: Vec<Vec<Execution>> = reader.parts().collect::<Result<_, _>>().expect("parts");
+        assert_eq!(parts.iter().map(Vec::len).collect::<Vec<_>>(), vec![32, 32, 6]);
+        assert_eq!(parts.concat(), executions);
+
+        // A changed part fails when that part is read, naming its file.
+        let path = dir.join(crate::parts::files(1).0);
+        let mut bytes = fs::read(&path).expect("part");
+        let last = bytes.len() - 1;
+        bytes[last] ^= 1;
+        fs::write(&path, bytes).expect("changed");
+        let results: Vec<_> = reader.parts().collect();
+        assert!(results[0].is_ok());
+        let message = results[1].as_ref().expect_err("changed part refused").to_string();
+        assert!(message.contains("part-00001") && message.contains("hash"), "{message}");
+        assert_eq!(results.len(), 2, "an error ends the parts");
+    }
+
+    #[test]
+    fn a_reader_refuses_parts_whose_counts_differ_from_the_manifest() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let executions = three_parts();
+        let mut manifest = Manifest::new(source(), &executions);
+        manifest.counts.anomalous += 1;
+        write(&dir, manifest, &executions, false).expect("written");
+        let reader = Reader::open(&dir).expect("opens");
+        let last = reader.parts().last().expect("a result after the parts");
+        assert!(last.expect_err("counts checked").to_string().contains("counts differ"));
+    }
+
+    #[test]
+    fn a_selection_reads_back_what_it_picked_from_disk_as_from_memory() {
+        use crate::selection::Selection;
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let dir = tmp.path().join("d");
+        let executions = three_parts();
+        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let keep = |e: &Execution| !e.info.execution_id.is_multiple_of(5);
+        let on_disk = Selection::of(Reader::open(&dir).expect("opens"), keep).expect("selected");
+        let in_memory = Selection::in_memory(executions.iter().filter(|e| keep(e)).cloned().collect());
+        let ids = |s: &Selection| s.members().iter().map(|m| (m.execution_id, m.participant_id, m.anomalous)).collect::<Vec<_>>();
+        assert_eq!(ids(&on_disk), ids(&in_memory));
+        assert_eq!(on_disk.len(), 56);
+        let visit = |s: &Selection| {
+            let mut seen = Vec::new();
+            s.for_each(|e| -> Result<(), DatasetError> {
+                seen.push(e.clone());
+                Ok(())
+            })
+            .expect("visited");
+            seen
+        };
+        let without_1 = |s: &Selection| s.filter(|m| m.participant_id != 1);
+        let expected: Vec<Execution> = executions.iter().filter(|e| keep(e) && e.info.participant_id != 1).cloned().collect();
+        assert_eq!(visit(&without_1(&on_disk)), expected);
+        assert_eq!(visit(&without_1(&in_memory)), expected);
     }
 }

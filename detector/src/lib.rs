@@ -44,5 +44,6 @@ pub mod series;
 pub mod small_data;
 pub mod scores_file;
 pub mod threshold;
+pub mod window_source;
 
 pub use error::DetectorError;

@@ -12,6 +12,7 @@ use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
 use crate::threshold::ThresholdKind;
+use crate::window_source::WindowSource;
 
 /// Per-step margins of one execution's feeding window: the alarm is raised at the
 /// `min_alarm_steps`-th step whose margin exceeds c.
@@ -158,29 +159,32 @@ impl Fitted {
     }
 }
 
-/// Fits `method` on the normal executions of `train` (after `pretrain`, for the methods
-/// that pre-train). `LstmVae` and `LstmVaeFixed` fit the same model.
+/// Fits `method` on the normal executions of `train` (after pre-training on the windows
+/// of `pretrain`, for the methods that pre-train). `LstmVae` and `LstmVaeFixed` fit the
+/// same model.
 pub fn fit(
     method: Method,
     train: &[Execution],
-    pretrain: &[Execution],
+    pretrain: &dyn WindowSource,
     channels: &ChannelSet,
     settings: &MethodSettings,
 ) -> Result<Fitted, DetectorError> {
-    fit_windows(method, &channels.normal_windows(train)?, &channels.normal_windows(pretrain)?, channels, settings)
+    fit_windows(method, &channels.normal_windows(train)?, pretrain, channels, settings)
 }
 
 /// Fits `method` on normal sequences (and pre-trains on `pretrain`, for the methods that
-/// do).
+/// do). The LSTM-VAE streams its pre-training windows; the baselines that pre-train hold
+/// theirs.
 pub fn fit_windows(
     method: Method,
     train: &[RawWindow],
-    pretrain: &[RawWindow],
+    pretrain: &dyn WindowSource,
     channels: &ChannelSet,
     settings: &MethodSettings,
 ) -> Result<Fitted, DetectorError> {
     let b = &settings.baselines;
     b.check()?;
+    let held = || pretrain.collect();
     Ok(match method {
         Method::LstmVae | Method::LstmVaeFixed => {
             let kind = if method == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
@@ -191,9 +195,9 @@ pub fn fit_windows(
         Method::NominalBand => Fitted::Baseline(Box::new(baselines::nominal_band::NominalBand::fit(train, channels, b)?)),
         Method::HotellingT2 => Fitted::Baseline(Box::new(baselines::hotelling::HotellingT2::fit(train, channels, b)?)),
         Method::PcaT2Q => Fitted::Baseline(Box::new(baselines::hotelling::PcaT2Q::fit(train, channels, b)?)),
-        Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, pretrain, channels, b)?)),
-        Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, pretrain, channels, b)?)),
-        Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, pretrain, channels, b)?)),
-        Method::EncDecAd => Fitted::Baseline(Box::new(baselines::encdec_ad::EncDecAd::fit(train, pretrain, channels, b)?)),
+        Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, &held()?, channels, b)?)),
+        Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, &held()?, channels, b)?)),
+        Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, &held()?, channels, b)?)),
+        Method::EncDecAd => Fitted::Baseline(Box::new(baselines::encdec_ad::EncDecAd::fit(train, &held()?, channels, b)?)),
     })
 }

@@ -4,7 +4,7 @@
 
 use crate::plot::{Band, Chart, Figure, Line, Rgb, extent};
 use feedlab_dataset::channels::{FEATURES, SIGNALS};
-use feedlab_dataset::{Dataset, Execution};
+use feedlab_dataset::Execution;
 use std::collections::BTreeMap;
 
 const BAND: Rgb = [120, 150, 200];
@@ -44,25 +44,54 @@ fn band(nominal: &[&Execution], raw: bool, c: usize) -> NominalBand {
     (band, median)
 }
 
-/// Draws the grid (anomaly types down, channels across); `None` when the dataset has
-/// no anomalies.
-pub fn draw(dataset: &Dataset, raw: bool) -> Option<Figure> {
-    let channels: Vec<(&str, &str)> = if raw { SIGNALS.iter().map(|c| (c.name, c.unit)).collect() } else { FEATURES.iter().map(|c| (c.name, c.unit)).collect() };
-    // One example per type: the first of its kind in dataset order.
-    let mut examples: BTreeMap<&str, &Execution> = BTreeMap::new();
-    for e in &dataset.executions {
-        if let Some(t) = e.label.anomaly_type.as_deref() {
-            examples.entry(t).or_insert(e);
+/// Normal executions per set the band is drawn from, at most: the picture's memory does
+/// not grow with the dataset.
+pub const MAX_NOMINAL_PER_SET: usize = 256;
+
+/// What the picture shows, gathered from executions offered one at a time in dataset
+/// order: the first anomalous execution of each type, and the first
+/// [`MAX_NOMINAL_PER_SET`] normal executions of each set.
+#[derive(Debug, Default)]
+pub struct Examples {
+    anomalous: BTreeMap<String, Execution>,
+    normal: BTreeMap<String, Vec<Execution>>,
+}
+
+impl Examples {
+    /// Keeps `e` if the picture needs it.
+    pub fn offer(&mut self, e: &Execution) {
+        match e.label.anomaly_type.as_deref() {
+            Some(t) if !self.anomalous.contains_key(t) => {
+                self.anomalous.insert(t.to_string(), e.clone());
+            }
+            Some(_) => {}
+            None => {
+                let kept = self.normal.entry(e.info.set.clone()).or_default();
+                if kept.len() < MAX_NOMINAL_PER_SET {
+                    // The band reads the feeding window alone.
+                    let mut window = Execution { samples: e.feeding_window().cloned().collect(), ..e.clone() };
+                    window.samples.shrink_to_fit();
+                    kept.push(window);
+                }
+            }
         }
     }
+}
+
+/// Draws the grid (anomaly types down, channels across); `None` when the dataset has
+/// no anomalies.
+pub fn draw(picked: &Examples, raw: bool) -> Option<Figure> {
+    let channels: Vec<(&str, &str)> = if raw { SIGNALS.iter().map(|c| (c.name, c.unit)).collect() } else { FEATURES.iter().map(|c| (c.name, c.unit)).collect() };
+    let examples = &picked.anomalous;
     if examples.is_empty() {
         return None;
     }
     // The nominal band comes from normal executions of the examples' sets.
-    let nominal: Vec<&Execution> = dataset
-        .executions
+    let nominal: Vec<&Execution> = picked
+        .normal
         .iter()
-        .filter(|e| !e.label.is_anomalous() && examples.values().any(|a| a.info.set == e.info.set))
+        .filter(|(set, _)| examples.values().any(|a| &a.info.set == *set))
+        .flat_map(|(_, kept)| kept.iter())
         .collect();
     let bands: Vec<_> = (0..channels.len()).map(|c| band(&nominal, raw, c)).collect();
     let mut charts = Vec::new();

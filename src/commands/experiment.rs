@@ -9,6 +9,7 @@ use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::selection::Selection;
 use feedlab_dataset::shards::Shard;
 use feedlab_dataset::store::Kind;
 use feedlab_detector::channels::ChannelSet;
@@ -51,9 +52,11 @@ pub(crate) fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &Rec
 
 /// What a feeding study runs on, read and checked once.
 pub(crate) struct Prepared {
-    dataset: feedlab_dataset::Dataset,
+    manifest: feedlab_dataset::Manifest,
+    /// The evaluated set, held: every fold tests some of it and trains on the rest.
     set: Vec<Execution>,
-    pretrain: Vec<Execution>,
+    /// The pre-training set, read part by part by each fit that pre-trains on it.
+    pretrain: Selection,
     settings: MethodSettings,
     calibrating: folds::Calibrating,
     dataset_key: String,
@@ -115,27 +118,34 @@ impl Prepared {
             let record = RecordArgs::default();
             super::generate::run(&super::generate::GenerateArgs { scenario_text: text, ..super::generate::GenerateArgs::whole(scenario, dir, jobs, &record) })?;
         }
-        let dataset = feedlab_dataset::store::read(dir).with_context(|| format!("reading {}", dir.display()))?;
+        let reader = feedlab_dataset::store::Reader::open(dir).with_context(|| format!("reading {}", dir.display()))?;
+        let manifest = reader.manifest.clone();
         let scenario_text = match text {
             Some(text) => text.to_string(),
             None => std::fs::read_to_string(scenario).with_context(|| format!("reading {}", scenario.display()))?,
         };
-        if dataset.manifest.source.scenario_toml != scenario_text {
+        if manifest.source.scenario_toml != scenario_text {
             anyhow::bail!(
                 "{} was generated from another version of {} (delete the dataset to regenerate it)",
                 dir.display(),
                 scenario.display()
             );
         }
-        let of_set = |name: &str| -> Vec<Execution> { dataset.executions.iter().filter(|e| e.info.set == name).cloned().collect() };
         if exp.file.set == exp.file.pretrain_set {
             anyhow::bail!(
                 "the evaluated set and the pre-training set are both `{}`: a fold would pre-train on its own test executions (name another pretrain_set)",
                 exp.file.set
             );
         }
-        let set = of_set(&exp.file.set);
-        let pretrain = of_set(&exp.file.pretrain_set);
+        // One pass: the evaluated set is kept, the pre-training set only located.
+        let mut set = Vec::new();
+        let pretrain = Selection::of(reader, |e| {
+            if e.info.set == exp.file.set {
+                set.push(e.clone());
+            }
+            e.info.set == exp.file.pretrain_set
+        })
+        .with_context(|| format!("reading {}", dir.display()))?;
         if set.is_empty() {
             anyhow::bail!("{}: the dataset has no execution in set `{}`", dir.display(), exp.file.set);
         }
@@ -147,8 +157,8 @@ impl Prepared {
         // One target: the LSTM-VAE's own c (reported beside the cross-fitted one) aims at the study's.
         settings.lstm_vae.threshold.target_false_alarm_rate = calibration.target_false_alarm_rate;
         let calibrating = folds::Calibrating { groups: calibration.groups, target_false_alarm_rate: calibration.target_false_alarm_rate, min_alarm_steps: k };
-        let dataset_key = serde_json::to_string(&dataset.manifest.content_sha256)?;
-        Ok(Prepared { dataset, set, pretrain, settings, dataset_key, calibrating })
+        let dataset_key = serde_json::to_string(&manifest.content_sha256)?;
+        Ok(Prepared { manifest, set, pretrain, settings, dataset_key, calibrating })
     }
 
     pub(crate) fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
@@ -195,7 +205,7 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
         }
         None => None,
     };
-    let Prepared { dataset, set, settings, .. } = &prepared;
+    let Prepared { manifest, set, settings, .. } = &prepared;
     // External scores are checked before any fold runs: a bad file fails in seconds.
     let theirs = super::evaluate::pooled(external, set, settings)?;
     let pairs = pairs(exp, &prepared, other.as_ref());
@@ -225,8 +235,8 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
         ("burn".to_string(), "0.22.1".to_string()),
         ("burn_backend".to_string(), feedlab_detector::backend::name().to_string()),
         ("linfa-svm".to_string(), "0.8.1".to_string()),
-        ("dataset_generator".to_string(), dataset.manifest.source.generator.clone()),
-        ("mujoco".to_string(), dataset.manifest.source.mujoco_version.clone()),
+        ("dataset_generator".to_string(), manifest.source.generator.clone()),
+        ("mujoco".to_string(), manifest.source.mujoco_version.clone()),
     ]);
     let results = Results {
         protocol_version: PROTOCOL_VERSION,
@@ -234,12 +244,12 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
         versions,
         dataset: DatasetInfo {
             path: exp.dataset.display().to_string(),
-            scenario: dataset.manifest.source.scenario.clone(),
-            seed: dataset.manifest.source.seed,
+            scenario: manifest.source.scenario.clone(),
+            seed: manifest.source.seed,
             executions: set.len(),
             anomalous: set.iter().filter(|e| e.label.is_anomalous()).count(),
             participants: participants.len(),
-            content_sha256: dataset.manifest.content_sha256.clone(),
+            content_sha256: manifest.content_sha256.clone(),
         },
         config: exp.file.clone(),
         rows,
@@ -295,7 +305,7 @@ fn ablate(exp: &Experiment, real: &[Row], jobs: usize, out: &Path) -> Result<Vec
         let pooled = folds::run_all(&pair.study(exp), &cache, jobs)?;
         let rows = rows_of(exp, &pair, &pooled, |_| ablation::method_ids().collect());
         let difficulty = assess(&prepared.set, &exp.file.evaluation.bootstrap);
-        let sha = &prepared.dataset.manifest.content_sha256;
+        let sha = &prepared.manifest.content_sha256;
         entries.push(ablation::entry(part, sha, rows, real, &difficulty, &exp.file.evaluation));
     }
     Ok(entries)

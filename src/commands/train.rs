@@ -4,21 +4,34 @@ use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::series::TRAIN_SET;
 use feedlab_dataset::series_store;
-use feedlab_dataset::store::{self, Kind};
+use feedlab_dataset::selection::Selection;
+use feedlab_dataset::store::{self, Kind, Reader};
 use feedlab_detector::channels::{ChannelSet, RawWindow};
 use feedlab_detector::series::normal_chunks;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
+use feedlab_detector::window_source::NormalWindows;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
 
 /// Which executions of a dataset a command uses.
+/// Which executions of a dataset a command uses, read part by part (only they are held).
 pub fn executions_of_set(dir: &Path, set: &str) -> Result<Vec<Execution>> {
-    let dataset = feedlab_dataset::store::read(dir).with_context(|| format!("reading the dataset {}", dir.display()))?;
-    let chosen: Vec<Execution> = dataset.executions.into_iter().filter(|e| set == "all" || e.info.set == set).collect();
-    if chosen.is_empty() {
-        anyhow::bail!("{}: no execution in set `{set}` (sets: {:?})", dir.display(), dataset.manifest.counts.per_set.keys().collect::<Vec<_>>());
+    let reader = open_set(dir, set)?;
+    reader.select(|e| in_set(e, set), |e| e).with_context(|| format!("reading the dataset {}", dir.display()))
+}
+
+fn in_set(e: &Execution, set: &str) -> bool {
+    set == "all" || e.info.set == set
+}
+
+/// The dataset at `dir`, opened, if its manifest counts executions in `set`.
+fn open_set(dir: &Path, set: &str) -> Result<Reader> {
+    let reader = Reader::open(dir).with_context(|| format!("reading the dataset {}", dir.display()))?;
+    let per_set = &reader.manifest.counts.per_set;
+    if reader.manifest.counts.executions == 0 || (set != "all" && !per_set.contains_key(set)) {
+        anyhow::bail!("{}: no execution in set `{set}` (sets: {:?})", dir.display(), per_set.keys().collect::<Vec<_>>());
     }
-    Ok(chosen)
+    Ok(reader)
 }
 
 /// Reads a detector configuration TOML (sections `[model]`, `[training]`, `[threshold]`).
@@ -44,8 +57,8 @@ struct Training {
     train: Vec<RawWindow>,
     /// The participant of each (feeding data; empty for series, which have no people).
     people: Vec<u32>,
-    /// Normal pre-training sequences.
-    pretrain: Vec<RawWindow>,
+    /// The pre-training executions, read part by part when the model pre-trains.
+    pretrain: Selection,
     channels: ChannelSet,
 }
 
@@ -69,16 +82,26 @@ fn training_windows(args: &TrainArgs, steps: usize) -> Result<Training> {
         }
         let train = normal_chunks(&series, &channels, steps, 0)?;
         println!("{} anomaly-free chunks of {steps} samples from {} training series", train.len(), series.len());
-        return Ok(Training { train, people: Vec::new(), pretrain: Vec::new(), channels });
+        return Ok(Training { train, people: Vec::new(), pretrain: Selection::empty(), channels });
     }
     let channels = ChannelSet::parse(args.channels)?;
-    let executions = executions_of_set(args.data, args.set)?;
-    let train = channels.normal_windows(&executions)?;
-    // normal_windows keeps the executions' order, leaving out the anomalous ones.
-    let people = executions.iter().filter(|e| !e.label.is_anomalous()).map(|e| e.info.participant_id).collect();
+    // Part by part: what is kept is each normal training execution's feeding window.
+    let reader = open_set(args.data, args.set)?;
+    let (mut train, mut people) = (Vec::new(), Vec::new());
+    for part in reader.parts() {
+        for e in part.with_context(|| format!("reading the dataset {}", args.data.display()))? {
+            if in_set(&e, args.set) && !e.label.is_anomalous() {
+                train.push(channels.window(&e)?);
+                people.push(e.info.participant_id);
+            }
+        }
+    }
     let pretrain = match args.pretrain {
-        Some(dir) => channels.normal_windows(&executions_of_set(dir, args.pretrain_set)?)?,
-        None => Vec::new(),
+        Some(dir) => {
+            let set = args.pretrain_set;
+            Selection::of(open_set(dir, set)?, |e| in_set(e, set)).with_context(|| format!("reading the dataset {}", dir.display()))?
+        }
+        None => Selection::empty(),
     };
     Ok(Training { train, people, pretrain, channels })
 }
@@ -106,6 +129,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         bar.set_position(e.epoch as u64);
         bar.set_message(format!("loss {:.1} train / {:.1} valid, {:.2} s/epoch", e.train_loss, e.valid_loss, e.duration_secs));
     };
+    let pretrain = NormalWindows { executions: &pretrain, channels: &channels };
     let mut detector = LstmVaeDetector::fit_windows(&train, &pretrain, &channels, (*config).clone(), &mut on_epoch)?;
     let mut distinct = people.clone();
     distinct.sort_unstable();

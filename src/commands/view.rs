@@ -52,14 +52,15 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
     if store::kind(dir).is_ok_and(|k| k == store::Kind::Series) {
         return run_series(dir, execution_id, model, args);
     }
-    let dataset = store::read(dir)?;
+    let reader = store::Reader::open(dir)?;
     let detector = model.map(|m| LstmVaeDetector::load(m, None)).transpose()?;
-    let stored = dataset
-        .executions
-        .iter()
-        .find(|e| e.info.execution_id == execution_id)
-        .with_context(|| format!("{}: no execution {execution_id} (it holds {})", dir.display(), dataset.executions.len()))?;
-    let source = &dataset.manifest.source;
+    let held = reader.manifest.counts.executions;
+    let stored = reader
+        .select(|e| e.info.execution_id == execution_id, |e| e)?
+        .pop()
+        .with_context(|| format!("{}: no execution {execution_id} (it holds {held})", dir.display()))?;
+    let stored = &stored;
+    let source = &reader.manifest.source;
     let mut scenario = match scenario_override {
         Some(path) => Scenario::load(path)?,
         None => Scenario::parse(&PathBuf::from(&source.scenario_path), &source.scenario_toml)

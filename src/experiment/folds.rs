@@ -7,15 +7,16 @@ use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::external_scores::Expected;
 use feedlab_dataset::folds_file::{FoldRow, Role};
+use feedlab_dataset::selection::Selection;
 use feedlab_dataset::shards::Shard;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::{CalibratedC, Outcome};
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::threshold::{ThresholdKind, alarm_statistic};
+use feedlab_detector::window_source::NormalWindows;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use super::results::MethodId;
-use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -88,36 +89,32 @@ pub(crate) fn outcomes<'e>(executions: impl IntoIterator<Item = &'e Execution>, 
 
 /// The executions one fold learns from and tests on. Built only by [`Fold::new`], which
 /// removes the held-out participant from everything the methods fit on.
-pub struct Fold<'a> {
+pub struct Fold {
     train: Vec<Execution>,
     test: Vec<Execution>,
-    /// Borrowed when the held-out participant is not in it (no copy of a large set).
-    pretrain: Cow<'a, [Execution]>,
+    /// Read part by part when a method pre-trains (it can be far larger than memory).
+    pretrain: Selection,
 }
 
-impl<'a> Fold<'a> {
+impl Fold {
     /// The fold holding out `participant_id` of `set`, tested on that participant's
     /// executions in `tested` (`set` itself, or another robot's executions of the same
     /// people), pre-training on `pretrain` (empty for methods that do not pre-train)
     /// without that participant. Refused when nothing of the pre-training set would be
     /// left, or when `tested` has nothing of the participant.
-    pub fn new(set: &[Execution], tested: &[Execution], pretrain: &'a [Execution], participant_id: u32, pretrain_set: &str) -> Result<Fold<'a>> {
+    pub fn new(set: &[Execution], tested: &[Execution], pretrain: &Selection, participant_id: u32, pretrain_set: &str) -> Result<Fold> {
         let train: Vec<Execution> = set.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
         let test: Vec<Execution> = tested.iter().filter(|e| e.info.participant_id == participant_id).cloned().collect();
         if test.is_empty() {
             anyhow::bail!("participant {participant_id} has no executions in the set the study tests on");
         }
-        let pretrain = if pretrain.iter().any(|e| e.info.participant_id == participant_id) {
-            let kept: Vec<Execution> = pretrain.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
-            if kept.is_empty() {
-                anyhow::bail!(
-                    "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
-                );
-            }
-            Cow::Owned(kept)
-        } else {
-            Cow::Borrowed(pretrain)
-        };
+        let kept = pretrain.filter(|m| m.participant_id != participant_id);
+        if kept.is_empty() && !pretrain.is_empty() {
+            anyhow::bail!(
+                "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
+            );
+        }
+        let pretrain = kept;
         Ok(Fold { train, test, pretrain })
     }
 
@@ -132,7 +129,7 @@ impl<'a> Fold<'a> {
     }
 
     /// The pre-training executions, without the held-out participant.
-    pub fn pretrain(&self) -> &[Execution] {
+    pub fn pretrain(&self) -> &Selection {
         &self.pretrain
     }
 
@@ -140,7 +137,7 @@ impl<'a> Fold<'a> {
     /// dealt in turn over the sorted ids): each learns from the fold's training and
     /// pre-training executions without its group, and is scored on the group's normal
     /// executions. Built from the fold, so the held-out participant is in none of them.
-    pub fn cross_fits(&self, groups: usize) -> Vec<CrossFit<'_>> {
+    pub fn cross_fits(&self, groups: usize) -> Vec<CrossFit> {
         let mut people: Vec<u32> = self.train.iter().map(|e| e.info.participant_id).collect();
         people.sort_unstable();
         people.dedup();
@@ -150,11 +147,7 @@ impl<'a> Fold<'a> {
                 let outside = |e: &&Execution| !group.contains(&e.info.participant_id);
                 let train = self.train.iter().filter(outside).cloned().collect();
                 let calibration = self.train.iter().filter(|e| group.contains(&e.info.participant_id) && !e.label.is_anomalous()).cloned().collect();
-                let pretrain = if self.pretrain.iter().any(|e| group.contains(&e.info.participant_id)) {
-                    Cow::Owned(self.pretrain.iter().filter(outside).cloned().collect())
-                } else {
-                    Cow::Borrowed(&*self.pretrain)
-                };
+                let pretrain = self.pretrain.filter(|m| !group.contains(&m.participant_id));
                 CrossFit { people: group, train, pretrain, calibration }
             })
             .collect()
@@ -163,13 +156,13 @@ impl<'a> Fold<'a> {
 
 /// One group of a fold's training people scored by a model fitted without them: what c
 /// is chosen on, so that it reflects a person the model never saw.
-pub struct CrossFit<'f> {
+pub struct CrossFit {
     /// The group's participants.
     pub people: Vec<u32>,
     /// What the model learns from: the fold's training executions without the group.
     pub train: Vec<Execution>,
     /// The fold's pre-training executions without the group.
-    pub pretrain: Cow<'f, [Execution]>,
+    pub pretrain: Selection,
     /// The group's normal executions, scored for c.
     pub calibration: Vec<Execution>,
 }
@@ -209,7 +202,7 @@ fn cross_fitted_pools(job: &Job, fold: &Fold, settings: &MethodSettings, calibra
     // checkpoint carries both.
     let methods = if job.methods.iter().any(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed)) { vec![Method::LstmVae, Method::LstmVaeFixed] } else { job.methods.clone() };
     for cf in fold.cross_fits(calibrating.groups) {
-        let model = method::fit(job.methods[0], &cf.train, &cf.pretrain, job.input, settings)
+        let model = method::fit(job.methods[0], &cf.train, &NormalWindows { executions: &cf.pretrain, channels: job.input }, job.input, settings)
             .with_context(|| format!("cross-fitting c: fitting without participants {:?}", cf.people))?;
         for (m, margins) in margins_per_method(&model, &methods, &cf.calibration, job.input)? {
             pools.entry(m).or_default().extend(margins.iter().map(|s| alarm_statistic(&s.margin, calibrating.min_alarm_steps)));
@@ -225,7 +218,7 @@ fn cross_fitted_pools(job: &Job, fold: &Fold, settings: &MethodSettings, calibra
 /// the cross-fitted c, so that `feedlab detect --model` runs what the study measured.
 fn run_job(job: &Job, fold: &Fold, settings: &MethodSettings, calibrating: &Calibrating, model_dir: &Path) -> Result<BTreeMap<Method, Vec<Outcome>>> {
     let test = fold.test();
-    let mut fitted = method::fit(job.methods[0], fold.train(), fold.pretrain(), job.input, settings)?;
+    let mut fitted = method::fit(job.methods[0], fold.train(), &NormalWindows { executions: fold.pretrain(), channels: job.input }, job.input, settings)?;
     let pools = cross_fitted_pools(job, fold, settings, calibrating)?;
     let within_c = match &fitted {
         Fitted::LstmVae(detector, _) => Some(detector.calibration.clone()),
@@ -262,7 +255,7 @@ pub struct Study<'a> {
     /// executions of the same people (a cross-robot study).
     pub tested: &'a [Execution],
     /// The pre-training set.
-    pub pretrain: &'a [Execution],
+    pub pretrain: &'a Selection,
     /// Its name, for messages.
     pub pretrain_set: &'a str,
     /// Method settings.
@@ -294,8 +287,10 @@ pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
     for (fold, &p) in (0u32..).zip(&participants(study.set)?) {
         let data = Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set)?;
         let normal = |e: &&Execution| !e.label.is_anomalous();
-        let roles = data.train().iter().filter(normal).map(|e| (Role::Train, e)).chain(data.pretrain().iter().filter(normal).map(|e| (Role::Pretrain, e))).chain(data.test().iter().map(|e| (Role::Test, e)));
-        rows.extend(roles.map(|(role, e)| FoldRow { fold, held_out_participant: Some(p), role, execution_id: e.info.execution_id, participant_id: Some(e.info.participant_id) }));
+        let member = |e: &Execution| (e.info.execution_id, e.info.participant_id);
+        let pretrain = data.pretrain().members().iter().filter(|m| !m.anomalous).map(|m| (Role::Pretrain, (m.execution_id, m.participant_id)));
+        let roles = data.train().iter().filter(normal).map(|e| (Role::Train, member(e))).chain(pretrain).chain(data.test().iter().map(|e| (Role::Test, member(e))));
+        rows.extend(roles.map(|(role, (execution_id, participant_id))| FoldRow { fold, held_out_participant: Some(p), role, execution_id, participant_id: Some(participant_id) }));
     }
     Ok(rows)
 }
@@ -397,7 +392,8 @@ fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, c
         }
     }
     let started = Instant::now();
-    let pretrain = if job.pretrain { pretrain } else { &[] };
+    let none = Selection::empty();
+    let pretrain = if job.pretrain { pretrain } else { &none };
     let data = Fold::new(set, tested, pretrain, job.participant_id, pretrain_set)?;
     std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
     let outcomes = run_job(job, &data, settings, calibrating, &cache.join(format!("{name}.model")))?;
@@ -432,12 +428,14 @@ mod tests {
     fn a_fold_never_learns_from_its_held_out_participant() {
         let set: Vec<Execution> = (0..12).map(|i| execution(i, i % 3, "train")).collect();
         // The pre-training set shares participants 1 and 2 with the evaluated set.
-        let pretrain: Vec<Execution> = (12..20).map(|i| execution(i, 1 + i % 3, "pretrain")).collect();
+        let pretrain = Selection::in_memory((12..20).map(|i| execution(i, 1 + i % 3, "pretrain")).collect());
         for p in 0..3 {
             let fold = Fold::new(&set, &set, &pretrain, p, "pretrain").expect("fold");
             assert!(fold.test().iter().all(|e| e.info.participant_id == p));
             assert_eq!(fold.test().len(), 4);
-            assert!(fold.train().iter().chain(fold.pretrain()).all(|e| e.info.participant_id != p), "fold {p} learns from its test participant");
+            assert!(fold.train().iter().all(|e| e.info.participant_id != p), "fold {p} trains on its test participant");
+            assert!(fold.pretrain().members().iter().all(|m| m.participant_id != p), "fold {p} pre-trains on its test participant");
+            assert_eq!(fold.pretrain().len(), if p == 0 { 8 } else { 5 }, "fold {p} keeps the rest of the pre-training set");
             assert_eq!(fold.train().len() + fold.test().len(), set.len());
         }
     }
@@ -445,7 +443,7 @@ mod tests {
     #[test]
     fn a_pretraining_set_of_only_the_held_out_participant_is_refused() {
         let set: Vec<Execution> = (0..4).map(|i| execution(i, i % 2, "train")).collect();
-        let pretrain: Vec<Execution> = (4..6).map(|i| execution(i, 1, "pretrain")).collect();
+        let pretrain = Selection::in_memory((4..6).map(|i| execution(i, 1, "pretrain")).collect());
         let err = Fold::new(&set, &set, &pretrain, 1, "pretrain").err().expect("refused").to_string();
         assert!(err.contains("`pretrain`") && err.contains("participant 1"), "{err}");
         assert!(Fold::new(&set, &set, &pretrain, 0, "pretrain").is_ok());
@@ -457,28 +455,28 @@ mod tests {
         let a: Vec<Execution> = (0..12).map(|i| execution(i, i % 3, "train")).collect();
         let b: Vec<Execution> = (100..112).map(|i| execution(i, i % 3, "train")).collect();
         for p in 0..3 {
-            let fold = Fold::new(&a, &b, &[], p, "pretrain").expect("fold");
+            let fold = Fold::new(&a, &b, &Selection::empty(), p, "pretrain").expect("fold");
             assert!(fold.train().iter().all(|e| e.info.execution_id < 100 && e.info.participant_id != p), "fold {p} trains on robot A without its person");
             assert!(fold.test().iter().all(|e| e.info.execution_id >= 100 && e.info.participant_id == p), "fold {p} tests its person on robot B");
             assert_eq!((fold.train().len(), fold.test().len()), (8, 4));
         }
         // A person robot B never fed is refused, not tested on nothing.
         let few: Vec<Execution> = b.iter().filter(|e| e.info.participant_id != 2).cloned().collect();
-        let err = Fold::new(&a, &few, &[], 2, "pretrain").err().expect("refused").to_string();
+        let err = Fold::new(&a, &few, &Selection::empty(), 2, "pretrain").err().expect("refused").to_string();
         assert!(err.contains("participant 2 has no executions"), "{err}");
     }
 
     #[test]
     fn cross_fits_never_see_the_held_out_person_and_score_each_training_person_once() {
         let set: Vec<Execution> = (0..32).map(|i| execution(i, i % 8, "train")).collect();
-        let pretrain: Vec<Execution> = (32..40).map(|i| execution(i, i % 8, "pretrain")).collect();
+        let pretrain = Selection::in_memory((32..40).map(|i| execution(i, i % 8, "pretrain")).collect());
         for p in 0..8 {
             let fold = Fold::new(&set, &set, &pretrain, p, "pretrain").expect("fold");
             let fits = fold.cross_fits(2);
             assert_eq!(fits.len(), 2);
             let mut scored: Vec<u32> = Vec::new();
             for cf in &fits {
-                let learns: Vec<u32> = cf.train.iter().chain(cf.pretrain.iter()).map(|e| e.info.participant_id).collect();
+                let learns: Vec<u32> = cf.train.iter().map(|e| e.info.participant_id).chain(cf.pretrain.members().iter().map(|m| m.participant_id)).collect();
                 assert!(!learns.contains(&p), "fold {p}: a cross-fit learns from the held-out person");
                 assert!(cf.calibration.iter().all(|e| e.info.participant_id != p && cf.people.contains(&e.info.participant_id)));
                 assert!(learns.iter().all(|q| !cf.people.contains(q)), "fold {p}: group {:?} is scored by a model that learnt from it", cf.people);
@@ -521,13 +519,14 @@ mod tests {
         let input = ChannelSet::raw17();
         let settings = MethodSettings::default();
         let calibrating = Calibrating { groups: 3, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
+        let no_pretraining = Selection::empty();
         let study = Study {
             inputs: std::slice::from_ref(&input),
             pretrain_inputs: &[],
             methods: &[Method::NominalBand],
             set: &set,
             tested: &set,
-            pretrain: &[],
+            pretrain: &no_pretraining,
             pretrain_set: "pretrain",
             settings: &settings,
             dataset_key: "shifted",
@@ -550,7 +549,7 @@ mod tests {
         // learnt from them, promises the same and flags far more of a new person.
         let (mut flagged, mut normal) = (0, 0);
         for p in participants(&set).expect("people") {
-            let fold = Fold::new(&set, &set, &[], p, "pretrain").expect("fold");
+            let fold = Fold::new(&set, &set, &Selection::empty(), p, "pretrain").expect("fold");
             let fitted = method::fit(Method::NominalBand, fold.train(), &[], &input, &settings).expect("fit");
             let own: Vec<f64> = fitted.margins_of(fold.train(), &input).expect("margins").iter().map(|m| alarm_statistic(&m.margin, 2)).collect();
             let c = CalibratedC::from_pool(&own, 0.05).c;

@@ -423,3 +423,33 @@ fn a_series_model_streams_in_chunks_of_its_training_length() {
     }
     assert_eq!(restarted, 19, "every chunk boundary of the 400 samples was compared");
 }
+
+/// Pre-training read part by part from the dataset folder, with its sequences past a
+/// zero memory budget (so in a temporary file), gives the detector that pre-training on
+/// executions held in memory gives: the same losses and the same scores, bit for bit.
+#[test]
+fn pretraining_streamed_from_disk_and_spilled_to_a_file_gives_the_same_detector() {
+    use feedlab_dataset::selection::Selection;
+    use feedlab_dataset::store::Reader;
+    use feedlab_detector::window_source::NormalWindows;
+    let f = fixture();
+    let channels = ChannelSet::raw17();
+    let mut config = small_config();
+    config.training.max_epochs = 3;
+    // The test set's executions stand in for another person's pre-training data.
+    let held = LstmVaeDetector::fit(&f.train, &f.test, &channels, config.clone(), &mut |_| {}).expect("in memory");
+    let on_disk = Selection::of(Reader::open(&f.data).expect("opens"), |e| e.info.set == "test").expect("selected");
+    assert_eq!(on_disk.len(), f.test.len());
+    config.training.pretrain_memory_mib = 0;
+    let train = channels.normal_windows(&f.train).expect("windows");
+    let streamed = LstmVaeDetector::fit_windows(&train, &NormalWindows { executions: &on_disk, channels: &channels }, &channels, config, &mut |_| {})
+        .expect("streamed");
+    let losses = |d: &LstmVaeDetector| -> Vec<(String, usize, f64, f64)> {
+        d.report.stages.iter().flat_map(|s| s.epochs.iter().map(|e| (e.stage.clone(), e.epoch, e.train_loss, e.valid_loss))).collect()
+    };
+    assert_eq!(held.report.stages[0].stage, "pretrain");
+    assert_eq!(held.report.stages[0].train_sequences + held.report.stages[0].valid_sequences, NORMAL_TEST as usize);
+    assert_eq!(losses(&held), losses(&streamed));
+    let scores = |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
+    assert_eq!(scores(&held), scores(&streamed));
+}

@@ -8,6 +8,7 @@ use super::training::EpochReport;
 use crate::calibration::{median, person_groups};
 use crate::channels::RawWindow;
 use crate::error::DetectorError;
+use crate::window_source::WindowSource;
 use crate::threshold::{ThresholdKind, c_for_false_alarm_rate};
 
 /// How the checkpoint's c was chosen across people, and what it replaced.
@@ -46,7 +47,7 @@ impl LstmVaeDetector {
         &mut self,
         train: &[RawWindow],
         people: &[u32],
-        pretrain: &[RawWindow],
+        pretrain: &dyn WindowSource,
         groups: usize,
         on_epoch: &mut dyn FnMut(&EpochReport),
     ) -> Result<(), DetectorError> {

@@ -59,6 +59,10 @@ pub struct TrainingConfig {
     pub validation_fraction: f64,
     /// Seed of the split, the shuffling, the corruption and the latent samples.
     pub seed: u64,
+    /// Memory the pre-training sequences may hold, MiB; past it they are kept in a
+    /// temporary file and read back batch by batch. Changes no result, only where the
+    /// sequences live, so pre-training on many executions does not grow the process.
+    pub pretrain_memory_mib: usize,
 }
 
 impl Default for TrainingConfig {
@@ -70,6 +74,7 @@ impl Default for TrainingConfig {
             patience: 4,
             validation_fraction: 0.2,
             seed: 0,
+            pretrain_memory_mib: 16,
         }
     }
 }

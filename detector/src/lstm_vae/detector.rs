@@ -12,7 +12,7 @@ use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
 use super::config::{CheckedConfig, LstmVaeConfig};
-use super::data::Sequences;
+use super::data::{SequenceStore, Sequences};
 use super::host_step::HostModel;
 use super::inference::{StreamingDetector, score_ragged};
 use super::model::LstmVae;
@@ -21,6 +21,7 @@ use crate::backend;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::preprocess::Preprocessor;
+use crate::window_source::WindowSource;
 use crate::method::StepMargins;
 use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate, margins};
 
@@ -181,10 +182,12 @@ impl LstmVaeDetector {
     }
 
     /// Fits the detector on normal sequences: feeding windows of non-anomalous
-    /// executions, or anomaly-free chunks of imported series.
+    /// executions, or anomaly-free chunks of imported series. The pre-training windows
+    /// are read in one pass, preprocessed as they come, and held within
+    /// `training.pretrain_memory_mib` ([`SequenceStore`]).
     pub fn fit_windows(
         train_windows: &[RawWindow],
-        pretrain_windows: &[RawWindow],
+        pretrain_windows: &dyn WindowSource,
         channels: &ChannelSet,
         config: LstmVaeConfig,
         on_epoch: &mut dyn FnMut(&EpochReport),
@@ -215,17 +218,19 @@ impl LstmVaeDetector {
         let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
         let mut stages = Vec::new();
 
-        if pretrain_windows.len() >= 2 {
-            let all = sequences(pretrain_windows)?;
-            let (tr, va) = split(all.len(), t.validation_fraction, t.seed.wrapping_add(1));
-            let (m, report) = train_stage(model, &subset(&all, &tr), &subset(&all, &va), &config, "pretrain", &train_device, on_epoch);
+        let mut pretrain = SequenceStore::new(config.model.steps, channels.len(), t.pretrain_memory_mib.saturating_mul(1 << 20));
+        pretrain_windows.each(&mut |w| pretrain.push(&preprocessor.window(&w)?))?;
+        if pretrain.len() >= 2 {
+            let (tr, va) = split(pretrain.len(), t.validation_fraction, t.seed.wrapping_add(1));
+            let (m, report) = train_stage(model, &pretrain.view(tr), &pretrain.view(va), &config, "pretrain", &train_device, on_epoch)?;
             model = m;
             stages.push(report);
         }
+        drop(pretrain);
         let all = sequences(train_windows)?;
         let parts = Parts::new(all.len(), t.validation_fraction, config.threshold.holdout_fraction, t.seed);
         let valid = subset(&all, &parts.early_stopping);
-        let (model, report) = train_stage(model, &subset(&all, &parts.weights), &valid, &config, "train", &train_device, on_epoch);
+        let (model, report) = train_stage(model, &subset(&all, &parts.weights), &valid, &config, "train", &train_device, on_epoch)?;
         stages.push(report);
         let model = model.valid();
 

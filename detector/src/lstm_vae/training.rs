@@ -13,7 +13,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::config::CheckedConfig;
-use super::data::{Sequences, normal_noise};
+use super::data::{Batches, normal_noise};
+use crate::error::DetectorError;
 use super::model::{LstmVae, loss, progress_prior};
 use crate::lstm::{kernel, threads};
 
@@ -77,11 +78,11 @@ impl StageReport {
 }
 
 /// Validation loss: clean inputs, z at its mean, whole set in batches.
-fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior: &Tensor<3>, device: &Device) -> (f64, f64, f64) {
+fn validation_loss(model: &LstmVae, valid: &dyn Batches, batch_size: usize, prior: &Tensor<3>, device: &Device) -> Result<(f64, f64, f64), DetectorError> {
     let mut sums = (0.0, 0.0, 0.0);
     let indices: Vec<usize> = (0..valid.len()).collect();
     for chunk in indices.chunks(batch_size) {
-        let x = valid.batch(chunk, device);
+        let x = valid.batch(chunk, device)?;
         let out = model.forward(x.clone(), None);
         let (total, nll, kl) = loss(x, &out, prior.clone());
         let n = chunk.len() as f64;
@@ -90,7 +91,7 @@ fn validation_loss(model: &LstmVae, valid: &Sequences, batch_size: usize, prior:
         sums.2 += kl.into_scalar::<f32>() as f64 * n;
     }
     let n = valid.len().max(1) as f64;
-    (sums.0 / n, sums.1 / n, sums.2 / n)
+    Ok((sums.0 / n, sums.1 / n, sums.2 / n))
 }
 
 /// Rows of a mini-batch that one thread backpropagates on its own copy of the model
@@ -190,13 +191,13 @@ impl ModuleVisitor for AddGrads<'_> {
 /// epoch as it ends (for progress bars).
 pub fn train_stage(
     mut model: LstmVae,
-    train: &Sequences,
-    valid: &Sequences,
+    train: &dyn Batches,
+    valid: &dyn Batches,
     config: &CheckedConfig,
     stage: &str,
     device: &Device,
     on_epoch: &mut dyn FnMut(&EpochReport),
-) -> (LstmVae, StageReport) {
+) -> Result<(LstmVae, StageReport), DetectorError> {
     let t = &config.training;
     let plain = device.clone().without_autodiff();
     let prior = progress_prior(&config.model, device);
@@ -206,7 +207,7 @@ pub fn train_stage(
     let stage_salt = stage.bytes().fold(0u64, |h, b| h.wrapping_mul(31).wrapping_add(b as u64));
     let mut rng = ChaCha8Rng::seed_from_u64(t.seed ^ stage_salt);
 
-    let (best_loss, _, _) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain);
+    let (best_loss, _, _) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain)?;
     let mut best = (model.clone(), 0, best_loss);
     let mut report = StageReport {
         stage: stage.to_string(),
@@ -225,12 +226,12 @@ pub fn train_stage(
         order.shuffle(&mut rng);
         let mut loss_sum = 0.0;
         for chunk in order.chunks(t.batch_size) {
-            let x = train.batch(chunk, device);
+            let x = train.batch(chunk, device)?;
             let (m, batch_loss) = train_batch(model, &mut optim, x, &prior, config, &mut rng);
             model = m;
             loss_sum += batch_loss * chunk.len() as f64;
         }
-        let (valid_loss, valid_nll, valid_kl) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain);
+        let (valid_loss, valid_nll, valid_kl) = validation_loss(&model.valid(), valid, t.batch_size, &prior_plain, &plain)?;
         let epoch_report = EpochReport {
             stage: stage.to_string(),
             epoch,
@@ -255,7 +256,7 @@ pub fn train_stage(
     }
     report.best_epoch = best.1;
     report.best_valid_loss = best.2;
-    (best.0, report)
+    Ok((best.0, report))
 }
 
 /// Splits `n` items into training and validation indices (validation share `fraction`,
@@ -273,6 +274,7 @@ mod tests {
     use super::*;
     use crate::backend;
     use crate::lstm_vae::LstmVaeConfig;
+    use crate::lstm_vae::data::Sequences;
 
     /// Every parameter's gradient, in the model's order.
     struct Collect<'a> {
