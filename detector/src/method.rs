@@ -173,8 +173,8 @@ pub fn fit(
 }
 
 /// Fits `method` on normal sequences (and pre-trains on `pretrain`, for the methods that
-/// do). The LSTM-VAE streams its pre-training windows; the baselines that pre-train hold
-/// theirs.
+/// do). Pre-training windows stream: the LSTM-VAE holds them within its memory budget,
+/// the baselines that pre-train hold their preprocessed steps.
 pub fn fit_windows(
     method: Method,
     train: &[RawWindow],
@@ -184,7 +184,6 @@ pub fn fit_windows(
 ) -> Result<Fitted, DetectorError> {
     let b = &settings.baselines;
     b.check()?;
-    let held = || pretrain.collect();
     Ok(match method {
         Method::LstmVae | Method::LstmVaeFixed => {
             let kind = if method == Method::LstmVae { ThresholdKind::StateBased } else { ThresholdKind::Fixed };
@@ -195,9 +194,9 @@ pub fn fit_windows(
         Method::NominalBand => Fitted::Baseline(Box::new(baselines::nominal_band::NominalBand::fit(train, channels, b)?)),
         Method::HotellingT2 => Fitted::Baseline(Box::new(baselines::hotelling::HotellingT2::fit(train, channels, b)?)),
         Method::PcaT2Q => Fitted::Baseline(Box::new(baselines::hotelling::PcaT2Q::fit(train, channels, b)?)),
-        Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, &held()?, channels, b)?)),
-        Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, &held()?, channels, b)?)),
-        Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, &held()?, channels, b)?)),
-        Method::EncDecAd => Fitted::Baseline(Box::new(baselines::encdec_ad::EncDecAd::fit(train, &held()?, channels, b)?)),
+        Method::Osvm => Fitted::Baseline(Box::new(baselines::osvm::Osvm::fit(train, pretrain, channels, b)?)),
+        Method::HmmGp => Fitted::Baseline(Box::new(baselines::hmm_gp::HmmGp::fit(train, pretrain, channels, b)?)),
+        Method::Ae => Fitted::Baseline(Box::new(baselines::autoencoder::Autoencoder::fit(train, pretrain, channels, b)?)),
+        Method::EncDecAd => Fitted::Baseline(Box::new(baselines::encdec_ad::EncDecAd::fit(train, pretrain, channels, b)?)),
     })
 }

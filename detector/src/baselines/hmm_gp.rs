@@ -10,6 +10,7 @@
 
 
 use super::{Baseline, BaselineConfig, prepare, sequences};
+use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm_vae::training::split;
@@ -188,7 +189,7 @@ fn to_f64(rows: &[Vec<f32>]) -> Sequence {
 impl HmmGp {
     /// Fits the HMM on 70% of the normal training and pre-training executions and the
     /// threshold regression on the other 30%.
-    pub fn fit(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
+    pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config.steps)?;
         let all: Vec<Sequence> = prepared.train.iter().chain(&prepared.pretrain).map(|s| to_f64(s)).collect();
         let (tr, va) = split(all.len(), config.validation_fraction, config.seed);

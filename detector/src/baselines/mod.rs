@@ -16,6 +16,7 @@ pub mod random;
 
 use serde::{Deserialize, Serialize};
 
+use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
@@ -158,16 +159,21 @@ pub(crate) struct Prepared {
     pub pretrain: Vec<Vec<Vec<f32>>>,
 }
 
-/// `train` and `pretrain` are the normal windows (anomalous ones already left out).
-pub(crate) fn prepare(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
+/// `train` and `pretrain` are the normal windows (anomalous ones already left out); the
+/// pre-training windows are preprocessed as they stream, so only their `steps` rows are
+/// held.
+pub(crate) fn prepare(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
     if train.len() < 2 {
         return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal sequences, got {}", train.len())));
     }
     let preprocessor = Preprocessor::fit(channels, train, steps)?;
-    let apply = |ws: &[RawWindow]| ws.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>();
-    let train = apply(train)?;
-    let pretrain = apply(pretrain)?;
-    Ok(Prepared { preprocessor, train, pretrain })
+    let train = train.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
+    let mut held = Vec::new();
+    pretrain.each(&mut |w| {
+        held.push(preprocessor.window(&w)?);
+        Ok(())
+    })?;
+    Ok(Prepared { preprocessor, train, pretrain: held })
 }
 
 /// Step times and preprocessed rows of one window.

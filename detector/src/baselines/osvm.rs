@@ -8,6 +8,7 @@ use linfa_svm::Svm;
 use ndarray::{Array1, ArrayView1};
 
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows};
+use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
@@ -24,7 +25,7 @@ pub struct Osvm {
 impl Osvm {
     /// Fits on the pre-training set's normal windows when there is one (as the paper did
     /// for the 17 signals), otherwise on the training set's.
-    pub fn fit(train: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
+    pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config.steps)?;
         let source = if prepared.pretrain.is_empty() { &prepared.train } else { &prepared.pretrain };
         let windows: Vec<Vec<f32>> = source.iter().flat_map(|s| sliding_windows(s, config.window)).collect();

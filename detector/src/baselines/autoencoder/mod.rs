@@ -16,6 +16,7 @@ use burn::prelude::*;
 
 use super::nn::{batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
+use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
@@ -66,7 +67,7 @@ pub struct Autoencoder {
 
 impl Autoencoder {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
+    pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config.steps)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let width = train_w[0].len();

@@ -18,6 +18,7 @@ use burn::prelude::*;
 
 use super::nn::{batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
+use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
@@ -85,7 +86,7 @@ pub struct EncDecAd {
 
 impl EncDecAd {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[RawWindow], pretrain: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
+    pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config.steps)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let d = channels.len();
