@@ -234,12 +234,12 @@ impl Reader {
         Parts { reader: self, next: 0, counts: Counts::default(), checked: false }
     }
 
-    /// The executions `keep` accepts, each made into what the caller holds by `map`, in
-    /// id order, reading one part at a time: what lives in memory is what `map` keeps.
-    pub fn select<T>(&self, mut keep: impl FnMut(&Execution) -> bool, mut map: impl FnMut(Execution) -> T) -> Result<Vec<T>, DatasetError> {
+    /// The executions `keep` accepts, in id order, reading one part at a time: only they
+    /// are held.
+    pub fn select(&self, mut keep: impl FnMut(&Execution) -> bool) -> Result<Vec<Execution>, DatasetError> {
         let mut chosen = Vec::new();
         for part in self.parts() {
-            chosen.extend(part?.into_iter().filter(|e| keep(e)).map(&mut map));
+            chosen.extend(part?.into_iter().filter(|e| keep(e)));
         }
         Ok(chosen)
     }
@@ -378,12 +378,18 @@ mod tests {
         }).collect()
     }
 
-    #[test]
-    fn a_reader_gives_the_parts_in_order_and_checks_each_part_and_the_counts() {
+    /// `executions` written as a dataset (with `manifest`) in a temporary folder.
+    fn written(executions: &[Execution], manifest: Manifest) -> (tempfile::TempDir, PathBuf) {
         let tmp = tempfile::tempdir().expect("temp dir");
         let dir = tmp.path().join("d");
+        write(&dir, manifest, executions, false).expect("written");
+        (tmp, dir)
+    }
+
+    #[test]
+    fn a_reader_gives_the_parts_in_order_and_checks_each_part_and_the_counts() {
         let executions = three_parts();
-        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let (_tmp, dir) = written(&executions, Manifest::new(source(), &executions));
         let reader = Reader::open(&dir).expect("opens");
         assert_eq!(reader.part_count(), 3);
         let parts: Vec<Vec<Execution>> = reader.parts().collect::<Result<_, _>>().expect("parts");
@@ -405,12 +411,10 @@ mod tests {
 
     #[test]
     fn a_reader_refuses_parts_whose_counts_differ_from_the_manifest() {
-        let tmp = tempfile::tempdir().expect("temp dir");
-        let dir = tmp.path().join("d");
         let executions = three_parts();
         let mut manifest = Manifest::new(source(), &executions);
         manifest.counts.anomalous += 1;
-        write(&dir, manifest, &executions, false).expect("written");
+        let (_tmp, dir) = written(&executions, manifest);
         let reader = Reader::open(&dir).expect("opens");
         let last = reader.parts().last().expect("a result after the parts");
         assert!(last.expect_err("counts checked").to_string().contains("counts differ"));
@@ -419,10 +423,8 @@ mod tests {
     #[test]
     fn a_selection_reads_back_what_it_picked_from_disk_as_from_memory() {
         use crate::selection::Selection;
-        let tmp = tempfile::tempdir().expect("temp dir");
-        let dir = tmp.path().join("d");
         let executions = three_parts();
-        write(&dir, Manifest::new(source(), &executions), &executions, false).expect("written");
+        let (_tmp, dir) = written(&executions, Manifest::new(source(), &executions));
         let keep = |e: &Execution| !e.info.execution_id.is_multiple_of(5);
         let on_disk = Selection::of(Reader::open(&dir).expect("opens"), keep).expect("selected");
         let in_memory = Selection::in_memory(executions.iter().filter(|e| keep(e)).cloned().collect());

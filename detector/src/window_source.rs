@@ -11,16 +11,6 @@ use crate::error::DetectorError;
 pub trait WindowSource: Sync {
     /// Calls `f` with each window in order; stops at the first error.
     fn each(&self, f: &mut dyn FnMut(RawWindow) -> Result<(), DetectorError>) -> Result<(), DetectorError>;
-
-    /// Every window, held: for the methods that keep what they learn from in memory.
-    fn collect(&self) -> Result<Vec<RawWindow>, DetectorError> {
-        let mut all = Vec::new();
-        self.each(&mut |w| {
-            all.push(w);
-            Ok(())
-        })?;
-        Ok(all)
-    }
 }
 
 impl WindowSource for [RawWindow] {
@@ -51,7 +41,12 @@ impl<const N: usize> WindowSource for [RawWindow; N] {
 ///
 /// let executions = Selection::empty();
 /// let windows = NormalWindows { executions: &executions, channels: &ChannelSet::raw17() };
-/// assert!(windows.collect()?.is_empty());
+/// let mut seen = 0;
+/// windows.each(&mut |_| {
+///     seen += 1;
+///     Ok(())
+/// })?;
+/// assert_eq!(seen, 0);
 /// # Ok::<(), feedlab_detector::DetectorError>(())
 /// ```
 #[derive(Debug, Clone, Copy)]

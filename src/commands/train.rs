@@ -17,7 +17,7 @@ use std::path::Path;
 /// Which executions of a dataset a command uses, read part by part (only they are held).
 pub fn executions_of_set(dir: &Path, set: &str) -> Result<Vec<Execution>> {
     let reader = open_set(dir, set)?;
-    reader.select(|e| in_set(e, set), |e| e).with_context(|| format!("reading the dataset {}", dir.display()))
+    reader.select(|e| in_set(e, set)).with_context(|| format!("reading the dataset {}", dir.display()))
 }
 
 fn in_set(e: &Execution, set: &str) -> bool {

@@ -56,7 +56,7 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
     let detector = model.map(|m| LstmVaeDetector::load(m, None)).transpose()?;
     let held = reader.manifest.counts.executions;
     let stored = reader
-        .select(|e| e.info.execution_id == execution_id, |e| e)?
+        .select(|e| e.info.execution_id == execution_id)?
         .pop()
         .with_context(|| format!("{}: no execution {execution_id} (it holds {held})", dir.display()))?;
     let stored = &stored;
