@@ -334,11 +334,25 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
     let step_ids = steps.u32s("execution_id")?;
     let times = steps.f64s("time_s")?;
     let phases = steps.strs("phase")?;
-    let signals = SIGNALS.iter().map(|c| steps.f64s(c.name)).collect::<Result<Vec<_>, _>>()?;
+    // Plain slices: a part is read row by row, and per-element array access costs more
+    // than the decoding in an unoptimised build.
+    let signals = SIGNALS.iter().map(|c| steps.f64s(c.name).map(|a| a.values().as_ref())).collect::<Result<Vec<&[f64]>, _>>()?;
     let features = FEATURES.iter().map(|c| steps.f64s(c.name)).collect::<Result<Vec<_>, _>>()?;
-    for row in 0..step_ids.len() {
-        let id = step_ids.value(row);
-        let execution = position.get(&id).and_then(|&i| executions.get_mut(i)).ok_or_else(|| {
+    let feature_values = features.iter().map(|a| a.values().as_ref()).collect::<Vec<&[f64]>>();
+    let (step_id_values, time_values) = (step_ids.values().as_ref(), times.values().as_ref());
+    // An execution's steps are consecutive rows: look its place up once per run of rows.
+    let mut current: Option<(u32, usize)> = None;
+    for row in 0..step_id_values.len() {
+        let id = step_id_values[row];
+        let place = match current {
+            Some((last, i)) if last == id => Some(i),
+            _ => position.get(&id).copied(),
+        };
+        let execution = place.and_then(|i| {
+            current = Some((id, i));
+            executions.get_mut(i)
+        });
+        let execution = execution.ok_or_else(|| {
             DatasetError::invalid(steps_path, format!("row {row}: execution {id} is not in {}", executions_path.display()))
         })?;
         let phase = Phase::parse(phases.value(row)).ok_or_else(|| DatasetError::Column {
@@ -348,7 +362,7 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
         })?;
         let mut values = [0.0; N_SIGNALS];
         for ((v, column), channel) in values.iter_mut().zip(&signals).zip(&SIGNALS) {
-            *v = column.value(row);
+            *v = column[row];
             if !v.is_finite() {
                 return Err(DatasetError::Column {
                     path: steps_path.to_path_buf(),
@@ -357,16 +371,16 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
                 });
             }
         }
-        let feature_values = if features.iter().all(|f| !f.is_null(row)) {
+        let feature_row = if features.iter().all(|f| !f.is_null(row)) {
             let mut f = [0.0; N_FEATURES];
-            for (v, column) in f.iter_mut().zip(&features) {
-                *v = column.value(row);
+            for (v, column) in f.iter_mut().zip(&feature_values) {
+                *v = column[row];
             }
             Some(f)
         } else {
             None
         };
-        execution.samples.push(Sample { time_s: times.value(row), phase, signals: values, features: feature_values });
+        execution.samples.push(Sample { time_s: time_values[row], phase, signals: values, features: feature_row });
     }
     Ok(executions)
 }

@@ -40,6 +40,7 @@ pub mod pointwise;
 pub mod preprocess;
 pub mod rbf_sum;
 pub mod sampling;
+pub mod sequence_store;
 pub mod series;
 pub mod small_data;
 pub mod scores_file;

@@ -1,7 +1,7 @@
 //! `feedlab regress`: fail when an AUC fell below a committed baseline by more than the
 //! noise of the study can explain.
 
-use crate::experiment::results::{Results, check, interval_text};
+use crate::experiment::results::{Check, Results, check, interval_text};
 use anyhow::{Context, Result};
 use feedlab_detector::evaluation::PROTOCOL_VERSION;
 use std::path::Path;
@@ -32,6 +32,10 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
     let checks = check(&base, &current, tolerance, &current.config.evaluation.bootstrap);
     let fallen: Vec<_> = checks.iter().filter(|c| c.fell).collect();
     let confidence = 100.0 * current.config.evaluation.bootstrap.confidence;
+    // Every method's overall AUC with the paired interval of its change, rises included:
+    // what a user comparing two studies on the same evaluated executions wants to see.
+    let overall: Vec<_> = checks.iter().filter(|c| c.what == "overall").collect();
+    print_table(&overall, confidence);
     if fallen.is_empty() {
         let worst = checks.iter().filter_map(|c| c.change.map(|d| (c, d))).min_by(|a, b| a.1.difference.total_cmp(&b.1.difference));
         println!("regress: none of the {} AUCs of {} fell by more than {tolerance} beyond noise", checks.len(), baseline.display());
@@ -47,8 +51,19 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
         }
         return Ok(());
     }
+    print_table(&fallen, confidence);
+    anyhow::bail!(
+        "{} of {} AUCs fell below {}: missing, NaN, or with the whole {confidence:.0}% interval of the change below -{tolerance}",
+        fallen.len(),
+        checks.len(),
+        baseline.display()
+    )
+}
+
+/// One line per check: baseline and current AUC, the change and its paired interval.
+fn print_table(checks: &[&Check], confidence: f64) {
     println!("{:<10} {:<16} {:<36} {:>9} {:>9} {:>8}  {confidence:.0}% interval of the change", "input", "method", "AUC", "baseline", "current", "change");
-    for c in &fallen {
+    for c in checks {
         let now = match c.current {
             Some(v) if v.is_nan() => "NaN".to_string(),
             Some(v) => format!("{v:.4}"),
@@ -66,10 +81,4 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
             interval_text(c.change.map(|d| d.interval))
         );
     }
-    anyhow::bail!(
-        "{} of {} AUCs fell below {}: missing, NaN, or with the whole {confidence:.0}% interval of the change below -{tolerance}",
-        fallen.len(),
-        checks.len(),
-        baseline.display()
-    )
 }

@@ -9,7 +9,7 @@
 //! (they did in the paper).
 
 
-use super::{Baseline, BaselineConfig, prepare, sequences};
+use super::{Baseline, BaselineConfig, Prepared, prepare, sequences};
 use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
@@ -32,14 +32,29 @@ struct Hmm {
 
 type Sequence = Vec<Vec<f64>>;
 
+/// Some of a [`Prepared`]'s sequences, read one at a time (the pre-training ones may be
+/// in a file), as `f64`.
+struct Fitting<'a> {
+    prepared: &'a Prepared,
+    indices: &'a [usize],
+}
+
+impl Fitting<'_> {
+    fn each(&self, f: &mut dyn FnMut(&Sequence)) -> Result<(), DetectorError> {
+        for &i in self.indices {
+            f(&to_f64(&self.prepared.rows(i)?));
+        }
+        Ok(())
+    }
+}
+
 impl Hmm {
     /// Left-to-right start: state k takes the k-th segment of every sequence.
-    fn left_to_right(sequences: &[Sequence], states: usize) -> Hmm {
-        let d = sequences[0][0].len();
+    fn left_to_right(sequences: &Fitting, states: usize, d: usize, steps: usize) -> Result<Hmm, DetectorError> {
         let mut mean = vec![vec![0.0; d]; states];
         let mut variance = vec![vec![0.0; d]; states];
         let mut counts = vec![0.0f64; states];
-        for s in sequences {
+        sequences.each(&mut |s| {
             for (t, x) in s.iter().enumerate() {
                 let k = (t * states / s.len()).min(states - 1);
                 counts[k] += 1.0;
@@ -48,20 +63,20 @@ impl Hmm {
                     variance[k][c] += x[c] * x[c];
                 }
             }
-        }
+        })?;
         for k in 0..states {
             for c in 0..d {
                 mean[k][c] /= counts[k].max(1.0);
                 variance[k][c] = (variance[k][c] / counts[k].max(1.0) - mean[k][c] * mean[k][c]).max(MIN_VARIANCE);
             }
         }
-        let stay = 1.0 - states as f64 / sequences[0].len() as f64;
+        let stay = 1.0 - states as f64 / steps as f64;
         let transition = (0..states)
             .map(|i| (0..states).map(|j| if i == states - 1 { f64::from(u8::from(j == i)) } else if j == i { stay } else if j == i + 1 { 1.0 - stay } else { 0.0 }).collect())
             .collect();
         let mut initial = vec![0.0; states];
         initial[0] = 1.0;
-        Hmm { initial, transition, mean, variance }
+        Ok(Hmm { initial, transition, mean, variance })
     }
 
     fn states(&self) -> usize {
@@ -117,14 +132,14 @@ impl Hmm {
     }
 
     /// Baum-Welch re-estimation, one iteration over all sequences.
-    fn reestimate(&mut self, sequences: &[Sequence]) {
+    fn reestimate(&mut self, sequences: &Fitting) -> Result<(), DetectorError> {
         let (k, d) = (self.states(), self.mean[0].len());
         let mut initial = vec![0.0; k];
         let mut xi_sum = vec![vec![0.0; k]; k];
         let mut weight = vec![0.0; k];
         let mut first = vec![vec![0.0; d]; k];
         let mut second = vec![vec![0.0; d]; k];
-        for s in sequences {
+        sequences.each(&mut |s| {
             let (b, offsets) = self.scaled_emissions(s);
             let (alphas, scales, _) = self.filter_emissions(&b, &offsets);
             let n = s.len();
@@ -154,7 +169,7 @@ impl Hmm {
                     }
                 }
             }
-        }
+        })?;
         let total: f64 = initial.iter().sum();
         self.initial = initial.iter().map(|v| v / total.max(f64::MIN_POSITIVE)).collect();
         for i in 0..k {
@@ -170,6 +185,7 @@ impl Hmm {
                 }
             }
         }
+        Ok(())
     }
 }
 
@@ -190,22 +206,28 @@ impl HmmGp {
     /// Fits the HMM on 70% of the normal training and pre-training executions and the
     /// threshold regression on the other 30%.
     pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
-        let prepared = prepare(train, pretrain, channels, config.steps)?;
-        let all: Vec<Sequence> = prepared.train.iter().chain(&prepared.pretrain).map(|s| to_f64(s)).collect();
-        let (tr, va) = split(all.len(), config.validation_fraction, config.seed);
-        let fit_set: Vec<Sequence> = tr.iter().map(|&i| all[i].clone()).collect();
-        let mut hmm = Hmm::left_to_right(&fit_set, config.hmm_states.clamp(1, config.steps));
+        let prepared = prepare(train, pretrain, channels, config)?;
+        let (tr, va) = split(prepared.len(), config.validation_fraction, config.seed);
+        let fit_set = Fitting { prepared: &prepared, indices: &tr };
+        let mut hmm = Hmm::left_to_right(&fit_set, config.hmm_states.clamp(1, config.steps), channels.len(), config.steps)?;
         for _ in 0..config.hmm_iterations {
-            hmm.reestimate(&fit_set);
+            hmm.reestimate(&fit_set)?;
         }
-        let mut points: Vec<(Vec<f64>, f64)> = Vec::new();
-        for &i in &va {
-            let (alphas, _, cumulative) = hmm.filter(&all[i]);
-            points.extend(alphas.into_iter().zip(cumulative));
-        }
-        if points.len() > config.hmm_regression_points {
-            points = subsample(points.len(), config.hmm_regression_points, config.seed).into_iter().map(|i| points[i].clone()).collect();
-        }
+        // The regression's points are chosen among the validation steps before they are
+        // made (every sequence has `steps` steps), so only the chosen ones are held.
+        let chosen = subsample(va.len() * config.steps, config.hmm_regression_points, config.seed);
+        let mut next = chosen.iter().peekable();
+        let mut points: Vec<(Vec<f64>, f64)> = Vec::with_capacity(chosen.len());
+        let mut step = 0;
+        Fitting { prepared: &prepared, indices: &va }.each(&mut |s| {
+            let (alphas, _, cumulative) = hmm.filter(s);
+            for point in alphas.into_iter().zip(cumulative) {
+                if next.next_if_eq(&&step).is_some() {
+                    points.push(point);
+                }
+                step += 1;
+            }
+        })?;
         Ok(HmmGp { preprocessor: prepared.preprocessor, hmm, points, bandwidth: config.hmm_bandwidth })
     }
 

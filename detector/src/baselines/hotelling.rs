@@ -30,7 +30,7 @@ struct Moments {
 }
 
 fn moments(train: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<Moments, DetectorError> {
-    let prepared = prepare(train, &[], channels, config.steps)?;
+    let prepared = prepare(train, &[], channels, config)?;
     let d = prepared.preprocessor.width();
     let rows: Vec<DVector<f64>> =
         prepared.train.iter().flatten().map(|row| DVector::from_iterator(d, row.iter().map(|&v| f64::from(v)))).collect();

@@ -21,6 +21,7 @@ use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
+use crate::sequence_store::SequenceStore;
 
 /// A fitted baseline.
 pub trait Baseline: Send + Sync {
@@ -72,6 +73,10 @@ pub struct BaselineConfig {
     pub patience: usize,
     /// Share of normal training executions held out for validation.
     pub validation_fraction: f64,
+    /// MiB the preprocessed pre-training sequences may hold in memory (OSVM, HMM-GP,
+    /// AE, EncDec-AD); past it they go to an anonymous temporary file. Bounds memory,
+    /// changes no result.
+    pub pretrain_memory_mib: usize,
 }
 
 impl Default for BaselineConfig {
@@ -97,6 +102,7 @@ impl Default for BaselineConfig {
             max_epochs: 100,
             patience: 4,
             validation_fraction: 0.3,
+            pretrain_memory_mib: 16,
         }
     }
 }
@@ -152,27 +158,52 @@ impl BaselineConfig {
 }
 
 /// Preprocessed normal sequences of the training data (and of the pre-training data),
-/// with the preprocessing fitted on the normal training executions.
+/// with the preprocessing fitted on the normal training executions. Every sequence has
+/// `steps` rows.
 pub(crate) struct Prepared {
     pub preprocessor: Preprocessor,
     pub train: Vec<Vec<Vec<f32>>>,
-    pub pretrain: Vec<Vec<Vec<f32>>>,
+    /// Held within `pretrain_memory_mib`.
+    pub pretrain: SequenceStore,
+}
+
+impl Prepared {
+    /// Training then pre-training sequences.
+    pub fn len(&self) -> usize {
+        self.train.len() + self.pretrain.len()
+    }
+
+    /// Sequence `i` of the training then pre-training sequences.
+    pub fn rows(&self, i: usize) -> Result<Vec<Vec<f32>>, DetectorError> {
+        match self.train.get(i) {
+            Some(rows) => Ok(rows.clone()),
+            None => self.pretrain.rows(i - self.train.len()),
+        }
+    }
+
+    /// Appends rows `steps` of sequence `i` (training then pre-training), flattened.
+    fn extend_steps(&self, i: usize, steps: std::ops::Range<usize>, values: &mut Vec<f32>) -> Result<(), DetectorError> {
+        match self.train.get(i) {
+            Some(rows) => {
+                rows[steps].iter().for_each(|r| values.extend_from_slice(r));
+                Ok(())
+            }
+            None => self.pretrain.extend_steps(i - self.train.len(), steps, values),
+        }
+    }
 }
 
 /// `train` and `pretrain` are the normal windows (anomalous ones already left out); the
-/// pre-training windows are preprocessed as they stream, so only their `steps` rows are
-/// held.
-pub(crate) fn prepare(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, steps: usize) -> Result<Prepared, DetectorError> {
+/// pre-training windows are preprocessed as they stream into a store held within
+/// `config.pretrain_memory_mib`.
+pub(crate) fn prepare(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Prepared, DetectorError> {
     if train.len() < 2 {
         return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal sequences, got {}", train.len())));
     }
-    let preprocessor = Preprocessor::fit(channels, train, steps)?;
+    let preprocessor = Preprocessor::fit(channels, train, config.steps)?;
     let train = train.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
-    let mut held = Vec::new();
-    pretrain.each(&mut |w| {
-        held.push(preprocessor.window(&w)?);
-        Ok(())
-    })?;
+    let mut held = SequenceStore::new(config.steps, channels.len(), config.pretrain_memory_mib.saturating_mul(1 << 20));
+    pretrain.each(&mut |w| held.push(&preprocessor.window(&w)?))?;
     Ok(Prepared { preprocessor, train, pretrain: held })
 }
 
@@ -193,11 +224,124 @@ pub(crate) fn sliding_windows(rows: &[Vec<f32>], length: usize) -> Vec<Vec<f32>>
         .collect()
 }
 
+/// The sliding windows (of `window` steps) of some of a [`Prepared`]'s sequences, made
+/// when read: sample `j` is the window ending at step `j % steps` of sequence
+/// `sequences[j / steps]`, as [`sliding_windows`] makes it.
+pub(crate) struct WindowSamples<'a> {
+    prepared: &'a Prepared,
+    sequences: Vec<usize>,
+    window: usize,
+    steps: usize,
+}
+
+impl<'a> WindowSamples<'a> {
+    /// The windows of `sequences` (positions in `prepared`: training then pre-training).
+    pub fn new(prepared: &'a Prepared, sequences: Vec<usize>, config: &BaselineConfig) -> WindowSamples<'a> {
+        WindowSamples { prepared, sequences, window: config.window, steps: config.steps }
+    }
+
+    /// The sequence and step of sample `j`.
+    pub fn locate(&self, j: usize) -> (usize, usize) {
+        (self.sequences[j / self.steps], j % self.steps)
+    }
+}
+
+impl nn::Samples for WindowSamples<'_> {
+    fn len(&self) -> usize {
+        self.sequences.len() * self.steps
+    }
+
+    fn width(&self) -> usize {
+        self.window * self.prepared.preprocessor.width()
+    }
+
+    fn extend_with(&self, j: usize, values: &mut Vec<f32>) -> Result<(), DetectorError> {
+        let (i, t) = self.locate(j);
+        // Steps before the start repeat the first row, as in `sliding_windows`.
+        let first = (t + 1).saturating_sub(self.window);
+        let start = values.len();
+        self.prepared.extend_steps(i, first..t + 1, values)?;
+        let width = self.prepared.preprocessor.width();
+        for _ in 0..self.window - (t + 1 - first) {
+            let row: Vec<f32> = values[start..start + width].to_vec();
+            values.splice(start..start, row);
+        }
+        Ok(())
+    }
+}
+
 /// Sliding windows of the normal training and pre-training sequences, split by execution
 /// into training and validation windows.
-pub(crate) fn window_split(prepared: &Prepared, config: &BaselineConfig) -> (Vec<Vec<f32>>, Vec<Vec<f32>>) {
-    let all: Vec<&Vec<Vec<f32>>> = prepared.train.iter().chain(&prepared.pretrain).collect();
-    let (train, valid) = crate::lstm_vae::training::split(all.len(), config.validation_fraction, config.seed);
-    let windows = |idx: &[usize]| -> Vec<Vec<f32>> { idx.iter().flat_map(|&i| sliding_windows(all[i], config.window)).collect() };
-    (windows(&train), windows(&valid))
+pub(crate) fn window_split<'a>(prepared: &'a Prepared, config: &BaselineConfig) -> (WindowSamples<'a>, WindowSamples<'a>) {
+    let (train, valid) = crate::lstm_vae::training::split(prepared.len(), config.validation_fraction, config.seed);
+    (WindowSamples::new(prepared, train, config), WindowSamples::new(prepared, valid, config))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::nn::Samples;
+    use super::*;
+    use crate::channels::Source;
+
+    fn channels() -> ChannelSet {
+        ChannelSet { label: "two".into(), names: vec!["a".into(), "b".into()], sources: vec![Source::Column(0), Source::Column(1)] }
+    }
+
+    fn window(id: u32) -> RawWindow {
+        let phase = id as f64 * 0.7;
+        let times_s: Vec<f64> = (0..24).map(|k| k as f64 * 0.05).collect();
+        let values = times_s.iter().map(|t| vec![(t * 3.0 + phase).sin(), 0.5 * (t * 5.0 - phase).cos() + id as f64 * 0.01]).collect();
+        RawWindow { id, times_s, values }
+    }
+
+    fn config(pretrain_memory_mib: usize) -> BaselineConfig {
+        BaselineConfig { steps: 20, window: 3, max_epochs: 3, hmm_states: 4, hmm_iterations: 3, hmm_regression_points: 50, osvm_max_points: 200, batch_size: 16, pretrain_memory_mib, ..BaselineConfig::default() }
+    }
+
+    /// A budget of 0 sends every pre-training sequence to the file.
+    fn prepared(pretrain_memory_mib: usize) -> Prepared {
+        let train: Vec<RawWindow> = (0..6).map(window).collect();
+        let pretrain: Vec<RawWindow> = (100..130).map(window).collect();
+        prepare(&train, &pretrain, &channels(), &config(pretrain_memory_mib)).expect("prepares")
+    }
+
+    #[test]
+    fn window_samples_are_the_sliding_windows_of_their_sequences_held_or_spilled() {
+        for budget in [16, 0] {
+            let prepared = prepared(budget);
+            assert_eq!(prepared.pretrain.spilled(), budget == 0);
+            let sequences = vec![3, 0, 20, 7, 35];
+            let samples = WindowSamples::new(&prepared, sequences.clone(), &config(budget));
+            let expected: Vec<Vec<f32>> = sequences.iter().flat_map(|&i| sliding_windows(&prepared.rows(i).expect("rows"), 3)).collect();
+            assert_eq!(samples.len(), expected.len());
+            assert_eq!(samples.width(), expected[0].len());
+            for (j, want) in expected.iter().enumerate() {
+                let mut got = Vec::new();
+                samples.extend_with(j, &mut got).expect("sample");
+                assert_eq!(&got, want, "sample {j} (budget {budget} MiB)");
+            }
+        }
+    }
+
+    /// Holding the pre-training sequences in a file instead of memory changes no margin
+    /// of any baseline that pre-trains.
+    #[test]
+    fn pre_training_past_its_budget_changes_no_baseline() {
+        let train: Vec<RawWindow> = (0..6).map(window).collect();
+        let pretrain: Vec<RawWindow> = (100..130).map(window).collect();
+        let test: Vec<RawWindow> = (200..203).map(window).collect();
+        type Fit = fn(&[RawWindow], &dyn WindowSource, &ChannelSet, &BaselineConfig) -> Result<Box<dyn Baseline>, DetectorError>;
+        let fits: [(&str, Fit); 4] = [
+            ("osvm", |t, p, c, b| Ok(Box::new(osvm::Osvm::fit(t, p, c, b)?))),
+            ("hmm_gp", |t, p, c, b| Ok(Box::new(hmm_gp::HmmGp::fit(t, p, c, b)?))),
+            ("ae", |t, p, c, b| Ok(Box::new(autoencoder::Autoencoder::fit(t, p, c, b)?))),
+            ("encdec_ad", |t, p, c, b| Ok(Box::new(encdec_ad::EncDecAd::fit(t, p, c, b)?))),
+        ];
+        for (name, fit) in fits {
+            let margins = |budget: usize| fit(&train, &pretrain, &channels(), &config(budget)).expect("fits").margins(&test).expect("scores");
+            let (held, spilled) = (margins(16), margins(0));
+            assert_eq!(held, spilled, "{name}");
+            assert!(held.iter().flat_map(|m| &m.margin).all(|v| v.is_finite()), "{name}");
+        }
+    }
 }

@@ -27,7 +27,7 @@ impl NominalBand {
     /// Fits the band on the normal training windows (pre-training data is not used: the
     /// band is of this study's task and people).
     pub fn fit(train: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) -> Result<NominalBand, DetectorError> {
-        let prepared = prepare(train, &[], channels, config.steps)?;
+        let prepared = prepare(train, &[], channels, config)?;
         let n = prepared.train.len() as f64;
         let width = prepared.preprocessor.width();
         let mut mean = vec![vec![0.0; width]; config.steps];

@@ -5,15 +5,16 @@
 use linfa::Dataset;
 use linfa::traits::Fit;
 use linfa_svm::Svm;
-use ndarray::{Array1, ArrayView1};
+use ndarray::{Array1, Array2, ArrayView1};
 
-use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows};
+use super::nn::Samples;
+use super::{Baseline, BaselineConfig, WindowSamples, prepare, sequences, sliding_windows};
 use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
-use crate::sampling::{records, subsample};
+use crate::sampling::subsample;
 
 /// A fitted OSVM.
 pub struct Osvm {
@@ -26,12 +27,19 @@ impl Osvm {
     /// Fits on the pre-training set's normal windows when there is one (as the paper did
     /// for the 17 signals), otherwise on the training set's.
     pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
-        let prepared = prepare(train, pretrain, channels, config.steps)?;
-        let source = if prepared.pretrain.is_empty() { &prepared.train } else { &prepared.pretrain };
-        let windows: Vec<Vec<f32>> = source.iter().flat_map(|s| sliding_windows(s, config.window)).collect();
+        let prepared = prepare(train, pretrain, channels, config)?;
+        let (n_train, n) = (prepared.train.len(), prepared.len());
+        let source: Vec<usize> = if n == n_train { (0..n).collect() } else { (n_train..n).collect() };
+        // Only the chosen windows are made: the pre-training set may be far larger.
+        let windows = WindowSamples::new(&prepared, source, config);
         let chosen = subsample(windows.len(), config.osvm_max_points, config.seed);
-        let width = windows[0].len();
-        let records = records(&windows, &chosen, width);
+        let width = windows.width();
+        let mut values = Vec::with_capacity(chosen.len() * width);
+        for &j in &chosen {
+            windows.extend_with(j, &mut values)?;
+        }
+        let records = Array2::from_shape_vec((chosen.len(), width), values.into_iter().map(f64::from).collect())
+            .map_err(|e| DetectorError::Backend(format!("OSVM training windows: {e}")))?;
         let gamma = if config.osvm_gamma > 0.0 { config.osvm_gamma } else { 1.0 / width as f64 };
         let targets = Array1::from_elem(chosen.len(), ());
         let svm = Svm::<f64, linfa::dataset::Pr>::params()

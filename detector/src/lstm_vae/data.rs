@@ -5,6 +5,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 
 use crate::error::DetectorError;
+pub use crate::sequence_store::SequenceStore;
 
 /// Preprocessed sequences of one shape, each flattened row-major (`steps * width`).
 #[derive(Debug, Clone, PartialEq)]
@@ -74,97 +75,18 @@ impl Batches for Sequences {
     }
 }
 
-/// Preprocessed sequences of one shape, added one at a time: held in memory up to a
-/// budget of bytes, and past it in an anonymous temporary file (which the system removes
-/// when the process ends, however it ends). Both give the same batches, bit for bit, so
-/// the budget bounds memory without changing a result.
-#[derive(Debug)]
-pub struct SequenceStore {
-    steps: usize,
-    width: usize,
-    budget_bytes: usize,
-    memory: Vec<f32>,
-    file: Option<std::fs::File>,
-    len: usize,
-}
-
-impl SequenceStore {
-    /// An empty store of sequences of `steps` x `width`, holding at most `budget_bytes`.
-    pub fn new(steps: usize, width: usize, budget_bytes: usize) -> SequenceStore {
-        SequenceStore { steps, width, budget_bytes, memory: Vec::new(), file: None, len: 0 }
-    }
-
-    fn row_bytes(&self) -> usize {
-        self.steps * self.width * std::mem::size_of::<f32>()
-    }
-
-    /// Adds one sequence (`steps` rows of `width` values).
-    pub fn push(&mut self, rows: &[Vec<f32>]) -> Result<(), DetectorError> {
-        let flat: Vec<f32> = rows.iter().flatten().copied().collect();
-        if flat.len() != self.steps * self.width {
-            return Err(DetectorError::Backend(format!("a sequence of {} values, the store holds {} x {}", flat.len(), self.steps, self.width)));
-        }
-        if self.file.is_none() && (self.memory.len() + flat.len()) * std::mem::size_of::<f32>() > self.budget_bytes {
-            let mut file = tempfile::tempfile().map_err(DetectorError::io(std::env::temp_dir()))?;
-            write_floats(&mut file, &self.memory)?;
-            self.memory = Vec::new();
-            self.file = Some(file);
-        }
-        match &mut self.file {
-            Some(file) => write_floats(file, &flat)?,
-            None => self.memory.extend_from_slice(&flat),
-        }
-        self.len += 1;
-        Ok(())
-    }
-
-    /// Number of sequences.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether there is none.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// Whether it went past its budget into a file.
-    pub fn spilled(&self) -> bool {
-        self.file.is_some()
-    }
-
-    /// The sequences at `indices` (positions in the store), as batches.
-    pub fn view(&self, indices: Vec<usize>) -> StoreView<'_> {
-        StoreView { store: self, indices }
-    }
-
-    fn extend_with(&self, i: usize, values: &mut Vec<f32>) -> Result<(), DetectorError> {
-        let n = self.steps * self.width;
-        match &self.file {
-            None => values.extend_from_slice(&self.memory[i * n..(i + 1) * n]),
-            Some(file) => {
-                use std::os::unix::fs::FileExt;
-                let mut bytes = vec![0u8; self.row_bytes()];
-                file.read_exact_at(&mut bytes, (i * self.row_bytes()) as u64)
-                    .map_err(DetectorError::io(std::env::temp_dir()))?;
-                values.extend(bytes.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])));
-            }
-        }
-        Ok(())
-    }
-}
-
-fn write_floats(file: &mut std::fs::File, values: &[f32]) -> Result<(), DetectorError> {
-    use std::io::Write;
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    file.write_all(&bytes).map_err(DetectorError::io(std::env::temp_dir()))
-}
-
 /// Some sequences of a [`SequenceStore`].
 #[derive(Debug)]
 pub struct StoreView<'a> {
     store: &'a SequenceStore,
     indices: Vec<usize>,
+}
+
+impl SequenceStore {
+    /// The sequences at `indices` (positions in the store), as batches.
+    pub fn view(&self, indices: Vec<usize>) -> StoreView<'_> {
+        StoreView { store: self, indices }
+    }
 }
 
 impl Batches for StoreView<'_> {
@@ -174,17 +96,18 @@ impl Batches for StoreView<'_> {
 
     fn batch(&self, indices: &[usize], device: &Device) -> Result<Tensor<3>, DetectorError> {
         let s = self.store;
-        let mut values = Vec::with_capacity(indices.len() * s.steps * s.width);
+        let mut values = Vec::with_capacity(indices.len() * s.steps() * s.width());
         for &i in indices {
             s.extend_with(self.indices[i], &mut values)?;
         }
-        Ok(Tensor::from_data(TensorData::new(values, [indices.len(), s.steps, s.width]), device))
+        Ok(Tensor::from_data(TensorData::new(values, [indices.len(), s.steps(), s.width()]), device))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sequence_store::SequenceStore;
 
     /// The same sequences in memory and past the budget in a file give the same batches.
     #[test]

@@ -14,7 +14,7 @@ mod tests;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 
-use super::nn::{batch, train};
+use super::nn::{Samples, batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
 use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
@@ -68,18 +68,31 @@ pub struct Autoencoder {
 impl Autoencoder {
     /// Fits on the normal windows of the training and pre-training data.
     pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
-        let prepared = prepare(train_set, pretrain, channels, config.steps)?;
+        let prepared = prepare(train_set, pretrain, channels, config)?;
         let (train_w, valid_w) = window_split(&prepared, config);
-        let width = train_w[0].len();
+        let width = train_w.width();
         let device = backend::device().autodiff();
         let net = backend::seeded(&device, config.seed, || Net::new(width, config.ae_hidden, config.ae_latent, &device));
-        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.squared_error(x).mean());
-        let plain = backend::device();
-        let idx: Vec<usize> = (0..valid_w.len()).collect();
-        let errors = to_vec(net.squared_error(batch(&valid_w, &idx, width, &plain)).mean_dim(0))?;
-        let scale = errors.iter().map(|&e| (e as f64).max(1e-6)).collect();
+        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.squared_error(x).mean())?;
+        let scale = mean_squared_error(&net, &valid_w)?.iter().map(|&e| e.max(1e-6)).collect();
         Ok(Autoencoder { preprocessor: prepared.preprocessor, net, window: config.window, scale })
     }
+}
+
+/// Mean squared error per window element over `samples`, in chunks so that a large
+/// validation set is never one tensor.
+fn mean_squared_error(net: &Net, samples: &dyn Samples) -> Result<Vec<f64>, DetectorError> {
+    let device = backend::device();
+    let mut sum = vec![0.0f64; samples.width()];
+    let idx: Vec<usize> = (0..samples.len()).collect();
+    for chunk in idx.chunks(4096) {
+        let errors = to_vec(net.squared_error(batch(samples, chunk, &device)?))?;
+        for row in errors.chunks_exact(sum.len()) {
+            sum.iter_mut().zip(row).for_each(|(s, &e)| *s += e as f64);
+        }
+    }
+    let n = samples.len().max(1) as f64;
+    Ok(sum.into_iter().map(|s| s / n).collect())
 }
 
 impl Baseline for Autoencoder {
@@ -90,7 +103,7 @@ impl Baseline for Autoencoder {
             let windows = sliding_windows(&rows, self.window);
             let width = windows[0].len();
             let idx: Vec<usize> = (0..windows.len()).collect();
-            let errors = to_vec(self.net.squared_error(batch(&windows, &idx, width, &device)))?;
+            let errors = to_vec(self.net.squared_error(batch(&windows, &idx, &device)?))?;
             let margin = errors
                 .chunks(width)
                 .map(|row| row.iter().zip(&self.scale).map(|(&e, s)| e as f64 / s).sum::<f64>() / width as f64)

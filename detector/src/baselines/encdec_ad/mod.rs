@@ -16,7 +16,7 @@ mod tests;
 use burn::nn::{Linear, LinearConfig};
 use burn::prelude::*;
 
-use super::nn::{batch, train};
+use super::nn::{Samples, batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
 use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
@@ -87,33 +87,44 @@ pub struct EncDecAd {
 impl EncDecAd {
     /// Fits on the normal windows of the training and pre-training data.
     pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
-        let prepared = prepare(train_set, pretrain, channels, config.steps)?;
+        let prepared = prepare(train_set, pretrain, channels, config)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let d = channels.len();
         let device = backend::device().autodiff();
         let net = backend::seeded(&device, config.seed, || Net::new(config.window, d, config.encdec_hidden, &device));
-        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.error(x).powi_scalar(2).mean());
+        let net = train(net, &train_w, &valid_w, config, &device, |m: &Net, x| m.error(x).powi_scalar(2).mean())?;
+        // Two passes over the validation windows (the mean, then the spread about it), so
+        // their errors are never all held.
         let plain = backend::device();
-        let errors = newest_errors(&net, &valid_w, &plain)?;
-        let n = errors.len().max(1) as f64;
-        let mean: Vec<f64> = (0..d).map(|c| errors.iter().map(|e| e[c]).sum::<f64>() / n).collect();
-        let variance = (0..d).map(|c| (errors.iter().map(|e| (e[c] - mean[c]).powi(2)).sum::<f64>() / n).max(1e-8)).collect();
+        let n = valid_w.len().max(1) as f64;
+        let mut sum = vec![0.0; d];
+        each_newest_error(&net, &valid_w, &plain, &mut |e| sum.iter_mut().zip(e).for_each(|(s, v)| *s += v))?;
+        let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
+        let mut spread = vec![0.0; d];
+        each_newest_error(&net, &valid_w, &plain, &mut |e| spread.iter_mut().zip(e).zip(&mean).for_each(|((s, v), m)| *s += (v - m).powi(2)))?;
+        let variance = spread.iter().map(|s| (s / n).max(1e-8)).collect();
         Ok(EncDecAd { preprocessor: prepared.preprocessor, net, mean, variance })
     }
 }
 
-/// The error vector of each window's newest step.
-fn newest_errors(net: &Net, windows: &[Vec<f32>], device: &Device) -> Result<Vec<Vec<f64>>, DetectorError> {
-    let width = windows[0].len();
+/// The error vector of each window's newest step, in order.
+fn each_newest_error(net: &Net, windows: &dyn Samples, device: &Device, each: &mut dyn FnMut(&[f64])) -> Result<(), DetectorError> {
     let (l, d) = (net.window, net.channels);
-    let mut out = Vec::with_capacity(windows.len());
     let idx: Vec<usize> = (0..windows.len()).collect();
     for chunk in idx.chunks(4096) {
-        let e = to_vec(net.abs_error(batch(windows, chunk, width, device)))?;
+        let e = to_vec(net.abs_error(batch(windows, chunk, device)?))?;
         for row in e.chunks(l * d) {
-            out.push(row[(l - 1) * d..].iter().map(|&v| v as f64).collect());
+            let newest: Vec<f64> = row[(l - 1) * d..].iter().map(|&v| v as f64).collect();
+            each(&newest);
         }
     }
+    Ok(())
+}
+
+/// The error vector of each window's newest step.
+fn newest_errors(net: &Net, windows: &dyn Samples, device: &Device) -> Result<Vec<Vec<f64>>, DetectorError> {
+    let mut out = Vec::with_capacity(windows.len());
+    each_newest_error(net, windows, device, &mut |e| out.push(e.to_vec()))?;
     Ok(out)
 }
 
