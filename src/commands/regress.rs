@@ -35,7 +35,7 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
     // Every method's overall AUC with the paired interval of its change, rises included:
     // what a user comparing two studies on the same evaluated executions wants to see.
     let overall: Vec<_> = checks.iter().filter(|c| c.what == "overall").collect();
-    print_table(&overall, confidence);
+    print_table(&format!("overall AUCs, {} against the baseline {}:", current.experiment, baseline.display()), &overall, confidence);
     if fallen.is_empty() {
         let worst = checks.iter().filter_map(|c| c.change.map(|d| (c, d))).min_by(|a, b| a.1.difference.total_cmp(&b.1.difference));
         println!("regress: none of the {} AUCs of {} fell by more than {tolerance} beyond noise", checks.len(), baseline.display());
@@ -51,7 +51,7 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
         }
         return Ok(());
     }
-    print_table(&fallen, confidence);
+    print_table("fell:", &fallen, confidence);
     anyhow::bail!(
         "{} of {} AUCs fell below {}: missing, NaN, or with the whole {confidence:.0}% interval of the change below -{tolerance}",
         fallen.len(),
@@ -61,7 +61,8 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
 }
 
 /// One line per check: baseline and current AUC, the change and its paired interval.
-fn print_table(checks: &[&Check], confidence: f64) {
+fn print_table(title: &str, checks: &[&Check], confidence: f64) {
+    println!("{title}");
     println!("{:<10} {:<16} {:<36} {:>9} {:>9} {:>8}  {confidence:.0}% interval of the change", "input", "method", "AUC", "baseline", "current", "change");
     for c in checks {
         let now = match c.current {

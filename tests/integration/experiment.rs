@@ -207,7 +207,10 @@ fn the_gate_fails_with_a_readable_diff_when_an_auc_really_falls() {
     let output = regress_results(&baseline, &weaker, dir.path());
     assert!(!output.status.success(), "a real fall passed the gate");
     let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(stdout.contains("raw17") && stdout.contains("lstm_vae") && stdout.contains("overall") && stdout.contains("interval"), "{stdout}");
+    // Every overall AUC is listed first; then the falls, this one among them.
+    let (_, fell) = stdout.split_once("fell:").unwrap_or_else(|| panic!("no list of falls: {stdout}"));
+    assert!(fell.lines().any(|l| l.starts_with("raw17") && l.contains("lstm_vae ") && l.contains("overall") && l.contains('[')), "{stdout}");
+    assert!(!fell.lines().any(|l| l.contains("nominal_band")), "an unchanged method listed as fallen: {stdout}");
     assert!(stderr(&output).contains("fell below"), "{}", stderr(&output));
 
     // A NaN AUC fails.
