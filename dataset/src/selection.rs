@@ -85,6 +85,25 @@ impl Selection {
         self.members.is_empty()
     }
 
+    /// What names these executions without reading them, for memoising what is fitted
+    /// on them: the dataset's content hashes and the selected ids. `None` for executions
+    /// held in memory, which have no content hash.
+    pub fn identity(&self) -> Option<String> {
+        use sha2::{Digest, Sha256};
+        let Source::Disk(reader) = &self.source else { return None };
+        let mut h = Sha256::new();
+        for (file, hash) in &reader.manifest.content_sha256 {
+            h.update(file.as_bytes());
+            h.update([0]);
+            h.update(hash.as_bytes());
+            h.update([0]);
+        }
+        for m in &self.members {
+            h.update(m.execution_id.to_le_bytes());
+        }
+        Some(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+    }
+
     /// The executions of this selection that `keep` accepts (nothing is read).
     pub fn filter(&self, keep: impl Fn(&Member) -> bool) -> Selection {
         Selection { source: self.source.clone(), members: self.members.iter().filter(|m| keep(m)).copied().collect() }

@@ -98,6 +98,54 @@ impl Preprocessor {
         Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps, step_secs, sample_secs })
     }
 
+    /// Fits the scaling on the windows of `source` in one pass, holding a running range
+    /// per channel and one number per window: for a pre-training set that is not held.
+    /// The clock is the same as [`Self::fit`]'s (the longest window); the sample interval
+    /// is the median of the windows' median intervals (`fit` takes the median of all
+    /// intervals, which would hold every one).
+    pub fn fit_source(channels: &ChannelSet, source: &dyn crate::window_source::WindowSource, steps: usize) -> Result<Preprocessor, DetectorError> {
+        if steps < 2 {
+            return Err(DetectorError::param("steps", format!("must be at least 2, got {steps}")));
+        }
+        let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
+        let d = channels.len();
+        let (mut min, mut max) = (vec![f64::INFINITY; d], vec![f64::NEG_INFINITY; d]);
+        let (mut longest, mut medians, mut windows) = (0.0f64, Vec::new(), 0usize);
+        source.each(&mut |window| {
+            check_width(channels, &window)?;
+            windows += 1;
+            let first = &window.values[0];
+            for row in &window.values {
+                for c in 0..d {
+                    let v = remove_offset(offsets[c], row[c], first[c]);
+                    min[c] = min[c].min(v);
+                    max[c] = max[c].max(v);
+                }
+            }
+            if let (Some(a), Some(b)) = (window.times_s.first(), window.times_s.last()) {
+                longest = longest.max(b - a);
+            }
+            if let Ok(m) = median_interval(std::slice::from_ref(&window)) {
+                medians.push(m);
+            }
+            Ok(())
+        })?;
+        if windows == 0 {
+            return Err(DetectorError::NotEnoughData("no normal pre-training window to fit the scaling on".into()));
+        }
+        let (step_secs, sample_secs) = if channels.is_series() {
+            (None, None)
+        } else {
+            if !(longest > 0.0 && longest.is_finite()) || medians.is_empty() {
+                return Err(DetectorError::NotEnoughData("the normal pre-training windows last no time (one sample each), so there is no clock to read them on".into()));
+            }
+            let mid = medians.len() / 2;
+            let (_, &mut m, _) = medians.select_nth_unstable_by(mid, f64::total_cmp);
+            (Some(longest / (steps - 1) as f64), Some(m))
+        };
+        Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps, step_secs, sample_secs })
+    }
+
     /// Checks what a hand-edited or damaged `preprocess.json` could get wrong: one
     /// offset, minimum and maximum per channel, all finite, minimum not above maximum.
     pub fn check(&self) -> Result<(), String> {

@@ -11,6 +11,12 @@ use crate::error::DetectorError;
 pub trait WindowSource: Sync {
     /// Calls `f` with each window in order; stops at the first error.
     fn each(&self, f: &mut dyn FnMut(RawWindow) -> Result<(), DetectorError>) -> Result<(), DetectorError>;
+
+    /// What names these windows without reading them, for memoising what is fitted on
+    /// them (`None`: not memoised, every fit reads them itself).
+    fn identity(&self) -> Option<String> {
+        None
+    }
 }
 
 impl WindowSource for [RawWindow] {
@@ -60,5 +66,9 @@ pub struct NormalWindows<'a> {
 impl WindowSource for NormalWindows<'_> {
     fn each(&self, f: &mut dyn FnMut(RawWindow) -> Result<(), DetectorError>) -> Result<(), DetectorError> {
         self.executions.for_each(|e| if e.label.is_anomalous() { Ok(()) } else { f(self.channels.window(e)?) })
+    }
+
+    fn identity(&self) -> Option<String> {
+        Some(format!("{} {}", self.executions.identity()?, self.channels.joined()))
     }
 }

@@ -453,3 +453,41 @@ fn pretraining_streamed_from_disk_and_spilled_to_a_file_gives_the_same_detector(
     let scores = |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
     assert_eq!(scores(&held), scores(&streamed));
 }
+
+/// `pretraining = "shared"`: the pre-training set alone sets the preprocessing, and a
+/// second fit on other training data starts from the same pre-training (memoised, read
+/// from disk) that a fit pre-training for itself (in memory, not memoised) reaches: the
+/// same pre-training losses, the same preprocessing, the same scores.
+#[test]
+fn shared_pretraining_is_fitted_once_and_equals_pretraining_for_each_fit() {
+    use feedlab_dataset::selection::Selection;
+    use feedlab_dataset::store::Reader;
+    use feedlab_detector::lstm_vae::Pretraining;
+    use feedlab_detector::preprocess::Preprocessor;
+    use feedlab_detector::window_source::NormalWindows;
+    let f = fixture();
+    let channels = ChannelSet::raw17();
+    let mut config = small_config();
+    config.training.max_epochs = 3;
+    config.training.pretraining = Pretraining::Shared;
+    let on_disk = Selection::of(Reader::open(&f.data).expect("opens"), |e| e.info.set == "test").expect("selected");
+    let pretrain = NormalWindows { executions: &on_disk, channels: &channels };
+    let train = channels.normal_windows(&f.train).expect("windows");
+    let mut pretrain_epochs = 0;
+    let mut count = |e: &feedlab_detector::lstm_vae::training::EpochReport| pretrain_epochs += usize::from(e.stage == "pretrain");
+    let first = LstmVaeDetector::fit_windows(&train, &pretrain, &channels, config.clone(), &mut count).expect("first fit");
+    // Another fit on part of the training data, as a cross-fitting group's is.
+    let second = LstmVaeDetector::fit_windows(&train[..train.len() - 2], &pretrain, &channels, config.clone(), &mut count).expect("second fit");
+    assert_eq!(pretrain_epochs, first.report.stages[0].epochs.len(), "the second fit pre-trained again");
+    let alone = LstmVaeDetector::fit(&f.train, &f.test, &channels, config, &mut |_| {}).expect("in memory");
+    let losses = |d: &LstmVaeDetector| -> Vec<(usize, f64, f64)> { d.report.stages[0].epochs.iter().map(|e| (e.epoch, e.train_loss, e.valid_loss)).collect() };
+    assert_eq!(alone.report.stages[0].stage, "pretrain");
+    assert_eq!(losses(&first), losses(&alone));
+    assert_eq!(losses(&second), losses(&alone));
+    assert_eq!(first.preprocessor, second.preprocessor);
+    assert_eq!(first.preprocessor, alone.preprocessor);
+    let test_windows = channels.normal_windows(&f.test).expect("windows");
+    assert_eq!(first.preprocessor, Preprocessor::fit_source(&channels, &test_windows, first.preprocessor.steps).expect("fits"), "fitted on the pre-training set");
+    let scores = |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
+    assert_eq!(scores(&first), scores(&alone));
+}

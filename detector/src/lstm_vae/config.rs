@@ -63,6 +63,23 @@ pub struct TrainingConfig {
     /// temporary file and read back batch by batch. Changes no result, only where the
     /// sequences live, so pre-training on many executions does not grow the process.
     pub pretrain_memory_mib: usize,
+    /// Whether each fit pre-trains for itself or all fits share one pre-training.
+    pub pretraining: Pretraining,
+}
+
+/// Who pre-trains: each fit, or one pre-training that every fit starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Pretraining {
+    /// Each fit fits its preprocessing on its own training windows and pre-trains with
+    /// it (a study's folds and cross-fitting groups each pre-train again).
+    #[default]
+    EachFit,
+    /// The pre-training windows alone fit the preprocessing and pre-train the weights,
+    /// once per process and pre-training set; every fit (each fold, each cross-fitting
+    /// group, the final model) fine-tunes a copy. For a pre-training set far larger
+    /// than the training set, of people the study never tests.
+    Shared,
 }
 
 impl Default for TrainingConfig {
@@ -75,6 +92,7 @@ impl Default for TrainingConfig {
             validation_fraction: 0.2,
             seed: 0,
             pretrain_memory_mib: 16,
+            pretraining: Pretraining::EachFit,
         }
     }
 }

@@ -11,7 +11,8 @@ use burn::module::Module;
 use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
-use super::config::{CheckedConfig, LstmVaeConfig};
+use super::config::{CheckedConfig, LstmVaeConfig, Pretraining};
+use super::pretrained::Pretrained;
 use super::data::{SequenceStore, Sequences};
 use super::host_step::HostModel;
 use super::inference::{StreamingDetector, score_ragged};
@@ -202,7 +203,13 @@ impl LstmVaeDetector {
                 train_windows.len()
             )));
         }
-        let preprocessor = Preprocessor::fit(channels, train_windows, config.model.steps)?;
+        let (preprocessor, model, mut stages) = match t.pretraining {
+            Pretraining::EachFit => Self::pretrain_for_this_fit(train_windows, pretrain_windows, channels, &config, on_epoch)?,
+            Pretraining::Shared => {
+                let shared = Pretrained::shared(pretrain_windows, channels, &config, on_epoch)?;
+                (shared.preprocessor, shared.model, vec![shared.report])
+            }
+        };
         let sequences = |windows: &[RawWindow]| -> Result<Sequences, DetectorError> {
             let rows = windows.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
             Ok(Sequences::from_rows(config.model.steps, channels.len(), rows))
@@ -212,21 +219,7 @@ impl LstmVaeDetector {
             width: all.width,
             data: idx.iter().map(|&i| all.data[i].clone()).collect(),
         };
-
-        let device = backend::device();
-        let train_device = device.clone().autodiff();
-        let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
-        let mut stages = Vec::new();
-
-        let mut pretrain = SequenceStore::new(config.model.steps, channels.len(), t.pretrain_memory_mib.saturating_mul(1 << 20));
-        pretrain_windows.each(&mut |w| pretrain.push(&preprocessor.window(&w)?))?;
-        if pretrain.len() >= 2 {
-            let (tr, va) = split(pretrain.len(), t.validation_fraction, t.seed.wrapping_add(1));
-            let (m, report) = train_stage(model, &pretrain.view(tr), &pretrain.view(va), &config, "pretrain", &train_device, on_epoch)?;
-            model = m;
-            stages.push(report);
-        }
-        drop(pretrain);
+        let train_device = backend::device().autodiff();
         let all = sequences(train_windows)?;
         let parts = Parts::new(all.len(), t.validation_fraction, config.threshold.holdout_fraction, t.seed);
         let valid = subset(&all, &parts.early_stopping);
@@ -269,6 +262,32 @@ impl LstmVaeDetector {
             duration_secs: started.elapsed().as_secs_f64(),
         };
         Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
+    }
+
+    /// The preprocessing fitted on this fit's training windows, and the model pre-trained
+    /// with it on `pretrain_windows` (read in one pass, preprocessed as they come and held
+    /// within `training.pretrain_memory_mib`), with the stage's report if it pre-trained.
+    fn pretrain_for_this_fit(
+        train_windows: &[RawWindow],
+        pretrain_windows: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &CheckedConfig,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> Result<(Preprocessor, LstmVae, Vec<StageReport>), DetectorError> {
+        let t = &config.training;
+        let preprocessor = Preprocessor::fit(channels, train_windows, config.model.steps)?;
+        let train_device = backend::device().autodiff();
+        let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
+        let mut stages = Vec::new();
+        let mut pretrain = SequenceStore::new(config.model.steps, channels.len(), t.pretrain_memory_mib.saturating_mul(1 << 20));
+        pretrain_windows.each(&mut |w| pretrain.push(&preprocessor.window(&w)?))?;
+        if pretrain.len() >= 2 {
+            let (tr, va) = split(pretrain.len(), t.validation_fraction, t.seed.wrapping_add(1));
+            let (m, report) = train_stage(model, &pretrain.view(tr), &pretrain.view(va), config, "pretrain", &train_device, on_epoch)?;
+            model = m;
+            stages.push(report);
+        }
+        Ok((preprocessor, model, stages))
     }
 
     pub(crate) fn from_parts(

@@ -11,10 +11,12 @@ pub mod gaussian_op;
 mod host_step;
 pub mod inference;
 pub mod model;
+pub mod pretrained;
 pub mod training;
 
 pub use across_people::AcrossPeople;
-pub use config::{CheckedConfig, LstmVaeConfig, ModelConfig, ThresholdConfig, TrainingConfig};
+pub use config::{CheckedConfig, LstmVaeConfig, ModelConfig, Pretraining, ThresholdConfig, TrainingConfig};
+pub use pretrained::Pretrained;
 pub use detector::{Calibration, ExecutionScores, FitReport, LstmVaeDetector};
 pub use inference::{StreamStep, StreamingDetector};
 pub use training::Trained;
