@@ -81,20 +81,12 @@ impl Preprocessor {
         }
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
         let (step_secs, sample_secs) = if channels.is_series() { (None, None) } else { (Some(clock(normal, steps)?), Some(median_interval(normal)?)) };
-        let d = channels.len();
-        let mut min = vec![f64::INFINITY; d];
-        let mut max = vec![f64::NEG_INFINITY; d];
+        let mut ranges = Ranges::new(channels.len());
         for window in normal {
             check_width(channels, window)?;
-            let first = &window.values[0];
-            for row in &window.values {
-                for c in 0..d {
-                    let v = remove_offset(offsets[c], row[c], first[c]);
-                    min[c] = min[c].min(v);
-                    max[c] = max[c].max(v);
-                }
-            }
+            ranges.add(&offsets, window);
         }
+        let Ranges { min, max } = ranges;
         Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps, step_secs, sample_secs })
     }
 
@@ -108,20 +100,12 @@ impl Preprocessor {
             return Err(DetectorError::param("steps", format!("must be at least 2, got {steps}")));
         }
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
-        let d = channels.len();
-        let (mut min, mut max) = (vec![f64::INFINITY; d], vec![f64::NEG_INFINITY; d]);
+        let mut ranges = Ranges::new(channels.len());
         let (mut longest, mut medians, mut windows) = (0.0f64, Vec::new(), 0usize);
         source.each(&mut |window| {
             check_width(channels, &window)?;
             windows += 1;
-            let first = &window.values[0];
-            for row in &window.values {
-                for c in 0..d {
-                    let v = remove_offset(offsets[c], row[c], first[c]);
-                    min[c] = min[c].min(v);
-                    max[c] = max[c].max(v);
-                }
-            }
+            ranges.add(&offsets, &window);
             if let (Some(a), Some(b)) = (window.times_s.first(), window.times_s.last()) {
                 longest = longest.max(b - a);
             }
@@ -143,6 +127,7 @@ impl Preprocessor {
             let (_, &mut m, _) = medians.select_nth_unstable_by(mid, f64::total_cmp);
             (Some(longest / (steps - 1) as f64), Some(m))
         };
+        let Ranges { min, max } = ranges;
         Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps, step_secs, sample_secs })
     }
 
@@ -311,6 +296,29 @@ fn on_clock(times_s: &[f64], values: &[Vec<f64>], grid: impl Iterator<Item = f64
 /// The `k`-th of `steps` evenly spaced times from `t0` to `t1`.
 fn grid_time(t0: f64, t1: f64, k: usize, steps: usize) -> f64 {
     t0 + (t1 - t0) * k as f64 / (steps - 1) as f64
+}
+
+/// Per-channel minimum and maximum after offsets, grown one window at a time.
+struct Ranges {
+    min: Vec<f64>,
+    max: Vec<f64>,
+}
+
+impl Ranges {
+    fn new(channels: usize) -> Ranges {
+        Ranges { min: vec![f64::INFINITY; channels], max: vec![f64::NEG_INFINITY; channels] }
+    }
+
+    fn add(&mut self, offsets: &[Offset], window: &RawWindow) {
+        let Some(first) = window.values.first() else { return };
+        for row in &window.values {
+            for c in 0..self.min.len() {
+                let v = remove_offset(offsets[c], row[c], first[c]);
+                self.min[c] = self.min[c].min(v);
+                self.max[c] = self.max[c].max(v);
+            }
+        }
+    }
 }
 
 fn remove_offset(offset: Offset, v: f64, first: f64) -> f64 {
