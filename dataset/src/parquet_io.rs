@@ -342,8 +342,15 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
     let (step_id_values, time_values) = (step_ids.values().as_ref(), times.values().as_ref());
     // An execution's steps are consecutive rows: look its place up once per run of rows.
     let mut current: Option<(u32, usize)> = None;
-    for row in 0..step_id_values.len() {
-        let id = step_id_values[row];
+    // Every column of a record batch has the batch's length; `cell` still checks.
+    let cell = |column: &[f64], name: &str, row: usize| -> Result<f64, DatasetError> {
+        column.get(row).copied().ok_or_else(|| DatasetError::Column {
+            path: steps_path.to_path_buf(),
+            column: name.into(),
+            problem: format!("row {row}: the column is shorter than the table"),
+        })
+    };
+    for (row, (&id, &time_s)) in step_id_values.iter().zip(time_values).enumerate() {
         let place = match current {
             Some((last, i)) if last == id => Some(i),
             _ => position.get(&id).copied(),
@@ -362,7 +369,7 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
         })?;
         let mut values = [0.0; N_SIGNALS];
         for ((v, column), channel) in values.iter_mut().zip(&signals).zip(&SIGNALS) {
-            *v = column[row];
+            *v = cell(column, channel.name, row)?;
             if !v.is_finite() {
                 return Err(DatasetError::Column {
                     path: steps_path.to_path_buf(),
@@ -373,14 +380,14 @@ pub(crate) fn read(steps: &Columns, table: &Columns) -> Result<Vec<Execution>, D
         }
         let feature_row = if features.iter().all(|f| !f.is_null(row)) {
             let mut f = [0.0; N_FEATURES];
-            for (v, column) in f.iter_mut().zip(&feature_values) {
-                *v = column[row];
+            for ((v, column), channel) in f.iter_mut().zip(&feature_values).zip(&FEATURES) {
+                *v = cell(column, channel.name, row)?;
             }
             Some(f)
         } else {
             None
         };
-        execution.samples.push(Sample { time_s: time_values[row], phase, signals: values, features: feature_row });
+        execution.samples.push(Sample { time_s, phase, signals: values, features: feature_row });
     }
     Ok(executions)
 }
