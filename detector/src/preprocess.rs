@@ -115,7 +115,7 @@ impl Preprocessor {
             Ok(())
         })?;
         if windows == 0 {
-            return Err(DetectorError::NotEnoughData("no normal pre-training window to fit the scaling on".into()));
+            return Err(DetectorError::NotEnoughData("no normal window in the pre-training set to fit the scaling on (training.pretraining = \"shared\" fits it there)".into()));
         }
         let (step_secs, sample_secs) = if channels.is_series() {
             (None, None)

@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use feedlab_detector::baselines::BaselineConfig;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::EvaluationConfig;
-use feedlab_detector::lstm_vae::LstmVaeConfig;
+use feedlab_detector::lstm_vae::{LstmVaeConfig, Pretraining};
 use feedlab_detector::method::Method;
 use feedlab_detector::pointwise::PointwiseConfig;
 use feedlab_dataset::store::Kind;
@@ -191,6 +191,7 @@ impl Experiment {
             anyhow::bail!("needs at least one input and one method");
         }
         file.lstm_vae.clone().check().context("[lstm_vae]")?;
+        check_shared_pretraining(&file, kind, &inputs).context("[lstm_vae.training]")?;
         file.pointwise.check().context("[pointwise]")?;
         file.evaluation.check().context("[evaluation]")?;
         file.baselines.check().context("[baselines]")?;
@@ -210,6 +211,26 @@ impl Experiment {
             Some(p) => std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display())),
             None => toml::to_string(&self.file).context("writing the experiment as TOML"),
         }
+    }
+}
+
+/// Shared pre-training fits the LSTM-VAE's scaling on the pre-training set, so every
+/// input the LSTM-VAE runs on must pre-train (a fold would otherwise fail at its fit,
+/// after the others ran).
+fn check_shared_pretraining(file: &ExperimentFile, kind: Kind, inputs: &[ChannelSet]) -> Result<()> {
+    let lstm_vae = file.methods.iter().any(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed));
+    if file.lstm_vae.training.pretraining != Pretraining::Shared || !lstm_vae {
+        return Ok(());
+    }
+    if kind == Kind::Series {
+        anyhow::bail!("lstm_vae.training.pretraining = \"shared\" pre-trains on a pre-training set of feeding executions; a point-wise study of imported series has none (leave it at \"each_fit\")");
+    }
+    match inputs.iter().find(|i| !file.pretrain_inputs.contains(&i.label)) {
+        Some(input) => anyhow::bail!(
+            "lstm_vae.training.pretraining = \"shared\" fits the scaling on the pre-training set, but input `{}` is not in `pretrain_inputs` (so it has none): add it there, or leave pretraining at \"each_fit\"",
+            input.label
+        ),
+        None => Ok(()),
     }
 }
 

@@ -184,6 +184,18 @@ fn bad_experiment_settings_are_named_with_their_file_and_key() {
         assert!(message.contains("exp.toml") && message.contains(key), "{section:?}: {message}");
         assert!(!out.exists() && !tmp.path().join("data").exists(), "{section:?}: something was written");
     }
+    // Shared pre-training on an input that does not pre-train is refused before any fold runs.
+    let path = tmp.path().join("exp.toml");
+    let text = format!(
+        "name = \"e\"\nscenario = {:?}\ndataset = \"data\"\ninputs = [\"features4\"]\nmethods = [\"lstm_vae\"]\n[lstm_vae.training]\npretraining = \"shared\"\n",
+        scenario.display().to_string()
+    );
+    std::fs::write(&path, text).expect("experiment");
+    let out = tmp.path().join("results");
+    let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
+    let message = stderr(&output);
+    assert!(!output.status.success() && message.contains("exp.toml") && message.contains("pretrain_inputs") && message.contains("`features4`"), "{message}");
+    assert!(!out.exists() && !tmp.path().join("data").exists(), "shared pre-training: something was written");
     let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", "unused", "--jobs", "0"]);
     assert!(!output.status.success() && stderr(&output).contains("--jobs"), "--jobs 0: {}", stderr(&output));
 }
