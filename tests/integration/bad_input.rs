@@ -162,18 +162,21 @@ fn bad_detector_configs_and_inputs_are_named_and_nothing_is_written() {
 fn bad_experiment_settings_are_named_with_their_file_and_key() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 2));
-    let cases: [(&str, &str); 6] = [
-        ("[baselines]\nbatch_size = 0\n", "baselines.batch_size"),
-        ("[baselines]\nwindow = 0\n", "baselines.window"),
-        ("[baselines]\nhmm_bandwidth = 0.0\n", "baselines.hmm_bandwidth"),
-        ("[baselines]\nosvm_nu = 1.5\n", "baselines.osvm_nu"),
-        ("[evaluation]\ndelay_at_fpr = 0.0\n", "evaluation.delay_at_fpr"),
-        ("[evaluation.bootstrap]\nresamples = 3\n", "evaluation.bootstrap.resamples"),
+    // Each case: the methods, the settings' sections, and what the error must name.
+    let cases: [(&str, &str, &[&str]); 7] = [
+        ("random", "[baselines]\nbatch_size = 0\n", &["baselines.batch_size"]),
+        ("random", "[baselines]\nwindow = 0\n", &["baselines.window"]),
+        ("random", "[baselines]\nhmm_bandwidth = 0.0\n", &["baselines.hmm_bandwidth"]),
+        ("random", "[baselines]\nosvm_nu = 1.5\n", &["baselines.osvm_nu"]),
+        ("random", "[evaluation]\ndelay_at_fpr = 0.0\n", &["evaluation.delay_at_fpr"]),
+        ("random", "[evaluation.bootstrap]\nresamples = 3\n", &["evaluation.bootstrap.resamples"]),
+        // Shared pre-training on an input that does not pre-train: refused before any fold runs.
+        ("lstm_vae", "[lstm_vae.training]\npretraining = \"shared\"\n", &["lstm_vae.training.pretraining", "pretrain_inputs", "`features4`"]),
     ];
-    for (section, key) in cases {
+    for (method, section, keys) in cases {
         let path = tmp.path().join("exp.toml");
         let text = format!(
-            "name = \"e\"\nscenario = {:?}\ndataset = \"data\"\ninputs = [\"features4\"]\nmethods = [\"random\"]\n{section}",
+            "name = \"e\"\nscenario = {:?}\ndataset = \"data\"\ninputs = [\"features4\"]\nmethods = [\"{method}\"]\n{section}",
             scenario.display().to_string()
         );
         std::fs::write(&path, text).expect("experiment");
@@ -181,21 +184,9 @@ fn bad_experiment_settings_are_named_with_their_file_and_key() {
         let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
         assert!(!output.status.success(), "accepted {section:?}");
         let message = stderr(&output);
-        assert!(message.contains("exp.toml") && message.contains(key), "{section:?}: {message}");
+        assert!(message.contains("exp.toml") && keys.iter().all(|k| message.contains(k)), "{section:?}: {message}");
         assert!(!out.exists() && !tmp.path().join("data").exists(), "{section:?}: something was written");
     }
-    // Shared pre-training on an input that does not pre-train is refused before any fold runs.
-    let path = tmp.path().join("exp.toml");
-    let text = format!(
-        "name = \"e\"\nscenario = {:?}\ndataset = \"data\"\ninputs = [\"features4\"]\nmethods = [\"lstm_vae\"]\n[lstm_vae.training]\npretraining = \"shared\"\n",
-        scenario.display().to_string()
-    );
-    std::fs::write(&path, text).expect("experiment");
-    let out = tmp.path().join("results");
-    let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
-    let message = stderr(&output);
-    assert!(!output.status.success() && message.contains("exp.toml") && message.contains("pretrain_inputs") && message.contains("`features4`"), "{message}");
-    assert!(!out.exists() && !tmp.path().join("data").exists(), "shared pre-training: something was written");
     let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", "unused", "--jobs", "0"]);
     assert!(!output.status.success() && stderr(&output).contains("--jobs"), "--jobs 0: {}", stderr(&output));
 }
