@@ -73,14 +73,12 @@ const SNAP_STEPS: f64 = 1e-6;
 impl Preprocessor {
     /// Fits the scaling on `normal` windows (non-anomalous training executions only).
     pub fn fit(channels: &ChannelSet, normal: &[RawWindow], steps: usize) -> Result<Preprocessor, DetectorError> {
-        if steps < 2 {
-            return Err(DetectorError::param("steps", format!("must be at least 2, got {steps}")));
-        }
+        check_steps(steps)?;
         if normal.is_empty() {
             return Err(DetectorError::NotEnoughData("no normal execution to fit the scaling on".into()));
         }
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
-        let (step_secs, sample_secs) = if channels.is_series() { (None, None) } else { (Some(clock(normal, steps)?), Some(median_interval(normal)?)) };
+        let (step_secs, sample_secs) = if channels.is_series() { (None, None) } else { (Some(clock(normal.iter().filter_map(duration).fold(0.0, f64::max), steps, "training")?), Some(median_interval(normal)?)) };
         let mut ranges = Ranges::new(channels.len());
         for window in normal {
             check_width(channels, window)?;
@@ -96,9 +94,7 @@ impl Preprocessor {
     /// is the median of the windows' median intervals (`fit` takes the median of all
     /// intervals, which would hold every one).
     pub fn fit_source(channels: &ChannelSet, source: &dyn crate::window_source::WindowSource, steps: usize) -> Result<Preprocessor, DetectorError> {
-        if steps < 2 {
-            return Err(DetectorError::param("steps", format!("must be at least 2, got {steps}")));
-        }
+        check_steps(steps)?;
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
         let mut ranges = Ranges::new(channels.len());
         let (mut longest, mut medians, mut windows) = (0.0f64, Vec::new(), 0usize);
@@ -106,9 +102,7 @@ impl Preprocessor {
             check_width(channels, &window)?;
             windows += 1;
             ranges.add(&offsets, &window);
-            if let (Some(a), Some(b)) = (window.times_s.first(), window.times_s.last()) {
-                longest = longest.max(b - a);
-            }
+            longest = duration(&window).map_or(longest, |d| longest.max(d));
             if let Ok(m) = median_interval(std::slice::from_ref(&window)) {
                 medians.push(m);
             }
@@ -117,15 +111,10 @@ impl Preprocessor {
         if windows == 0 {
             return Err(DetectorError::NotEnoughData("no normal window in the pre-training set to fit the scaling on (training.pretraining = \"shared\" fits it there)".into()));
         }
-        let (step_secs, sample_secs) = if channels.is_series() {
-            (None, None)
-        } else {
-            if !(longest > 0.0 && longest.is_finite()) || medians.is_empty() {
-                return Err(DetectorError::NotEnoughData("the normal pre-training windows last no time (one sample each), so there is no clock to read them on".into()));
-            }
-            let mid = medians.len() / 2;
-            let (_, &mut m, _) = medians.select_nth_unstable_by(mid, f64::total_cmp);
-            (Some(longest / (steps - 1) as f64), Some(m))
+        let (step_secs, sample_secs) = match (channels.is_series(), upper_median(&mut medians)) {
+            (true, _) => (None, None),
+            (false, Some(m)) => (Some(clock(longest, steps, "pre-training")?), Some(m)),
+            (false, None) => return Err(no_clock("pre-training")),
         };
         let Ranges { min, max } = ranges;
         Ok(Preprocessor { channels: channels.clone(), offsets, min, max, steps, step_secs, sample_secs })
@@ -245,23 +234,46 @@ pub fn clock_step(t0: f64, dt: f64, k: usize) -> f64 {
 }
 
 /// The step of `steps` steps spanning the longest of `windows`, s.
-fn clock(windows: &[RawWindow], steps: usize) -> Result<f64, DetectorError> {
-    let longest = windows.iter().filter_map(|w| Some(w.times_s.last()? - w.times_s.first()?)).fold(0.0, f64::max);
+fn check_steps(steps: usize) -> Result<(), DetectorError> {
+    if steps < 2 {
+        return Err(DetectorError::param("steps", format!("must be at least 2, got {steps}")));
+    }
+    Ok(())
+}
+
+/// How long a window lasts, s (`None` without samples).
+fn duration(window: &RawWindow) -> Option<f64> {
+    Some(window.times_s.last()? - window.times_s.first()?)
+}
+
+/// The model's clock, s per step: `steps` steps span the `longest` window, of the normal
+/// `what` windows.
+fn clock(longest: f64, steps: usize, what: &str) -> Result<f64, DetectorError> {
     if !(longest > 0.0 && longest.is_finite()) {
-        return Err(DetectorError::NotEnoughData("the normal training windows last no time (one sample each), so there is no clock to read them on".into()));
+        return Err(no_clock(what));
     }
     Ok(longest / (steps - 1) as f64)
+}
+
+fn no_clock(what: &str) -> DetectorError {
+    DetectorError::NotEnoughData(format!("the normal {what} windows last no time (one sample each), so there is no clock to read them on"))
 }
 
 /// The median interval between consecutive samples of `windows`, s.
 fn median_interval(windows: &[RawWindow]) -> Result<f64, DetectorError> {
     let mut intervals: Vec<f64> = windows.iter().flat_map(|w| w.times_s.windows(2).map(|p| p[1] - p[0])).filter(|d| *d > 0.0).collect();
-    if intervals.is_empty() {
-        return Err(DetectorError::NotEnoughData("the normal training windows have no two samples at different times, so no clock".into()));
+    upper_median(&mut intervals)
+        .ok_or_else(|| DetectorError::NotEnoughData("the normal training windows have no two samples at different times, so no clock".into()))
+}
+
+/// The middle value of `values` (the upper one of an even count), `None` when empty.
+fn upper_median(values: &mut [f64]) -> Option<f64> {
+    if values.is_empty() {
+        return None;
     }
-    let mid = intervals.len() / 2;
-    let (_, &mut m, _) = intervals.select_nth_unstable_by(mid, f64::total_cmp);
-    Ok(m)
+    let mid = values.len() / 2;
+    let (_, &mut m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(m)
 }
 
 /// The value at time `t` between samples `(ta, a)` and `(tb, b)`: a sample's own value

@@ -2,6 +2,8 @@
 //! of a pre-training set that may be far larger than memory.
 
 use crate::error::DetectorError;
+use crate::preprocess::Preprocessor;
+use crate::window_source::WindowSource;
 
 /// Preprocessed sequences of one shape, added one at a time: held in memory up to a
 /// budget of bytes, and past it in an anonymous temporary file (which the system removes
@@ -21,6 +23,14 @@ impl SequenceStore {
     /// An empty store of sequences of `steps` x `width`, holding at most `budget_bytes`.
     pub fn new(steps: usize, width: usize, budget_bytes: usize) -> SequenceStore {
         SequenceStore { steps, width, budget_bytes, memory: Vec::new(), file: None, len: 0 }
+    }
+
+    /// The windows of `source`, read in one pass and preprocessed by `preprocessor` as
+    /// they come (its first `steps` steps each), held within `budget_mib` MiB.
+    pub fn preprocessed(source: &dyn WindowSource, preprocessor: &Preprocessor, budget_mib: usize) -> Result<SequenceStore, DetectorError> {
+        let mut store = SequenceStore::new(preprocessor.steps, preprocessor.width(), budget_mib.saturating_mul(1 << 20));
+        source.each(&mut |w| store.push(&preprocessor.window(&w)?))?;
+        Ok(store)
     }
 
     /// Adds one sequence (`steps` rows of `width` values).

@@ -424,22 +424,28 @@ fn a_series_model_streams_in_chunks_of_its_training_length() {
     assert_eq!(restarted, 19, "every chunk boundary of the 400 samples was compared");
 }
 
+/// The fixture's test set read from its dataset folder (standing in for another person's
+/// pre-training data), and the small config at 3 epochs a stage.
+fn pretraining_on_disk(f: &Fixture) -> (feedlab_dataset::selection::Selection, LstmVaeConfig) {
+    use feedlab_dataset::selection::Selection;
+    use feedlab_dataset::store::Reader;
+    let on_disk = Selection::of(Reader::open(&f.data).expect("opens"), |e| e.info.set == "test").expect("selected");
+    assert_eq!(on_disk.len(), f.test.len());
+    let mut config = small_config();
+    config.training.max_epochs = 3;
+    (on_disk, config)
+}
+
 /// Pre-training read part by part from the dataset folder, with its sequences past a
 /// zero memory budget (so in a temporary file), gives the detector that pre-training on
 /// executions held in memory gives: the same losses and the same scores, bit for bit.
 #[test]
 fn pretraining_streamed_from_disk_and_spilled_to_a_file_gives_the_same_detector() {
-    use feedlab_dataset::selection::Selection;
-    use feedlab_dataset::store::Reader;
     use feedlab_detector::window_source::NormalWindows;
     let f = fixture();
     let channels = ChannelSet::raw17();
-    let mut config = small_config();
-    config.training.max_epochs = 3;
-    // The test set's executions stand in for another person's pre-training data.
+    let (on_disk, mut config) = pretraining_on_disk(f);
     let held = LstmVaeDetector::fit(&f.train, &f.test, &channels, config.clone(), &mut |_| {}).expect("in memory");
-    let on_disk = Selection::of(Reader::open(&f.data).expect("opens"), |e| e.info.set == "test").expect("selected");
-    assert_eq!(on_disk.len(), f.test.len());
     config.training.pretrain_memory_mib = 0;
     let train = channels.normal_windows(&f.train).expect("windows");
     let streamed = LstmVaeDetector::fit_windows(&train, &NormalWindows { executions: &on_disk, channels: &channels }, &channels, config, &mut |_| {})
@@ -460,17 +466,13 @@ fn pretraining_streamed_from_disk_and_spilled_to_a_file_gives_the_same_detector(
 /// same pre-training losses, the same preprocessing, the same scores.
 #[test]
 fn shared_pretraining_is_fitted_once_and_equals_pretraining_for_each_fit() {
-    use feedlab_dataset::selection::Selection;
-    use feedlab_dataset::store::Reader;
     use feedlab_detector::lstm_vae::Pretraining;
     use feedlab_detector::preprocess::Preprocessor;
     use feedlab_detector::window_source::NormalWindows;
     let f = fixture();
     let channels = ChannelSet::raw17();
-    let mut config = small_config();
-    config.training.max_epochs = 3;
+    let (on_disk, mut config) = pretraining_on_disk(f);
     config.training.pretraining = Pretraining::Shared;
-    let on_disk = Selection::of(Reader::open(&f.data).expect("opens"), |e| e.info.set == "test").expect("selected");
     let pretrain = NormalWindows { executions: &on_disk, channels: &channels };
     let train = channels.normal_windows(&f.train).expect("windows");
     let mut pretrain_epochs = 0;

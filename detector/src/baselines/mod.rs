@@ -202,9 +202,8 @@ pub(crate) fn prepare(train: &[RawWindow], pretrain: &dyn WindowSource, channels
     }
     let preprocessor = Preprocessor::fit(channels, train, config.steps)?;
     let train = train.iter().map(|w| preprocessor.window(w)).collect::<Result<Vec<_>, _>>()?;
-    let mut held = SequenceStore::new(config.steps, channels.len(), config.pretrain_memory_mib.saturating_mul(1 << 20));
-    pretrain.each(&mut |w| held.push(&preprocessor.window(&w)?))?;
-    Ok(Prepared { preprocessor, train, pretrain: held })
+    let pretrain = SequenceStore::preprocessed(pretrain, &preprocessor, config.pretrain_memory_mib)?;
+    Ok(Prepared { preprocessor, train, pretrain })
 }
 
 /// Step times and preprocessed rows of one window.
@@ -257,15 +256,15 @@ impl nn::Samples for WindowSamples<'_> {
 
     fn extend_with(&self, j: usize, values: &mut Vec<f32>) -> Result<(), DetectorError> {
         let (i, t) = self.locate(j);
-        // Steps before the start repeat the first row, as in `sliding_windows`.
         let first = (t + 1).saturating_sub(self.window);
-        let start = values.len();
-        self.prepared.extend_steps(i, first..t + 1, values)?;
+        let mut rows = Vec::with_capacity(self.width());
+        self.prepared.extend_steps(i, first..t + 1, &mut rows)?;
+        // Steps before the start repeat the first row, as in `sliding_windows`.
         let width = self.prepared.preprocessor.width();
         for _ in 0..self.window - (t + 1 - first) {
-            let row: Vec<f32> = values[start..start + width].to_vec();
-            values.splice(start..start, row);
+            values.extend_from_slice(&rows[..width]);
         }
+        values.extend_from_slice(&rows);
         Ok(())
     }
 }

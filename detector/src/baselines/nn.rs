@@ -35,14 +35,18 @@ impl Samples for Vec<Vec<f32>> {
     }
 }
 
-/// Samples `indices` as a `[batch, width]` tensor.
-pub(crate) fn batch(samples: &(impl Samples + ?Sized), indices: &[usize], device: &Device) -> Result<Tensor<2>, DetectorError> {
-    let width = samples.width();
-    let mut values = Vec::with_capacity(indices.len() * width);
+/// Samples `indices`, one after another.
+pub(crate) fn gather(samples: &(impl Samples + ?Sized), indices: &[usize]) -> Result<Vec<f32>, DetectorError> {
+    let mut values = Vec::with_capacity(indices.len() * samples.width());
     for &i in indices {
         samples.extend_with(i, &mut values)?;
     }
-    Ok(Tensor::from_data(TensorData::new(values, [indices.len(), width]), device))
+    Ok(values)
+}
+
+/// Samples `indices` as a `[batch, width]` tensor.
+pub(crate) fn batch(samples: &(impl Samples + ?Sized), indices: &[usize], device: &Device) -> Result<Tensor<2>, DetectorError> {
+    Ok(Tensor::from_data(TensorData::new(gather(samples, indices)?, [indices.len(), samples.width()]), device))
 }
 
 fn mean_loss<M: Module, F: Fn(&M, Tensor<2>) -> Tensor<1>>(model: &M, samples: &dyn Samples, batch_size: usize, device: &Device, loss: &F) -> Result<f64, DetectorError> {

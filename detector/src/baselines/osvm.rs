@@ -7,7 +7,7 @@ use linfa::traits::Fit;
 use linfa_svm::Svm;
 use ndarray::{Array1, Array2, ArrayView1};
 
-use super::nn::Samples;
+use super::nn::{Samples, gather};
 use super::{Baseline, BaselineConfig, WindowSamples, prepare, sequences, sliding_windows};
 use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
@@ -34,11 +34,7 @@ impl Osvm {
         let windows = WindowSamples::new(&prepared, source, config);
         let chosen = subsample(windows.len(), config.osvm_max_points, config.seed);
         let width = windows.width();
-        let mut values = Vec::with_capacity(chosen.len() * width);
-        for &j in &chosen {
-            windows.extend_with(j, &mut values)?;
-        }
-        let records = Array2::from_shape_vec((chosen.len(), width), values.into_iter().map(f64::from).collect())
+        let records = Array2::from_shape_vec((chosen.len(), width), gather(&windows, &chosen)?.into_iter().map(f64::from).collect())
             .map_err(|e| DetectorError::Backend(format!("OSVM training windows: {e}")))?;
         let gamma = if config.osvm_gamma > 0.0 { config.osvm_gamma } else { 1.0 / width as f64 };
         let targets = Array1::from_elem(chosen.len(), ());

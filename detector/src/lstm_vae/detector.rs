@@ -12,8 +12,8 @@ use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
 use super::config::{CheckedConfig, LstmVaeConfig, Pretraining};
-use super::pretrained::Pretrained;
-use super::data::{SequenceStore, Sequences};
+use super::pretrained::{Pretrained, pretrain};
+use super::data::Sequences;
 use super::host_step::HostModel;
 use super::inference::{StreamingDetector, score_ragged};
 use super::model::LstmVae;
@@ -185,7 +185,7 @@ impl LstmVaeDetector {
     /// Fits the detector on normal sequences: feeding windows of non-anomalous
     /// executions, or anomaly-free chunks of imported series. The pre-training windows
     /// are read in one pass, preprocessed as they come, and held within
-    /// `training.pretrain_memory_mib` ([`SequenceStore`]).
+    /// `training.pretrain_memory_mib` ([`crate::sequence_store::SequenceStore`]).
     pub fn fit_windows(
         train_windows: &[RawWindow],
         pretrain_windows: &dyn WindowSource,
@@ -265,8 +265,7 @@ impl LstmVaeDetector {
     }
 
     /// The preprocessing fitted on this fit's training windows, and the model pre-trained
-    /// with it on `pretrain_windows` (read in one pass, preprocessed as they come and held
-    /// within `training.pretrain_memory_mib`), with the stage's report if it pre-trained.
+    /// with it on `pretrain_windows`, with the stage's report if it pre-trained.
     fn pretrain_for_this_fit(
         train_windows: &[RawWindow],
         pretrain_windows: &dyn WindowSource,
@@ -274,20 +273,9 @@ impl LstmVaeDetector {
         config: &CheckedConfig,
         on_epoch: &mut dyn FnMut(&EpochReport),
     ) -> Result<(Preprocessor, LstmVae, Vec<StageReport>), DetectorError> {
-        let t = &config.training;
         let preprocessor = Preprocessor::fit(channels, train_windows, config.model.steps)?;
-        let train_device = backend::device().autodiff();
-        let mut model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
-        let mut stages = Vec::new();
-        let mut pretrain = SequenceStore::new(config.model.steps, channels.len(), t.pretrain_memory_mib.saturating_mul(1 << 20));
-        pretrain_windows.each(&mut |w| pretrain.push(&preprocessor.window(&w)?))?;
-        if pretrain.len() >= 2 {
-            let (tr, va) = split(pretrain.len(), t.validation_fraction, t.seed.wrapping_add(1));
-            let (m, report) = train_stage(model, &pretrain.view(tr), &pretrain.view(va), config, "pretrain", &train_device, on_epoch)?;
-            model = m;
-            stages.push(report);
-        }
-        Ok((preprocessor, model, stages))
+        let (model, report) = pretrain(&preprocessor, pretrain_windows, channels, config, on_epoch)?;
+        Ok((preprocessor, model, report.into_iter().collect()))
     }
 
     pub(crate) fn from_parts(

@@ -31,20 +31,13 @@ impl Pretrained {
     /// Pre-trains on `source` (two passes: the scaling, then the sequences, held within
     /// `training.pretrain_memory_mib`).
     pub fn fit(source: &dyn WindowSource, channels: &ChannelSet, config: &CheckedConfig, on_epoch: &mut dyn FnMut(&EpochReport)) -> Result<Pretrained, DetectorError> {
-        let t = &config.training;
         let preprocessor = Preprocessor::fit_source(channels, source, config.model.steps)?;
-        let train_device = backend::device().autodiff();
-        let model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
-        let mut store = SequenceStore::new(config.model.steps, channels.len(), t.pretrain_memory_mib.saturating_mul(1 << 20));
-        source.each(&mut |w| store.push(&preprocessor.window(&w)?))?;
-        if store.len() < 2 {
-            return Err(DetectorError::NotEnoughData(format!(
-                "training.pretraining = \"shared\" pre-trains on the pre-training set alone, which needs at least 2 normal sequences, found {}",
-                store.len()
-            )));
-        }
-        let (tr, va) = split(store.len(), t.validation_fraction, t.seed.wrapping_add(1));
-        let (model, report) = train_stage(model, &store.view(tr), &store.view(va), config, "pretrain", &train_device, on_epoch)?;
+        let (model, report) = pretrain(&preprocessor, source, channels, config, on_epoch)?;
+        let report = report.ok_or_else(|| {
+            DetectorError::NotEnoughData(
+                "training.pretraining = \"shared\" pre-trains on the pre-training set alone, which needs at least 2 normal sequences, found fewer".into(),
+            )
+        })?;
         Ok(Pretrained { preprocessor, model, report })
     }
 
@@ -70,6 +63,29 @@ impl Pretrained {
         *held = Some(done.clone());
         Ok(done)
     }
+}
+
+/// The model initialised from `config`'s seed and pre-trained on the windows of `source`
+/// read through `preprocessor` (in one pass, held within `training.pretrain_memory_mib`),
+/// with the stage's report; as initialised, without a report, when `source` has fewer
+/// than 2 sequences. Shared pre-training and a fit pre-training for itself both do this.
+pub(crate) fn pretrain(
+    preprocessor: &Preprocessor,
+    source: &dyn WindowSource,
+    channels: &ChannelSet,
+    config: &CheckedConfig,
+    on_epoch: &mut dyn FnMut(&EpochReport),
+) -> Result<(LstmVae, Option<StageReport>), DetectorError> {
+    let t = &config.training;
+    let train_device = backend::device().autodiff();
+    let model = backend::seeded(&train_device, t.seed, || LstmVae::new(&config.model, channels.len(), &train_device));
+    let store = SequenceStore::preprocessed(source, preprocessor, t.pretrain_memory_mib)?;
+    if store.len() < 2 {
+        return Ok((model, None));
+    }
+    let (tr, va) = split(store.len(), t.validation_fraction, t.seed.wrapping_add(1));
+    let (model, report) = train_stage(model, &store.view(tr), &store.view(va), config, "pretrain", &train_device, on_epoch)?;
+    Ok((model, Some(report)))
 }
 
 /// The pre-trainings of this process, by pre-training set and settings (a model each,
