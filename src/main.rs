@@ -138,6 +138,13 @@ enum Command {
         /// "after k executions" rows measure.
         #[arg(long, value_name = "K")]
         adapt: Option<usize>,
+        /// With a point-wise study's model (`OUT/models/INPUT-lstm_vae.model`): the first
+        /// N rows of each run (after each `reset`) are its normal training rows, which fit
+        /// the run's standardisation and give its relative margins' past, as the study's
+        /// training rows of that file did; rows after them are scored. Defaults to the
+        /// study's training rows per file when they were all the same.
+        #[arg(long, value_name = "N")]
+        baseline_rows: Option<usize>,
     },
     /// Run a study (e.g. the paper's Table I): every leave-one-person-out fold of every
     /// method on every input; writes tables, ROC pictures and results.json.
@@ -358,7 +365,7 @@ fn main() -> ExitCode {
             })
         }
         Command::Score { model, data, set, out, plot, record } => commands::score::run(&model, &data, &set, &out, plot.as_deref(), &record),
-        Command::Detect { model, fixed, c, adapt } => commands::detect::run(&model, fixed, c, adapt),
+        Command::Detect { model, fixed, c, adapt, baseline_rows } => commands::detect::run(&model, fixed, c, adapt, baseline_rows),
         Command::Experiment { file, dataset, methods, inputs, out, jobs, shard, record } => {
             experiment_target(file.as_deref(), dataset.as_deref(), &methods, inputs)
                 .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, shard, &record))

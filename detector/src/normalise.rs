@@ -42,7 +42,7 @@ pub struct NormalisationReport {
 }
 
 /// Mean and standard deviation per channel.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Moments {
     mean: Vec<f64>,
     std: Vec<f64>,
@@ -68,12 +68,11 @@ impl Moments {
     }
 
     fn apply(&self, series: &Series) -> Series {
-        let values = series
-            .values
-            .iter()
-            .map(|row| row.iter().zip(&self.mean).zip(&self.std).map(|((v, m), s)| (v - m) / s).collect())
-            .collect();
-        Series { values, ..series.clone() }
+        Series { values: series.values.iter().map(|row| self.row(row)).collect(), ..series.clone() }
+    }
+
+    fn row(&self, row: &[f64]) -> Vec<f64> {
+        row.iter().zip(&self.mean).zip(&self.std).map(|((v, m), s)| (v - m) / s).collect()
     }
 }
 
@@ -176,10 +175,12 @@ impl<'a, T> Statistics<'a, T> {
 }
 
 /// ZCA whitening of some columns: `x[columns] ← W x[columns]`, W = Σ^(-1/2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct Whitening {
     columns: Vec<usize>,
     mean: Vec<f64>,
-    matrix: DMatrix<f64>,
+    /// W by rows.
+    matrix: Vec<Vec<f64>>,
 }
 
 impl Whitening {
@@ -198,22 +199,72 @@ impl Whitening {
         let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
         let scale = eigen.eigenvalues.map(|l| if l > 1e-9 * largest { 1.0 / l.sqrt() } else { 1.0 });
         let matrix = &eigen.eigenvectors * DMatrix::from_diagonal(&scale) * eigen.eigenvectors.transpose();
+        let matrix = (0..d).map(|i| (0..d).map(|j| matrix[(i, j)]).collect()).collect();
         Some(Whitening { columns: columns.to_vec(), mean: mean.iter().copied().collect(), matrix })
     }
 
     fn apply(&self, series: &Series) -> Series {
-        let values = series
-            .values
-            .iter()
-            .map(|row| {
-                let mut out = row.clone();
-                for (i, &c) in self.columns.iter().enumerate() {
-                    out[c] = self.columns.iter().enumerate().map(|(j, &k)| self.matrix[(i, j)] * (row[k] - self.mean[j])).sum();
-                }
-                out
-            })
-            .collect();
-        Series { values, ..series.clone() }
+        Series { values: series.values.iter().map(|row| self.row(row)).collect(), ..series.clone() }
+    }
+
+    fn row(&self, row: &[f64]) -> Vec<f64> {
+        let mut out = row.to_vec();
+        for (&c, weights) in self.columns.iter().zip(&self.matrix) {
+            out[c] = self.columns.iter().zip(weights).zip(&self.mean).map(|((&k, w), m)| w * (row[k] - m)).sum();
+        }
+        out
+    }
+}
+
+/// One run's transform as [`normalise`] and [`whiten`] apply it: standardised by the mean
+/// and standard deviation of the run's training rows, then (with whitening) decorrelated
+/// by their covariance. Fitted on the rows a study's per-series normalisation used, in
+/// the input's channel order, it gives the study's values bit for bit, so a stream can
+/// build it from a run's first rows (`feedlab detect --baseline-rows`) or carry a study's
+/// pooled one in a checkpoint.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::normalise::RunTransform;
+/// let rows: Vec<Vec<f64>> = (0..100).map(|i| vec![10.0 + (i % 7) as f64, -3.0 + (i % 5) as f64]).collect();
+/// let run = RunTransform::fit(&rows, true).expect("enough rows");
+/// let x = run.apply(&[13.0, -1.0]);
+/// assert!(x.iter().all(|v| v.is_finite() && v.abs() < 3.0), "{x:?}");
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunTransform {
+    moments: Moments,
+    whitening: Option<Whitening>,
+}
+
+impl RunTransform {
+    /// The transform of training `rows` (at least 2, each of the same width), whitened or
+    /// not.
+    pub fn fit(rows: &[Vec<f64>], whiten: bool) -> Option<RunTransform> {
+        let width = rows.first().map_or(0, Vec::len);
+        let moments = Moments::of(rows.iter(), width)?;
+        let whitening = if whiten {
+            let standardised: Vec<Vec<f64>> = rows.iter().map(|r| moments.row(r)).collect();
+            let columns: Vec<usize> = (0..width).collect();
+            Some(Whitening::of(&standardised.iter().collect::<Vec<_>>(), &columns)?)
+        } else {
+            None
+        };
+        Some(RunTransform { moments, whitening })
+    }
+
+    /// Channels it transforms.
+    pub fn width(&self) -> usize {
+        self.moments.mean.len()
+    }
+
+    /// One row transformed.
+    pub fn apply(&self, row: &[f64]) -> Vec<f64> {
+        let standardised = self.moments.row(row);
+        match &self.whitening {
+            Some(w) => w.row(&standardised),
+            None => standardised,
+        }
     }
 }
 

@@ -62,6 +62,13 @@ pub struct PointwiseConfig {
     /// them absolute. Slow drift of a run away from its training rows then moves the
     /// window with it instead of every later margin past c.
     pub relative_steps: usize,
+    /// What the `all` input does with channels whose training rows drift
+    /// ([`crate::drift`]): `exclude` (the default) leaves out those drifting more than
+    /// `drift_limit`, `keep` keeps them.
+    pub drifting: crate::drift::Drifting,
+    /// The drift above which a channel is left out: the median over the training series
+    /// of its least-squares rise across the series, in the series' standard deviations.
+    pub drift_limit: f64,
 }
 
 /// Which training rows a point-wise model is fitted on.
@@ -98,6 +105,8 @@ impl Default for PointwiseConfig {
             adapt_small_data: true,
             smooth_steps: 1,
             relative_steps: 0,
+            drifting: crate::drift::Drifting::Exclude,
+            drift_limit: 1.0,
         }
     }
 }
@@ -114,6 +123,9 @@ impl PointwiseConfig {
         }
         if !(self.warmup_fraction >= 0.0 && self.warmup_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.warmup_fraction", format!("must be in [0, 1), got {}", self.warmup_fraction)));
+        }
+        if !(self.drift_limit > 0.0 && self.drift_limit.is_finite()) {
+            return Err(DetectorError::param("pointwise.drift_limit", format!("must be a positive number, got {}", self.drift_limit)));
         }
         if self.train_stride > self.steps {
             return Err(DetectorError::param("pointwise.train_stride", format!("must be at most the chunk length {} (0: the chunk length), got {}", self.steps, self.train_stride)));
@@ -156,12 +168,19 @@ pub fn relative(margins: &[f64], history: &[f64], steps: usize) -> Vec<f64> {
             }
             window.clear();
             window.extend(all[(t + 1).saturating_sub(steps)..=t].iter().copied().filter(|v| !v.is_nan()));
-            let mid = median(&mut window);
-            window.iter_mut().for_each(|v| *v = (*v - mid).abs());
-            let mad = median(&mut window);
-            if mad > 0.0 { (all[t] - mid) / mad } else { 0.0 }
+            robust_z(all[t], &mut window)
         })
         .collect()
+}
+
+/// `value`'s robust z against `window` (its NaN-free recent past, itself included;
+/// reordered): (value − median) / MAD, 0 where the MAD is 0. [`relative`] per step, and
+/// a stream's margin filter, share it.
+pub(crate) fn robust_z(value: f64, window: &mut [f64]) -> f64 {
+    let mid = median(window);
+    window.iter_mut().for_each(|v| *v = (*v - mid).abs());
+    let mad = median(window);
+    if mad > 0.0 { (value - mid) / mad } else { 0.0 }
 }
 
 /// The median of `values` (reordered), NaN-free and non-empty.

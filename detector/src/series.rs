@@ -90,6 +90,50 @@ pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, w
     Ok((windows, places))
 }
 
+/// Chunks for scoring as a stream reads a series: non-overlapping, starting every
+/// `steps` samples, the last one shorter when the series is not a whole number of
+/// chunks. A streaming detector restarts its state every `steps` samples and cannot know
+/// where a series will end, so it cannot score a last chunk aligned to the end as
+/// [`scoring_chunks`] does; scored this way, a study's margins are what `feedlab detect`
+/// gives. Every method scores sequences of any length up to `steps`.
+///
+/// # Examples
+/// ```
+/// use feedlab_dataset::series::Series;
+/// use feedlab_detector::channels::ChannelSet;
+/// let s = Series {
+///     series_id: 0, file: "f.csv".into(), set: "test".into(),
+///     time_s: (0..10).map(f64::from).collect(), values: (0..10).map(|i| vec![f64::from(i)]).collect(),
+///     anomalous: vec![false; 10], change_point: vec![false; 10],
+/// };
+/// let channels = ChannelSet::of_columns("all", &["a".into()]).unwrap();
+/// let (windows, places) = feedlab_detector::series::stream_chunks(&[&s], &channels, 4, 0).unwrap();
+/// assert_eq!(places.iter().map(|p| p.start).collect::<Vec<_>>(), vec![0, 4, 8]);
+/// assert_eq!(windows[2].values.len(), 2, "the last chunk is what is left");
+/// ```
+pub fn stream_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+    if steps == 0 {
+        return Err(DetectorError::param("pointwise.steps", "must be at least 1"));
+    }
+    if !channels.is_series() {
+        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
+    }
+    let mut windows = Vec::new();
+    let mut places = Vec::new();
+    for (k, s) in series.iter().enumerate() {
+        for start in (0..s.len()).step_by(steps) {
+            let end = (start + steps).min(s.len());
+            windows.push(RawWindow {
+                id: first_id + windows.len() as u32,
+                times_s: s.time_s[start..end].to_vec(),
+                values: s.values[start..end].iter().map(|row| channels.read_columns(row)).collect(),
+            });
+            places.push(ChunkPlace { series: k, start, keep_from: 0 });
+        }
+    }
+    Ok((windows, places))
+}
+
 /// The anomaly-free chunks only (for fitting: a chunk touching a labelled sample is left
 /// out).
 pub fn normal_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<Vec<RawWindow>, DetectorError> {

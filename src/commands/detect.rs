@@ -6,9 +6,12 @@
 //! the study's; without one they are taken to come at the training data's sample
 //! interval (1/20 s for feeding data; for series models each line is a step).
 //! With `--adapt K`, c is re-centred on the person after their first K executions.
+//! A point-wise study's model carries the study's pipeline: each run's first rows are its
+//! training rows (`--baseline-rows`), every later row gets the study's margin and alarm.
 
 use anyhow::{Context, Result};
-use feedlab_detector::lstm_vae::LstmVaeDetector;
+use feedlab_detector::lstm_vae::{LstmVaeDetector, StreamingDetector};
+use feedlab_detector::series_pipeline::SeriesStream;
 use feedlab_detector::threshold::ThresholdKind;
 use std::io::{BufRead, Read, Write};
 use std::path::Path;
@@ -44,13 +47,90 @@ impl Adaptation {
     }
 }
 
-pub fn run(model: &Path, fixed: bool, c: Option<f64>, adapt: Option<usize>) -> Result<()> {
+/// A feeding model's stream, with its optional adaptation.
+struct Feeding<'a> {
+    detector: &'a LstmVaeDetector,
+    kind: ThresholdKind,
+    c: f64,
+    stream: StreamingDetector<'a>,
+    adaptation: Option<Adaptation>,
+}
+
+/// What a stream's lines go through: a feeding model, or a point-wise study's pipeline.
+enum Monitor<'a> {
+    Feeding(Box<Feeding<'a>>),
+    Series(Box<SeriesStream<'a>>),
+}
+
+impl<'a> Monitor<'a> {
+    fn new(detector: &'a LstmVaeDetector, kind: ThresholdKind, c: Option<f64>, adapt: Option<usize>, baseline_rows: Option<usize>) -> Result<Monitor<'a>> {
+        if detector.pipeline.is_some() {
+            if adapt.is_some() {
+                anyhow::bail!("--adapt re-centres a feeding checkpoint's c on a person; this model is a point-wise study's, whose runs begin with their training rows instead (--baseline-rows N)");
+            }
+            return Ok(Monitor::Series(Box::new(SeriesStream::new(detector, kind, c, baseline_rows)?)));
+        }
+        if baseline_rows.is_some() {
+            anyhow::bail!("--baseline-rows: the model carries no point-wise pipeline (a point-wise study saves one with each LSTM-VAE, in OUT/models)");
+        }
+        let adaptation = adapt.map(|k| Adaptation::new(detector, kind, k, c.is_some())).transpose()?;
+        let c = c.unwrap_or(detector.calibration.c(kind));
+        Ok(Monitor::Feeding(Box::new(Feeding { detector, kind, c, stream: detector.stream_with_c(kind, c), adaptation })))
+    }
+
+    fn header(&self) -> &'static str {
+        match self {
+            Monitor::Feeding(_) => "execution,step,score,threshold,alarm",
+            Monitor::Series(_) => "execution,step,margin,c,alarm",
+        }
+    }
+
+    /// A new execution (or run) begins.
+    fn reset(&mut self) {
+        match self {
+            Monitor::Feeding(f) => {
+                f.stream.reset();
+                if let Some(adapted) = f.adaptation.as_mut().and_then(|a| a.end_execution(f.c)) {
+                    f.c = adapted;
+                    f.stream = f.detector.stream_with_c(f.kind, f.c);
+                }
+            }
+            Monitor::Series(s) => s.reset(),
+        }
+    }
+
+    /// The output lines of one input row (with its time, when the input has them).
+    fn push(&mut self, execution: usize, time_s: Option<f64>, row: &[f64], out: &mut impl Write) -> Result<()> {
+        match self {
+            Monitor::Feeding(f) => {
+                let steps = match time_s {
+                    Some(t) => f.stream.push_at(t, row)?,
+                    None => f.stream.push_next(row)?,
+                };
+                for step in steps {
+                    if let Some(a) = f.adaptation.as_mut().filter(|a| a.statistics.len() < a.k) {
+                        // Score minus the threshold without c: the study's margin.
+                        a.margins.push(step.score - (step.threshold - f.c));
+                    }
+                    writeln!(out, "{execution},{},{:.4},{:.4},{}", step.step, step.score, step.threshold, u8::from(step.alarm))?;
+                }
+            }
+            // Series rows are steps: their times are not needed.
+            Monitor::Series(s) => {
+                if let Some(step) = s.push(row)? {
+                    writeln!(out, "{execution},{},{:.6},{:.6},{}", step.step, step.margin, s.c(), u8::from(step.alarm))?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+pub fn run(model: &Path, fixed: bool, c: Option<f64>, adapt: Option<usize>, baseline_rows: Option<usize>) -> Result<()> {
     let detector = LstmVaeDetector::load(model, None)?;
     let kind = if fixed { ThresholdKind::Fixed } else { ThresholdKind::StateBased };
-    let mut adaptation = adapt.map(|k| Adaptation::new(&detector, kind, k, c.is_some())).transpose()?;
-    let mut c = c.unwrap_or(detector.calibration.c(kind));
+    let mut monitor = Monitor::new(&detector, kind, c, adapt, baseline_rows)?;
     let names = &detector.channels().names;
-    let mut stream = detector.stream_with_c(kind, c);
 
     let stdin = std::io::stdin();
     let mut lines = BoundedLines { input: stdin.lock(), buffer: Vec::new() }.enumerate();
@@ -68,18 +148,14 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>, adapt: Option<usize>) -> R
     let time_column = columns.iter().position(|c| *c == TIME_COLUMN);
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    writeln!(out, "execution,step,score,threshold,alarm")?;
+    writeln!(out, "{}", monitor.header())?;
     let mut execution = 0;
     let mut row = vec![0.0; names.len()];
     for (n, line) in lines {
         let line = line.with_context(|| format!("line {}", n + 1))?;
         let line = line.trim();
         if line.is_empty() || line.eq_ignore_ascii_case("reset") {
-            stream.reset();
-            if let Some(adapted) = adaptation.as_mut().and_then(|a| a.end_execution(c)) {
-                c = adapted;
-                stream = detector.stream_with_c(kind, c);
-            }
+            monitor.reset();
             execution += 1;
             continue;
         }
@@ -90,21 +166,14 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>, adapt: Option<usize>) -> R
         for (value, (&field, &column)) in row.iter_mut().zip(position.iter().filter_map(|&i| fields.get(i).zip(columns.get(i)))) {
             *value = field.parse().with_context(|| format!("line {}: `{field}` is not a number (column `{column}`)", n + 1))?;
         }
-        let steps = match time_column {
+        let time_s = match time_column {
             Some(i) => {
                 let field = fields.get(i).copied().with_context(|| format!("line {}: no `{TIME_COLUMN}` value", n + 1))?;
-                let time_s: f64 = field.parse().with_context(|| format!("line {}: `{field}` is not a number (column `{TIME_COLUMN}`)", n + 1))?;
-                stream.push_at(time_s, &row).with_context(|| format!("line {}", n + 1))?
+                Some(field.parse::<f64>().with_context(|| format!("line {}: `{field}` is not a number (column `{TIME_COLUMN}`)", n + 1))?)
             }
-            None => stream.push_next(&row).with_context(|| format!("line {}", n + 1))?,
+            None => None,
         };
-        for step in steps {
-            if let Some(a) = adaptation.as_mut().filter(|a| a.statistics.len() < a.k) {
-                // Score minus the threshold without c: the study's margin.
-                a.margins.push(step.score - (step.threshold - c));
-            }
-            writeln!(out, "{execution},{},{:.4},{:.4},{}", step.step, step.score, step.threshold, u8::from(step.alarm))?;
-        }
+        monitor.push(execution, time_s, &row, &mut out).with_context(|| format!("line {}", n + 1))?;
         out.flush()?;
     }
     Ok(())

@@ -35,8 +35,16 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
 /// The point-wise study of an imported series dataset; returns the results folder.
 pub(crate) fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs, external: &[External]) -> Result<()> {
     let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
-    let (results, scores) = series_study::run(exp, &dataset, jobs, external)?;
+    let (results, scores, models) = series_study::run(exp, &dataset, jobs, external)?;
     series_report::write(out, &results, &scores)?;
+    for model in &models {
+        let dir = series_report::model_dir(out, &model.input);
+        if let Some(parent) = dir.parent() {
+            std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+        }
+        model.detector.save(&dir, true)?;
+        println!("model: {} (the LSTM-VAE of input `{}` with the study's pipeline and c: `feedlab detect --model` streams it as the study scored)", dir.display(), model.input);
+    }
     if let Some(recording) = record.open(crate::recording::series::blueprint(dataset.of_set(feedlab_dataset::series::TEST_SET)))? {
         crate::recording::series::log(&recording.stream, &dataset, &scores)?;
         recording.finish()?;

@@ -5,7 +5,8 @@
 use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
-use feedlab_dataset::series::{Series, SeriesDataset};
+use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
+use feedlab_detector::series_pipeline::SeriesStream;
 use feedlab_dataset::series_store;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
@@ -45,6 +46,9 @@ pub fn scores(detector: &LstmVaeDetector, dataset: &SeriesDataset, series: &[&Se
 
 pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Result<()> {
     let dataset = series_store::read(data).with_context(|| format!("reading the dataset {}", data.display()))?;
+    if detector.pipeline.is_some() {
+        return run_pipeline(detector, &dataset, set, out);
+    }
     let series: Vec<&Series> = dataset.series.iter().filter(|s| set == "all" || s.set == set).collect();
     if series.is_empty() {
         anyhow::bail!("{}: no series in set `{set}`", data.display());
@@ -86,6 +90,65 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
         println!(
             "{name} threshold (c {c:.3}): point-wise precision {:.3}, recall {:.3}, F1 {:.3} (point-adjusted {:.3}), false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",
             r.precision, r.recall, r.f1, r.f1_point_adjusted, r.false_alarm_rate, r.roc_auc, r.pr_auc, r.segments_detected, r.segments
+        );
+    }
+    Ok(())
+}
+
+/// The pipeline margins of one test series under `kind`: its file's training rows, then
+/// its own rows, through the stream `feedlab detect` runs, so `score` and `detect` give
+/// the study's margins alike.
+fn pipeline_margins(detector: &LstmVaeDetector, kind: ThresholdKind, dataset: &SeriesDataset, channels: &ChannelSet, test: &Series) -> Result<Vec<f64>> {
+    let training: Vec<&Series> = dataset.of_set(TRAIN_SET).filter(|s| s.file == test.file).collect();
+    let rows = training.iter().map(|s| s.len()).sum();
+    let mut stream = SeriesStream::new(detector, kind, None, Some(rows)).with_context(|| format!("series {} ({})", test.series_id, test.file))?;
+    let mut margins = Vec::with_capacity(test.len());
+    for row in training.iter().flat_map(|s| s.values.iter()).chain(&test.values) {
+        if let Some(step) = stream.push(&channels.read_columns(row)).with_context(|| format!("series {} ({})", test.series_id, test.file))? {
+            margins.push(step.margin);
+        }
+    }
+    Ok(margins)
+}
+
+/// `score` with a point-wise study's model: every test series scored by the study's
+/// pipeline, each after its file's training rows; margins and alarms at the study's c
+/// for each threshold it ran, and the point-wise metrics the study reported.
+fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, out: &Path) -> Result<()> {
+    let Some(pipeline) = &detector.pipeline else { anyhow::bail!("the model has no point-wise pipeline") };
+    if set != TEST_SET && set != "all" {
+        anyhow::bail!("--set {set}: a point-wise study's model scores the test rows, each run's training rows being its baseline (--set test)");
+    }
+    let channels = ChannelSet::of_columns(&detector.channels().joined(), &dataset.manifest.channel_names())
+        .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
+    let test: Vec<&Series> = dataset.of_set(TEST_SET).collect();
+    if test.is_empty() {
+        anyhow::bail!("{}: no test series", dataset.dir.display());
+    }
+    let kinds: Vec<(ThresholdKind, &str, f64)> = [(ThresholdKind::StateBased, "state_based"), (ThresholdKind::Fixed, "fixed")]
+        .into_iter()
+        .filter_map(|(k, name)| pipeline.c(k).ok().map(|c| (k, name, c)))
+        .collect();
+    let mut columns: Vec<(Field, ArrayRef)> = vec![
+        (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from(test.iter().flat_map(|s| std::iter::repeat_n(s.series_id, s.len())).collect::<Vec<_>>()))),
+        (Field::new("file", DataType::Utf8, false), Arc::new(StringArray::from(test.iter().flat_map(|s| std::iter::repeat_n(s.file.as_str(), s.len())).collect::<Vec<_>>()))),
+        (Field::new("time_s", DataType::Float64, false), Arc::new(Float64Array::from_iter_values(test.iter().flat_map(|s| s.time_s.iter().copied())))),
+        (Field::new("anomalous", DataType::Boolean, false), Arc::new(test.iter().flat_map(|s| s.anomalous.iter().map(|&a| Some(a))).collect::<BooleanArray>())),
+    ];
+    let mut summaries = Vec::new();
+    for &(kind, name, c) in &kinds {
+        let scored: Vec<ScoredSeries> = test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, &channels, s)?))).collect::<Result<_>>()?;
+        columns.push((Field::new(format!("margin_{name}"), DataType::Float64, false), Arc::new(Float64Array::from_iter_values(scored.iter().flat_map(|s| s.margin.iter().copied())))));
+        columns.push((Field::new(format!("alarm_{name}"), DataType::Boolean, false), Arc::new(scored.iter().flat_map(|s| s.alarms(c)).map(Some).collect::<BooleanArray>())));
+        summaries.push((name, c, summarise(&scored, c, detector.config.threshold.min_alarm_steps)));
+    }
+    feedlab_dataset::parquet_io::write_columns(out, columns).with_context(|| format!("writing {}", out.display()))?;
+    let samples: usize = test.iter().map(|s| s.len()).sum();
+    println!("scores: {} ({} test series, {samples} samples, the study's pipeline: per-step margins and alarms)", out.display(), test.len());
+    for (name, c, r) in summaries {
+        println!(
+            "{name} threshold (c {c:.3}, the study's): point-wise precision {:.3}, recall {:.3}, F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",
+            r.precision, r.recall, r.f1, r.false_alarm_rate, r.roc_auc, r.pr_auc, r.segments_detected, r.segments
         );
     }
     Ok(())

@@ -47,6 +47,14 @@ pub fn markdown(results: &SeriesResults) -> String {
         p.steps,
     );
     out += &normalisation_line(&results.normalisation, p.normalise);
+    if !results.drifting.is_empty() {
+        let list: Vec<String> = results.drifting.iter().map(|d| format!("`{}` {:.2}", d.channel, d.rise_sd)).collect();
+        out += &format!(
+            "\nLeft out of input `all` because their training rows drift (`drifting = \"exclude\"`; the median over training series of the least-squares rise across a series, in its standard deviations, above `drift_limit` {}): {}. A per-step detector judges each row against the training rows, and a channel moving through its range while they were recorded puts every later row outside them; `drifting = \"keep\"` keeps them.\n",
+            p.drift_limit,
+            list.join(", ")
+        );
+    }
     if p.whiten {
         out += &format!(
             "Each input's channels were then whitened (`whiten = true`) by the covariance of the same training rows ({}).\n",
@@ -260,13 +268,23 @@ pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Resu
             .iter()
             .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.pr_auc), colour(&r.method), r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect()))
             .collect();
-        let safe: String = input.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect();
+        let safe = file_stem(input);
         curve_picture(&format!("{}: per-step ROC, {input}", results.experiment), ("false-alarm rate", "recall"), &roc, true)
             .save(&dir.join(format!("roc_{safe}.png")))?;
         curve_picture(&format!("{}: per-step precision-recall, {input}", results.experiment), ("recall", "precision"), &pr, false)
             .save(&dir.join(format!("pr_{safe}.png")))?;
     }
     Ok(())
+}
+
+/// An input label as part of a file name.
+pub fn file_stem(input: &str) -> String {
+    input.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '-' }).collect()
+}
+
+/// Where the study saves the LSTM-VAE of `input` (with its pipeline, for `feedlab detect`).
+pub fn model_dir(out: &Path, input: &str) -> std::path::PathBuf {
+    out.join("models").join(format!("{}-lstm_vae.model", file_stem(input)))
 }
 
 /// How the series were standardised, in a sentence.

@@ -12,9 +12,12 @@ use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::lstm_vae::Trained;
-use feedlab_detector::normalise::{NormalisationReport, normalise, whiten};
+use feedlab_detector::normalise::{NormalisationReport, RunTransform, normalise, whiten};
+use feedlab_detector::series_pipeline::SeriesPipeline;
+use feedlab_detector::drift::{DriftingChannel, Drifting, drift_of_columns};
+use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, relative, smooth, summarise};
-use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, scoring_chunks, stitch, warmup};
+use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, scoring_chunks, stitch, stream_chunks, warmup};
 use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
@@ -79,6 +82,9 @@ pub struct SeriesResults {
     /// How the series were standardised before any method saw them.
     #[serde(default)]
     pub normalisation: NormalisationReport,
+    /// Channels the `all` input left out because their training rows drift.
+    #[serde(default)]
+    pub drifting: Vec<DriftingChannel>,
     /// One row per (input, method).
     pub rows: Vec<SeriesRow>,
     /// Wall time of the whole run, s.
@@ -95,6 +101,72 @@ pub struct StepScores {
     pub c: f64,
     /// Every test series.
     pub series: Vec<ScoredSeries>,
+}
+
+/// A study's LSTM-VAE with the pipeline it was scored by, for `feedlab detect`.
+pub struct SavedModel {
+    /// Input label.
+    pub input: String,
+    /// The model, its `pipeline` set.
+    pub detector: Box<LstmVaeDetector>,
+}
+
+/// The pipeline `exp` scored `input` by, with the c's it chose: what a stream needs to
+/// do the same.
+fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, normalisation: &NormalisationReport, c: (Option<f64>, Option<f64>)) -> SeriesPipeline {
+    let p = &exp.file.pointwise;
+    let per_run = normalisation.applied == "per-series";
+    let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
+    let pooled = (!per_run).then(|| {
+        let rows: Vec<Vec<f64>> = train.iter().flat_map(|s| s.values.iter().map(|r| input.read_columns(r))).collect();
+        RunTransform::fit(&rows, p.whiten)
+    });
+    // The training rows each test run began with (0 for a test file without any).
+    let mut per_file: BTreeMap<&str, usize> = dataset.of_set(TEST_SET).map(|s| (s.file.as_str(), 0)).collect();
+    for s in &train {
+        if let Some(n) = per_file.get_mut(s.file.as_str()) {
+            *n += s.len();
+        }
+    }
+    let mut counts: Vec<usize> = per_file.into_values().collect();
+    counts.sort_unstable();
+    counts.dedup();
+    SeriesPipeline {
+        per_run,
+        pooled: pooled.flatten(),
+        whiten: p.whiten,
+        steps: p.steps,
+        held_out: p.held_out,
+        calibration_fraction: p.calibration_fraction,
+        warmup: warmup(p.steps, p.warmup_fraction),
+        smooth_steps: p.smooth_steps,
+        relative_steps: p.relative_steps,
+        threshold_quantile: p.threshold_quantile,
+        c_state_based: c.0,
+        c_fixed: c.1,
+        training_rows: (counts.len() == 1).then(|| counts[0]),
+    }
+}
+
+/// The `all` input: every channel but those whose training rows drift more than the
+/// limit (with `drifting = "exclude"`), and those left out. If every channel drifts,
+/// none is left out (a detector needs channels), and the report says none was.
+fn all_but_drifting(dataset: &SeriesDataset, names: &[String], p: &feedlab_detector::pointwise::PointwiseConfig) -> Result<(ChannelSet, Vec<DriftingChannel>)> {
+    let every = ChannelSet::of_columns("all", names).context("inputs")?;
+    if p.drifting == Drifting::Keep {
+        return Ok((every, Vec::new()));
+    }
+    let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
+    let drift = drift_of_columns(&train, &every.columns());
+    let left_out: Vec<DriftingChannel> =
+        names.iter().zip(&drift).filter(|(_, d)| **d > p.drift_limit).map(|(n, d)| DriftingChannel { channel: n.clone(), rise_sd: *d }).collect();
+    if left_out.is_empty() || left_out.len() == names.len() {
+        return Ok((every, Vec::new()));
+    }
+    let kept: Vec<&str> = names.iter().filter(|n| !left_out.iter().any(|d| &d.channel == *n)).map(String::as_str).collect();
+    let mut all = ChannelSet::of_columns(&kept.join(","), names).context("inputs")?;
+    all.label = "all".into();
+    Ok((all, left_out))
 }
 
 /// The training and the test series of one set.
@@ -129,6 +201,9 @@ struct Part {
     plan: FitPlan,
     trained: Option<Trained>,
     secs: f64,
+    /// The fitted LSTM-VAE, kept with the first of its parts of a pooled fit (saved with
+    /// the study's pipeline).
+    model: Option<Box<LstmVaeDetector>>,
 }
 
 /// Margins of each method of a job (both LSTM-VAE thresholds come from one model).
@@ -179,10 +254,20 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     settings.lstm_vae.training = plan.apply(&settings.lstm_vae.training);
     settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
     let fitted = method::fit_windows(job.methods[0], fit_chunks, &[], &job.input, &settings)?;
-    let (test_windows, places) = scoring_chunks(&test, &job.input, p.steps, warmup(p.steps, p.warmup_fraction), 1 << 20)?;
+    // Without warm-up, chunks one after the other as a stream reads them (`detect` gives
+    // these margins); with it, overlapping chunks, the last aligned to the series' end.
+    let (test_windows, places) = match warmup(p.steps, p.warmup_fraction) {
+        0 => stream_chunks(&test, &job.input, p.steps, 1 << 20)?,
+        w => scoring_chunks(&test, &job.input, p.steps, w, 1 << 20)?,
+    };
     let calibration_margins = margins_of(&fitted, &job.methods, calibration)?;
     let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
+    let trained = fitted.training();
+    let mut model = match fitted {
+        Fitted::LstmVae(detector, _) if p.fit == Fit::Pooled => Some(detector),
+        _ => None,
+    };
     let mut out = Vec::new();
     for ((method, calibration), (_, margins)) in calibration_margins.into_iter().zip(test_margins) {
         // c comes from normal training data the model was not fitted on, never from test
@@ -192,7 +277,7 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         let (normal_margins, stitched) = relative_to_own_past(&train, &test, &split.held_out_places, held_out, stitched, p.relative_steps);
         let c = quantile(&normal_margins, p.threshold_quantile);
         let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
-        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained: fitted.training(), secs });
+        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained, secs, model: model.take() });
     }
     Ok(out)
 }
@@ -287,15 +372,17 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
 
 /// Runs every method on every input of `exp` over `dataset`, with the `external`
 /// detectors' scores beside them.
-pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>)> {
+pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>, Vec<SavedModel>)> {
     // External scores are checked before any model is fitted: a bad file fails at once.
     let theirs = external_rows(external, dataset, exp)?;
     let started = Instant::now();
     let names = dataset.manifest.channel_names();
     let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
+    let (all, drifting) = all_but_drifting(dataset, &names, &exp.file.pointwise)?;
     let mut inputs = Vec::new();
     for spec in &exp.file.inputs {
-        inputs.push(ChannelSet::of_columns(spec, &names).context("inputs")?);
+        let spec = spec.trim();
+        inputs.push(if spec.is_empty() || spec == "all" { all.clone() } else { ChannelSet::of_columns(spec, &names).context("inputs")? });
     }
     // Whitening mixes the channels it is given, so each input gets its own.
     let whitened: Vec<Vec<Series>> = if exp.file.pointwise.whiten {
@@ -348,6 +435,16 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
             None => grouped.push((key, vec![part])),
         }
     }
+    // The LSTM-VAE of each input (a pooled fit), saved with the c's both its thresholds got.
+    let fitted: Vec<(String, Box<LstmVaeDetector>)> =
+        grouped.iter_mut().flat_map(|((input, _), parts)| parts.iter_mut().filter_map(|p| p.model.take().map(|m| (input.clone(), m)))).collect();
+    let c_of = |input: &str, method: Method| grouped.iter().find(|((i, m), _)| i == input && *m == method).map(|(_, parts)| parts[0].c);
+    let mut models = Vec::new();
+    for (label, mut detector) in fitted {
+        let input = inputs.iter().find(|i| i.label == label).context("a model of an input the study did not read")?;
+        detector.pipeline = Some(pipeline_of(exp, dataset, input, &normalisation, (c_of(&label, Method::LstmVae), c_of(&label, Method::LstmVaeFixed))));
+        models.push(SavedModel { input: label, detector });
+    }
     let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).chain(theirs).unzip();
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
@@ -372,8 +469,9 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
         },
         config: exp.file.clone(),
         normalisation,
+        drifting,
         rows,
         duration_secs: started.elapsed().as_secs_f64(),
     };
-    Ok((results, scores))
+    Ok((results, scores, models))
 }

@@ -373,7 +373,7 @@ fn detect(model: &str, input: &str) -> std::process::Output {
     detect_with(model, &[], input)
 }
 
-fn detect_with(model: &str, flags: &[&str], input: &str) -> std::process::Output {
+pub(crate) fn detect_with(model: &str, flags: &[&str], input: &str) -> std::process::Output {
     use std::io::Write;
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
         .args(["detect", "--model", model])
@@ -383,8 +383,15 @@ fn detect_with(model: &str, flags: &[&str], input: &str) -> std::process::Output
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("detect starts");
-    child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("input written");
-    child.wait_with_output().expect("detect ends")
+    // Written from another thread: detect answers line by line, and a long stream's
+    // answers would fill the stdout pipe while this thread still writes.
+    let mut stdin = child.stdin.take().expect("stdin");
+    let input = input.to_string();
+    let writer = std::thread::spawn(move || stdin.write_all(input.as_bytes()));
+    let output = child.wait_with_output().expect("detect ends");
+    // A refusal before reading all input closes the pipe: the write may fail then.
+    let _ = writer.join().expect("writer thread");
+    output
 }
 
 /// A model of series chunks streams a long series in chunks of its training length: the

@@ -23,6 +23,7 @@ mod realism;
 mod recording;
 mod robots;
 mod scene;
+mod series_stream;
 mod shards;
 mod slurm;
 mod web_viewer;

@@ -25,7 +25,10 @@ use crate::threshold::StateThreshold;
 /// 3: `feedlab train` chooses c across people (cross-fitting), with the pool's medians.
 /// 4: windows are read on a fixed clock from their first sample (`preprocess.json`
 /// `step_secs`), as a stream reads them, not stretched to T steps.
-pub const FORMAT_VERSION: u32 = 4;
+/// 5: a point-wise study's checkpoint carries its pipeline (`pipeline.json`: per-run
+/// normalisation, whitening, smoothing, relative margins, c per step), and series are
+/// scored in chunks every `steps` samples with a shorter last one, as a stream reads them.
+pub const FORMAT_VERSION: u32 = 5;
 
 const HEADER: &str = "checkpoint.json";
 const CONFIG: &str = "config.json";
@@ -33,6 +36,7 @@ const PREPROCESS: &str = "preprocess.json";
 const THRESHOLD: &str = "threshold.json";
 const REPORT: &str = "training.json";
 const WEIGHTS: &str = "model.bpk";
+const PIPELINE: &str = "pipeline.json";
 
 /// A detector checkpoint folder: what `train --force` may replace.
 pub const CHECKPOINT: Artifact = Artifact { what: "a feedlab detector checkpoint", recognise: |dir| read_json::<Header>(dir, HEADER).is_ok() };
@@ -79,6 +83,9 @@ impl LstmVaeDetector {
             write_json(staging, PREPROCESS, &self.preprocessor)?;
             write_json(staging, THRESHOLD, &ThresholdFile { svr: self.threshold.clone(), calibration: self.calibration.clone() })?;
             write_json(staging, REPORT, &self.report)?;
+            if let Some(pipeline) = &self.pipeline {
+                write_json(staging, PIPELINE, pipeline)?;
+            }
             let weights = staging.join(WEIGHTS);
             self.model.clone().save_file(&weights).map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))
         })
@@ -95,7 +102,7 @@ impl LstmVaeDetector {
             return Err(DetectorError::checkpoint(
                 dir.join(HEADER),
                 format!(
-                    "format version {} (this build reads version {FORMAT_VERSION}: windows read on a fixed clock as a stream reads them, c chosen across people); refit it: `feedlab train --data DATASET --out {} --force`",
+                    "format version {} (this build reads version {FORMAT_VERSION}: windows read on a fixed clock as a stream reads them, c chosen across people, a point-wise study's pipeline); refit it: `feedlab train --data DATASET --out {} --force`",
                     header.format_version,
                     dir.display()
                 ),
@@ -128,6 +135,12 @@ impl LstmVaeDetector {
         let model = LstmVae::new(&config.model, header.channels.len(), &backend::device())
             .try_load_file(&weights)
             .map_err(|e| DetectorError::checkpoint(&weights, e.to_string()))?;
-        LstmVaeDetector::from_parts(config, preprocessor, model, threshold.svr, threshold.calibration, report)
+        let mut detector = LstmVaeDetector::from_parts(config, preprocessor, model, threshold.svr, threshold.calibration, report)?;
+        if dir.join(PIPELINE).is_file() {
+            let pipeline: crate::series_pipeline::SeriesPipeline = read_json(dir, PIPELINE)?;
+            pipeline.check(&detector).map_err(|problem| DetectorError::checkpoint(dir.join(PIPELINE), problem))?;
+            detector.pipeline = Some(pipeline);
+        }
+        Ok(detector)
     }
 }

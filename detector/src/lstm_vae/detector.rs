@@ -114,6 +114,9 @@ pub struct LstmVaeDetector {
     pub calibration: Calibration,
     /// How it was fitted.
     pub report: FitReport,
+    /// The point-wise pipeline of the study that saved it (imported series only): how
+    /// rows are normalised, margins smoothed and made relative, and its c per step.
+    pub pipeline: Option<crate::series_pipeline::SeriesPipeline>,
 
     /// The model on the host, for streaming and batch scoring.
     pub(crate) host: HostModel,
@@ -261,7 +264,7 @@ impl LstmVaeDetector {
             backend: backend::name().to_string(),
             duration_secs: started.elapsed().as_secs_f64(),
         };
-        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, pipeline: None, host })
     }
 
     /// The preprocessing fitted on this fit's training windows, and the model pre-trained
@@ -287,7 +290,7 @@ impl LstmVaeDetector {
         report: FitReport,
     ) -> Result<LstmVaeDetector, DetectorError> {
         let host = model.host()?;
-        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, host })
+        Ok(LstmVaeDetector { config, preprocessor, model, threshold, calibration, report, pipeline: None, host })
     }
 
     /// The channels it reads.
