@@ -187,10 +187,16 @@ pub enum HeldOut {
 /// one, so c is chosen on rows the model never saw.
 pub fn fitting_and_held_out(series: &[&Series], channels: &ChannelSet, steps: usize, stride: usize, held_out: HeldOut, held_out_fraction: f64, seed: u64) -> Result<Split, DetectorError> {
     let normal = normal_chunks_placed(series, channels, steps, steps, 0)?;
-    let held_idx = match held_out {
-        HeldOut::Random => crate::lstm_vae::training::split(normal.len(), held_out_fraction, seed).1,
-        HeldOut::Later => last_of_each_series(&normal.iter().map(|(_, p)| *p).collect::<Vec<_>>(), held_out_fraction),
+    // c is chosen on chunks that start where a test series' chunks do (every `steps`
+    // samples): a last chunk aligned to a series' end starts elsewhere, and for a model
+    // whose margins depend on the place in the chunk (a signal periodic in `steps`, the
+    // LSTM-VAE's progress prior) its margins are not a test chunk's.
+    let candidates: Vec<usize> = (0..normal.len()).filter(|&i| normal[i].1.start % steps == 0).collect();
+    let picked = match held_out {
+        HeldOut::Random => crate::lstm_vae::training::split(candidates.len(), held_out_fraction, seed).1,
+        HeldOut::Later => last_of_each_series(&candidates.iter().map(|&i| normal[i].1).collect::<Vec<_>>(), held_out_fraction),
     };
+    let held_idx: Vec<usize> = picked.into_iter().map(|k| candidates[k]).collect();
     let held_out_places: Vec<ChunkPlace> = held_idx.iter().map(|&i| normal[i].1).collect();
     let fitting: Vec<RawWindow> = if stride == steps {
         normal.iter().enumerate().filter(|(i, _)| !held_idx.contains(i)).map(|(_, c)| c).cloned().collect()
@@ -316,8 +322,9 @@ mod tests {
 
     /// By default c is chosen on the end of each training series: the held-out chunks
     /// come after every fitting chunk of their series in time, each series gives its
-    /// share, and no fitting chunk shares a sample with a held-out one (the last chunk,
-    /// aligned to the series' end, overlaps the one before it).
+    /// share, and no fitting chunk shares a sample with a held-out one. The last chunk,
+    /// aligned to the series' end, starts where no test chunk does, so it is never held
+    /// out (and, overlapping the last held-out chunk, not fitted on either).
     #[test]
     fn later_held_out_chunks_are_the_end_of_each_training_series() {
         let mut a = series(205);
@@ -327,14 +334,16 @@ mod tests {
         let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
         let split = fitting_and_held_out(&[&a, &b], &channels, 10, 10, HeldOut::Later, 0.3, 1).expect("split");
         let per_series = |k: usize| split.held_out_places.iter().filter(|p| p.series == k).map(|p| p.start).collect::<Vec<_>>();
-        // a: 21 chunks (the last at 195, aligned), 6 held out; b: 11 chunks, 3 held out.
-        assert_eq!(per_series(0), vec![150, 160, 170, 180, 190, 195]);
-        assert_eq!(per_series(1), vec![80, 90, 93]);
+        // a: 20 chunks every 10 (and one at 195, aligned), 6 held out; b: 10 (and 93), 3.
+        assert_eq!(per_series(0), vec![140, 150, 160, 170, 180, 190]);
+        assert_eq!(per_series(1), vec![70, 80, 90]);
         let held_starts: Vec<f64> = split.held_out.iter().map(|w| w.times_s[0]).collect();
-        assert_eq!(held_starts, vec![150.0, 160.0, 170.0, 180.0, 190.0, 195.0, 80.0, 90.0, 93.0]);
-        // Fitting chunks: a's 0..150 and b's 0..80, none touching a held-out sample.
-        assert_eq!(split.fitting.len(), 15 + 8);
+        assert_eq!(held_starts, vec![140.0, 150.0, 160.0, 170.0, 180.0, 190.0, 70.0, 80.0, 90.0]);
+        // Fitting chunks: a's 0..140 and b's 0..70, none touching a held-out sample.
+        assert_eq!(split.fitting.len(), 14 + 7);
         let overlapping = fitting_and_held_out(&[&a], &channels, 10, 5, HeldOut::Later, 0.3, 1).expect("split");
-        assert!(overlapping.fitting.iter().all(|w| w.times_s[9] < 150.0), "overlapping fitting chunks stop before the held-out end");
+        assert!(overlapping.fitting.iter().all(|w| w.times_s[9] < 140.0), "overlapping fitting chunks stop before the held-out end");
+        let random = fitting_and_held_out(&[&a, &b], &channels, 10, 10, HeldOut::Random, 0.3, 1).expect("split");
+        assert!(random.held_out_places.iter().all(|p| p.start % 10 == 0), "a random draw holds out no end-aligned chunk either");
     }
 }

@@ -1,5 +1,5 @@
 //! `feedlab score` on an imported series dataset: every sample scored (in chunks of the
-//! model's sequence length), per-step alarms at the checkpoint's constants, and the
+//! model's sequence length, one after the other as `detect` streams them), per-step alarms at the checkpoint's constants, and the
 //! point-wise metrics.
 
 use anyhow::{Context, Result};
@@ -12,7 +12,7 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
 use feedlab_detector::method::StepMargins;
 use feedlab_detector::pointwise::{ScoredSeries, summarise};
-use feedlab_detector::series::{DEFAULT_WARMUP_FRACTION, scoring_chunks, stitch, warmup};
+use feedlab_detector::series::{stitch, stream_chunks};
 use feedlab_detector::threshold::{ThresholdKind, margins};
 use std::path::Path;
 use std::sync::Arc;
@@ -34,7 +34,8 @@ pub fn scores(detector: &LstmVaeDetector, dataset: &SeriesDataset, series: &[&Se
     let channels = ChannelSet::of_columns(&model_channels.joined(), &dataset.manifest.channel_names())
         .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
     let steps = detector.preprocessor.steps;
-    let (windows, places) = scoring_chunks(series, &channels, steps, warmup(steps, DEFAULT_WARMUP_FRACTION), 0)?;
+    // One chunk after the other, the last one shorter: as `detect` streams a series.
+    let (windows, places) = stream_chunks(series, &channels, steps, 0)?;
     let scored = detector.score_windows(&windows)?;
     let per_step = |f: &dyn Fn(&ExecutionScores) -> Vec<f64>| -> Result<PerSample> {
         let m: Vec<StepMargins> =
@@ -98,7 +99,9 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
 /// The pipeline margins of one test series under `kind`: its file's training rows, then
 /// its own rows, through the stream `feedlab detect` runs, so `score` and `detect` give
 /// the study's margins alike.
-fn pipeline_margins(detector: &LstmVaeDetector, kind: ThresholdKind, dataset: &SeriesDataset, channels: &ChannelSet, test: &Series) -> Result<Vec<f64>> {
+pub fn pipeline_margins(detector: &LstmVaeDetector, kind: ThresholdKind, dataset: &SeriesDataset, test: &Series) -> Result<Vec<f64>> {
+    let channels = ChannelSet::of_columns(&detector.channels().joined(), &dataset.manifest.channel_names())
+        .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
     let training: Vec<&Series> = dataset.of_set(TRAIN_SET).filter(|s| s.file == test.file).collect();
     let rows = training.iter().map(|s| s.len()).sum();
     let mut stream = SeriesStream::new(detector, kind, None, Some(rows)).with_context(|| format!("series {} ({})", test.series_id, test.file))?;
@@ -119,8 +122,6 @@ fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, 
     if set != TEST_SET && set != "all" {
         anyhow::bail!("--set {set}: a point-wise study's model scores the test rows, each run's training rows being its baseline (--set test)");
     }
-    let channels = ChannelSet::of_columns(&detector.channels().joined(), &dataset.manifest.channel_names())
-        .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
     let test: Vec<&Series> = dataset.of_set(TEST_SET).collect();
     if test.is_empty() {
         anyhow::bail!("{}: no test series", dataset.dir.display());
@@ -137,7 +138,7 @@ fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, 
     ];
     let mut summaries = Vec::new();
     for &(kind, name, c) in &kinds {
-        let scored: Vec<ScoredSeries> = test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, &channels, s)?))).collect::<Result<_>>()?;
+        let scored: Vec<ScoredSeries> = test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, s)?))).collect::<Result<_>>()?;
         columns.push((Field::new(format!("margin_{name}"), DataType::Float64, false), Arc::new(Float64Array::from_iter_values(scored.iter().flat_map(|s| s.margin.iter().copied())))));
         columns.push((Field::new(format!("alarm_{name}"), DataType::Boolean, false), Arc::new(scored.iter().flat_map(|s| s.alarms(c)).map(Some).collect::<BooleanArray>())));
         summaries.push((name, c, summarise(&scored, c, detector.config.threshold.min_alarm_steps)));

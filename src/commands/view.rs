@@ -35,9 +35,19 @@ fn run_series(dir: &Path, series_id: u32, model: Option<&Path>, args: &RecordArg
     };
     crate::recording::series::log_series(&recording.stream, series, &dataset.manifest.channel_names())?;
     if let Some(detector) = &detector {
-        let (score, expected) = super::score_series::scores(detector, &dataset, &[series])?;
-        let c = detector.calibration.c(ThresholdKind::StateBased);
-        let scored = ScoredSeries::of(series, margins(ThresholdKind::StateBased, &score[0], &expected[0]));
+        // A point-wise study's model: the study's margin and c (test series only, each
+        // after its file's training rows); otherwise the model's own.
+        let (c, margin) = match &detector.pipeline {
+            Some(pipeline) if series.set == feedlab_dataset::series::TEST_SET => {
+                let kind = ThresholdKind::StateBased;
+                (pipeline.c(kind)?, super::score_series::pipeline_margins(detector, kind, &dataset, series)?)
+            }
+            _ => {
+                let (score, expected) = super::score_series::scores(detector, &dataset, &[series])?;
+                (detector.calibration.c(ThresholdKind::StateBased), margins(ThresholdKind::StateBased, &score[0], &expected[0]))
+            }
+        };
+        let scored = ScoredSeries::of(series, margin);
         let m = StepScores { input: detector.channels().label.clone(), method: Method::LstmVae.into(), c, series: vec![scored] };
         crate::recording::series::log_margins(&recording.stream, &m)?;
     }
