@@ -144,7 +144,7 @@ fn train_score_and_import_killed_then_rerun_leave_one_output() {
     let train = |out: &Path| vec!["train".into(), "--data".into(), s(&i.data), "--channels".into(), "features4".into(), "--config".into(), s(&i.config), "--out".into(), s(out)];
     killed_then_rerun_leaves_what_a_whole_run_leaves("train", &[8, 9, 10], train, |out| with(train(out), &["--force"]));
     let score = |out: &Path| vec!["score".into(), "--model".into(), s(&i.model), "--data".into(), s(&i.data), "--out".into(), format!("{}.parquet", s(out))];
-    killed_then_rerun_leaves_what_a_whole_run_leaves("score", &[11, 12], score, score);
+    killed_then_rerun_leaves_what_a_whole_run_leaves("score", &[11, 12, 15], score, score);
     let import = |out: &Path| {
         let mut args = vec!["import".to_string(), "--input".into()];
         args.extend(i.csv.iter().map(|p| s(p)));
