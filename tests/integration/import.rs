@@ -690,3 +690,48 @@ fn an_external_detector_is_evaluated_point_wise_on_imported_series() {
     assert!(err.contains("zmax") && err.contains("1 of its") && err.contains("have no row"), "{err}");
     assert!(!refused.exists());
 }
+
+/// A channel that warms up while the training rows are recorded (a rig's temperature) is
+/// left out of the `all` input by default and named with its drift; kept
+/// (`drifting = "keep"`), it puts the later normal rows outside the training rows and
+/// the T² raises far more false alarms.
+#[test]
+fn a_channel_warming_up_in_its_training_rows_is_left_out_of_all_and_named() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let mut inputs = Vec::new();
+    for k in 0..4u64 {
+        let mut r = rows(600, 40 + k, &[(Injected::LevelShift, 420, 60)]);
+        for (i, row) in r.iter_mut().enumerate() {
+            row.1[2] += 2.0 * (1.0 - (-(i as f64) / 300.0).exp());
+        }
+        let path = tmp.path().join(format!("run_{k}.csv"));
+        write_csv(&path, ',', &r);
+        inputs.push(s(&path));
+    }
+    let ds = tmp.path().join("ds");
+    let mut args = vec!["--out", ds.to_str().expect("path"), "--time-column", "time", "--train-rows", "200", "--input"];
+    args.extend(inputs.iter().map(String::as_str));
+    let output = import(&args);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let study = |drifting: &str| {
+        let file = tmp.path().join(format!("{drifting}.toml"));
+        let text = format!("name = \"warm\"\ndataset = \"{}\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nsteps = 20\ndrifting = \"{drifting}\"\n", s(&ds));
+        std::fs::write(&file, text).expect("written");
+        let out = tmp.path().join(drifting);
+        let output = feedlab(&["experiment", &s(&file), "--out", &s(&out)]);
+        assert!(output.status.success(), "{}", stderr(&output));
+        let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
+        (results, std::fs::read_to_string(out.join("table.md")).expect("table"))
+    };
+    let (excluded, table) = study("exclude");
+    let left_out = excluded["drifting"].as_array().expect("drifting");
+    assert_eq!(left_out.len(), 1, "{left_out:?}");
+    assert_eq!(left_out[0]["channel"], "c");
+    assert!(left_out[0]["rise_sd"].as_f64().expect("drift") > 1.0, "{left_out:?}");
+    assert!(table.contains("Left out of input `all`") && table.contains("`c`"), "the report names it: {table}");
+    let (kept, _) = study("keep");
+    assert!(kept["drifting"].as_array().expect("drifting").is_empty());
+    let far = |v: &serde_json::Value| summary_of(v, "hotelling_t2", "false_alarm_rate");
+    let (with_c, without_c) = (far(&kept), far(&excluded));
+    assert!(with_c > 0.2 && without_c < with_c / 3.0, "false alarms with the warming channel {with_c}, without it {without_c}");
+}
