@@ -195,5 +195,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         ),
     }
     println!("model: {} ({} channels: {}, backend {}, {:.1} s)", args.out.display(), channels.len(), channels.label, r.backend, r.duration_secs);
+    if channels.is_series() {
+        // Said here because `detect` on this model reads raw rows and alarms per chunk.
+        println!(
+            "for per-step alarms as a point-wise study makes them (each run standardised by its own training rows, drifting channels left out, c on later rows): `feedlab experiment --dataset {} --methods lstm_vae,lstm_vae_fixed` saves a model with that pipeline (OUT/models/all-lstm_vae.model)",
+            args.data.display()
+        );
+    }
     Ok(())
 }
