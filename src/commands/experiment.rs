@@ -54,7 +54,7 @@ pub(crate) fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &Rec
     }
     feedlab_dataset::atomic::write_file(&out.join("experiment.toml"), exp.toml()?.as_bytes())?;
     print!("{}", series_report::markdown(&results));
-    println!("\nresults: {} (table.md, results.csv, results.json, scores.parquet, roc_*.png, pr_*.png)", out.display());
+    println!("\nresults: {} (table.md, results.csv, results.json, scores.parquet, roc_*.png, pr_*.png, false_alarms_*.png)", out.display());
     Ok(())
 }
 

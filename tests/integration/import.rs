@@ -721,6 +721,7 @@ fn a_channel_warming_up_in_its_training_rows_is_left_out_of_all_and_named() {
         let output = feedlab(&["experiment", &s(&file), "--out", &s(&out)]);
         assert!(output.status.success(), "{}", stderr(&output));
         let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
+        assert!(std::fs::read(out.join("false_alarms_all.png")).expect("the per-file picture").starts_with(b"\x89PNG"));
         (results, std::fs::read_to_string(out.join("table.md")).expect("table"))
     };
     let (excluded, table) = study("exclude");
