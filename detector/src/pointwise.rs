@@ -441,6 +441,12 @@ pub struct PointwiseSummary {
     /// one series are not independent); set by the study.
     #[serde(default)]
     pub roc_auc_interval: Option<crate::bootstrap::Interval>,
+    /// The F1's bootstrap interval over the test series; set by the study.
+    #[serde(default)]
+    pub f1_interval: Option<crate::bootstrap::Interval>,
+    /// The false-alarm rate's bootstrap interval over the test series; set by the study.
+    #[serde(default)]
+    pub false_alarm_interval: Option<crate::bootstrap::Interval>,
     /// Average precision of the per-step margin.
     pub pr_auc: f64,
     /// The best F1 over every threshold, chosen with the test labels: an oracle, not a
@@ -492,6 +498,20 @@ pub fn roc_auc_interval(series: &[ScoredSeries], config: &crate::bootstrap::Boot
         }
         crate::metrics::mann_whitney_auc(&pos, &neg)
     })
+}
+
+/// Bootstrap intervals of the point-wise F1 and false-alarm rate at `c`, whole test series
+/// resampled as for [`roc_auc_interval`] (the steps of one series are not independent).
+pub fn f1_and_false_alarm_intervals(series: &[ScoredSeries], c: f64, config: &crate::bootstrap::BootstrapConfig) -> (crate::bootstrap::Interval, crate::bootstrap::Interval) {
+    let counts: Vec<StepCounts> = series.iter().map(|s| StepCounts::of(&s.anomalous, &s.alarms(c))).collect();
+    let pooled = |resample: &[usize]| {
+        let mut total = StepCounts::default();
+        resample.iter().for_each(|&i| total.add(counts[i]));
+        total
+    };
+    let f1 = crate::bootstrap::interval(series.len(), config, |r| pooled(r).f1());
+    let far = crate::bootstrap::interval(series.len(), config, |r| pooled(r).false_alarm_rate());
+    (f1, far)
 }
 
 /// Summarises `series` with alarms where the margin exceeds `c`; `min_alarm_steps` is the
@@ -546,6 +566,8 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
         missed_alarm_rate: counts.missed_alarm_rate(),
         roc_auc: auc(&roc_curve),
         roc_auc_interval: None,
+        f1_interval: None,
+        false_alarm_interval: None,
         pr_auc: average_precision(&pr),
         best_f1_oracle: pr.iter().map(|p| if p.precision + p.recall > 0.0 { 2.0 * p.precision * p.recall / (p.precision + p.recall) } else { 0.0 }).fold(0.0, f64::max),
         segments: delays.len(),
@@ -645,6 +667,26 @@ mod tests {
         assert_eq!(r.delay_median_s, Some(0.5));
         assert_eq!(r.execution_auc, None, "one series: no execution-level AUC");
         assert_eq!(r.per_file, vec![FileFalseAlarms { file: "x".into(), normal_steps: 6, false_alarms: 1 }]);
+    }
+
+    /// The F1 and false-alarm intervals resample whole series: they hold the point
+    /// values, are degenerate when every series counts alike, and widen when series differ.
+    #[test]
+    fn f1_and_false_alarm_intervals_resample_whole_series() {
+        let series = |id, margin: Vec<f64>, anomalous: Vec<bool>| ScoredSeries { series_id: id, file: format!("f{id}"), time_s: (0..margin.len()).map(|i| i as f64).collect(), anomalous, margin };
+        let config = crate::bootstrap::BootstrapConfig::default();
+        // Each: 2 anomalous steps, one caught; 4 normal, one flagged.
+        let alike: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 0.0, 2.0, 0.0, 0.0, 0.0], vec![true, true, false, false, false, false])).collect();
+        let (f1, far) = f1_and_false_alarm_intervals(&alike, 1.0, &config);
+        let point = summarise(&alike, 1.0, 1);
+        assert_eq!((f1.lo, f1.hi), (point.f1, point.f1), "{f1:?}");
+        assert_eq!((far.lo, far.hi), (0.25, 0.25), "{far:?}");
+        // Half the series flag all their normal steps, half none.
+        let mixed: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 2.0, if id % 2 == 0 { 2.0 } else { 0.0 }, 0.0], vec![true, true, false, false])).collect();
+        let (f1, far) = f1_and_false_alarm_intervals(&mixed, 1.0, &config);
+        let point = summarise(&mixed, 1.0, 1);
+        assert!(far.lo < point.false_alarm_rate && point.false_alarm_rate < far.hi, "{far:?} around {}", point.false_alarm_rate);
+        assert!(f1.lo < point.f1 && point.f1 < f1.hi, "{f1:?} around {}", point.f1);
     }
 
     #[test]

@@ -82,14 +82,16 @@ pub fn markdown(results: &SeriesResults) -> String {
     inputs.dedup();
     for input in inputs {
         out += &format!(
-            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 | F1-PA | False-alarm rate (target {:.3}) | Missed-alarm rate | ROC-AUC [95% interval over series] | PR-AUC | Segments found | Median delay (s) | Execution AUC | c | Best F1 (oracle) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "\n## Input `{input}`\n\n| Method | Precision | Recall | F1 [95% interval over series] | F1-PA | False-alarm rate (target {:.3}) [interval] | Missed-alarm rate | ROC-AUC [interval] | PR-AUC | Segments found | Median delay (s) | Execution AUC | c | Best F1 (oracle) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             1.0 - p.threshold_quantile
         );
         for r in results.rows.iter().filter(|r| r.input == input) {
             let s = &r.summary;
             let mut rates: Vec<String> = rates(s).iter().map(|v| format!("{v:.3}")).collect();
-            if let Some(i) = s.roc_auc_interval {
-                rates[6] += &format!(" {i}");
+            for (k, interval) in [(2, s.f1_interval), (4, s.false_alarm_interval), (6, s.roc_auc_interval)] {
+                if let Some(i) = interval {
+                    rates[k] += &format!(" {i}");
+                }
             }
             out += &format!(
                 "| {} | {} | {}/{} | {} | {} | {:.3} | {:.3} |\n",

@@ -332,6 +332,8 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
 fn summary(series: &[ScoredSeries], c: f64, exp: &Experiment) -> PointwiseSummary {
     let mut summary = summarise(series, c, exp.file.evaluation.min_alarm_steps);
     summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(series, &exp.file.evaluation.bootstrap));
+    let (f1, false_alarms) = feedlab_detector::pointwise::f1_and_false_alarm_intervals(series, c, &exp.file.evaluation.bootstrap);
+    (summary.f1_interval, summary.false_alarm_interval) = (Some(f1), Some(false_alarms));
     summary
 }
 
