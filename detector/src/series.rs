@@ -212,6 +212,19 @@ pub fn fitting_and_held_out(series: &[&Series], channels: &ChannelSet, steps: us
     Ok(Split { fitting, held_out: held_idx.iter().map(|&i| normal[i].0.clone()).collect(), held_out_places })
 }
 
+/// Each training file's held-out margins in time order (`places` and `held_out` in the
+/// order of [`Split::held_out_places`]): the past a file's relative margins start from,
+/// in a study and in a stream of one run alike.
+pub fn own_pasts<'a>(train: &[&'a Series], places: &[ChunkPlace], held_out: &[Vec<f64>]) -> std::collections::BTreeMap<&'a str, Vec<f64>> {
+    let mut order: Vec<usize> = (0..held_out.len()).collect();
+    order.sort_by_key(|&i| (places[i].series, places[i].start));
+    let mut pasts: std::collections::BTreeMap<&str, Vec<f64>> = std::collections::BTreeMap::new();
+    for i in order {
+        pasts.entry(train[places[i].series].file.as_str()).or_default().extend(&held_out[i]);
+    }
+    pasts
+}
+
 /// The indices of the last `fraction` of each series' chunks (`places` in series order,
 /// then in time): at least one of a series with two or more, never all of one.
 fn last_of_each_series(places: &[ChunkPlace], fraction: f64) -> Vec<usize> {

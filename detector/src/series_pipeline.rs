@@ -19,7 +19,7 @@ use crate::error::DetectorError;
 use crate::lstm_vae::{LstmVaeDetector, StreamingDetector};
 use crate::normalise::RunTransform;
 use crate::pointwise::smooth;
-use crate::series::{HeldOut, fitting_and_held_out};
+use crate::series::{HeldOut, fitting_and_held_out, own_pasts};
 use crate::threshold::ThresholdKind;
 
 /// What a point-wise study did to a series between its rows and its alarms.
@@ -252,10 +252,8 @@ impl<'a> SeriesStream<'a> {
         };
         let channels = ChannelSet::of_columns("all", &self.detector.channels().names)?;
         let split = fitting_and_held_out(&[&run], &channels, p.steps, p.steps, p.held_out, p.calibration_fraction, 0)?;
-        let mut order: Vec<usize> = (0..split.held_out.len()).collect();
-        order.sort_by_key(|&i| split.held_out_places[i].start);
-        let scored = self.detector.score_windows(&split.held_out)?;
-        Ok(order.into_iter().flat_map(|i| smooth(&scored[i].margins(self.kind), p.smooth_steps)).collect())
+        let smoothed: Vec<Vec<f64>> = self.detector.score_windows(&split.held_out)?.iter().map(|s| smooth(&s.margins(self.kind), p.smooth_steps)).collect();
+        Ok(own_pasts(&[&run], &split.held_out_places, &smoothed).into_values().next().unwrap_or_default())
     }
 }
 

@@ -17,7 +17,7 @@ use feedlab_detector::series_pipeline::SeriesPipeline;
 use feedlab_detector::drift::{DriftingChannel, Drifting, drift_of_columns};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, relative, smooth, summarise};
-use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, scoring_chunks, stitch, stream_chunks, warmup};
+use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, own_pasts, scoring_chunks, stitch, stream_chunks, warmup};
 use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
@@ -290,12 +290,7 @@ fn relative_to_own_past(train: &[&Series], test: &[&Series], places: &[ChunkPlac
     if steps == 0 {
         return (held_out.into_iter().flatten().collect(), test_margins);
     }
-    let mut order: Vec<usize> = (0..held_out.len()).collect();
-    order.sort_by_key(|&i| (places[i].series, places[i].start));
-    let mut history: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-    for i in order {
-        history.entry(train[places[i].series].file.as_str()).or_default().extend(&held_out[i]);
-    }
+    let history = own_pasts(train, places, &held_out);
     let normal = history.values().flat_map(|h| relative(h, &[], steps)).collect();
     let test_margins = test.iter().zip(test_margins).map(|(s, m)| relative(&m, history.get(s.file.as_str()).map_or(&[][..], Vec::as_slice), steps)).collect();
     (normal, test_margins)
