@@ -59,12 +59,7 @@ pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, w
     if warmup >= steps {
         return Err(DetectorError::param("pointwise.warmup", format!("must be below the chunk length {steps}, got {warmup}")));
     }
-    if !channels.is_series() {
-        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
-    }
-    let mut windows = Vec::new();
-    let mut places = Vec::new();
-    for (k, s) in series.iter().enumerate() {
+    cut(series, channels, first_id, |s| {
         let n = s.len();
         if n < steps {
             return Err(DetectorError::NotEnoughData(format!(
@@ -76,15 +71,28 @@ pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, w
         if starts.last().is_some_and(|&last| last + steps < n) {
             starts.push(n - steps);
         }
+        Ok(starts.into_iter().map(|start| (start, start + steps)).collect())
+    })
+}
+
+/// The chunks of `series` in `channels` over the sample spans `spans` gives each series
+/// (in order; a span may overlap the one before it, whose margins are then kept).
+fn cut(series: &[&Series], channels: &ChannelSet, first_id: u32, spans: impl Fn(&Series) -> Result<Vec<(usize, usize)>, DetectorError>) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+    if !channels.is_series() {
+        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
+    }
+    let mut windows = Vec::new();
+    let mut places = Vec::new();
+    for (k, s) in series.iter().enumerate() {
         let mut covered: usize = 0;
-        for start in starts {
+        for (start, end) in spans(s)? {
             windows.push(RawWindow {
                 id: first_id + windows.len() as u32,
-                times_s: s.time_s[start..start + steps].to_vec(),
-                values: s.values[start..start + steps].iter().map(|row| channels.read_columns(row)).collect(),
+                times_s: s.time_s[start..end].to_vec(),
+                values: s.values[start..end].iter().map(|row| channels.read_columns(row)).collect(),
             });
             places.push(ChunkPlace { series: k, start, keep_from: covered.saturating_sub(start) });
-            covered = start + steps;
+            covered = end;
         }
     }
     Ok((windows, places))
@@ -115,23 +123,7 @@ pub fn stream_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, fi
     if steps == 0 {
         return Err(DetectorError::param("pointwise.steps", "must be at least 1"));
     }
-    if !channels.is_series() {
-        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
-    }
-    let mut windows = Vec::new();
-    let mut places = Vec::new();
-    for (k, s) in series.iter().enumerate() {
-        for start in (0..s.len()).step_by(steps) {
-            let end = (start + steps).min(s.len());
-            windows.push(RawWindow {
-                id: first_id + windows.len() as u32,
-                times_s: s.time_s[start..end].to_vec(),
-                values: s.values[start..end].iter().map(|row| channels.read_columns(row)).collect(),
-            });
-            places.push(ChunkPlace { series: k, start, keep_from: 0 });
-        }
-    }
-    Ok((windows, places))
+    cut(series, channels, first_id, |s| Ok((0..s.len()).step_by(steps).map(|start| (start, (start + steps).min(s.len()))).collect()))
 }
 
 /// The anomaly-free chunks only (for fitting: a chunk touching a labelled sample is left
