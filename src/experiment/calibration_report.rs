@@ -81,29 +81,18 @@ pub fn per_person_picture(results: &Results, input: &str) -> Option<Figure> {
     if rows.is_empty() {
         return None;
     }
-    let n = rows.len();
     let rates = |c: &feedlab_detector::evaluation::CalibrationCheck| -> Vec<f64> { c.per_person.iter().filter(|p| p.1 > 0).map(|p| 100.0 * p.2 as f64 / p.1 as f64).collect() };
-    let top = rows.iter().flat_map(|(_, c)| rates(c)).fold(20.0_f64, f64::max).min(100.0) + 5.0;
-    let mut chart = Chart::new("", ("method", "false alarms of one held-out person (%)"), -0.6..n as f64 - 0.4, 0.0..top);
-    chart.x_categories = Some(Categories(rows.iter().map(|(r, _)| r.method.title().to_string()).collect()));
-    chart.legend = SeriesLabelPosition::UpperRight;
     let target = 100.0 * rows[0].1.target_false_alarm_rate;
+    let spreads: Vec<Spread> = rows.iter().map(|(r, c)| Spread { method: r.method.title().to_string(), colour: super::report::colour(&r.method), rates: rates(c), pooled: 100.0 * c.false_alarm_rate }).collect();
+    let top = spreads.iter().flat_map(|s| s.rates.iter().copied()).fold(20.0_f64, f64::max).min(100.0) + 5.0;
+    let mut chart = spread_chart("false alarms of one held-out person (%)", &spreads, target, &format!("target {target:.0}%"), top);
     // One person's normal test executions: the typical count, for the target's range.
     let mut counts: Vec<usize> = rows[0].1.per_person.iter().map(|p| p.1).collect();
     counts.sort_unstable();
     if let Some(&typical) = counts.get(counts.len() / 2) {
         let (lo, hi) = feedlab_detector::calibration::target_interval(typical, target / 100.0, 0.95);
-        chart.bands.push(Band { colour: [120, 160, 220], points: vec![(-0.6, 100.0 * lo, 100.0 * hi), (n as f64 - 0.4, 100.0 * lo, 100.0 * hi)] });
-    }
-    chart.lines.push(Line::new([40, 40, 40], 2, vec![(-0.6, target), (n as f64 - 0.4, target)]).dashed().labelled(format!("target {target:.0}%")));
-    for (k, (r, c)) in rows.iter().enumerate() {
-        let people = rates(c);
-        // Spread side by side over 0.6 of the category's width.
-        let step = 0.6 / people.len().max(1) as f64;
-        let dots = people.iter().enumerate().map(|(j, &v)| (k as f64 + step * (j as f64 - (people.len() as f64 - 1.0) / 2.0), v)).collect();
-        chart.markers.push(Markers { label: None, colour: super::report::colour(&r.method), shape: Shape::Dot(4), points: dots });
-        let pooled = 100.0 * c.false_alarm_rate;
-        chart.lines.push(Line::new([0, 0, 0], 3, vec![(k as f64 - 0.35, pooled), (k as f64 + 0.35, pooled)]));
+        let right = spreads.len() as f64 - 0.4;
+        chart.bands.push(Band { colour: [120, 160, 220], points: vec![(-0.6, 100.0 * lo, 100.0 * hi), (right, 100.0 * lo, 100.0 * hi)] });
     }
     Some(Figure {
         size: (1100, 560),
@@ -117,4 +106,35 @@ pub fn per_person_picture(results: &Results, input: &str) -> Option<Figure> {
         )),
         row_labels: None,
     })
+}
+
+/// One method's false-alarm rates over people or files (%), and its pooled rate.
+pub struct Spread {
+    /// Its title.
+    pub method: String,
+    /// Its colour.
+    pub colour: crate::plot::Rgb,
+    /// One rate per person or file, %.
+    pub rates: Vec<f64>,
+    /// The pooled rate, %.
+    pub pooled: f64,
+}
+
+/// A chart of each method's rates side by side as dots, its pooled rate as a black bar,
+/// and the target (%, labelled `target_label`) dashed, up to `top` %. The per-person and
+/// the per-file pictures share it.
+pub fn spread_chart(y_label: &str, spreads: &[Spread], target: f64, target_label: &str, top: f64) -> Chart {
+    let n = spreads.len();
+    let mut chart = Chart::new("", ("method", y_label), -0.6..n as f64 - 0.4, 0.0..top);
+    chart.x_categories = Some(Categories(spreads.iter().map(|s| s.method.clone()).collect()));
+    chart.legend = SeriesLabelPosition::UpperRight;
+    chart.lines.push(Line::new([40, 40, 40], 2, vec![(-0.6, target), (n as f64 - 0.4, target)]).dashed().labelled(target_label.to_string()));
+    for (k, s) in spreads.iter().enumerate() {
+        // Spread side by side over 0.6 of the category's width.
+        let step = 0.6 / s.rates.len().max(1) as f64;
+        let dots = s.rates.iter().enumerate().map(|(j, &v)| (k as f64 + step * (j as f64 - (s.rates.len() as f64 - 1.0) / 2.0), v)).collect();
+        chart.markers.push(Markers { label: None, colour: s.colour, shape: Shape::Dot(4), points: dots });
+        chart.lines.push(Line::new([0, 0, 0], 3, vec![(k as f64 - 0.35, s.pooled), (k as f64 + 0.35, s.pooled)]));
+    }
+    chart
 }

@@ -10,8 +10,8 @@ use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use feedlab_detector::method::Method;
-use crate::plot::{Categories, Chart, Figure, Line, Markers, Shape};
-use plotters::prelude::SeriesLabelPosition;
+use super::calibration_report::{Spread, spread_chart};
+use crate::plot::Figure;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -152,20 +152,10 @@ fn per_file_picture(results: &SeriesResults, input: &str) -> Option<Figure> {
     }
     let n = rows.len();
     let rates = |r: &SeriesRow| -> Vec<f64> { r.summary.per_file.iter().filter(|f| f.normal_steps > 0).map(|f| 100.0 * f.rate()).collect() };
-    let top = rows.iter().flat_map(|r| rates(r)).fold(5.0_f64, f64::max).min(100.0) * 1.05;
-    let mut chart = Chart::new("", ("method", "false alarms of one test file (%)"), -0.6..n as f64 - 0.4, 0.0..top);
-    chart.x_categories = Some(Categories(rows.iter().map(|r| r.method.title().to_string()).collect()));
-    chart.legend = SeriesLabelPosition::UpperRight;
+    let spreads: Vec<Spread> = rows.iter().map(|r| Spread { method: r.method.title().to_string(), colour: colour(&r.method), rates: rates(r), pooled: 100.0 * r.summary.false_alarm_rate }).collect();
+    let top = spreads.iter().flat_map(|s| s.rates.iter().copied()).fold(5.0_f64, f64::max).min(100.0) * 1.05;
     let target = 100.0 * (1.0 - results.config.pointwise.threshold_quantile);
-    chart.lines.push(Line::new([40, 40, 40], 2, vec![(-0.6, target), (n as f64 - 0.4, target)]).dashed().labelled(format!("target {target:.1}%")));
-    for (k, r) in rows.iter().enumerate() {
-        let files = rates(r);
-        let step = 0.6 / files.len().max(1) as f64;
-        let dots = files.iter().enumerate().map(|(j, &v)| (k as f64 + step * (j as f64 - (files.len() as f64 - 1.0) / 2.0), v)).collect();
-        chart.markers.push(Markers { label: None, colour: colour(&r.method), shape: Shape::Dot(4), points: dots });
-        let pooled = 100.0 * r.summary.false_alarm_rate;
-        chart.lines.push(Line::new([0, 0, 0], 3, vec![(k as f64 - 0.35, pooled), (k as f64 + 0.35, pooled)]));
-    }
+    let chart = spread_chart("false alarms of one test file (%)", &spreads, target, &format!("target {target:.1}%"), top);
     Some(Figure {
         size: ((150 * n as u32).max(1100), 560),
         title: format!("False alarms per test file at c, {input}"),
