@@ -41,6 +41,7 @@ pub mod pointwise;
 pub mod preprocess;
 pub mod rbf_sum;
 pub mod sampling;
+pub mod scales;
 pub mod sequence_store;
 pub mod series;
 pub mod series_pipeline;

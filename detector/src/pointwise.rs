@@ -51,11 +51,17 @@ pub struct PointwiseConfig {
     /// when `train_stride` is 0, the LSTM-VAE's batch and patience); `false` fits with the
     /// settings as given (but a batch never larger than the chunks).
     pub adapt_small_data: bool,
-    /// Steps of the causal moving mean taken of every margin series before c is chosen
-    /// and alarms are counted ([`smooth`]): 1 (the default) leaves margins as scored.
-    /// A step whose deviation is one sample of noise is hard to tell from a normal one;
-    /// an anomaly lasting several steps keeps its margin up in the mean.
-    pub smooth_steps: usize,
+    /// The time scales every margin series is scored at before c is chosen and alarms
+    /// are counted ([`crate::scales`]): the steps of a causal moving mean ([`smooth`]),
+    /// each put in common units on the held-out margins, the largest taken. A step whose
+    /// deviation is one sample of noise is hard to tell from a normal one; an anomaly
+    /// lasting several steps keeps its margin up in the mean, and a short spike stays
+    /// visible at scale 1. Unset (the default): 1, 4, 16, … up to a quarter of a chunk
+    /// ([`crate::scales::default_scales`]); `[1]` leaves margins as scored.
+    pub scales: Option<Vec<usize>>,
+    /// Replaced by `scales` (`smooth_steps = k` is `scales = [k]`); refused with that
+    /// message so an old study file is not silently read another way.
+    pub smooth_steps: Option<usize>,
     /// Margins taken relative to their own series' recent past ([`relative`]): each
     /// (after smoothing) becomes its robust z against the last `relative_steps` margins of
     /// its series, the file's held-out training margins first; 0 (the default) leaves
@@ -83,6 +89,11 @@ pub enum Fit {
 }
 
 impl PointwiseConfig {
+    /// The time scales margins are scored at (the default's when none are named).
+    pub fn scales(&self) -> Vec<usize> {
+        self.scales.clone().unwrap_or_else(|| crate::scales::default_scales(self.steps))
+    }
+
     /// The fitting chunks' stride in samples.
     pub fn stride(&self) -> usize {
         if self.train_stride == 0 { self.steps } else { self.train_stride }
@@ -103,7 +114,8 @@ impl Default for PointwiseConfig {
             warmup_fraction: crate::series::DEFAULT_WARMUP_FRACTION,
             train_stride: 0,
             adapt_small_data: true,
-            smooth_steps: 1,
+            scales: None,
+            smooth_steps: None,
             relative_steps: 0,
             drifting: crate::drift::Drifting::Exclude,
             drift_limit: 1.0,
@@ -133,8 +145,12 @@ impl PointwiseConfig {
         if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));
         }
-        if self.smooth_steps == 0 || self.smooth_steps > self.steps {
-            return Err(DetectorError::param("pointwise.smooth_steps", format!("must be from 1 (no smoothing) to the chunk length {}, got {}", self.steps, self.smooth_steps)));
+        if let Some(k) = self.smooth_steps {
+            return Err(DetectorError::param("pointwise.smooth_steps", format!("was replaced by pointwise.scales: write scales = [{k}] for one scale of {k} steps (the default is {:?})", crate::scales::default_scales(self.steps))));
+        }
+        let scales = self.scales();
+        if scales.is_empty() || scales.iter().any(|&k| k == 0 || k > self.steps) || scales.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(DetectorError::param("pointwise.scales", format!("must be increasing steps from 1 to the chunk length {}, at least one, got {scales:?}", self.steps)));
         }
         if self.relative_steps == 1 || self.relative_steps == 2 {
             return Err(DetectorError::param("pointwise.relative_steps", format!("must be 0 (absolute margins) or at least 3, got {}", self.relative_steps)));
@@ -407,6 +423,13 @@ pub struct FileFalseAlarms {
     pub normal_steps: usize,
     /// Those that alarmed.
     pub false_alarms: usize,
+    /// Of its normal steps, those within the detector's memory after an anomalous step
+    /// (a chunk: a model's state and the longest moving mean still hold the anomaly).
+    #[serde(default)]
+    pub normal_steps_after_anomaly: usize,
+    /// Those of them that alarmed.
+    #[serde(default)]
+    pub false_alarms_after_anomaly: usize,
 }
 
 impl FileFalseAlarms {
@@ -414,6 +437,44 @@ impl FileFalseAlarms {
     pub fn rate(&self) -> f64 {
         ratio(self.false_alarms, self.normal_steps)
     }
+
+    /// Adds another series' counts of the same file.
+    fn add(&mut self, other: &FileFalseAlarms) {
+        self.normal_steps += other.normal_steps;
+        self.false_alarms += other.false_alarms;
+        self.normal_steps_after_anomaly += other.normal_steps_after_anomaly;
+        self.false_alarms_after_anomaly += other.false_alarms_after_anomaly;
+    }
+
+    /// The false alarms of `s` at `alarms`, with those within `memory_steps` after an
+    /// anomalous step counted apart.
+    fn of(s: &ScoredSeries, alarms: &[bool], memory_steps: usize) -> FileFalseAlarms {
+        let mut out = FileFalseAlarms { file: s.file.clone(), normal_steps: 0, false_alarms: 0, normal_steps_after_anomaly: 0, false_alarms_after_anomaly: 0 };
+        let mut since_anomaly = None;
+        for (&anomalous, &alarm) in s.anomalous.iter().zip(alarms) {
+            if anomalous {
+                since_anomaly = Some(0);
+                continue;
+            }
+            since_anomaly = since_anomaly.map(|n: usize| n + 1);
+            let after = since_anomaly.is_some_and(|n| n <= memory_steps);
+            out.normal_steps += 1;
+            out.false_alarms += usize::from(alarm);
+            out.normal_steps_after_anomaly += usize::from(after);
+            out.false_alarms_after_anomaly += usize::from(after && alarm);
+        }
+        out
+    }
+}
+
+/// The false-alarm rate of `files` pooled, over all their normal steps and over those
+/// away from any anomaly (more than the memory after one): the second is the rate c
+/// promises, since held-out training chunks hold no anomaly to remember.
+pub fn false_alarm_rates(files: &[FileFalseAlarms]) -> (f64, f64) {
+    let sum = |f: fn(&FileFalseAlarms) -> usize| files.iter().map(f).sum::<usize>();
+    let (n, fa) = (sum(|f| f.normal_steps), sum(|f| f.false_alarms));
+    let (n_after, fa_after) = (sum(|f| f.normal_steps_after_anomaly), sum(|f| f.false_alarms_after_anomaly));
+    (ratio(fa, n), ratio(fa - fa_after, n - n_after))
 }
 
 /// Point-wise results of one method at one threshold.
@@ -515,18 +576,20 @@ pub fn f1_and_false_alarm_intervals(series: &[ScoredSeries], c: f64, config: &cr
 }
 
 /// Summarises `series` with alarms where the margin exceeds `c`; `min_alarm_steps` is the
-/// execution-level alarm rule for [`PointwiseSummary::execution_auc`].
-pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> PointwiseSummary {
+/// execution-level alarm rule for [`PointwiseSummary::execution_auc`]; the per-file false
+/// alarms count those within `memory_steps` after an anomalous step apart.
+pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize, memory_steps: usize) -> PointwiseSummary {
     let mut counts = StepCounts::default();
     let mut adjusted = StepCounts::default();
     let mut delays = Vec::new();
-    let mut per_file: std::collections::BTreeMap<&str, StepCounts> = std::collections::BTreeMap::new();
+    let mut per_file: std::collections::BTreeMap<&str, FileFalseAlarms> = std::collections::BTreeMap::new();
     let (mut positives, mut negatives) = (Vec::new(), Vec::new());
     for s in series {
         let alarms = s.alarms(c);
         let own = StepCounts::of(&s.anomalous, &alarms);
         counts.add(own);
-        per_file.entry(s.file.as_str()).or_default().add(own);
+        let file = FileFalseAlarms::of(s, &alarms, memory_steps);
+        per_file.entry(s.file.as_str()).and_modify(|f| f.add(&file)).or_insert(file);
         adjusted.add(StepCounts::of(&s.anomalous, &point_adjusted(&s.anomalous, &alarms)));
         for seg in feedlab_dataset::series::segments(&s.anomalous) {
             let first = (seg.start..seg.end).find(|&t| alarms[t]);
@@ -575,7 +638,7 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
         delay_median_s: (!detected.is_empty()).then(|| quantile(&detected, 0.5)),
         execution_auc,
         delays,
-        per_file: per_file.into_iter().map(|(file, n)| FileFalseAlarms { file: file.to_string(), normal_steps: n.fp + n.tn, false_alarms: n.fp }).collect(),
+        per_file: per_file.into_values().collect(),
         roc: thin(&roc_curve),
         pr: thin(&pr),
     }
@@ -585,16 +648,20 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize) -> Poi
 mod tests {
     use super::*;
 
-    /// `smooth_steps` out of its range is refused by name; the smoothing is causal (a
-    /// step never sees a later one) and a NaN stays in the means it enters.
+    /// Scales out of range, unordered or empty are refused by name, as is the old
+    /// `smooth_steps`; the smoothing is causal (a step never sees a later one) and a NaN
+    /// stays in the means it enters.
     #[test]
     fn smoothing_is_checked_and_causal() {
-        for bad in [0, 65] {
-            let config = PointwiseConfig { smooth_steps: bad, ..PointwiseConfig::default() };
+        for bad in [vec![0], vec![65], vec![], vec![4, 4], vec![16, 4]] {
+            let config = PointwiseConfig { scales: Some(bad.clone()), ..PointwiseConfig::default() };
             let e = config.check().expect_err("refused").to_string();
-            assert!(e.contains("pointwise.smooth_steps") && e.contains(&bad.to_string()), "{e}");
+            assert!(e.contains("pointwise.scales") && e.contains(&format!("{bad:?}")), "{e}");
         }
-        assert!(PointwiseConfig { smooth_steps: 64, ..PointwiseConfig::default() }.check().is_ok());
+        let old = PointwiseConfig { smooth_steps: Some(3), ..PointwiseConfig::default() }.check().expect_err("refused").to_string();
+        assert!(old.contains("pointwise.smooth_steps") && old.contains("scales = [3]"), "{old}");
+        assert!(PointwiseConfig { scales: Some(vec![1, 64]), ..PointwiseConfig::default() }.check().is_ok());
+        assert_eq!(PointwiseConfig::default().scales(), vec![1, 4, 16]);
         let margins = [1.0, 2.0, 3.0, 4.0, 100.0];
         let smoothed = smooth(&margins, 3);
         assert_eq!(&smoothed[..4], &[1.0, 1.5, 2.0, 3.0], "the spike at the end moves nothing before it");
@@ -642,7 +709,7 @@ mod tests {
         let anomalous: Vec<bool> = "0001111000".chars().map(|c| c == '1').collect();
         let margin = vec![0.1, 0.6, 0.2, 0.3, 0.7, 0.9, 0.4, 0.2, 0.1, 0.0];
         let s = ScoredSeries { series_id: 0, file: "x".into(), time_s: (0..10).map(|i| i as f64 * 0.5).collect(), anomalous, margin };
-        let r = summarise(&[s], 0.5, 2);
+        let r = summarise(&[s], 0.5, 2, 2);
         // Alarms at steps 1, 4, 5: TP 2 (4, 5), FP 1 (1), FN 2 (3, 6), TN 5.
         assert_eq!(r.counts, StepCounts { tp: 2, fp: 1, tn: 5, fn_: 2 });
         assert!((r.precision - 2.0 / 3.0).abs() < 1e-12);
@@ -650,6 +717,11 @@ mod tests {
         assert!((r.f1 - 4.0 / 7.0).abs() < 1e-12, "2PR/(P+R) = (2/3)/(7/6)");
         assert!((r.false_alarm_rate - 1.0 / 6.0).abs() < 1e-12);
         assert!((r.missed_alarm_rate - 0.5).abs() < 1e-12);
+        // Normal steps 0, 1, 2 before the segment, 7, 8, 9 after it; with a memory of 2,
+        // steps 7 and 8 are after the anomaly (neither alarmed), so away from it 1 of 4.
+        let file = &r.per_file[0];
+        assert_eq!((file.normal_steps, file.false_alarms, file.normal_steps_after_anomaly, file.false_alarms_after_anomaly), (6, 1, 2, 0));
+        assert_eq!(false_alarm_rates(&r.per_file), (1.0 / 6.0, 1.0 / 4.0));
         // Point adjustment fills the segment 3..7: TP 4, FP 1 -> P 4/5, R 1, F1 8/9.
         assert!((r.f1_point_adjusted - 8.0 / 9.0).abs() < 1e-12);
         // The oracle's best threshold admits the top 5 margins (0.9, 0.7, 0.6, 0.4, 0.3):
@@ -666,7 +738,7 @@ mod tests {
         assert_eq!(r.delays[0].delay_s, Some(0.5));
         assert_eq!(r.delay_median_s, Some(0.5));
         assert_eq!(r.execution_auc, None, "one series: no execution-level AUC");
-        assert_eq!(r.per_file, vec![FileFalseAlarms { file: "x".into(), normal_steps: 6, false_alarms: 1 }]);
+        assert_eq!(r.per_file, vec![FileFalseAlarms { file: "x".into(), normal_steps: 6, false_alarms: 1, normal_steps_after_anomaly: 2, false_alarms_after_anomaly: 0 }]);
     }
 
     /// The F1 and false-alarm intervals resample whole series: they hold the point
@@ -678,13 +750,13 @@ mod tests {
         // Each: 2 anomalous steps, one caught; 4 normal, one flagged.
         let alike: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 0.0, 2.0, 0.0, 0.0, 0.0], vec![true, true, false, false, false, false])).collect();
         let (f1, far) = f1_and_false_alarm_intervals(&alike, 1.0, &config);
-        let point = summarise(&alike, 1.0, 1);
+        let point = summarise(&alike, 1.0, 1, 0);
         assert_eq!((f1.lo, f1.hi), (point.f1, point.f1), "{f1:?}");
         assert_eq!((far.lo, far.hi), (0.25, 0.25), "{far:?}");
         // Half the series flag all their normal steps, half none.
         let mixed: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 2.0, if id % 2 == 0 { 2.0 } else { 0.0 }, 0.0], vec![true, true, false, false])).collect();
         let (f1, far) = f1_and_false_alarm_intervals(&mixed, 1.0, &config);
-        let point = summarise(&mixed, 1.0, 1);
+        let point = summarise(&mixed, 1.0, 1, 0);
         assert!(far.lo < point.false_alarm_rate && point.false_alarm_rate < far.hi, "{far:?} around {}", point.false_alarm_rate);
         assert!(f1.lo < point.f1 && point.f1 < f1.hi, "{f1:?} around {}", point.f1);
     }
@@ -705,13 +777,13 @@ mod tests {
             series(2, true, vec![0.4, 0.4, 0.1]),
             series(3, true, vec![0.9, 1.0, 0.2]),
         ];
-        assert_eq!(summarise(&all, 0.5, 2).execution_auc, Some(0.75));
+        assert_eq!(summarise(&all, 0.5, 2, 0).execution_auc, Some(0.75));
     }
 
     #[test]
     fn a_missed_segment_has_no_delay() {
         let s = ScoredSeries { series_id: 3, file: "x".into(), time_s: vec![0.0, 1.0, 2.0], anomalous: vec![false, true, false], margin: vec![0.0, 0.1, 0.0] };
-        let r = summarise(&[s], 1.0, 2);
+        let r = summarise(&[s], 1.0, 2, 0);
         assert_eq!((r.segments, r.segments_detected, r.delay_median_s), (1, 0, None));
         assert_eq!(r.recall, 0.0);
         assert_eq!(r.precision, 0.0);

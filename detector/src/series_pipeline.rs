@@ -1,8 +1,9 @@
 //! The point-wise scoring pipeline of a study of imported series, carried in the
 //! LSTM-VAE's checkpoint so that `feedlab detect` does what the study measured: each run
 //! standardised (and whitened) by its own training rows or by the pooled ones, the
-//! margins smoothed and made relative to their run's past, and an alarm wherever a margin
-//! exceeds the study's c.
+//! margins scored at the study's time scales (smoothed, made relative to their run's
+//! past, combined: [`crate::scales`]), and an alarm wherever a margin exceeds the study's
+//! c.
 //!
 //! [`SeriesStream`] applies it one row at a time. A run's stream begins with its
 //! training rows (`baseline_rows` of them): they fit the run's transform and, with
@@ -19,6 +20,7 @@ use crate::error::DetectorError;
 use crate::lstm_vae::{LstmVaeDetector, StreamingDetector};
 use crate::normalise::RunTransform;
 use crate::pointwise::smooth;
+use crate::scales::{Scale, combine};
 use crate::series::{HeldOut, fitting_and_held_out, own_pasts};
 use crate::threshold::ThresholdKind;
 
@@ -41,16 +43,14 @@ pub struct SeriesPipeline {
     pub calibration_fraction: f64,
     /// Samples of warm-up of overlapping scoring chunks (0: none).
     pub warmup: usize,
-    /// Steps of the causal moving mean of the margins (1: none).
-    pub smooth_steps: usize,
     /// Steps of the relative margins' past (0: absolute margins).
     pub relative_steps: usize,
     /// The quantile of the held-out margins that c is.
     pub threshold_quantile: f64,
-    /// c of the state-based threshold, if the study ran it.
-    pub c_state_based: Option<f64>,
-    /// c of the fixed threshold, if the study ran it.
-    pub c_fixed: Option<f64>,
+    /// The state-based threshold's scales and c, if the study ran it.
+    pub state_based: Option<PipelineThreshold>,
+    /// The fixed threshold's scales and c, if the study ran it.
+    pub fixed: Option<PipelineThreshold>,
     /// Training rows each test run of the study began with (0: none of its own), when
     /// all had the same number: what a stream's baseline defaults to.
     pub training_rows: Option<usize>,
@@ -65,8 +65,11 @@ impl SeriesPipeline {
         if self.steps != detector.preprocessor.steps {
             return Err(format!("steps {} but the model reads sequences of {}", self.steps, detector.preprocessor.steps));
         }
-        if self.smooth_steps == 0 || self.smooth_steps > self.steps || self.relative_steps == 1 || self.relative_steps == 2 {
-            return Err(format!("smooth_steps {} or relative_steps {} out of range", self.smooth_steps, self.relative_steps));
+        if self.relative_steps == 1 || self.relative_steps == 2 {
+            return Err(format!("relative_steps {} out of range", self.relative_steps));
+        }
+        for threshold in [&self.state_based, &self.fixed].into_iter().flatten() {
+            threshold.check(self.steps)?;
         }
         if self.per_run == self.pooled.is_some() {
             return Err("a pooled transform must be given exactly when runs are not normalised by their own rows".into());
@@ -76,19 +79,47 @@ impl SeriesPipeline {
         {
             return Err(format!("the pooled transform has {} channels, the model {}", t.width(), detector.channels().len()));
         }
-        if [self.c_state_based, self.c_fixed].iter().flatten().any(|c| !c.is_finite()) {
-            return Err("a c that is not a number".into());
-        }
         Ok(())
+    }
+
+    /// The scales and c of `kind`.
+    pub fn threshold(&self, kind: ThresholdKind) -> Result<&PipelineThreshold, DetectorError> {
+        let threshold = match kind {
+            ThresholdKind::StateBased => &self.state_based,
+            ThresholdKind::Fixed => &self.fixed,
+        };
+        threshold.as_ref().ok_or_else(|| DetectorError::param("threshold", format!("the study that saved this model did not run the {kind:?} threshold (methods lstm_vae / lstm_vae_fixed)")))
     }
 
     /// The c of `kind`.
     pub fn c(&self, kind: ThresholdKind) -> Result<f64, DetectorError> {
-        let c = match kind {
-            ThresholdKind::StateBased => self.c_state_based,
-            ThresholdKind::Fixed => self.c_fixed,
-        };
-        c.ok_or_else(|| DetectorError::param("threshold", format!("the study that saved this model did not run the {kind:?} threshold (methods lstm_vae / lstm_vae_fixed)")))
+        Ok(self.threshold(kind)?.c)
+    }
+}
+
+/// One threshold's alarm rule: the scales its margins are combined at, and c.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PipelineThreshold {
+    /// The alarm constant.
+    pub c: f64,
+    /// The scales, in increasing steps, with their maps.
+    pub scales: Vec<Scale>,
+}
+
+impl PipelineThreshold {
+    fn check(&self, chunk_steps: usize) -> Result<(), String> {
+        if !self.c.is_finite() {
+            return Err("a c that is not a number".into());
+        }
+        let steps: Vec<usize> = self.scales.iter().map(|s| s.steps).collect();
+        if steps.is_empty() || steps.iter().any(|&k| k == 0 || k > chunk_steps) || steps.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(format!("scales {steps:?}: must be increasing steps from 1 to the chunk length {chunk_steps}"));
+        }
+        if self.scales.iter().any(|s| !(s.centre.is_finite() && s.spread > 0.0 && s.spread.is_finite())) {
+            return Err("a scale whose centre is not a number or whose spread is not positive".into());
+        }
+        Ok(())
     }
 }
 
@@ -149,7 +180,8 @@ pub struct SeriesStep {
 struct Scoring<'a> {
     transform: RunTransform,
     stream: StreamingDetector<'a>,
-    filter: MarginFilter,
+    /// One per scale.
+    filters: Vec<MarginFilter>,
 }
 
 /// A checkpoint's point-wise pipeline applied to a stream of runs, one row at a time.
@@ -158,6 +190,7 @@ pub struct SeriesStream<'a> {
     pipeline: &'a SeriesPipeline,
     kind: ThresholdKind,
     c: f64,
+    scales: &'a [Scale],
     baseline_rows: usize,
     baseline: Vec<Vec<f64>>,
     scoring: Option<Scoring<'a>>,
@@ -177,10 +210,8 @@ impl<'a> SeriesStream<'a> {
         if pipeline.relative_steps > 0 && pipeline.held_out != HeldOut::Later {
             return Err(DetectorError::param("pointwise.held_out", "relative margins start from a run's held-out chunks, which `random` draws across all runs; a stream knows only its own (refit with held_out = \"later\")"));
         }
-        let c = match c {
-            Some(c) => c,
-            None => pipeline.c(kind)?,
-        };
+        let threshold = pipeline.threshold(kind)?;
+        let c = c.unwrap_or(threshold.c);
         let baseline_rows = baseline_rows.or(pipeline.training_rows).unwrap_or(0);
         if pipeline.per_run && baseline_rows < 2 {
             return Err(DetectorError::param(
@@ -188,7 +219,7 @@ impl<'a> SeriesStream<'a> {
                 format!("the study standardised each run by its own training rows; say how many rows each run begins with (--baseline-rows N, at least 2; got {baseline_rows})"),
             ));
         }
-        Ok(SeriesStream { detector, pipeline, kind, c, baseline_rows, baseline: Vec::new(), scoring: None, step: 0 })
+        Ok(SeriesStream { detector, pipeline, kind, c, scales: &threshold.scales, baseline_rows, baseline: Vec::new(), scoring: None, step: 0 })
     }
 
     /// The c alarms are raised above.
@@ -219,7 +250,8 @@ impl<'a> SeriesStream<'a> {
         let Some(scoring) = self.scoring.as_mut() else { return Ok(None) };
         let out = scoring.stream.push(&scoring.transform.apply(row))?;
         // c = 0 in the inner stream: its threshold is the study's margin's reference.
-        let margin = scoring.filter.push(out.score - out.threshold);
+        let raw = out.score - out.threshold;
+        let margin = combine(self.scales, scoring.filters.iter_mut().map(|f| f.push(raw)));
         let step = SeriesStep { step: self.step, margin, alarm: margin > self.c };
         self.step += 1;
         Ok(Some(step))
@@ -232,13 +264,14 @@ impl<'a> SeriesStream<'a> {
             Some(pooled) => pooled.clone(),
             None => RunTransform::fit(&self.baseline, p.whiten).ok_or_else(|| DetectorError::NotEnoughData(format!("{} training rows: too few for a run's transform", self.baseline.len())))?,
         };
-        let history = if p.relative_steps > 0 && !self.baseline.is_empty() { self.held_out_margins(&transform)? } else { Vec::new() };
-        Ok(Scoring { transform, stream: self.detector.stream_with_c(self.kind, 0.0), filter: MarginFilter::new(p.smooth_steps, p.relative_steps, &history) })
+        let histories = if p.relative_steps > 0 && !self.baseline.is_empty() { self.held_out_margins(&transform)? } else { vec![Vec::new(); self.scales.len()] };
+        let filters = self.scales.iter().zip(&histories).map(|(s, history)| MarginFilter::new(s.steps, p.relative_steps, history)).collect();
+        Ok(Scoring { transform, stream: self.detector.stream_with_c(self.kind, 0.0), filters })
     }
 
-    /// The run's held-out training chunks scored and smoothed as the study did, in time
-    /// order: the past its relative margins start from.
-    fn held_out_margins(&self, transform: &RunTransform) -> Result<Vec<f64>, DetectorError> {
+    /// The run's held-out training chunks scored and smoothed at each scale as the study
+    /// did, in time order: the past its relative margins start from, one per scale.
+    fn held_out_margins(&self, transform: &RunTransform) -> Result<Vec<Vec<f64>>, DetectorError> {
         let p = self.pipeline;
         let n = self.baseline.len();
         let run = Series {
@@ -252,8 +285,15 @@ impl<'a> SeriesStream<'a> {
         };
         let channels = ChannelSet::of_columns("all", &self.detector.channels().names)?;
         let split = fitting_and_held_out(&[&run], &channels, p.steps, p.steps, p.held_out, p.calibration_fraction, 0)?;
-        let smoothed: Vec<Vec<f64>> = self.detector.score_windows(&split.held_out)?.iter().map(|s| smooth(&s.margins(self.kind), p.smooth_steps)).collect();
-        Ok(own_pasts(&[&run], &split.held_out_places, &smoothed).into_values().next().unwrap_or_default())
+        let margins: Vec<Vec<f64>> = self.detector.score_windows(&split.held_out)?.iter().map(|s| s.margins(self.kind)).collect();
+        Ok(self
+            .scales
+            .iter()
+            .map(|s| {
+                let smoothed: Vec<Vec<f64>> = margins.iter().map(|m| smooth(m, s.steps)).collect();
+                own_pasts(&[&run], &split.held_out_places, &smoothed).into_values().next().unwrap_or_default()
+            })
+            .collect())
     }
 }
 

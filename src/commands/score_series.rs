@@ -87,7 +87,7 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
     let samples: usize = series.iter().map(|s| s.len()).sum();
     println!("scores: {} ({} series, {samples} samples, per-step alarms)", out.display(), series.len());
     for (name, scored, c) in [("state-based", &state, c_state), ("fixed", &fixed, c_fixed)] {
-        let r = summarise(scored, c, detector.config.threshold.min_alarm_steps);
+        let r = summarise(scored, c, detector.config.threshold.min_alarm_steps, detector.preprocessor.steps);
         println!(
             "{name} threshold (c {c:.3}): point-wise precision {:.3}, recall {:.3}, F1 {:.3} (point-adjusted {:.3}), false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",
             r.precision, r.recall, r.f1, r.f1_point_adjusted, r.false_alarm_rate, r.roc_auc, r.pr_auc, r.segments_detected, r.segments
@@ -141,7 +141,7 @@ fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, 
         let scored: Vec<ScoredSeries> = test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, s)?))).collect::<Result<_>>()?;
         columns.push((Field::new(format!("margin_{name}"), DataType::Float64, false), Arc::new(Float64Array::from_iter_values(scored.iter().flat_map(|s| s.margin.iter().copied())))));
         columns.push((Field::new(format!("alarm_{name}"), DataType::Boolean, false), Arc::new(scored.iter().flat_map(|s| s.alarms(c)).map(Some).collect::<BooleanArray>())));
-        summaries.push((name, c, summarise(&scored, c, detector.config.threshold.min_alarm_steps)));
+        summaries.push((name, c, summarise(&scored, c, detector.config.threshold.min_alarm_steps, detector.preprocessor.steps)));
     }
     feedlab_dataset::parquet_io::write_columns(out, columns).with_context(|| format!("writing {}", out.display()))?;
     let samples: usize = test.iter().map(|s| s.len()).sum();

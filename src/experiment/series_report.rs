@@ -63,10 +63,19 @@ pub fn markdown(results: &SeriesResults) -> String {
             if results.normalisation.applied == "per-series" { "each file's own" } else { "all of them" }
         );
     }
-    if p.smooth_steps > 1 {
+    let scales = p.scales();
+    if scales.len() > 1 {
         out += &format!(
-            "Every margin series (held-out chunks and test series alike; not external scores) was smoothed by a causal moving mean over {} steps (`smooth_steps`) before c was chosen and the metrics taken.\n",
-            p.smooth_steps
+            "Every margin series (held-out chunks and test series alike; not external scores) was scored at {} time scales (`scales`, causal moving means over {} steps){}; each scale was put in common units by its held-out margins (0 at their median, 1 at their {} quantile) and a step's margin is the largest of them, so a short spike counts at scale 1 and a long small shift at the longest scale. c was chosen on the combined held-out margins.\n",
+            scales.len(),
+            scales.iter().map(usize::to_string).collect::<Vec<_>>().join(", "),
+            if p.relative_steps > 0 { " and each made relative as below" } else { "" },
+            p.threshold_quantile
+        );
+    } else if scales[0] > 1 {
+        out += &format!(
+            "Every margin series (held-out chunks and test series alike; not external scores) was smoothed by a causal moving mean over {} steps (`scales = [{}]`) before c was chosen and the metrics taken.\n",
+            scales[0], scales[0]
         );
     }
     if p.relative_steps > 0 {
@@ -106,7 +115,7 @@ pub fn markdown(results: &SeriesResults) -> String {
             );
         }
         let rows: Vec<&SeriesRow> = results.rows.iter().filter(|r| r.input == input).collect();
-        out += &per_file_table(&rows, 1.0 - p.threshold_quantile);
+        out += &per_file_table(&rows, 1.0 - p.threshold_quantile, p.steps);
         out += &plan_line(&rows, p.adapt_small_data);
         out += &training_line(&rows);
     }
@@ -116,9 +125,9 @@ pub fn markdown(results: &SeriesResults) -> String {
 /// Whether c keeps its promise file by file: the pooled false-alarm rate against the
 /// target, the spread of the files' rates, and the files above twice the target (an
 /// external detector's threshold is its own, so it has no target here).
-fn per_file_table(rows: &[&SeriesRow], target: f64) -> String {
+fn per_file_table(rows: &[&SeriesRow], target: f64, memory_steps: usize) -> String {
     let mut out = format!(
-        "\nFalse alarms per test file at c (target {:.1}%; a file's steps are not independent, so no binomial range is given):\n\n| Method | false alarms (all files) | per file: min / median / max | files above {:.1}% (2x target) | worst file |\n|---|---|---|---|---|\n",
+        "\nFalse alarms per test file at c (target {:.1}%; a file's steps are not independent, so no binomial range is given). *Away from anomalies*: the normal steps more than a chunk ({memory_steps} steps) after any anomalous one, where neither a model's state nor a moving mean still holds an anomaly; the held-out chunks c was chosen on are all of that kind, so this is the rate c promises:\n\n| Method | false alarms (all files) | away from anomalies | per file: min / median / max | files above {:.1}% (2x target) | worst file |\n|---|---|---|---|---|---|\n",
         100.0 * target,
         200.0 * target
     );
@@ -129,10 +138,12 @@ fn per_file_table(rows: &[&SeriesRow], target: f64) -> String {
         let Some(worst) = files.iter().max_by(|a, b| a.rate().total_cmp(&b.rate())) else { continue };
         let ours = matches!(r.method, MethodId::Ours(_));
         let above = if ours { format!("{} of {}", rates.iter().filter(|&&v| v > 2.0 * target).count(), rates.len()) } else { "– (own threshold)".into() };
+        let (_, away) = feedlab_detector::pointwise::false_alarm_rates(&r.summary.per_file);
         out += &format!(
-            "| {} | {:.1}% | {:.1}% / {:.1}% / {:.1}% | {above} | {} ({:.1}%) |\n",
+            "| {} | {:.1}% | {:.1}% | {:.1}% / {:.1}% / {:.1}% | {above} | {} ({:.1}%) |\n",
             r.method.title(),
             100.0 * r.summary.false_alarm_rate,
+            100.0 * away,
             100.0 * rates[0],
             100.0 * rates[rates.len() / 2],
             100.0 * rates[rates.len() - 1],

@@ -13,7 +13,8 @@ use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
 use feedlab_detector::lstm_vae::Trained;
 use feedlab_detector::normalise::{NormalisationReport, RunTransform, normalise, whiten};
-use feedlab_detector::series_pipeline::SeriesPipeline;
+use feedlab_detector::scales::{self, Scale};
+use feedlab_detector::series_pipeline::{PipelineThreshold, SeriesPipeline};
 use feedlab_detector::drift::{DriftingChannel, Drifting, drift_of_columns};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, relative, smooth, summarise};
@@ -113,7 +114,7 @@ pub struct SavedModel {
 
 /// The pipeline `exp` scored `input` by, with the c's it chose: what a stream needs to
 /// do the same.
-fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, normalisation: &NormalisationReport, c: (Option<f64>, Option<f64>)) -> SeriesPipeline {
+fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, normalisation: &NormalisationReport, alarms: (Option<PipelineThreshold>, Option<PipelineThreshold>)) -> SeriesPipeline {
     let p = &exp.file.pointwise;
     let per_run = normalisation.applied == "per-series";
     let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
@@ -139,11 +140,10 @@ fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, no
         held_out: p.held_out,
         calibration_fraction: p.calibration_fraction,
         warmup: warmup(p.steps, p.warmup_fraction),
-        smooth_steps: p.smooth_steps,
         relative_steps: p.relative_steps,
         threshold_quantile: p.threshold_quantile,
-        c_state_based: c.0,
-        c_fixed: c.1,
+        state_based: alarms.0,
+        fixed: alarms.1,
         training_rows: (counts.len() == 1).then(|| counts[0]),
     }
 }
@@ -196,6 +196,8 @@ struct Part {
     input: String,
     method: Method,
     c: f64,
+    /// The margins' scales, fitted on the held-out chunks.
+    scales: Vec<Scale>,
     scored: Vec<ScoredSeries>,
     chunks: (usize, usize),
     plan: FitPlan,
@@ -271,13 +273,22 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     let mut out = Vec::new();
     for ((method, calibration), (_, margins)) in calibration_margins.into_iter().zip(test_margins) {
         // c comes from normal training data the model was not fitted on, never from test
-        // labels; held-out chunks and test series are smoothed (and made relative) alike.
-        let held_out: Vec<Vec<f64>> = calibration.iter().map(|m| smooth(&m.margin, p.smooth_steps)).collect();
-        let stitched: Vec<Vec<f64>> = stitch(&test, &places, &margins)?.iter().map(|m| smooth(m, p.smooth_steps)).collect();
-        let (normal_margins, stitched) = relative_to_own_past(&train, &test, &split.held_out_places, held_out, stitched, p.relative_steps);
-        let c = quantile(&normal_margins, p.threshold_quantile);
-        let scored: Vec<ScoredSeries> = test.iter().zip(stitched).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
-        out.push(Part { input: job.input.label.clone(), method, c, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained, secs, model: model.take() });
+        // labels; held-out chunks and test series are scored at each scale (smoothed and
+        // made relative) alike, and combined by the same maps.
+        let stitched = stitch(&test, &places, &margins)?;
+        let (normal, test_scales): (Vec<Vec<f64>>, Vec<Vec<Vec<f64>>>) = p
+            .scales()
+            .iter()
+            .map(|&k| {
+                let held_out = calibration.iter().map(|m| smooth(&m.margin, k)).collect();
+                let smoothed = stitched.iter().map(|m| smooth(m, k)).collect();
+                relative_to_own_past(&train, &test, &split.held_out_places, held_out, smoothed, p.relative_steps)
+            })
+            .unzip();
+        let maps = scales::fit(&p.scales(), &normal, p.threshold_quantile);
+        let c = quantile(&scales::combine_pool(&maps, &normal), p.threshold_quantile);
+        let scored: Vec<ScoredSeries> = test.iter().zip(scales::combine_series(&maps, &test_scales)).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
+        out.push(Part { input: job.input.label.clone(), method, c, scales: maps, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained, secs, model: model.take() });
     }
     Ok(out)
 }
@@ -325,7 +336,7 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
 
 /// The point-wise metrics of `series` at constant `c`, with the ROC-AUC's interval.
 fn summary(series: &[ScoredSeries], c: f64, exp: &Experiment) -> PointwiseSummary {
-    let mut summary = summarise(series, c, exp.file.evaluation.min_alarm_steps);
+    let mut summary = summarise(series, c, exp.file.evaluation.min_alarm_steps, exp.file.pointwise.steps);
     summary.roc_auc_interval = Some(feedlab_detector::pointwise::roc_auc_interval(series, &exp.file.evaluation.bootstrap));
     let (f1, false_alarms) = feedlab_detector::pointwise::f1_and_false_alarm_intervals(series, c, &exp.file.evaluation.bootstrap);
     (summary.f1_interval, summary.false_alarm_interval) = (Some(f1), Some(false_alarms));
@@ -435,7 +446,9 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
     // The LSTM-VAE of each input (a pooled fit), saved with the c's both its thresholds got.
     let fitted: Vec<(String, Box<LstmVaeDetector>)> =
         grouped.iter_mut().flat_map(|((input, _), parts)| parts.iter_mut().filter_map(|p| p.model.take().map(|m| (input.clone(), m)))).collect();
-    let c_of = |input: &str, method: Method| grouped.iter().find(|((i, m), _)| i == input && *m == method).map(|(_, parts)| parts[0].c);
+    let c_of = |input: &str, method: Method| {
+        grouped.iter().find(|((i, m), _)| i == input && *m == method).map(|(_, parts)| PipelineThreshold { c: parts[0].c, scales: parts[0].scales.clone() })
+    };
     let mut models = Vec::new();
     for (label, mut detector) in fitted {
         let input = inputs.iter().find(|i| i.label == label).context("a model of an input the study did not read")?;

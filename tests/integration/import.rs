@@ -451,12 +451,15 @@ fn per_series_normalisation_beats_pooled_on_runs_with_their_own_offsets() {
 fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
     // The example's runs mix 3 process variables into 8 sensors with gains of their own:
     // standardised, a pooled model has to learn every run's mixing; whitened by each
-    // run's own training covariance, the runs share one frame.
+    // run's own training covariance, the runs share one frame. Margins at one scale: with
+    // the default scales (1, 4, 16) the standardised T² gains more than the LSTM-VAE
+    // (F1 0.647 against the whitened LSTM-VAE's 0.611, 2026-12-23), so this compares the
+    // models, not the scales.
     let tmp = tempfile::tempdir().expect("temp dir");
     let f1 = |v: &serde_json::Value, method: &str| summary_of(v, method, "f1");
     let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
-    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "");
-    let (white, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "whiten = true");
+    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [1]");
+    let (white, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [1]\nwhiten = true");
     let (vae, vae_white, t2) = (f1(&plain, "lstm_vae"), f1(&white, "lstm_vae"), f1(&plain, "hotelling_t2"));
     eprintln!("LSTM-VAE F1 {vae:.3} standardised, {vae_white:.3} whitened; T² {t2:.3} standardised, {:.3} whitened", f1(&white, "hotelling_t2"));
     assert!(vae_white > vae + 0.05, "whitening helps the LSTM-VAE: {vae} -> {vae_white}");
@@ -474,10 +477,10 @@ fn relative_margins_keep_the_thresholds_promise_and_lift_the_lstm_vae_past_the_t
     let get = summary_of;
     let far = |v: &serde_json::Value, method: &str| summary_of(v, method, "false_alarm_rate");
     let methods = "[\"hotelling_t2\", \"lstm_vae\"]";
-    let base = "whiten = true\nsmooth_steps = 3";
+    let base = "whiten = true\nscales = [3]";
     let (absolute, _) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, base, 1000);
     let (rel, table) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, &format!("{base}\nrelative_steps = 200"), 1000);
-    let (standardised, _) = runs_study_epochs(tmp.path(), "auto", "pooled", "[\"hotelling_t2\"]", "smooth_steps = 3\nrelative_steps = 200", 1000);
+    let (standardised, _) = runs_study_epochs(tmp.path(), "auto", "pooled", "[\"hotelling_t2\"]", "scales = [3]\nrelative_steps = 200", 1000);
     let (vae, t2, t2_std) = (get(&rel, "lstm_vae", "f1"), get(&rel, "hotelling_t2", "f1"), get(&standardised, "hotelling_t2", "f1"));
     eprintln!(
         "F1 LSTM-VAE {:.3} -> {vae:.3}, T² {:.3} -> {t2:.3}, standardised T² {t2_std:.3}; false alarms LSTM-VAE {:.3} -> {:.3}, T² {:.3} -> {:.3}, standardised T² {:.3}",
@@ -508,8 +511,8 @@ fn smoothing_the_margins_lifts_the_t2s_roc_auc_on_the_runs() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let summary = |v: &serde_json::Value, key: &str| v["rows"][0]["summary"][key].as_f64().unwrap_or(f64::NAN);
     let methods = "[\"hotelling_t2\"]";
-    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "");
-    let (smoothed, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "smooth_steps = 3");
+    let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [1]");
+    let (smoothed, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [3]");
     let (auc, auc_smoothed) = (summary(&plain, "roc_auc"), summary(&smoothed, "roc_auc"));
     eprintln!(
         "T²: ROC-AUC {auc:.3} -> {auc_smoothed:.3}, F1 {:.3} -> {:.3}, false-alarm rate {:.3} -> {:.3}",
@@ -521,7 +524,7 @@ fn smoothing_the_margins_lifts_the_t2s_roc_auc_on_the_runs() {
     assert!(auc_smoothed > auc + 0.02, "smoothing lifts the ROC-AUC: {auc} -> {auc_smoothed}");
     assert!(summary(&smoothed, "f1") > summary(&plain, "f1"), "and the F1");
     assert!(table.contains("causal moving mean over 3 steps"), "{table}");
-    assert_eq!(smoothed["config"]["pointwise"]["smooth_steps"], 3);
+    assert_eq!(smoothed["config"]["pointwise"]["scales"], serde_json::json!([3]));
 }
 
 #[test]

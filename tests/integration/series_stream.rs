@@ -80,7 +80,7 @@ fn score_and_detect_on_a_point_wise_study_s_model_give_the_study_s_margins_and_a
     let channels = dataset.manifest.channel_names();
 
     let mut alarms_seen = (0, 0);
-    for (name, pointwise) in [("per-run", "whiten = true\nsmooth_steps = 3\nrelative_steps = 100"), ("pooled", "normalise = \"pooled\"")] {
+    for (name, pointwise) in [("per-run", "whiten = true\nscales = [1, 3]\nrelative_steps = 100"), ("pooled", "normalise = \"pooled\"")] {
         let out = study(tmp.path(), &ds, name, pointwise);
         let model = out.join("models/all-lstm_vae.model");
         assert!(model.join("pipeline.json").is_file(), "{name}: the model carries the pipeline");

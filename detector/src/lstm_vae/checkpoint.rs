@@ -28,7 +28,9 @@ use crate::threshold::StateThreshold;
 /// 5: a point-wise study's checkpoint carries its pipeline (`pipeline.json`: per-run
 /// normalisation, whitening, smoothing, relative margins, c per step), and series are
 /// scored in chunks every `steps` samples with a shorter last one, as a stream reads them.
-pub const FORMAT_VERSION: u32 = 5;
+/// 6: the pipeline's margins are combined over time scales (`scales` per threshold, with
+/// their maps), replacing one smoothing length.
+pub const FORMAT_VERSION: u32 = 6;
 
 const HEADER: &str = "checkpoint.json";
 const CONFIG: &str = "config.json";
@@ -102,7 +104,7 @@ impl LstmVaeDetector {
             return Err(DetectorError::checkpoint(
                 dir.join(HEADER),
                 format!(
-                    "format version {} (this build reads version {FORMAT_VERSION}: windows read on a fixed clock as a stream reads them, c chosen across people, a point-wise study's pipeline); refit it: `feedlab train --data DATASET --out {} --force`",
+                    "format version {} (this build reads version {FORMAT_VERSION}: windows read on a fixed clock as a stream reads them, c chosen across people, a point-wise study's pipeline with its time scales); refit it: `feedlab train --data DATASET --out {} --force` (a point-wise study's model: run its `feedlab experiment` again)",
                     header.format_version,
                     dir.display()
                 ),
