@@ -4,9 +4,18 @@
 //!
 //! Columns: `fold` (from 0), `held_out_participant` (the participant a feeding fold
 //! tests; null in a point-wise study), `role` (`train`, `pretrain` or `test`),
-//! `execution_id` (or the series id), `participant_id` (null for series). A fold's
-//! `train` and `pretrain` rows are exactly the normal executions feedlab's own methods
-//! fit on, so an external detector needs no labels at all.
+//! `execution_id` (or the series id), `participant_id` (null for series), `calibrates`
+//! (null for a fold of the study; for a *cross-fit* fold, the study fold whose c its
+//! test scores choose). A fold's `train` and `pretrain` rows are exactly the normal
+//! executions feedlab's own methods fit on, so an external detector needs no labels at
+//! all.
+//!
+//! A feeding study's folds come first (0 to P − 1, one per participant); then, for each
+//! in turn, one cross-fit fold per group of its training people: it trains on the
+//! fold's training people outside the group and tests the group's normal executions.
+//! An external detector treats every fold alike (fit on `train`, score `test`); feedlab
+//! pools a study fold's cross-fit scores to choose that fold's c, as it does for its own
+//! methods, so the held-out participant is in none of them.
 
 use crate::error::DatasetError;
 use crate::parquet_io::write_columns;
@@ -51,6 +60,8 @@ pub struct FoldRow {
     pub execution_id: u32,
     /// Its participant (`None` for imported series).
     pub participant_id: Option<u32>,
+    /// For a cross-fit fold, the study fold whose c it chooses (`None` for a study fold).
+    pub calibrates: Option<u32>,
 }
 
 /// Writes `rows` to `path` atomically.
@@ -63,6 +74,7 @@ pub fn write(path: &Path, rows: &[FoldRow]) -> Result<(), DatasetError> {
         (Field::new("role", DataType::Utf8, false), Arc::new(StringArray::from(rows.iter().map(|r| r.role.as_str()).collect::<Vec<&str>>())) as ArrayRef),
         (Field::new("execution_id", DataType::UInt32, false), u32s(|r| r.execution_id)),
         (Field::new("participant_id", DataType::UInt32, true), opt_u32s(|r| r.participant_id)),
+        (Field::new("calibrates", DataType::UInt32, true), opt_u32s(|r| r.calibrates)),
     ];
     write_columns(path, columns)
 }

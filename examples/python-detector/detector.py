@@ -7,6 +7,11 @@ each step of the fold's test executions by the mean squared z over the signals. 
 threshold (the optional column) is the 95th percentile, over the training executions, of
 each execution's highest score: an in-sample choice, kept simple for the example.
 
+Every fold is treated alike, including the cross-fit folds (`calibrates` not null): their
+test rows are normal executions of training people, scored by a model fitted without
+them, and `feedlab evaluate` chooses each study fold's c on them, as for its own methods;
+the own threshold is reported beside it.
+
 It reads no label: the folds file's `train` rows are already the normal executions.
 
     detector.py FOLDS.parquet DATASET_DIR SCORES.parquet

@@ -9,10 +9,11 @@ use crate::experiment::folds::{self, Pooled};
 use crate::experiment::results::MethodId;
 use crate::recording::RecordArgs;
 use anyhow::{Context, Result};
-use feedlab_dataset::Execution;
 use feedlab_dataset::store::Kind;
 use feedlab_detector::evaluation::CalibratedC;
-use feedlab_detector::method::{Method, MethodSettings, StepMargins};
+use feedlab_detector::method::{Method, StepMargins};
+use feedlab_detector::threshold::alarm_statistic;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// `NAME=SCORES.parquet` as given on the command line.
@@ -56,28 +57,41 @@ pub struct External {
 }
 
 /// The outcomes of every external method, pooled as the study pools ours: test
-/// executions fold by fold. A detector that gave its own threshold is held to the
-/// study's target false-alarm rate (the one the LSTM-VAE calibrates for) at it.
-pub fn pooled(external: &[External], set: &[Execution], settings: &MethodSettings) -> Result<Pooled> {
+/// executions fold by fold. Each fold's c is chosen as for our methods, across people:
+/// on the pooled statistics of the fold's cross-fit folds (the scores of the training
+/// people's normal executions by the detector fitted without them). A detector that gave
+/// its own threshold is reported at it too, beside (as the LSTM-VAE's within-people c).
+pub fn pooled(external: &[External], study: &folds::Study) -> Result<Pooled> {
     let mut pooled = Pooled::new();
     if external.is_empty() {
         return Ok(pooled);
     }
-    let expected = folds::expected_steps(set)?;
-    let order = folds::test_order(set)?;
+    let expected = folds::expected_steps(study)?;
+    let order = folds::test_order(study.set)?;
+    let participants = folds::participants(study.set)?;
+    let calibrating = study.calibrating;
     for x in external {
         let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
-        let calibrated = scores.own_threshold.then_some(CalibratedC::given(0.0, settings.lstm_vae.threshold.target_false_alarm_rate));
+        let mut pools: BTreeMap<u32, Vec<f64>> = BTreeMap::new();
+        for ((fold, _), margin) in &scores.margins {
+            if let Some(of) = expected.calibrates.get(fold) {
+                pools.entry(*of).or_default().push(alarm_statistic(margin, calibrating.min_alarm_steps));
+            }
+        }
+        let own = scores.own_threshold.then_some(CalibratedC::given(0.0, calibrating.target_false_alarm_rate));
         let mut margins = Vec::with_capacity(order.len());
+        let mut calibrated = Vec::with_capacity(order.len());
         for e in &order {
             let id = e.info.execution_id;
-            let (Some((_, times)), Some(margin)) = (expected.executions.get(&id), scores.margins.get(&id)) else {
+            let fold = u32::try_from(participants.binary_search(&e.info.participant_id).map_err(|_| anyhow::anyhow!("participant {} has no fold", e.info.participant_id))?)?;
+            let (Some(times), Some(margin)) = (expected.executions.get(&(fold, id)), scores.margins.get(&(fold, id))) else {
                 anyhow::bail!("execution {id} lost its scores (a bug: the reader checked every execution)");
             };
             margins.push(StepMargins { execution_id: id, time_s: times.clone(), margin: margin.clone() });
+            calibrated.push(pools.get(&fold).map(|pool| CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate)));
         }
         let mut outcomes = folds::outcomes(order.iter().copied(), margins);
-        outcomes.iter_mut().for_each(|o| o.calibrated = calibrated);
+        outcomes.iter_mut().zip(calibrated).for_each(|(o, c)| (o.calibrated, o.within) = (c, own));
         pooled.insert((x.input.clone(), MethodId::External(x.name.clone())), (outcomes, 0.0));
     }
     Ok(pooled)

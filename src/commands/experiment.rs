@@ -213,9 +213,9 @@ pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &Re
         }
         None => None,
     };
-    let Prepared { manifest, set, settings, .. } = &prepared;
+    let Prepared { manifest, set, .. } = &prepared;
     // External scores are checked before any fold runs: a bad file fails in seconds.
-    let theirs = super::evaluate::pooled(external, set, settings)?;
+    let theirs = super::evaluate::pooled(external, &prepared.study(exp))?;
     let pairs = pairs(exp, &prepared, other.as_ref());
     let mut pooled = folds::Pooled::new();
     for pair in &pairs {

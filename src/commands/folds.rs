@@ -26,9 +26,11 @@ pub fn run(file: &Path, out: &Path, jobs: usize) -> Result<()> {
     };
     feedlab_dataset::folds_file::write(out, &rows).with_context(|| format!("writing {}", out.display()))?;
     let folds = rows.iter().map(|r| r.fold + 1).max().unwrap_or(0);
+    let cross_fits = rows.iter().filter(|r| r.calibrates.is_some()).map(|r| r.fold).collect::<std::collections::BTreeSet<_>>().len();
     let count = |role: Role| rows.iter().filter(|r| r.role == role).count();
+    let kinds = if cross_fits > 0 { format!(": {} of the study and {cross_fits} cross-fits, whose test scores choose each study fold's c", folds as usize - cross_fits) } else { String::new() };
     println!(
-        "folds: {} ({folds} folds; {} train, {} pretrain and {} test rows); the data: {}; score {scored}",
+        "folds: {} ({folds} folds{kinds}; {} train, {} pretrain and {} test rows); the data: {}; in every fold, fit on its `train` rows and score {scored}",
         out.display(),
         count(Role::Train),
         count(Role::Pretrain),

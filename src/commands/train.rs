@@ -1,5 +1,6 @@
 //! `feedlab train`: dataset (simulated or imported) → fitted LSTM-VAE checkpoint.
 
+use crate::experiment::config::Experiment;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::series::TRAIN_SET;
@@ -7,8 +8,8 @@ use feedlab_dataset::series_store;
 use feedlab_dataset::selection::Selection;
 use feedlab_dataset::store::{self, Kind, Reader};
 use feedlab_detector::channels::{ChannelSet, RawWindow};
-use feedlab_detector::series::normal_chunks;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
+use feedlab_detector::method::Method;
 use feedlab_detector::window_source::NormalWindows;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::Path;
@@ -62,28 +63,9 @@ struct Training {
     channels: ChannelSet,
 }
 
-/// The normal training (and pre-training) sequences of `args`, and their channels: the
-/// feeding windows of a simulated dataset, or anomaly-free chunks of `steps` samples of
-/// an imported one's training series.
-fn training_windows(args: &TrainArgs, steps: usize) -> Result<Training> {
-    // An unreadable folder takes the feeding path, whose errors name what is missing.
-    if store::kind(args.data).is_ok_and(|k| k == Kind::Series) {
-        if args.pretrain.is_some() {
-            anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
-        }
-        let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
-        // The feeding default `raw17` means "every channel" on imported data.
-        let spec = if args.channels == "raw17" { "all" } else { args.channels };
-        let channels = ChannelSet::of_columns(spec, &dataset.manifest.channel_names())?;
-        let set = if args.set == "all" { TRAIN_SET } else { args.set };
-        let series: Vec<_> = dataset.of_set(set).collect();
-        if series.is_empty() {
-            anyhow::bail!("{}: no series in set `{set}`", args.data.display());
-        }
-        let train = normal_chunks(&series, &channels, steps, 0)?;
-        println!("{} anomaly-free chunks of {steps} samples from {} training series", train.len(), series.len());
-        return Ok(Training { train, people: Vec::new(), pretrain: Selection::empty(), channels });
-    }
+/// The normal training (and pre-training) sequences of a simulated dataset, and their
+/// channels: each normal execution's feeding window.
+fn training_windows(args: &TrainArgs) -> Result<Training> {
     let channels = ChannelSet::parse(args.channels)?;
     // Part by part: what is kept is each normal training execution's feeding window.
     let reader = open_set(args.data, args.set)?;
@@ -115,7 +97,11 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     // Refused before any work: an existing folder is replaced only with --force, and
     // only when it is one of ours.
     feedlab_dataset::atomic::check_target(args.out, args.force, &feedlab_detector::lstm_vae::checkpoint::CHECKPOINT)?;
-    let Training { train, people, pretrain, channels } = training_windows(args, config.model.steps)?;
+    // An unreadable folder takes the feeding path, whose errors name what is missing.
+    if store::kind(args.data).is_ok_and(|k| k == Kind::Series) {
+        return train_series(args, (*config).clone());
+    }
+    let Training { train, people, pretrain, channels } = training_windows(args)?;
     let bar = ProgressBar::new(config.training.max_epochs as u64).with_style(
         ProgressStyle::with_template("{spinner} {prefix} epoch {pos} (at most {len}), {msg}, {elapsed}")
             .context("progress bar template")?,
@@ -195,12 +181,56 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         ),
     }
     println!("model: {} ({} channels: {}, backend {}, {:.1} s)", args.out.display(), channels.len(), channels.label, r.backend, r.duration_secs);
-    if channels.is_series() {
-        // Said here because `detect` on this model reads raw rows and alarms per chunk.
+    Ok(())
+}
+
+/// `train` on an imported series dataset: the LSTM-VAE a point-wise study fits (one model
+/// on every training series, c on their later held-out chunks, the default scales and
+/// drift rule), saved with the study's pipeline, so `detect` and `score` on it alarm per
+/// step as the study measured. The config's `[model] steps` is the chunk length.
+fn train_series(args: &TrainArgs, config: LstmVaeConfig) -> Result<()> {
+    if args.pretrain.is_some() {
+        anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
+    }
+    if args.set != "all" && args.set != TRAIN_SET {
+        anyhow::bail!("--set {}: a series model learns from the dataset's training series (set `{TRAIN_SET}`, the default) and chooses c on their later rows", args.set);
+    }
+    // The feeding default `raw17` means "every channel" on imported data.
+    let spec = if args.channels == "raw17" { "all" } else { args.channels };
+    let mut exp = Experiment::for_dataset(args.data, vec![Method::LstmVae, Method::LstmVaeFixed], vec![spec.to_string()])?;
+    exp.file.pointwise.steps = config.model.steps;
+    exp.file.pointwise.check().context("[model] steps as the chunk length")?;
+    exp.file.lstm_vae = config;
+    let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
+    let (results, _, models) = crate::experiment::series_study::run(&exp, &dataset, 1, &[])?;
+    let saved = models.into_iter().next().context("the point-wise fit saved no model")?;
+    saved.detector.save(args.out, args.force)?;
+    let p = &exp.file.pointwise;
+    for row in &results.rows {
+        let (fitted, held_out) = row.chunks;
+        let s = &row.summary;
         println!(
-            "for per-step alarms as a point-wise study makes them (each run standardised by its own training rows, drifting channels left out, c on later rows): `feedlab experiment --dataset {} --methods lstm_vae,lstm_vae_fixed` saves a model with that pipeline (OUT/models/all-lstm_vae.model)",
-            args.data.display()
+            "{}: c {:.3} chosen on {held_out} later held-out chunks of {} samples ({fitted} fitted on), for at most {:.1}% false alarms per step; on the {} test series: point-wise F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}",
+            row.method.title(),
+            s.threshold_c,
+            p.steps,
+            100.0 * (1.0 - p.threshold_quantile),
+            results.dataset.series.1,
+            s.f1,
+            s.false_alarm_rate,
+            s.roc_auc
         );
     }
+    for d in &results.drifting {
+        println!("left out of `all`: {} (its training rows drift by {:.2} standard deviations; --channels names channels to keep them)", d.channel, d.rise_sd);
+    }
+    println!(
+        "model: {} ({} channels: {}; the point-wise pipeline: margins at time scales {:?}, `feedlab detect --model {}` streams a run whose first rows are its training rows)",
+        args.out.display(),
+        saved.detector.channels().len(),
+        saved.detector.channels().joined(),
+        p.scales(),
+        args.out.display()
+    );
     Ok(())
 }

@@ -30,7 +30,7 @@ pub fn tables(s: &mut String, results: &Results) {
         "c is chosen in each fold on the training people's normal executions, each scored by a model fitted without its group (cross-fitting), so it reflects a person the model never saw. \
          Rates are on the held-out people's test executions, with exact 95% intervals; the promise holds when the realised rate lies in the range a detector at the target would give 95% of the time.\n"
     );
-    let _ = writeln!(s, "| input | method | target (95% range) | false alarms | promise | detection | per-person false alarms (min–max) | LSTM-VAE's own c: false alarms, detection |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| input | method | target (95% range) | false alarms | promise | detection | per-person false alarms (min–max) | own c (the LSTM-VAE's within its training people; an external detector's own threshold): false alarms, detection |\n|---|---|---|---|---|---|---|---|");
     for (r, c) in &calibrated {
         let range = c.target_interval.map_or(String::new(), |i| format!(" ({:.1}–{:.1}%)", 100.0 * i.lo, 100.0 * i.hi));
         let promise = match c.keeps_promise() {

@@ -280,31 +280,83 @@ pub fn participants(set: &[Execution]) -> Result<Vec<u32>> {
     Ok(participants)
 }
 
-/// Every fold of the study as the folds file lists it: what each trains on (the normal
-/// executions our methods fit on), pre-trains on and tests.
+/// One fold as the folds file lists it: a fold of the study, or one of its cross-fits.
+pub struct ListedFold {
+    /// Its number in the folds file.
+    pub id: u32,
+    /// The participant the study fold holds out (a cross-fit's: that of the fold it
+    /// calibrates, whom it never sees either).
+    pub held_out_participant: u32,
+    /// For a cross-fit, the study fold whose c it chooses.
+    pub calibrates: Option<u32>,
+    /// What it fits on (every execution; the folds file lists the normal ones).
+    pub train: Vec<Execution>,
+    /// What it pre-trains on.
+    pub pretrain: Selection,
+    /// What it scores: the held-out participant's executions, or the group's normal ones.
+    pub test: Vec<Execution>,
+}
+
+/// Calls `visit` with every fold the folds file lists, one at a time (each holds copies
+/// of its executions): the study's folds in participant order (ids 0 to P − 1), then each
+/// fold's cross-fits over `groups` groups in turn ([`Fold::cross_fits`]). The folds file
+/// and the steps an external detector must score both come from here, so their numbers
+/// agree.
+pub fn for_each_listed_fold(study: &Study, mut visit: impl FnMut(ListedFold) -> Result<()>) -> Result<()> {
+    let participants = participants(study.set)?;
+    let fold_of = |p: u32| Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set);
+    for (id, &p) in (0u32..).zip(&participants) {
+        let fold = fold_of(p)?;
+        let (train, pretrain) = (fold.train().to_vec(), fold.pretrain().clone());
+        visit(ListedFold { id, held_out_participant: p, calibrates: None, train, pretrain, test: fold.test().to_vec() })?;
+    }
+    let mut id = u32::try_from(participants.len())?;
+    for (of, &p) in (0u32..).zip(&participants) {
+        for cf in fold_of(p)?.cross_fits(study.calibrating.groups) {
+            visit(ListedFold { id, held_out_participant: p, calibrates: Some(of), train: cf.train, pretrain: cf.pretrain, test: cf.calibration })?;
+            id += 1;
+        }
+    }
+    Ok(())
+}
+
+/// Every fold of the study as the folds file lists it, cross-fits included: what each
+/// trains on (the normal executions our methods fit on), pre-trains on and tests.
 pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
     let mut rows = Vec::new();
-    for (fold, &p) in (0u32..).zip(&participants(study.set)?) {
-        let data = Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set)?;
+    for_each_listed_fold(study, |f| {
         let normal = |e: &&Execution| !e.label.is_anomalous();
         let member = |e: &Execution| (e.info.execution_id, e.info.participant_id);
-        let pretrain = data.pretrain().members().iter().filter(|m| !m.anomalous).map(|m| (Role::Pretrain, (m.execution_id, m.participant_id)));
-        let roles = data.train().iter().filter(normal).map(|e| (Role::Train, member(e))).chain(pretrain).chain(data.test().iter().map(|e| (Role::Test, member(e))));
-        rows.extend(roles.map(|(role, (execution_id, participant_id))| FoldRow { fold, held_out_participant: Some(p), role, execution_id, participant_id: Some(participant_id) }));
-    }
+        let pretrain = f.pretrain.members().iter().filter(|m| !m.anomalous).map(|m| (Role::Pretrain, (m.execution_id, m.participant_id)));
+        let roles = f.train.iter().filter(normal).map(|e| (Role::Train, member(e))).chain(pretrain).chain(f.test.iter().map(|e| (Role::Test, member(e))));
+        rows.extend(roles.map(|(role, (execution_id, participant_id))| FoldRow {
+            fold: f.id,
+            held_out_participant: Some(f.held_out_participant),
+            role,
+            execution_id,
+            participant_id: Some(participant_id),
+            calibrates: f.calibrates,
+        }));
+        Ok(())
+    })?;
     Ok(rows)
 }
 
-/// The steps an external detector scores: each test execution's feeding window, in the
-/// fold that holds its participant out.
-pub fn expected_steps(set: &[Execution]) -> Result<Expected> {
-    let participants = participants(set)?;
-    let mut expected = Expected { folds: u32::try_from(participants.len())?, executions: BTreeMap::new() };
-    for e in set {
-        let fold = participants.binary_search(&e.info.participant_id).map_err(|_| anyhow::anyhow!("participant {} has no fold", e.info.participant_id))?;
-        let times: Vec<f64> = e.feeding_window().map(|s| s.time_s).collect();
-        expected.executions.insert(e.info.execution_id, (u32::try_from(fold)?, times));
-    }
+/// The steps an external detector scores: each test execution's feeding window in the
+/// fold that holds its participant out, and each normal execution of a training person
+/// in the cross-fit folds that test it.
+pub fn expected_steps(study: &Study) -> Result<Expected> {
+    let mut expected = Expected::default();
+    for_each_listed_fold(study, |f| {
+        expected.folds = expected.folds.max(f.id + 1);
+        if let Some(of) = f.calibrates {
+            expected.calibrates.insert(f.id, of);
+        }
+        for e in &f.test {
+            expected.executions.insert((f.id, e.info.execution_id), e.feeding_window().map(|s| s.time_s).collect());
+        }
+        Ok(())
+    })?;
     Ok(expected)
 }
 
@@ -487,6 +539,50 @@ mod tests {
         }
     }
 
+    /// A study of the nominal band alone on `set`.
+    fn nominal_band_study<'a>(input: &'a ChannelSet, set: &'a [Execution], pretrain: &'a Selection, settings: &'a MethodSettings, calibrating: &'a Calibrating) -> Study<'a> {
+        Study {
+            inputs: std::slice::from_ref(input),
+            pretrain_inputs: &[],
+            methods: &[Method::NominalBand],
+            set,
+            tested: set,
+            pretrain,
+            pretrain_set: "pretrain",
+            settings,
+            dataset_key: "nominal-band-test",
+            calibrating,
+        }
+    }
+
+    /// The folds file lists the study's folds and then their cross-fits, and the steps an
+    /// external detector must score are exactly its `test` rows: the same numbers, no
+    /// held-out person in the cross-fits of their fold, only normal executions there.
+    #[test]
+    fn the_folds_file_s_cross_fits_and_the_expected_steps_agree() {
+        let mut set: Vec<Execution> = (0..24).map(|i| execution(i, i % 4, "train")).collect();
+        set[5].label.anomaly_type = Some("system_freeze".into());
+        let pretrain = Selection::in_memory((30..38).map(|i| execution(i, i % 4, "pretrain")).collect());
+        let (input, settings) = (ChannelSet::raw17(), MethodSettings::default());
+        let calibrating = Calibrating { groups: 2, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
+        let study = nominal_band_study(&input, &set, &pretrain, &settings, &calibrating);
+        let rows = fold_rows(&study).expect("rows");
+        let expected = expected_steps(&study).expect("expected");
+        // 4 study folds, then 2 cross-fits of each.
+        assert_eq!(expected.folds, 12);
+        assert_eq!(expected.calibrates, (4..12).map(|f| (f, (f - 4) / 2)).collect::<BTreeMap<u32, u32>>());
+        let tests: Vec<(u32, u32)> = rows.iter().filter(|r| r.role == Role::Test).map(|r| (r.fold, r.execution_id)).collect();
+        assert_eq!(tests, expected.executions.keys().copied().collect::<Vec<_>>(), "the detector scores what the folds file lists");
+        for r in &rows {
+            assert_eq!(r.calibrates, expected.calibrates.get(&r.fold).copied());
+            if let Some(of) = r.calibrates {
+                assert_ne!(r.participant_id, Some(of), "cross-fit fold {}: the held-out person of fold {of} is in it", r.fold);
+                assert_eq!(r.held_out_participant, Some(of));
+                assert!(r.role != Role::Test || r.execution_id != 5, "an anomalous execution is scored for c");
+            }
+        }
+    }
+
     /// Normal executions whose channel levels are shifted per person: what a new person
     /// does to margins that calibration on the training people never sees.
     fn shifted_people(people: u32, per_person: u32, seed: u64) -> Vec<Execution> {
@@ -520,18 +616,7 @@ mod tests {
         let settings = MethodSettings::default();
         let calibrating = Calibrating { groups: 3, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
         let no_pretraining = Selection::empty();
-        let study = Study {
-            inputs: std::slice::from_ref(&input),
-            pretrain_inputs: &[],
-            methods: &[Method::NominalBand],
-            set: &set,
-            tested: &set,
-            pretrain: &no_pretraining,
-            pretrain_set: "pretrain",
-            settings: &settings,
-            dataset_key: "shifted",
-            calibrating: &calibrating,
-        };
+        let study = nominal_band_study(&input, &set, &no_pretraining, &settings, &calibrating);
         let cache = std::env::temp_dir().join(format!("feedlab-cross-fit-test-{}", std::process::id()));
         let pooled = run_all(&study, &cache, 1).expect("study");
         std::fs::remove_dir_all(&cache).expect("clean up");

@@ -346,13 +346,13 @@ fn summary(series: &[ScoredSeries], c: f64, exp: &Experiment) -> PointwiseSummar
 /// The steps an external detector scores in a point-wise study: every step of every
 /// test series (one fold, 0).
 pub fn expected_steps(dataset: &SeriesDataset) -> Expected {
-    Expected { folds: 1, executions: dataset.of_set(TEST_SET).map(|s| (s.series_id, (0, s.time_s.clone()))).collect() }
+    Expected { folds: 1, executions: dataset.of_set(TEST_SET).map(|s| ((0, s.series_id), s.time_s.clone())).collect(), calibrates: BTreeMap::new() }
 }
 
 /// The folds file of a point-wise study: one fold that trains on the training series
 /// (anomaly-free by import's definition) and tests the test series.
 pub fn fold_rows(dataset: &SeriesDataset) -> Vec<FoldRow> {
-    let row = |role, s: &Series| FoldRow { fold: 0, held_out_participant: None, role, execution_id: s.series_id, participant_id: None };
+    let row = |role, s: &Series| FoldRow { fold: 0, held_out_participant: None, role, execution_id: s.series_id, participant_id: None, calibrates: None };
     dataset.of_set(TRAIN_SET).map(|s| row(Role::Train, s)).chain(dataset.of_set(TEST_SET).map(|s| row(Role::Test, s))).collect()
 }
 
@@ -367,7 +367,7 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
     for x in external {
         let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
         let series: Vec<ScoredSeries> =
-            dataset.of_set(TEST_SET).filter_map(|s| scores.margins.get(&s.series_id).map(|m| ScoredSeries::of(s, m.clone()))).collect();
+            dataset.of_set(TEST_SET).filter_map(|s| scores.margins.get(&(0, s.series_id)).map(|m| ScoredSeries::of(s, m.clone()))).collect();
         let summary = summary(&series, 0.0, exp);
         let method = MethodId::External(x.name.clone());
         out.push((

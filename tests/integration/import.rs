@@ -347,7 +347,10 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
     let model = tmp.path().join("model");
     let output = feedlab(&["train", "--data", &s(&ds), "--config", &s(&config), "--out", &s(&model)]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert!(String::from_utf8_lossy(&output.stdout).contains("16 anomaly-free chunks of 50 samples"), "{}", String::from_utf8_lossy(&output.stdout));
+    // The point-wise study's fit: c on the later held-out chunks, the pipeline saved.
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(stdout.contains("later held-out chunks of 50 samples") && stdout.contains("time scales [1, 4]"), "{stdout}");
+    assert!(model.join("pipeline.json").is_file(), "the model carries the point-wise pipeline");
     let scores = tmp.path().join("scores.parquet");
     let output = feedlab(&["score", "--model", &s(&model), "--data", &s(&ds), "--set", "test", "--out", &s(&scores)]);
     assert!(output.status.success(), "{}", stderr(&output));
