@@ -148,10 +148,7 @@ impl PointwiseConfig {
         if let Some(k) = self.smooth_steps {
             return Err(DetectorError::param("pointwise.smooth_steps", format!("was replaced by pointwise.scales: write scales = [{k}] for one scale of {k} steps (the default is {:?})", crate::scales::default_scales(self.steps))));
         }
-        let scales = self.scales();
-        if scales.is_empty() || scales.iter().any(|&k| k == 0 || k > self.steps) || scales.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(DetectorError::param("pointwise.scales", format!("must be increasing steps from 1 to the chunk length {}, at least one, got {scales:?}", self.steps)));
-        }
+        crate::scales::check_steps(&self.scales(), self.steps).map_err(|problem| DetectorError::param("pointwise.scales", problem))?;
         if self.relative_steps == 1 || self.relative_steps == 2 {
             return Err(DetectorError::param("pointwise.relative_steps", format!("must be 0 (absolute margins) or at least 3, got {}", self.relative_steps)));
         }

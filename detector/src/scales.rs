@@ -28,6 +28,15 @@ pub fn default_scales(chunk_steps: usize) -> Vec<usize> {
     std::iter::successors(Some(1usize), |s| Some(s * 4)).take_while(|&s| s == 1 || s <= chunk_steps / 4).collect()
 }
 
+/// Whether `steps` are valid scales of chunks of `chunk_steps`: at least one, increasing,
+/// each from 1 to the chunk length; otherwise what is wrong.
+pub fn check_steps(steps: &[usize], chunk_steps: usize) -> Result<(), String> {
+    if steps.is_empty() || steps.iter().any(|&k| k == 0 || k > chunk_steps) || steps.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(format!("must be increasing steps from 1 to the chunk length {chunk_steps}, at least one, got {steps:?}"));
+    }
+    Ok(())
+}
+
 /// One scale of a margin: the length of its causal moving mean, and the affine map
 /// that puts it in common units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

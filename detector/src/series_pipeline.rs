@@ -113,9 +113,7 @@ impl PipelineThreshold {
             return Err("a c that is not a number".into());
         }
         let steps: Vec<usize> = self.scales.iter().map(|s| s.steps).collect();
-        if steps.is_empty() || steps.iter().any(|&k| k == 0 || k > chunk_steps) || steps.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(format!("scales {steps:?}: must be increasing steps from 1 to the chunk length {chunk_steps}"));
-        }
+        crate::scales::check_steps(&steps, chunk_steps).map_err(|problem| format!("scales: {problem}"))?;
         if self.scales.iter().any(|s| !(s.centre.is_finite() && s.spread > 0.0 && s.spread.is_finite())) {
             return Err("a scale whose centre is not a number or whose spread is not positive".into());
         }
