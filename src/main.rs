@@ -71,7 +71,8 @@ enum Command {
         #[command(flatten)]
         record: recording::RecordArgs,
     },
-    /// Train the LSTM-VAE detector on a dataset's normal executions.
+    /// Train the LSTM-VAE detector on a dataset's normal executions (on an imported series
+    /// dataset: as a point-wise study fits it, saved with the study's pipeline).
     Train {
         /// Dataset folder.
         #[arg(long)]
@@ -181,7 +182,8 @@ enum Command {
         record: recording::RecordArgs,
     },
     /// Write a study's folds (which executions each fold trains on, pre-trains on and
-    /// tests) as Parquet, for a detector outside feedlab; the data stays in the dataset.
+    /// tests, then each fold's cross-fits, whose scores choose its c) as Parquet, for a
+    /// detector outside feedlab; the data stays in the dataset.
     Folds {
         /// Experiment TOML file (a feeding study).
         file: PathBuf,
