@@ -35,10 +35,14 @@ fn open_set(dir: &Path, set: &str) -> Result<Reader> {
     Ok(reader)
 }
 
-/// Reads a detector configuration TOML (sections `[model]`, `[training]`, `[threshold]`).
-fn read_config(path: &Path) -> Result<LstmVaeConfig> {
+/// Reads a detector configuration TOML (sections `[model]`, `[training]`, `[threshold]`),
+/// and whether it names `[model] steps` (a series model's chunk length then; otherwise
+/// the point-wise study's).
+fn read_config(path: &Path) -> Result<(LstmVaeConfig, bool)> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("{}: malformed detector config", path.display()))
+    let config = toml::from_str(&text).with_context(|| format!("{}: malformed detector config", path.display()))?;
+    let names_steps = text.parse::<toml::Table>().ok().and_then(|t| t.get("model")?.get("steps").map(|_| ())).is_some();
+    Ok((config, names_steps))
 }
 
 pub struct TrainArgs<'a> {
@@ -89,9 +93,9 @@ fn training_windows(args: &TrainArgs) -> Result<Training> {
 }
 
 pub fn run(args: &TrainArgs) -> Result<()> {
-    let config = match args.config {
+    let (config, names_steps) = match args.config {
         Some(path) => read_config(path)?,
-        None => LstmVaeConfig::default(),
+        None => (LstmVaeConfig::default(), false),
     };
     let config = config.check()?;
     // Refused before any work: an existing folder is replaced only with --force, and
@@ -99,7 +103,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     feedlab_dataset::atomic::check_target(args.out, args.force, &feedlab_detector::lstm_vae::checkpoint::CHECKPOINT)?;
     // An unreadable folder takes the feeding path, whose errors name what is missing.
     if store::kind(args.data).is_ok_and(|k| k == Kind::Series) {
-        return train_series(args, (*config).clone());
+        return train_series(args, (*config).clone(), names_steps);
     }
     let Training { train, people, pretrain, channels } = training_windows(args)?;
     let bar = ProgressBar::new(config.training.max_epochs as u64).with_style(
@@ -187,8 +191,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
 /// `train` on an imported series dataset: the LSTM-VAE a point-wise study fits (one model
 /// on every training series, c on their later held-out chunks, the default scales and
 /// drift rule), saved with the study's pipeline, so `detect` and `score` on it alarm per
-/// step as the study measured. The config's `[model] steps` is the chunk length.
-fn train_series(args: &TrainArgs, config: LstmVaeConfig) -> Result<()> {
+/// step as the study measured. The chunk length is the config's `[model] steps` when it
+/// names one, else the study's default.
+fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> Result<()> {
     if args.pretrain.is_some() {
         anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
     }
@@ -198,8 +203,10 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig) -> Result<()> {
     // The feeding default `raw17` means "every channel" on imported data.
     let spec = if args.channels == "raw17" { "all" } else { args.channels };
     let mut exp = Experiment::for_dataset(args.data, vec![Method::LstmVae, Method::LstmVaeFixed], vec![spec.to_string()])?;
-    exp.file.pointwise.steps = config.model.steps;
-    exp.file.pointwise.check().context("[model] steps as the chunk length")?;
+    if names_steps {
+        exp.file.pointwise.steps = config.model.steps;
+        exp.file.pointwise.check().context("[model] steps as the chunk length")?;
+    }
     exp.file.lstm_vae = config;
     let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
     let (results, _, models) = crate::experiment::series_study::run(&exp, &dataset, 1, &[])?;
