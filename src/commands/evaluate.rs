@@ -78,6 +78,7 @@ pub fn pooled(external: &[External], study: &folds::Study) -> Result<Pooled> {
                 pools.entry(*of).or_default().push(alarm_statistic(margin, calibrating.min_alarm_steps));
             }
         }
+        let cross_fitted: BTreeMap<u32, CalibratedC> = pools.iter().map(|(fold, pool)| (*fold, CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate))).collect();
         let own = scores.own_threshold.then_some(CalibratedC::given(0.0, calibrating.target_false_alarm_rate));
         let mut margins = Vec::with_capacity(order.len());
         let mut calibrated = Vec::with_capacity(order.len());
@@ -88,7 +89,7 @@ pub fn pooled(external: &[External], study: &folds::Study) -> Result<Pooled> {
                 anyhow::bail!("execution {id} lost its scores (a bug: the reader checked every execution)");
             };
             margins.push(StepMargins { execution_id: id, time_s: times.clone(), margin: margin.clone() });
-            calibrated.push(pools.get(&fold).map(|pool| CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate)));
+            calibrated.push(cross_fitted.get(&fold).copied());
         }
         let mut outcomes = folds::outcomes(order.iter().copied(), margins);
         outcomes.iter_mut().zip(calibrated).for_each(|(o, c)| (o.calibrated, o.within) = (c, own));

@@ -281,7 +281,7 @@ pub fn participants(set: &[Execution]) -> Result<Vec<u32>> {
 }
 
 /// One fold as the folds file lists it: a fold of the study, or one of its cross-fits.
-pub struct ListedFold {
+pub struct ListedFold<'a> {
     /// Its number in the folds file.
     pub id: u32,
     /// The participant the study fold holds out (a cross-fit's: that of the fold it
@@ -290,31 +290,27 @@ pub struct ListedFold {
     /// For a cross-fit, the study fold whose c it chooses.
     pub calibrates: Option<u32>,
     /// What it fits on (every execution; the folds file lists the normal ones).
-    pub train: Vec<Execution>,
+    pub train: &'a [Execution],
     /// What it pre-trains on.
-    pub pretrain: Selection,
+    pub pretrain: &'a Selection,
     /// What it scores: the held-out participant's executions, or the group's normal ones.
-    pub test: Vec<Execution>,
+    pub test: &'a [Execution],
 }
 
-/// Calls `visit` with every fold the folds file lists, one at a time (each holds copies
-/// of its executions): the study's folds in participant order (ids 0 to P − 1), then each
-/// fold's cross-fits over `groups` groups in turn ([`Fold::cross_fits`]). The folds file
-/// and the steps an external detector must score both come from here, so their numbers
-/// agree.
+/// Calls `visit` with every fold the folds file lists: each study fold (ids 0 to P − 1, in
+/// participant order), followed by its cross-fits over `groups` groups
+/// ([`Fold::cross_fits`]), numbered on from P in that order. Each study fold is built
+/// once and lent to `visit` with its cross-fits. The folds file and the steps an external
+/// detector must score both come from here, so their numbers agree.
 pub fn for_each_listed_fold(study: &Study, mut visit: impl FnMut(ListedFold) -> Result<()>) -> Result<()> {
     let participants = participants(study.set)?;
-    let fold_of = |p: u32| Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set);
+    let mut next = u32::try_from(participants.len())?;
     for (id, &p) in (0u32..).zip(&participants) {
-        let fold = fold_of(p)?;
-        let (train, pretrain) = (fold.train().to_vec(), fold.pretrain().clone());
-        visit(ListedFold { id, held_out_participant: p, calibrates: None, train, pretrain, test: fold.test().to_vec() })?;
-    }
-    let mut id = u32::try_from(participants.len())?;
-    for (of, &p) in (0u32..).zip(&participants) {
-        for cf in fold_of(p)?.cross_fits(study.calibrating.groups) {
-            visit(ListedFold { id, held_out_participant: p, calibrates: Some(of), train: cf.train, pretrain: cf.pretrain, test: cf.calibration })?;
-            id += 1;
+        let fold = Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set)?;
+        visit(ListedFold { id, held_out_participant: p, calibrates: None, train: fold.train(), pretrain: fold.pretrain(), test: fold.test() })?;
+        for cf in fold.cross_fits(study.calibrating.groups) {
+            visit(ListedFold { id: next, held_out_participant: p, calibrates: Some(id), train: &cf.train, pretrain: &cf.pretrain, test: &cf.calibration })?;
+            next += 1;
         }
     }
     Ok(())
@@ -339,6 +335,8 @@ pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
         }));
         Ok(())
     })?;
+    // Listed fold by fold: the study's first, then the cross-fits.
+    rows.sort_by_key(|r| r.fold);
     Ok(rows)
 }
 
@@ -352,7 +350,7 @@ pub fn expected_steps(study: &Study) -> Result<Expected> {
         if let Some(of) = f.calibrates {
             expected.calibrates.insert(f.id, of);
         }
-        for e in &f.test {
+        for e in f.test {
             expected.executions.insert((f.id, e.info.execution_id), e.feeding_window().map(|s| s.time_s).collect());
         }
         Ok(())
