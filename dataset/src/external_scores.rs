@@ -129,12 +129,14 @@ fn locate(at: &Row, expected: &Expected, fold: &Int64Array, execution: &Int64Arr
         return Err(at.error("fold", format!("{f}: the study's folds are 0 to {}", i64::from(expected.folds) - 1)));
     };
     let raw_id = at.int(execution, "execution_id")?;
-    let id = u32::try_from(raw_id)
-        .ok()
-        .filter(|&id| !expected.folds_of(id).is_empty())
-        .ok_or_else(|| at.error("execution_id", format!("{raw_id} is not a test execution of this study (the folds file lists them with role `test`)")))?;
+    let unknown = || at.error("execution_id", format!("{raw_id} is not a test execution of this study (the folds file lists them with role `test`)"));
+    let id = u32::try_from(raw_id).map_err(|_| unknown())?;
+    // One lookup per row; the scan of every (fold, execution) only to word an error.
     let Some(times) = expected.executions.get(&(f, id)) else {
         let folds: Vec<String> = expected.folds_of(id).iter().map(u32::to_string).collect();
+        if folds.is_empty() {
+            return Err(unknown());
+        }
         return Err(at.error("fold", format!("{f}: execution {id} is tested in fold {}, not in fold {f}", folds.join(", "))));
     };
     let t = at.float(time, "time_s")?;
