@@ -275,7 +275,8 @@ enum Command {
         #[arg(long)]
         rate_hz: Option<f64>,
         /// Glob of anomaly-free training files (matched against the path and the file
-        /// name); the other files are test data.
+        /// name); the other files are test data. With no other file the dataset is
+        /// training series only: `feedlab train` fits a model on it.
         #[arg(long, conflicts_with = "train_rows")]
         train_files: Option<String>,
         /// The first N rows of every file are training data, the rest test data.

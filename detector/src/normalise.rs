@@ -99,7 +99,12 @@ pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, Normalisat
     let width = series.first().and_then(|s| s.values.first()).map_or(0, Vec::len);
     let statistics = Statistics::fit(series, |rows| Moments::of(rows.iter().copied(), width));
     let per_series = match mode {
-        Normalise::Auto => series.iter().filter(|s| s.set == TEST_SET).all(|s| statistics.own.contains_key(s.file.as_str())),
+        // Per series only when there are test runs and each has its own training rows: a
+        // dataset of training series alone says nothing of how later runs begin.
+        Normalise::Auto => {
+            let mut test = series.iter().filter(|s| s.set == TEST_SET).peekable();
+            test.peek().is_some() && test.all(|s| statistics.own.contains_key(s.file.as_str()))
+        }
         Normalise::PerSeries => true,
         Normalise::Pooled => false,
     };
@@ -303,6 +308,8 @@ mod tests {
         assert_eq!(per[2].values[0], vec![0.0, 0.0], "a's test row at a's training mean");
         assert_eq!(per[3].values[1], vec![2.0, 2.0], "b's spike in b's standard deviations");
         assert_eq!(per[2].anomalous, data[2].anomalous, "labels and times are kept");
+        let (_, report) = normalise(&data[..2], Normalise::Auto);
+        assert_eq!(report.applied, "pooled", "training series alone: no run is known to begin with its own");
     }
 
     #[test]

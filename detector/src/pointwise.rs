@@ -27,8 +27,8 @@ pub struct PointwiseConfig {
     pub held_out: crate::series::HeldOut,
     /// Seed of the held-out choice.
     pub seed: u64,
-    /// How series are standardised first: `auto` (per-series when every test series has
-    /// training rows of its own file), `per-series` or `pooled`.
+    /// How series are standardised first: `auto` (per-series when there are test series
+    /// and every one has training rows of its own file), `per-series` or `pooled`.
     pub normalise: crate::normalise::Normalise,
     /// Whether each input's channels are also decorrelated (ZCA-whitened) by the
     /// covariance of the same training rows ([`crate::normalise::whiten`]).

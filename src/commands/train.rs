@@ -3,7 +3,7 @@
 use crate::experiment::config::Experiment;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
-use feedlab_dataset::series::TRAIN_SET;
+use feedlab_dataset::series::{TEST_SET, TRAIN_SET};
 use feedlab_dataset::series_store;
 use feedlab_dataset::selection::Selection;
 use feedlab_dataset::store::{self, Kind, Reader};
@@ -209,35 +209,61 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
     }
     exp.file.lstm_vae = config;
     let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
-    let (results, _, models) = crate::experiment::series_study::run(&exp, &dataset, 1, &[])?;
-    let saved = models.into_iter().next().context("the point-wise fit saved no model")?;
-    saved.detector.save(args.out, args.force)?;
     let p = &exp.file.pointwise;
-    for row in &results.rows {
-        let (fitted, held_out) = row.chunks;
-        let s = &row.summary;
-        println!(
-            "{}: c {:.3} chosen on {held_out} later held-out chunks of {} samples ({fitted} fitted on), for at most {:.1}% false alarms per step; on the {} test series: point-wise F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}",
-            row.method.title(),
-            s.threshold_c,
+    let c_line = |title: &str, c: f64, (fitted, held_out): (usize, usize)| {
+        format!(
+            "{title}: c {c:.3} chosen on {held_out} later held-out chunks of {} samples ({fitted} fitted on), for at most {:.1}% false alarms per step",
             p.steps,
-            100.0 * (1.0 - p.threshold_quantile),
-            results.dataset.series.1,
-            s.f1,
-            s.false_alarm_rate,
-            s.roc_auc
-        );
-    }
-    for d in &results.drifting {
+            100.0 * (1.0 - p.threshold_quantile)
+        )
+    };
+    // With test series the fit is the point-wise study's, which also scores them; a
+    // dataset of recordings of normal operation only is fitted without that.
+    let (saved, drifting) = if dataset.of_set(TEST_SET).next().is_some() {
+        let (results, _, models) = crate::experiment::series_study::run(&exp, &dataset, 1, &[])?;
+        for row in &results.rows {
+            let s = &row.summary;
+            println!(
+                "{}; on the {} test series: point-wise F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}",
+                c_line(row.method.title(), s.threshold_c, row.chunks),
+                results.dataset.series.1,
+                s.f1,
+                s.false_alarm_rate,
+                s.roc_auc
+            );
+        }
+        (models, results.drifting)
+    } else {
+        let (models, thresholds, drifting) = crate::experiment::series_study::fit_models(&exp, &dataset)?;
+        for t in &thresholds {
+            println!("{} (no test series to score)", c_line(t.method.title(), t.c, t.chunks));
+        }
+        (models, drifting)
+    };
+    let saved = saved.into_iter().next().context("the point-wise fit saved no model")?;
+    saved.detector.save(args.out, args.force)?;
+    for d in &drifting {
         println!("left out of `all`: {} (its training rows drift by {:.2} standard deviations; --channels names channels to keep them)", d.channel, d.rise_sd);
     }
+    let pipeline = saved.detector.pipeline.as_ref().context("the point-wise fit saved no pipeline")?;
     println!(
-        "model: {} ({} channels: {}; the point-wise pipeline: margins at time scales {:?}, `feedlab detect --model {}` streams a run whose first rows are its training rows)",
+        "model: {} ({} channels: {}; the point-wise pipeline: margins at time scales {:?}, `feedlab detect --model {}` streams {})",
         args.out.display(),
         saved.detector.channels().len(),
         saved.detector.channels().joined(),
         p.scales(),
-        args.out.display()
+        args.out.display(),
+        how_a_run_begins(pipeline)
     );
     Ok(())
+}
+
+/// What a stream of `pipeline` expects at a run's start, in words.
+fn how_a_run_begins(pipeline: &feedlab_detector::series_pipeline::SeriesPipeline) -> String {
+    match (pipeline.per_run, pipeline.training_rows) {
+        (true, Some(n)) => format!("a run whose first {n} rows are its training rows (each run standardised by its own)"),
+        (true, None) => "a run whose first N rows are its training rows (--baseline-rows N; each run standardised by its own)".to_string(),
+        (false, Some(n)) if n > 0 => format!("a run whose first {n} rows are its training rows"),
+        (false, _) => "a run from its first row".to_string(),
+    }
 }

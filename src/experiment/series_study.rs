@@ -263,7 +263,9 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
         w => scoring_chunks(&test, &job.input, p.steps, w, 1 << 20)?,
     };
     let calibration_margins = margins_of(&fitted, &job.methods, calibration)?;
-    let test_margins = margins_of(&fitted, &job.methods, &test_windows)?;
+    // A fit to deploy may have no test series: nothing to score then.
+    let test_margins =
+        if test_windows.is_empty() { calibration_margins.iter().map(|(m, _)| (*m, Vec::new())).collect() } else { margins_of(&fitted, &job.methods, &test_windows)? };
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
     let trained = fitted.training();
     let mut model = match fitted {
@@ -378,37 +380,60 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
     Ok(out)
 }
 
-/// Runs every method on every input of `exp` over `dataset`, with the `external`
-/// detectors' scores beside them.
-pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>, Vec<SavedModel>)> {
-    // External scores are checked before any model is fitted: a bad file fails at once.
-    let theirs = external_rows(external, dataset, exp)?;
-    let started = Instant::now();
-    let names = dataset.manifest.channel_names();
-    let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
-    let (all, drifting) = all_but_drifting(dataset, &names, &exp.file.pointwise)?;
-    let mut inputs = Vec::new();
-    for spec in &exp.file.inputs {
-        let spec = spec.trim();
-        inputs.push(if spec.is_empty() || spec == "all" { all.clone() } else { ChannelSet::of_columns(spec, &names).context("inputs")? });
+/// What every method of a study reads: the inputs, the series (standardised, and one
+/// whitened copy per input when `whiten` is on) and the methods' settings.
+struct Prepared {
+    inputs: Vec<ChannelSet>,
+    drifting: Vec<DriftingChannel>,
+    normalisation: NormalisationReport,
+    standardised: Vec<Series>,
+    whitened: Vec<Vec<Series>>,
+    settings: MethodSettings,
+}
+
+impl Prepared {
+    fn new(exp: &Experiment, dataset: &SeriesDataset) -> Result<Prepared> {
+        let names = dataset.manifest.channel_names();
+        let (standardised, normalisation) = normalise(&dataset.series, exp.file.pointwise.normalise);
+        let (all, drifting) = all_but_drifting(dataset, &names, &exp.file.pointwise)?;
+        let mut inputs = Vec::new();
+        for spec in &exp.file.inputs {
+            let spec = spec.trim();
+            inputs.push(if spec.is_empty() || spec == "all" { all.clone() } else { ChannelSet::of_columns(spec, &names).context("inputs")? });
+        }
+        // Whitening mixes the channels it is given, so each input gets its own.
+        let whitened: Vec<Vec<Series>> = if exp.file.pointwise.whiten {
+            inputs.iter().map(|input| whiten(&standardised, &input.columns(), &normalisation)).collect()
+        } else {
+            Vec::new()
+        };
+        let p = &exp.file.pointwise;
+        let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
+        settings.lstm_vae.model.steps = p.steps;
+        settings.baselines.steps = p.steps;
+        settings.baselines.random_per_step = true;
+        Ok(Prepared { inputs, drifting, normalisation, standardised, whitened, settings })
     }
-    // Whitening mixes the channels it is given, so each input gets its own.
-    let whitened: Vec<Vec<Series>> = if exp.file.pointwise.whiten {
-        inputs.iter().map(|input| whiten(&standardised, &input.columns(), &normalisation)).collect()
-    } else {
-        Vec::new()
-    };
-    let data: Vec<(Vec<&Series>, Vec<&Series>)> = if whitened.is_empty() { vec![split(&standardised)] } else { whitened.iter().map(|w| split(w)).collect() };
+
+    /// The training and test series of each input's data (one entry unless whitened).
+    fn data(&self) -> Vec<(Vec<&Series>, Vec<&Series>)> {
+        if self.whitened.is_empty() { vec![split(&self.standardised)] } else { self.whitened.iter().map(|w| split(w)).collect() }
+    }
+}
+
+/// Each (input, method) with its parts.
+type Grouped = Vec<((String, Method), Vec<Part>)>;
+
+/// Every (input, method)'s parts, in the order of the work list: every method fitted on
+/// every input (once per test file with `fit = "per-series"`), c chosen, test series
+/// scored.
+fn fit_all(prep: &Prepared, exp: &Experiment, jobs: usize) -> Result<Grouped> {
+    let data = prep.data();
     let (train, test) = (&data[0].0, &data[0].1);
-    if train.is_empty() || test.is_empty() {
-        anyhow::bail!("{}: needs both training and test series ({} and {})", dataset.dir.display(), train.len(), test.len());
+    if train.is_empty() {
+        anyhow::bail!("{}: no training series to fit on", exp.dataset.display());
     }
-    let p = &exp.file.pointwise;
-    let mut settings = MethodSettings { lstm_vae: exp.file.lstm_vae.clone(), baselines: exp.file.baselines.clone() };
-    settings.lstm_vae.model.steps = p.steps;
-    settings.baselines.steps = p.steps;
-    settings.baselines.random_per_step = true;
-    let files: Vec<Option<String>> = match p.fit {
+    let files: Vec<Option<String>> = match exp.file.pointwise.fit {
         Fit::Pooled => vec![None],
         Fit::PerSeries => {
             let mut files: Vec<String> = test.iter().map(|s| s.file.clone()).collect();
@@ -426,16 +451,15 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
         }
     };
     let mut work = Vec::new();
-    for (k, input) in inputs.iter().enumerate() {
+    for (k, input) in prep.inputs.iter().enumerate() {
         for methods in super::folds::method_groups(&exp.file.methods) {
             for file in &files {
-                work.push(Job { input: input.clone(), data: if whitened.is_empty() { 0 } else { k }, methods: methods.clone(), file: file.clone() });
+                work.push(Job { input: input.clone(), data: if prep.whitened.is_empty() { 0 } else { k }, methods: methods.clone(), file: file.clone() });
             }
         }
     }
-    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &data[job.data].0, &data[job.data].1, exp, &settings))?;
-    // Gathered per (input, method), in the order of the work list.
-    let mut grouped: Vec<((String, Method), Vec<Part>)> = Vec::new();
+    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &data[job.data].0, &data[job.data].1, exp, &prep.settings))?;
+    let mut grouped: Grouped = Vec::new();
     for part in done.into_iter().flatten() {
         let key = (part.input.clone(), part.method);
         match grouped.iter_mut().find(|(k, _)| *k == key) {
@@ -443,7 +467,12 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
             None => grouped.push((key, vec![part])),
         }
     }
-    // The LSTM-VAE of each input (a pooled fit), saved with the c's both its thresholds got.
+    Ok(grouped)
+}
+
+/// The LSTM-VAE of each input (a pooled fit), taken from its parts and saved with the
+/// pipeline and the c's both its thresholds got.
+fn saved_models(grouped: &mut [((String, Method), Vec<Part>)], prep: &Prepared, exp: &Experiment, dataset: &SeriesDataset) -> Result<Vec<SavedModel>> {
     let fitted: Vec<(String, Box<LstmVaeDetector>)> =
         grouped.iter_mut().flat_map(|((input, _), parts)| parts.iter_mut().filter_map(|p| p.model.take().map(|m| (input.clone(), m)))).collect();
     let c_of = |input: &str, method: Method| {
@@ -451,10 +480,53 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
     };
     let mut models = Vec::new();
     for (label, mut detector) in fitted {
-        let input = inputs.iter().find(|i| i.label == label).context("a model of an input the study did not read")?;
-        detector.pipeline = Some(pipeline_of(exp, dataset, input, &normalisation, (c_of(&label, Method::LstmVae), c_of(&label, Method::LstmVaeFixed))));
+        let input = prep.inputs.iter().find(|i| i.label == label).context("a model of an input the study did not read")?;
+        detector.pipeline = Some(pipeline_of(exp, dataset, input, &prep.normalisation, (c_of(&label, Method::LstmVae), c_of(&label, Method::LstmVaeFixed))));
         models.push(SavedModel { input: label, detector });
     }
+    Ok(models)
+}
+
+/// One (input, method) of a fit without test series: its c and the chunks it came from.
+pub struct FittedThreshold {
+    pub method: Method,
+    pub c: f64,
+    /// Normal training chunks fitted on, and held out to choose c.
+    pub chunks: (usize, usize),
+}
+
+/// The study's pooled models fitted on a dataset's training series, with their pipelines,
+/// without scoring any test series (a dataset may have none): what `feedlab train`
+/// deploys from recordings of normal operation only.
+pub fn fit_models(exp: &Experiment, dataset: &SeriesDataset) -> Result<(Vec<SavedModel>, Vec<FittedThreshold>, Vec<DriftingChannel>)> {
+    if exp.file.pointwise.fit != Fit::Pooled {
+        anyhow::bail!("a deployed model is one pooled fit (fit = \"pooled\")");
+    }
+    let prep = Prepared::new(exp, dataset)?;
+    let mut grouped = fit_all(&prep, exp, 1)?;
+    let models = saved_models(&mut grouped, &prep, exp, dataset)?;
+    let thresholds = grouped.iter().map(|((_, method), parts)| FittedThreshold { method: *method, c: parts[0].c, chunks: parts[0].chunks }).collect();
+    Ok((models, thresholds, prep.drifting))
+}
+
+/// Runs every method on every input of `exp` over `dataset`, with the `external`
+/// detectors' scores beside them.
+pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>, Vec<SavedModel>)> {
+    // External scores are checked before any model is fitted: a bad file fails at once.
+    let theirs = external_rows(external, dataset, exp)?;
+    let started = Instant::now();
+    let prep = Prepared::new(exp, dataset)?;
+    let (train, test) = split(&prep.standardised);
+    if train.is_empty() || test.is_empty() {
+        anyhow::bail!(
+            "{}: a point-wise study needs both training and test series ({} and {}; import test files beside the --train-files, or use --train-rows N; `feedlab train` fits a model on training series alone)",
+            dataset.dir.display(),
+            train.len(),
+            test.len()
+        );
+    }
+    let mut grouped = fit_all(&prep, exp, jobs)?;
+    let models = saved_models(&mut grouped, &prep, exp, dataset)?;
     let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).chain(theirs).unzip();
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
@@ -469,17 +541,17 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
         versions,
         dataset: SeriesDatasetInfo {
             path: exp.dataset.display().to_string(),
-            channels: names,
+            channels: dataset.manifest.channel_names(),
             sample_rate_hz: dataset.manifest.sample_rate_hz,
             series: (train.len(), test.len()),
-            samples: (samples(train), samples(test)),
+            samples: (samples(&train), samples(&test)),
             anomalous_samples: test.iter().map(|s| s.anomalous.iter().filter(|&&a| a).count()).sum(),
             segments: test.iter().map(|s| s.segments().len()).sum(),
             content_sha256: dataset.manifest.content_sha256.clone(),
         },
         config: exp.file.clone(),
-        normalisation,
-        drifting,
+        normalisation: prep.normalisation,
+        drifting: prep.drifting,
         rows,
         duration_secs: started.elapsed().as_secs_f64(),
     };

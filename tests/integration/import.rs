@@ -374,6 +374,57 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
     assert!(!output.status.success() && stderr(&output).contains("no series 7"), "{}", stderr(&output));
 }
 
+#[test]
+fn train_fits_the_same_model_on_recordings_of_normal_operation_alone() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let normal = tmp.path().join("normal.csv");
+    write_csv(&normal, ',', &rows(800, 3, &[]));
+    let test = tmp.path().join("run.csv");
+    write_csv(&test, ',', &rows(400, 4, &[(Injected::LevelShift, 200, 40)]));
+    let config = tmp.path().join("cfg.toml");
+    std::fs::write(&config, "[model]\nsteps = 50\nhidden = 8\n[training]\nbatch_size = 4\nmax_epochs = 5\n").expect("written");
+    // The same training file, once with a test file beside it and once alone.
+    let mut c_lines = Vec::new();
+    for (name, inputs) in [("with-test", vec![s(&normal), s(&test)]), ("alone", vec![s(&normal)])] {
+        let ds = tmp.path().join(format!("ds-{name}"));
+        let mut args = vec!["--out".to_string(), s(&ds), "--time-column".into(), "time".into(), "--train-files".into(), "normal.csv".into(), "--input".into()];
+        args.extend(inputs);
+        let output = import(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(output.status.success(), "{name}: {}", stderr(&output));
+        let model = tmp.path().join(format!("model-{name}"));
+        let output = feedlab(&["train", "--data", &s(&ds), "--config", &s(&config), "--out", &s(&model)]);
+        assert!(output.status.success(), "{name}: {}", stderr(&output));
+        let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+        assert_eq!(stdout.contains("no test series to score"), name == "alone", "{stdout}");
+        // c and the chunks it was chosen on, without what the test series gave.
+        let lines: Vec<String> = stdout.lines().filter(|l| l.contains(": c ")).map(|l| l.split(" (no test").next().unwrap_or(l).split("; on the").next().unwrap_or(l).to_string()).collect();
+        assert_eq!(lines.len(), 2, "{name}: a c per threshold: {stdout}");
+        c_lines.push(lines);
+        // Pooled standardisation either way: a stream needs no training rows of its own.
+        let pipeline: serde_json::Value = serde_json::from_slice(&std::fs::read(model.join("pipeline.json")).expect("pipeline")).expect("json");
+        assert_eq!(pipeline["per_run"], false, "{name}");
+        if name == "alone" {
+            // The same fit: each threshold's c and scales to the last digit.
+            let other: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp.path().join("model-with-test/pipeline.json")).expect("pipeline")).expect("json");
+            for kind in ["state_based", "fixed"] {
+                assert!(pipeline[kind]["c"].is_f64() && pipeline[kind] == other[kind], "{kind}: {} against {}", pipeline[kind], other[kind]);
+            }
+            let mut input = "a,b,c\n".to_string();
+            for row in std::fs::read_to_string(&test).expect("csv").lines().skip(1) {
+                let f: Vec<&str> = row.split(',').collect();
+                let _ = writeln!(input, "{}", f[1..4].join(","));
+            }
+            let output = crate::detector::detect_with(&s(&model), &[], &input);
+            assert!(output.status.success(), "{}", stderr(&output));
+            assert_eq!(String::from_utf8_lossy(&output.stdout).lines().count(), 1 + 400, "a line per row from the first one on");
+            // A study needs test series, and says what to do.
+            let output = feedlab(&["experiment", "--dataset", &s(&ds), "--methods", "lstm_vae", "--out", &s(&tmp.path().join("study"))]);
+            assert!(!output.status.success() && stderr(&output).contains("needs both training and test series") && stderr(&output).contains("feedlab train"), "{}", stderr(&output));
+        }
+    }
+    assert_eq!(c_lines[0], c_lines[1], "the same c from the same training series");
+}
+
 /// `scripts/example-runs.py` imported with `--train-rows 400` and studied with `normalise = MODE`.
 fn runs_study(dir: &Path, mode: &str) -> serde_json::Value {
     runs_study_with(dir, mode, "pooled", "[\"hotelling_t2\", \"pca_t2q\", \"lstm_vae\"]")

@@ -311,9 +311,8 @@ pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
     if !series.iter().any(|s| s.set == TRAIN_SET) {
         return Err(DatasetError::Options(format!("no training data: no input matches --train-files {:?}", params.split)));
     }
-    if !series.iter().any(|s| s.set == TEST_SET) {
-        return Err(DatasetError::Options("no test data: every input is a training file".into()));
-    }
+    // A dataset of training series only is recordings of normal operation: `feedlab
+    // train` fits a model to deploy on it; a study needs test series and says so.
     let (names, _) = channels.ok_or_else(|| DatasetError::Options("no input file given".into()))?;
     let manifest = SeriesManifest {
         kind: SERIES_KIND.into(),
