@@ -412,7 +412,7 @@ pub struct SegmentDelay {
 }
 
 /// The false alarms of one test file.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct FileFalseAlarms {
     /// The file.
     pub file: String,
@@ -427,6 +427,13 @@ pub struct FileFalseAlarms {
     /// Those of them that alarmed.
     #[serde(default)]
     pub false_alarms_after_anomaly: usize,
+    /// Of its normal steps, those before the series' first anomalous step (all of a
+    /// series without one): the system still in the state its training rows were in.
+    #[serde(default)]
+    pub normal_steps_before_anomaly: usize,
+    /// Those of them that alarmed.
+    #[serde(default)]
+    pub false_alarms_before_anomaly: usize,
 }
 
 impl FileFalseAlarms {
@@ -441,12 +448,14 @@ impl FileFalseAlarms {
         self.false_alarms += other.false_alarms;
         self.normal_steps_after_anomaly += other.normal_steps_after_anomaly;
         self.false_alarms_after_anomaly += other.false_alarms_after_anomaly;
+        self.normal_steps_before_anomaly += other.normal_steps_before_anomaly;
+        self.false_alarms_before_anomaly += other.false_alarms_before_anomaly;
     }
 
     /// The false alarms of `s` at `alarms`, with those within `memory_steps` after an
-    /// anomalous step counted apart.
+    /// anomalous step, and those before the first one, counted apart.
     fn of(s: &ScoredSeries, alarms: &[bool], memory_steps: usize) -> FileFalseAlarms {
-        let mut out = FileFalseAlarms { file: s.file.clone(), normal_steps: 0, false_alarms: 0, normal_steps_after_anomaly: 0, false_alarms_after_anomaly: 0 };
+        let mut out = FileFalseAlarms { file: s.file.clone(), ..FileFalseAlarms::default() };
         let mut since_anomaly = None;
         for (&anomalous, &alarm) in s.anomalous.iter().zip(alarms) {
             if anomalous {
@@ -459,19 +468,36 @@ impl FileFalseAlarms {
             out.false_alarms += usize::from(alarm);
             out.normal_steps_after_anomaly += usize::from(after);
             out.false_alarms_after_anomaly += usize::from(after && alarm);
+            let before = since_anomaly.is_none();
+            out.normal_steps_before_anomaly += usize::from(before);
+            out.false_alarms_before_anomaly += usize::from(before && alarm);
         }
         out
     }
 }
 
-/// The false-alarm rate of `files` pooled, over all their normal steps and over those
-/// away from any anomaly (more than the memory after one): the second is the rate c
-/// promises, since held-out training chunks hold no anomaly to remember.
-pub fn false_alarm_rates(files: &[FileFalseAlarms]) -> (f64, f64) {
+/// Pooled false-alarm rates of a method's test files (see [`false_alarm_rates`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FalseAlarmRates {
+    /// Over all normal test steps.
+    pub all: f64,
+    /// Over those more than the memory after any anomaly: the rate c promises, since
+    /// held-out training chunks hold no anomaly to remember.
+    pub away: f64,
+    /// Over those before each series' first anomaly: the system in the state its
+    /// training rows came from (an anomaly may leave it in another). `None` without
+    /// such steps (or counts from before they were kept).
+    pub before_any: Option<f64>,
+}
+
+/// The false-alarm rates of `files` pooled: over all their normal steps, away from any
+/// anomaly (more than the memory after one), and before the first anomaly.
+pub fn false_alarm_rates(files: &[FileFalseAlarms]) -> FalseAlarmRates {
     let sum = |f: fn(&FileFalseAlarms) -> usize| files.iter().map(f).sum::<usize>();
     let (n, fa) = (sum(|f| f.normal_steps), sum(|f| f.false_alarms));
     let (n_after, fa_after) = (sum(|f| f.normal_steps_after_anomaly), sum(|f| f.false_alarms_after_anomaly));
-    (ratio(fa, n), ratio(fa - fa_after, n - n_after))
+    let (n_before, fa_before) = (sum(|f| f.normal_steps_before_anomaly), sum(|f| f.false_alarms_before_anomaly));
+    FalseAlarmRates { all: ratio(fa, n), away: ratio(fa - fa_after, n - n_after), before_any: (n_before > 0).then(|| ratio(fa_before, n_before)) }
 }
 
 /// Point-wise results of one method at one threshold.
@@ -715,10 +741,12 @@ mod tests {
         assert!((r.false_alarm_rate - 1.0 / 6.0).abs() < 1e-12);
         assert!((r.missed_alarm_rate - 0.5).abs() < 1e-12);
         // Normal steps 0, 1, 2 before the segment, 7, 8, 9 after it; with a memory of 2,
-        // steps 7 and 8 are after the anomaly (neither alarmed), so away from it 1 of 4.
+        // steps 7 and 8 are after the anomaly (neither alarmed), so away from it 1 of 4;
+        // before it, 1 of 3.
         let file = &r.per_file[0];
         assert_eq!((file.normal_steps, file.false_alarms, file.normal_steps_after_anomaly, file.false_alarms_after_anomaly), (6, 1, 2, 0));
-        assert_eq!(false_alarm_rates(&r.per_file), (1.0 / 6.0, 1.0 / 4.0));
+        assert_eq!((file.normal_steps_before_anomaly, file.false_alarms_before_anomaly), (3, 1));
+        assert_eq!(false_alarm_rates(&r.per_file), FalseAlarmRates { all: 1.0 / 6.0, away: 1.0 / 4.0, before_any: Some(1.0 / 3.0) });
         // Point adjustment fills the segment 3..7: TP 4, FP 1 -> P 4/5, R 1, F1 8/9.
         assert!((r.f1_point_adjusted - 8.0 / 9.0).abs() < 1e-12);
         // The oracle's best threshold admits the top 5 margins (0.9, 0.7, 0.6, 0.4, 0.3):
@@ -735,7 +763,18 @@ mod tests {
         assert_eq!(r.delays[0].delay_s, Some(0.5));
         assert_eq!(r.delay_median_s, Some(0.5));
         assert_eq!(r.execution_auc, None, "one series: no execution-level AUC");
-        assert_eq!(r.per_file, vec![FileFalseAlarms { file: "x".into(), normal_steps: 6, false_alarms: 1, normal_steps_after_anomaly: 2, false_alarms_after_anomaly: 0 }]);
+        assert_eq!(
+            r.per_file,
+            vec![FileFalseAlarms {
+                file: "x".into(),
+                normal_steps: 6,
+                false_alarms: 1,
+                normal_steps_after_anomaly: 2,
+                false_alarms_after_anomaly: 0,
+                normal_steps_before_anomaly: 3,
+                false_alarms_before_anomaly: 1
+            }]
+        );
     }
 
     /// The F1 and false-alarm intervals resample whole series: they hold the point

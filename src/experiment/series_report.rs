@@ -127,7 +127,7 @@ pub fn markdown(results: &SeriesResults) -> String {
 /// external detector's threshold is its own, so it has no target here).
 fn per_file_table(rows: &[&SeriesRow], target: f64, memory_steps: usize) -> String {
     let mut out = format!(
-        "\nFalse alarms per test file at c (target {:.1}%; a file's steps are not independent, so no binomial range is given). *Away from anomalies*: the normal steps more than a chunk ({memory_steps} steps) after any anomalous one, where neither a model's state nor a moving mean still holds an anomaly; the held-out chunks c was chosen on are all of that kind, so this is the rate c promises:\n\n| Method | false alarms (all files) | away from anomalies | per file: min / median / max | files above {:.1}% (2x target) | worst file |\n|---|---|---|---|---|---|\n",
+        "\nFalse alarms per test file at c (target {:.1}%; a file's steps are not independent, so no binomial range is given). *Away from anomalies*: the normal steps more than a chunk ({memory_steps} steps) after any anomalous one, where neither a model's state nor a moving mean still holds an anomaly; the held-out chunks c was chosen on are all of that kind, so this is the rate c promises. *Before any anomaly*: the normal steps before each series' first anomalous one, where the system is still in the state its training rows were in (after an anomaly it may settle elsewhere, labelled normal):\n\n| Method | false alarms (all files) | away from anomalies | before any anomaly | per file: min / median / max | files above {:.1}% (2x target) | worst file |\n|---|---|---|---|---|---|---|\n",
         100.0 * target,
         200.0 * target
     );
@@ -138,12 +138,13 @@ fn per_file_table(rows: &[&SeriesRow], target: f64, memory_steps: usize) -> Stri
         let Some(worst) = files.iter().max_by(|a, b| a.rate().total_cmp(&b.rate())) else { continue };
         let ours = matches!(r.method, MethodId::Ours(_));
         let above = if ours { format!("{} of {}", rates.iter().filter(|&&v| v > 2.0 * target).count(), rates.len()) } else { "– (own threshold)".into() };
-        let (_, away) = feedlab_detector::pointwise::false_alarm_rates(&r.summary.per_file);
+        let rates_of = feedlab_detector::pointwise::false_alarm_rates(&r.summary.per_file);
         out += &format!(
-            "| {} | {:.1}% | {:.1}% | {:.1}% / {:.1}% / {:.1}% | {above} | {} ({:.1}%) |\n",
+            "| {} | {:.1}% | {:.1}% | {} | {:.1}% / {:.1}% / {:.1}% | {above} | {} ({:.1}%) |\n",
             r.method.title(),
             100.0 * r.summary.false_alarm_rate,
-            100.0 * away,
+            100.0 * rates_of.away,
+            rates_of.before_any.map_or_else(|| "–".to_string(), |v| format!("{:.1}%", 100.0 * v)),
             100.0 * rates[0],
             100.0 * rates[rates.len() / 2],
             100.0 * rates[rates.len() - 1],

@@ -302,7 +302,14 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
         assert!(out.join(name).is_file(), "{name} missing");
     }
     let table = std::fs::read_to_string(out.join("table.md")).expect("table");
-    assert!(table.contains("F1-PA") && table.contains("LSTM-VAE"), "{table}");
+    assert!(table.contains("F1-PA") && table.contains("LSTM-VAE") && table.contains("| before any anomaly |"), "{table}");
+    // Each test file's false alarms before its first anomaly and just after one are
+    // parts of its false alarms, over parts of its normal steps.
+    for f in row("lstm_vae")["summary"]["per_file"].as_array().expect("per file") {
+        let n = |key: &str| f[key].as_u64().unwrap_or(u64::MAX);
+        assert!(n("normal_steps_before_anomaly") > 0 && n("normal_steps_before_anomaly") + n("normal_steps_after_anomaly") <= n("normal_steps"), "{f}");
+        assert!(n("false_alarms_before_anomaly") + n("false_alarms_after_anomaly") <= n("false_alarms"), "{f}");
+    }
 
     // c comes from training data alone: the same study with every test label cleared
     // chooses the same constants.
