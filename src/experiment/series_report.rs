@@ -85,7 +85,7 @@ pub fn markdown(results: &SeriesResults) -> String {
         );
     }
     if p.fit == feedlab_detector::pointwise::Fit::PerSeries {
-        out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below.\n";
+        out += "One model per file (`fit = \"per-series\"`), fitted on that file's own training rows, its c chosen on that file's held-out training chunks; each file's margins are shown less its own c, so c = 0 below. No model is saved for `feedlab detect` (each is of one file's run only; `fit = \"pooled\"` saves one).\n";
     }
     let mut inputs: Vec<&str> = results.rows.iter().map(|r| r.input.as_str()).collect();
     inputs.dedup();
