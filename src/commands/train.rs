@@ -5,6 +5,8 @@ use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::series::{TEST_SET, TRAIN_SET};
 use feedlab_dataset::series_store;
+use crate::experiment::series_study::SavedModel;
+use feedlab_detector::drift::DriftingChannel;
 use feedlab_dataset::selection::Selection;
 use feedlab_dataset::store::{self, Kind, Reader};
 use feedlab_detector::channels::{ChannelSet, RawWindow};
@@ -209,37 +211,8 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
     }
     exp.file.lstm_vae = config;
     let dataset = series_store::read(args.data).with_context(|| format!("reading the dataset {}", args.data.display()))?;
+    let (saved, drifting) = fit_series(&exp, &dataset)?;
     let p = &exp.file.pointwise;
-    let c_line = |title: &str, c: f64, (fitted, held_out): (usize, usize)| {
-        format!(
-            "{title}: c {c:.3} chosen on {held_out} later held-out chunks of {} samples ({fitted} fitted on), for at most {:.1}% false alarms per step",
-            p.steps,
-            100.0 * (1.0 - p.threshold_quantile)
-        )
-    };
-    // With test series the fit is the point-wise study's, which also scores them; a
-    // dataset of recordings of normal operation only is fitted without that.
-    let (saved, drifting) = if dataset.of_set(TEST_SET).next().is_some() {
-        let (results, _, models) = crate::experiment::series_study::run(&exp, &dataset, 1, &[])?;
-        for row in &results.rows {
-            let s = &row.summary;
-            println!(
-                "{}; on the {} test series: point-wise F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}",
-                c_line(row.method.title(), s.threshold_c, row.chunks),
-                results.dataset.series.1,
-                s.f1,
-                s.false_alarm_rate,
-                s.roc_auc
-            );
-        }
-        (models, results.drifting)
-    } else {
-        let (models, thresholds, drifting) = crate::experiment::series_study::fit_models(&exp, &dataset)?;
-        for t in &thresholds {
-            println!("{} (no test series to score)", c_line(t.method.title(), t.c, t.chunks));
-        }
-        (models, drifting)
-    };
     let saved = saved.into_iter().next().context("the point-wise fit saved no model")?;
     saved.detector.save(args.out, args.force)?;
     for d in &drifting {
@@ -256,6 +229,43 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
         how_a_run_begins(pipeline)
     );
     Ok(())
+}
+
+/// The point-wise fit of `exp` on `dataset`, its c per threshold printed: the study's
+/// (which also scores the test series) when there are test series, else the fit alone
+/// (recordings of normal operation only).
+fn fit_series(exp: &Experiment, dataset: &feedlab_dataset::series::SeriesDataset) -> Result<(Vec<SavedModel>, Vec<DriftingChannel>)> {
+    let p = &exp.file.pointwise;
+    let c_line = |title: &str, c: f64, (fitted, held_out): (usize, usize)| {
+        format!(
+            "{title}: c {c:.3} chosen on {held_out} later held-out chunks of {} samples ({fitted} fitted on), for at most {:.1}% false alarms per step",
+            p.steps,
+            100.0 * (1.0 - p.threshold_quantile)
+        )
+    };
+    // With test series the fit is the point-wise study's, which also scores them; a
+    // dataset of recordings of normal operation only is fitted without that.
+    Ok(if dataset.of_set(TEST_SET).next().is_some() {
+        let (results, _, models) = crate::experiment::series_study::run(exp, dataset, 1, &[])?;
+        for row in &results.rows {
+            let s = &row.summary;
+            println!(
+                "{}; on the {} test series: point-wise F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}",
+                c_line(row.method.title(), s.threshold_c, row.chunks),
+                results.dataset.series.1,
+                s.f1,
+                s.false_alarm_rate,
+                s.roc_auc
+            );
+        }
+        (models, results.drifting)
+    } else {
+        let (models, thresholds, drifting) = crate::experiment::series_study::fit_models(exp, dataset)?;
+        for t in &thresholds {
+            println!("{} (no test series to score)", c_line(t.method.title(), t.c, t.chunks));
+        }
+        (models, drifting)
+    })
 }
 
 /// What a stream of `pipeline` expects at a run's start, in words.
