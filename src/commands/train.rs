@@ -1,15 +1,15 @@
 //! `feedlab train`: dataset (simulated or imported) → fitted LSTM-VAE checkpoint.
 
 use crate::experiment::config::Experiment;
+use crate::experiment::series_study::SavedModel;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
-use feedlab_dataset::series::{TEST_SET, TRAIN_SET};
+use feedlab_dataset::series::{SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_dataset::series_store;
-use crate::experiment::series_study::SavedModel;
-use feedlab_detector::drift::DriftingChannel;
 use feedlab_dataset::selection::Selection;
 use feedlab_dataset::store::{self, Kind, Reader};
 use feedlab_detector::channels::{ChannelSet, RawWindow};
+use feedlab_detector::drift::DriftingChannel;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, LstmVaeDetector};
 use feedlab_detector::method::Method;
 use feedlab_detector::window_source::NormalWindows;
@@ -234,7 +234,7 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
 /// The point-wise fit of `exp` on `dataset`, its c per threshold printed: the study's
 /// (which also scores the test series) when there are test series, else the fit alone
 /// (recordings of normal operation only).
-fn fit_series(exp: &Experiment, dataset: &feedlab_dataset::series::SeriesDataset) -> Result<(Vec<SavedModel>, Vec<DriftingChannel>)> {
+fn fit_series(exp: &Experiment, dataset: &SeriesDataset) -> Result<(Vec<SavedModel>, Vec<DriftingChannel>)> {
     let p = &exp.file.pointwise;
     let c_line = |title: &str, c: f64, (fitted, held_out): (usize, usize)| {
         format!(

@@ -339,18 +339,25 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     assert_eq!(results2["rows"][0]["summary"]["segments"], 0);
 }
 
+/// The files `train` is tried on: `normal.csv` (800 anomaly-free rows), `run.csv` (400
+/// rows, a level shift at 200 for 40) and a small detector config with 50-step chunks.
+fn train_files(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    let normal = dir.join("normal.csv");
+    write_csv(&normal, ',', &rows(800, 3, &[]));
+    let run = dir.join("run.csv");
+    write_csv(&run, ',', &rows(400, 4, &[(Injected::LevelShift, 200, 40)]));
+    let config = dir.join("cfg.toml");
+    std::fs::write(&config, "[model]\nsteps = 50\nhidden = 8\n[training]\nbatch_size = 4\nmax_epochs = 5\n").expect("written");
+    (normal, run, config)
+}
+
 #[test]
 fn train_score_and_inspect_work_on_an_imported_dataset() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let train = tmp.path().join("normal.csv");
-    write_csv(&train, ',', &rows(800, 3, &[]));
-    let test = tmp.path().join("run.csv");
-    write_csv(&test, ',', &rows(400, 4, &[(Injected::LevelShift, 200, 40)]));
+    let (train, test, config) = train_files(tmp.path());
     let ds = tmp.path().join("ds");
     let output = import(&["--input", &s(&train), &s(&test), "--out", &s(&ds), "--time-column", "time", "--train-files", "normal.csv", "--signals", "c,a"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    let config = tmp.path().join("cfg.toml");
-    std::fs::write(&config, "[model]\nsteps = 50\nhidden = 8\n[training]\nbatch_size = 4\nmax_epochs = 5\n").expect("written");
     let model = tmp.path().join("model");
     let output = feedlab(&["train", "--data", &s(&ds), "--config", &s(&config), "--out", &s(&model)]);
     assert!(output.status.success(), "{}", stderr(&output));
@@ -384,12 +391,7 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
 #[test]
 fn train_fits_the_same_model_on_recordings_of_normal_operation_alone() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let normal = tmp.path().join("normal.csv");
-    write_csv(&normal, ',', &rows(800, 3, &[]));
-    let test = tmp.path().join("run.csv");
-    write_csv(&test, ',', &rows(400, 4, &[(Injected::LevelShift, 200, 40)]));
-    let config = tmp.path().join("cfg.toml");
-    std::fs::write(&config, "[model]\nsteps = 50\nhidden = 8\n[training]\nbatch_size = 4\nmax_epochs = 5\n").expect("written");
+    let (normal, test, config) = train_files(tmp.path());
     // The same training file, once with a test file beside it and once alone.
     let mut c_lines = Vec::new();
     for (name, inputs) in [("with-test", vec![s(&normal), s(&test)]), ("alone", vec![s(&normal)])] {
