@@ -18,9 +18,9 @@ use crate::error::DetectorError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CalibrationConfig {
-    /// Groups the training people of a fold are split into for cross-fitting (at least 2,
-    /// at most the training people): each costs one more fit per fold.
-    pub groups: usize,
+    /// Groups the training people of a fold are split into for cross-fitting: one per
+    /// person (`"people"`, the default) or a number (at least 2).
+    pub groups: CrossFitGroups,
     /// The false-alarm rate c is chosen for, on normal executions of new people.
     pub target_false_alarm_rate: f64,
     /// Numbers k of a new person's normal executions after which c is re-centred on
@@ -30,15 +30,17 @@ pub struct CalibrationConfig {
 
 impl Default for CalibrationConfig {
     fn default() -> Self {
-        CalibrationConfig { groups: 2, target_false_alarm_rate: 0.05, adapt: vec![0, 1, 3, 5] }
+        CalibrationConfig { groups: CrossFitGroups::EachPerson, target_false_alarm_rate: 0.05, adapt: vec![0, 1, 3, 5] }
     }
 }
 
 impl CalibrationConfig {
     /// Checks every value once.
     pub fn check(&self) -> Result<(), DetectorError> {
-        if self.groups < 2 {
-            return Err(DetectorError::param("evaluation.calibration.groups", format!("must be at least 2 (each group is scored by a model fitted on the others), got {}", self.groups)));
+        if let CrossFitGroups::Count(n) = self.groups
+            && n < 2
+        {
+            return Err(DetectorError::param("evaluation.calibration.groups", format!("must be at least 2 (each group is scored by a model fitted on the others) or \"people\" (one group per person), got {n}")));
         }
         let rate = self.target_false_alarm_rate;
         if !(rate > 0.0 && rate < 1.0) {
@@ -48,6 +50,66 @@ impl CalibrationConfig {
             return Err(DetectorError::param("evaluation.calibration.adapt", format!("must start at 0 and increase, got {:?}", self.adapt)));
         }
         Ok(())
+    }
+}
+
+/// How a fold's training people are grouped for cross-fitting. Each group costs one fit
+/// per fold (a study shares a fit between the folds whose left-out people coincide:
+/// with one person per group each fit serves two folds). More groups fit each cross-fit
+/// on more people, closer to the final model, so c is less conservative.
+///
+/// # Examples
+/// ```
+/// use feedlab_detector::calibration::CrossFitGroups;
+/// let each: CrossFitGroups = serde_json::from_str("\"people\"").unwrap();
+/// assert_eq!((each.for_people(7), CrossFitGroups::Count(2).for_people(7)), (7, 2));
+/// assert!(serde_json::from_str::<CrossFitGroups>("\"half\"").is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(try_from = "GroupsText", into = "GroupsText")]
+pub enum CrossFitGroups {
+    /// One group per training person: each cross-fit learns from every training person
+    /// but one (`"people"`).
+    EachPerson,
+    /// This many groups, dealt in turn over the sorted ids.
+    Count(usize),
+}
+
+impl CrossFitGroups {
+    /// The number of groups for `people` training people.
+    pub fn for_people(self, people: usize) -> usize {
+        match self {
+            CrossFitGroups::EachPerson => people,
+            CrossFitGroups::Count(n) => n.min(people),
+        }
+    }
+}
+
+/// `groups` as written: a number or `"people"`.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum GroupsText {
+    Count(usize),
+    Word(String),
+}
+
+impl TryFrom<GroupsText> for CrossFitGroups {
+    type Error = String;
+    fn try_from(text: GroupsText) -> Result<Self, String> {
+        match text {
+            GroupsText::Count(n) => Ok(CrossFitGroups::Count(n)),
+            GroupsText::Word(w) if w == "people" => Ok(CrossFitGroups::EachPerson),
+            GroupsText::Word(w) => Err(format!("groups must be a number of groups or \"people\" (one group per person), got \"{w}\"")),
+        }
+    }
+}
+
+impl From<CrossFitGroups> for GroupsText {
+    fn from(g: CrossFitGroups) -> Self {
+        match g {
+            CrossFitGroups::EachPerson => GroupsText::Word("people".into()),
+            CrossFitGroups::Count(n) => GroupsText::Count(n),
+        }
     }
 }
 
@@ -223,7 +285,7 @@ mod tests {
     #[test]
     fn bad_settings_are_refused_by_name() {
         for bad in [
-            CalibrationConfig { groups: 1, ..Default::default() },
+            CalibrationConfig { groups: CrossFitGroups::Count(1), ..Default::default() },
             CalibrationConfig { target_false_alarm_rate: 0.0, ..Default::default() },
             CalibrationConfig { adapt: vec![1, 3], ..Default::default() },
             CalibrationConfig { adapt: vec![0, 3, 3], ..Default::default() },

@@ -9,16 +9,18 @@ use feedlab_dataset::external_scores::Expected;
 use feedlab_dataset::folds_file::{FoldRow, Role};
 use feedlab_dataset::selection::Selection;
 use feedlab_dataset::shards::Shard;
+use feedlab_detector::calibration::CrossFitGroups;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::{CalibratedC, Outcome};
 use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
-use feedlab_detector::threshold::{ThresholdKind, alarm_statistic};
+use feedlab_detector::threshold::ThresholdKind;
 use feedlab_detector::window_source::NormalWindows;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+use super::cross_fits::{CrossFitJob, CrossFitStore};
 use super::results::MethodId;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -137,11 +139,11 @@ impl Fold {
     /// dealt in turn over the sorted ids): each learns from the fold's training and
     /// pre-training executions without its group, and is scored on the group's normal
     /// executions. Built from the fold, so the held-out participant is in none of them.
-    pub fn cross_fits(&self, groups: usize) -> Vec<CrossFit> {
+    pub fn cross_fits(&self, groups: CrossFitGroups) -> Vec<CrossFit> {
         let mut people: Vec<u32> = self.train.iter().map(|e| e.info.participant_id).collect();
         people.sort_unstable();
         people.dedup();
-        feedlab_detector::calibration::person_groups(&people, groups)
+        feedlab_detector::calibration::person_groups(&people, groups.for_people(people.len()))
             .into_iter()
             .map(|group| {
                 let outside = |e: &&Execution| !group.contains(&e.info.participant_id);
@@ -174,7 +176,7 @@ fn kind_of(m: Method) -> ThresholdKind {
 
 /// The margins of `executions` under `fitted`, for each of the job's `methods` (both
 /// LSTM-VAE thresholds come from one scoring).
-fn margins_per_method(fitted: &Fitted, methods: &[Method], executions: &[Execution], input: &ChannelSet) -> Result<Vec<(Method, Vec<StepMargins>)>> {
+pub(crate) fn margins_per_method(fitted: &Fitted, methods: &[Method], executions: &[Execution], input: &ChannelSet) -> Result<Vec<(Method, Vec<StepMargins>)>> {
     Ok(match fitted {
         Fitted::LstmVae(detector, _) => {
             let scores = detector.score(executions)?;
@@ -188,45 +190,59 @@ fn margins_per_method(fitted: &Fitted, methods: &[Method], executions: &[Executi
 /// the protocol's execution statistic.
 pub struct Calibrating {
     /// Groups of training people per fold.
-    pub groups: usize,
+    pub groups: CrossFitGroups,
     /// The false-alarm rate aimed at.
     pub target_false_alarm_rate: f64,
     /// Over-threshold steps that flag an execution.
     pub min_alarm_steps: usize,
 }
 
-/// Each method's pooled out-of-group statistics of the fold's cross-fits.
-fn cross_fitted_pools(job: &Job, fold: &Fold, settings: &MethodSettings, calibrating: &Calibrating) -> Result<BTreeMap<Method, Vec<f64>>> {
+/// The cross-fits fold `job` chooses c on, one per group of its training people, each
+/// with the group: the same groups the folds file lists ([`Fold::cross_fits`]).
+fn cross_fit_jobs<'a>(job: &Job<'a>, fold: &Fold, groups: CrossFitGroups) -> Vec<(Vec<u32>, CrossFitJob<'a>)> {
+    fold.cross_fits(groups)
+        .into_iter()
+        .map(|cf| {
+            let mut left_out = cf.people.clone();
+            left_out.push(job.participant_id);
+            left_out.sort_unstable();
+            (cf.people, CrossFitJob { input: job.input, pretrain: job.pretrain, methods: job.methods.clone(), left_out })
+        })
+        .collect()
+}
+
+/// Each method's pooled out-of-group statistics of the fold's cross-fits, and the fold's
+/// share of their wall time, s (a cross-fit `users` folds read is split between them).
+fn cross_fitted_pools(job: &Job, fold: &Fold, run: &Run) -> Result<(BTreeMap<Method, Vec<f64>>, f64)> {
     let mut pools: BTreeMap<Method, Vec<f64>> = BTreeMap::new();
-    // Both LSTM-VAE thresholds are pooled, whichever the study reports, so the fold's
-    // checkpoint carries both.
-    let methods = if job.methods.iter().any(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed)) { vec![Method::LstmVae, Method::LstmVaeFixed] } else { job.methods.clone() };
-    for cf in fold.cross_fits(calibrating.groups) {
-        let model = method::fit(job.methods[0], &cf.train, &NormalWindows { executions: &cf.pretrain, channels: job.input }, job.input, settings)
-            .with_context(|| format!("cross-fitting c: fitting without participants {:?}", cf.people))?;
-        for (m, margins) in margins_per_method(&model, &methods, &cf.calibration, job.input)? {
-            pools.entry(m).or_default().extend(margins.iter().map(|s| alarm_statistic(&s.margin, calibrating.min_alarm_steps)));
+    let mut duration_secs = 0.0;
+    for (group, cf) in cross_fit_jobs(job, fold, run.study.calibrating.groups) {
+        let fitted = run.cross_fits.get(&cf)?;
+        duration_secs += fitted.duration_secs / run.users.get(&cf.name()).copied().unwrap_or(1).max(1) as f64;
+        for &m in fitted.statistics.keys() {
+            pools.entry(m).or_default().extend(fitted.of_group(m, &group));
         }
     }
     if let Some((m, _)) = pools.iter().find(|(_, p)| p.is_empty()) {
         anyhow::bail!("cross-fitting c for {}: the training people have no normal executions to choose c on", m.name());
     }
-    Ok(pools)
+    Ok((pools, duration_secs))
 }
 
 /// Fits and scores one job's fold; an LSTM-VAE's fold model is saved at `model_dir` with
 /// the cross-fitted c, so that `feedlab detect --model` runs what the study measured.
-fn run_job(job: &Job, fold: &Fold, settings: &MethodSettings, calibrating: &Calibrating, model_dir: &Path) -> Result<BTreeMap<Method, Vec<Outcome>>> {
+fn run_job(job: &Job, fold: &Fold, run: &Run, model_dir: &Path) -> Result<(BTreeMap<Method, Vec<Outcome>>, f64)> {
+    let (settings, calibrating) = (run.study.settings, run.study.calibrating);
     let test = fold.test();
     let mut fitted = method::fit(job.methods[0], fold.train(), &NormalWindows { executions: fold.pretrain(), channels: job.input }, job.input, settings)?;
-    let pools = cross_fitted_pools(job, fold, settings, calibrating)?;
+    let (pools, cross_fit_secs) = cross_fitted_pools(job, fold, run)?;
     let within_c = match &fitted {
         Fitted::LstmVae(detector, _) => Some(detector.calibration.clone()),
         Fitted::Baseline(_) => None,
     };
     if let (Fitted::LstmVae(detector, _), Some(state), Some(fixed)) = (&mut fitted, pools.get(&Method::LstmVae), pools.get(&Method::LstmVaeFixed)) {
         let people: Vec<u32> = fold.train().iter().map(|e| e.info.participant_id).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
-        let groups = feedlab_detector::calibration::person_groups(&people, calibrating.groups).len();
+        let groups = calibrating.groups.for_people(people.len());
         detector.set_c_across_people([state, fixed], calibrating.target_false_alarm_rate, groups, people.len());
         detector.save(model_dir, true).with_context(|| format!("saving the fold's model to {}", model_dir.display()))?;
     }
@@ -238,7 +254,7 @@ fn run_job(job: &Job, fold: &Fold, settings: &MethodSettings, calibrating: &Cali
         o.iter_mut().for_each(|o| (o.calibrated, o.within) = (calibrated, within));
         out.insert(m, o);
     }
-    Ok(out)
+    Ok((out, cross_fit_secs))
 }
 
 /// What a study runs on.
@@ -380,13 +396,46 @@ fn jobs<'a>(study: &Study<'a>) -> Result<Vec<Job<'a>>> {
     Ok(work)
 }
 
-/// Runs (or reads from `cache`) the jobs of `work`.
+/// What the folds of one run share: the study, what identifies its results in the cache,
+/// and the cross-fits the folds choose c on.
+struct Run<'s, 'a> {
+    study: &'s Study<'a>,
+    settings_json: &'s str,
+    code: &'s str,
+    cache: &'s Path,
+    cross_fits: CrossFitStore<'s, 'a>,
+    /// How many of the run's folds read each cross-fit (by name): they share its time.
+    users: BTreeMap<String, usize>,
+    /// Cached folds another build had computed.
+    stale: AtomicUsize,
+}
+
+/// Runs (or reads from `cache`) the jobs of `work`: first every cross-fit their folds
+/// need and the cache lacks, each once however many folds read it, then the folds.
 fn run_jobs(work: &[Job], study: &Study, cache: &Path, jobs: usize) -> Result<Vec<FoldResult>> {
     let settings_json = serde_json::to_string(study.settings).context("settings")?;
     let code = super::code::identity()?;
-    let stale = AtomicUsize::new(0);
-    let done = super::pool::run_all(work, jobs, "folds", Job::name, |job, name| fold(job, name, study, &settings_json, code, cache, &stale))?;
-    let stale = stale.into_inner();
+    let mut run = Run { study, settings_json: &settings_json, code, cache, cross_fits: CrossFitStore::new(study, &settings_json, code, cache), users: BTreeMap::new(), stale: AtomicUsize::new(0) };
+    let mut needed: BTreeMap<String, CrossFitJob> = BTreeMap::new();
+    for job in work {
+        if run.is_cached(job, &job.name())? {
+            continue;
+        }
+        let fold = run.fold_data(job)?;
+        for (_, cf) in cross_fit_jobs(job, &fold, study.calibrating.groups) {
+            *run.users.entry(cf.name()).or_default() += 1;
+            needed.entry(cf.name()).or_insert(cf);
+        }
+    }
+    let mut missing = Vec::new();
+    for cf in needed.into_values() {
+        if !run.cross_fits.has(&cf)? {
+            missing.push(cf);
+        }
+    }
+    super::pool::run_all(&missing, jobs, "cross-fits", CrossFitJob::name, |cf, _| run.cross_fits.get(cf).map(|_| ()))?;
+    let done = super::pool::run_all(work, jobs, "folds", Job::name, |job, name| run.fold(job, name))?;
+    let stale = run.stale.into_inner();
     if stale > 0 {
         println!("recomputed {stale} cached fold(s) that another build of feedlab had computed");
     }
@@ -419,42 +468,64 @@ pub fn run_shard(study: &Study, cache: &Path, jobs: usize, shard: Shard) -> Resu
     Ok((mine.len(), total))
 }
 
-fn fold(job: &Job, name: &str, study: &Study, settings_json: &str, code: &str, cache: &Path, stale: &AtomicUsize) -> Result<FoldResult> {
-    let Study { set, tested, pretrain, pretrain_set, settings, dataset_key, calibrating, .. } = *study;
-    let key = {
+impl Run<'_, '_> {
+    /// What fold `name`'s cache entry is computed from (settings, data, code).
+    fn key(&self, job: &Job, name: &str) -> Result<String> {
+        let calibrating = self.study.calibrating;
         let mut h = Sha256::new();
-        let calibrating_text = format!("{} {} {}", calibrating.groups, calibrating.target_false_alarm_rate, calibrating.min_alarm_steps);
-        for part in [name, settings_json, dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), &calibrating_text, code] {
+        let calibrating_text = format!("{:?} {} {}", calibrating.groups, calibrating.target_false_alarm_rate, calibrating.min_alarm_steps);
+        for part in [name, self.settings_json, self.study.dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), &calibrating_text, self.code] {
             h.update(part.as_bytes());
             h.update([0]);
         }
-        h.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>()
-    };
-    let path: PathBuf = cache.join(format!("{name}.json"));
-    if let Ok(text) = std::fs::read_to_string(&path)
-        && let Ok(cached) = serde_json::from_str::<FoldResult>(&text)
-    {
-        if cached.key == key {
-            return Ok(cached);
-        }
-        if cached.code != code {
-            stale.fetch_add(1, Ordering::Relaxed);
-        }
+        Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>())
     }
-    let started = Instant::now();
-    let none = Selection::empty();
-    let pretrain = if job.pretrain { pretrain } else { &none };
-    let data = Fold::new(set, tested, pretrain, job.participant_id, pretrain_set)?;
-    std::fs::create_dir_all(cache).with_context(|| format!("creating {}", cache.display()))?;
-    let outcomes = run_job(job, &data, settings, calibrating, &cache.join(format!("{name}.model")))?;
-    let result = FoldResult { key, code: code.to_string(), participant_id: job.participant_id, duration_secs: started.elapsed().as_secs_f64(), outcomes };
-    feedlab_dataset::atomic::write_file(&path, &serde_json::to_vec(&result)?)?;
-    Ok(result)
+
+    /// Fold `name`'s cache entry, whatever computed it.
+    fn cache_entry(&self, name: &str) -> Option<FoldResult> {
+        let text = std::fs::read_to_string(self.cache.join(format!("{name}.json"))).ok()?;
+        serde_json::from_str::<FoldResult>(&text).ok()
+    }
+
+    /// Whether fold `name` is cached for these settings, data and build.
+    fn is_cached(&self, job: &Job, name: &str) -> Result<bool> {
+        let key = self.key(job, name)?;
+        Ok(self.cache_entry(name).is_some_and(|c| c.key == key))
+    }
+
+    /// The executions `job`'s fold learns from and tests on.
+    fn fold_data(&self, job: &Job) -> Result<Fold> {
+        let Study { set, tested, pretrain, pretrain_set, .. } = *self.study;
+        let none = Selection::empty();
+        Fold::new(set, tested, if job.pretrain { pretrain } else { &none }, job.participant_id, pretrain_set)
+    }
+
+    /// Runs (or reads from the cache) one fold.
+    fn fold(&self, job: &Job, name: &str) -> Result<FoldResult> {
+        let key = self.key(job, name)?;
+        if let Some(cached) = self.cache_entry(name) {
+            if cached.key == key {
+                return Ok(cached);
+            }
+            if cached.code != self.code {
+                self.stale.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+        let started = Instant::now();
+        let data = self.fold_data(job)?;
+        std::fs::create_dir_all(self.cache).with_context(|| format!("creating {}", self.cache.display()))?;
+        let (outcomes, cross_fit_secs) = run_job(job, &data, self, &self.cache.join(format!("{name}.model")))?;
+        let duration_secs = started.elapsed().as_secs_f64() + cross_fit_secs;
+        let result = FoldResult { key, code: self.code.to_string(), participant_id: job.participant_id, duration_secs, outcomes };
+        feedlab_dataset::atomic::write_file(&self.cache.join(format!("{name}.json")), &serde_json::to_vec(&result)?)?;
+        Ok(result)
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use feedlab_detector::threshold::alarm_statistic;
     use feedlab_dataset::record::{ExecutionInfo, Label};
 
     fn execution(id: u32, participant: u32, set: &str) -> Execution {
@@ -522,7 +593,7 @@ mod tests {
         let pretrain = Selection::in_memory((32..40).map(|i| execution(i, i % 8, "pretrain")).collect());
         for p in 0..8 {
             let fold = Fold::new(&set, &set, &pretrain, p, "pretrain").expect("fold");
-            let fits = fold.cross_fits(2);
+            let fits = fold.cross_fits(CrossFitGroups::Count(2));
             assert_eq!(fits.len(), 2);
             let mut scored: Vec<u32> = Vec::new();
             for cf in &fits {
@@ -562,7 +633,7 @@ mod tests {
         set[5].label.anomaly_type = Some("system_freeze".into());
         let pretrain = Selection::in_memory((30..38).map(|i| execution(i, i % 4, "pretrain")).collect());
         let (input, settings) = (ChannelSet::raw17(), MethodSettings::default());
-        let calibrating = Calibrating { groups: 2, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
+        let calibrating = Calibrating { groups: CrossFitGroups::Count(2), target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
         let study = nominal_band_study(&input, &set, &pretrain, &settings, &calibrating);
         let rows = fold_rows(&study).expect("rows");
         let expected = expected_steps(&study).expect("expected");
@@ -607,12 +678,59 @@ mod tests {
         out
     }
 
+    /// Each fold's c, and the cross-fits the study wrote, for `groups` groups of `people`.
+    fn study_cs(set: &[Execution], groups: CrossFitGroups) -> (BTreeMap<u32, (f64, f64, usize)>, usize) {
+        let input = ChannelSet::raw17();
+        let settings = MethodSettings::default();
+        let calibrating = Calibrating { groups, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
+        let none = Selection::empty();
+        let study = nominal_band_study(&input, set, &none, &settings, &calibrating);
+        let cache = std::env::temp_dir().join(format!("feedlab-cross-fit-store-{}-{groups:?}", std::process::id()));
+        let pooled = run_all(&study, &cache, 2).expect("study");
+        let files = std::fs::read_dir(cache.join("cross-fits")).expect("cross-fits").count();
+        std::fs::remove_dir_all(&cache).expect("clean up");
+        let outcomes = &pooled[&(input.label.clone(), MethodId::Ours(Method::NominalBand))].0;
+        let cs = outcomes.iter().map(|o| {
+            let c = o.calibrated.expect("every fold calibrates");
+            (o.participant_id, (c.c, c.pool_median.unwrap_or(f64::NAN), c.pool_executions))
+        });
+        (cs.collect(), files)
+    }
+
+    #[test]
+    fn shared_cross_fits_choose_the_c_each_fold_s_own_cross_fits_would_and_fit_each_left_out_set_once() {
+        let set = shifted_people(5, 6, 3);
+        let input = ChannelSet::raw17();
+        let settings = MethodSettings::default();
+        for groups in [CrossFitGroups::Count(2), CrossFitGroups::EachPerson] {
+            let (cs, files) = study_cs(&set, groups);
+            for p in participants(&set).expect("people") {
+                // What the fold's own cross-fits give, fitted one by one as the folds file
+                // lists them: never the held-out person's statistics.
+                let fold = Fold::new(&set, &set, &Selection::empty(), p, "pretrain").expect("fold");
+                let mut pool = Vec::new();
+                for cf in fold.cross_fits(groups) {
+                    assert!(cf.calibration.iter().all(|e| e.info.participant_id != p));
+                    let fitted = method::fit(Method::NominalBand, &cf.train, &[], &input, &settings).expect("fit");
+                    pool.extend(fitted.margins_of(&cf.calibration, &input).expect("margins").iter().map(|m| alarm_statistic(&m.margin, 2)));
+                }
+                let own = CalibratedC::from_pool(&pool, 0.05);
+                assert_eq!(cs[&p], (own.c, own.pool_median.unwrap_or(f64::NAN), pool.len()), "fold {p}, groups {groups:?}");
+            }
+            // 10 fold-and-group pairs either way. With 2 groups the 5 folds' left-out
+            // sets come in pairs (fold 0 leaves out {0, 1, 3} and {0, 2, 4}, fold 1 {0, 1, 3}
+            // and {1, 2, 4}, …): 5 fits. One person per group: a model for each pair of
+            // people, serving both their folds: 10 fits, not 20.
+            assert_eq!(files, if groups == CrossFitGroups::Count(2) { 5 } else { 10 }, "groups {groups:?}: one fit per left-out set");
+        }
+    }
+
     #[test]
     fn a_cross_fitted_c_keeps_its_promise_on_people_with_known_shifts_where_in_sample_calibration_breaks_it() {
         let set = shifted_people(12, 25, 7);
         let input = ChannelSet::raw17();
         let settings = MethodSettings::default();
-        let calibrating = Calibrating { groups: 3, target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
+        let calibrating = Calibrating { groups: CrossFitGroups::Count(3), target_false_alarm_rate: 0.05, min_alarm_steps: 2 };
         let no_pretraining = Selection::empty();
         let study = nominal_band_study(&input, &set, &no_pretraining, &settings, &calibrating);
         let cache = std::env::temp_dir().join(format!("feedlab-cross-fit-test-{}", std::process::id()));

@@ -6,6 +6,7 @@ pub mod ablation;
 pub mod calibration_report;
 pub mod code;
 pub mod config;
+pub(crate) mod cross_fits;
 pub mod difficulty_report;
 pub mod folds;
 pub mod pool;

@@ -183,7 +183,10 @@ fn a_study_run_as_shards_gives_the_results_of_one_process() {
         assert!(!split.join("results.json").exists(), "a shard wrote the report");
     }
     let folds = tree(&split.join("folds"));
-    assert_eq!(folds.len(), 24, "the 3 shards ran the study's 24 fold jobs");
+    let cross_fit = |p: &&PathBuf| p.starts_with("cross-fits");
+    assert_eq!(folds.keys().filter(|p| !cross_fit(p)).count(), 24, "the 3 shards ran the study's 24 fold jobs");
+    let names = |t: &std::collections::BTreeMap<PathBuf, Vec<u8>>| t.keys().filter(cross_fit).cloned().collect::<Vec<_>>();
+    assert_eq!(names(&folds), names(&tree(&whole.join("folds"))), "the shards fitted the cross-fits one process does");
     let report = feedlab(&["experiment", &study, "--out", &split.display().to_string(), "--jobs", "2"]);
     assert!(report.status.success(), "{}", stderr(&report));
     assert_eq!(result_rows(&split.join("results.json")), result_rows(&whole.join("results.json")));
