@@ -1,9 +1,10 @@
 //! The cross-fits that choose each fold's c, fitted once and shared between folds.
 //!
 //! Fold `f`'s cross-fit for its group `G` learns from every person but `f` and `G`. The
-//! model is fixed by that set of left-out people alone, so fold `g` of a group holding
-//! `f` needs the very same model: with one person per group each model serves two folds,
-//! which halves the cross-fitting. A cross-fit therefore fits once per left-out set and
+//! model is fixed by that set of left-out people alone, so a fold `g` in `G` whose group
+//! is the rest of the set needs the very same model. With one person per group that is
+//! always so: each model serves two folds, which halves the cross-fitting (with 2 groups
+//! it happens for some sets). A cross-fit therefore fits once per left-out set and
 //! scores the normal executions of everyone it left out; a fold pools those of its
 //! group only, never its own held-out person's. Entries are cached on disk in the folds'
 //! `cross-fits/`, under a key of the settings, data and build, and computed in parallel
