@@ -20,3 +20,14 @@ pub fn identity() -> Result<&'static str> {
     let hash: String = hasher.finalize().iter().take(12).map(|b| format!("{b:02x}")).collect();
     Ok(ID.get_or_init(|| format!("feedlab {} build {hash}", env!("CARGO_PKG_VERSION"))))
 }
+
+/// A cache entry's key: the SHA-256, in hex, of `parts` each followed by a zero byte (so
+/// that no two lists of parts give the same bytes).
+pub fn cache_key(parts: &[&str]) -> String {
+    let mut h = Sha256::new();
+    for part in parts {
+        h.update(part.as_bytes());
+        h.update([0]);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}

@@ -18,7 +18,6 @@ use feedlab_detector::method::{self, Method};
 use feedlab_detector::threshold::alarm_statistic;
 use feedlab_detector::window_source::NormalWindows;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -52,14 +51,9 @@ impl CrossFitJob<'_> {
     /// What the cached entry depends on: the model's data, settings and build, and how
     /// statistics are counted.
     fn key(&self, study: &Study, settings_json: &str, code: &str) -> Result<String> {
-        let mut h = Sha256::new();
         let left_out = serde_json::to_string(&self.left_out)?;
         let min_steps = study.calibrating.min_alarm_steps.to_string();
-        for part in [&self.name(), &left_out, settings_json, study.dataset_key, &serde_json::to_string(&self.input.names)?, &self.pretrain.to_string(), &min_steps, code] {
-            h.update(part.as_bytes());
-            h.update([0]);
-        }
-        Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect())
+        Ok(super::code::cache_key(&[&self.name(), &left_out, settings_json, study.dataset_key, &serde_json::to_string(&self.input.names)?, &self.pretrain.to_string(), &min_steps, code]))
     }
 }
 

@@ -16,7 +16,6 @@ use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins
 use feedlab_detector::threshold::ThresholdKind;
 use feedlab_detector::window_source::NormalWindows;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use super::cross_fits::{CrossFitJob, CrossFitStore};
 use super::results::MethodId;
 use std::collections::BTreeMap;
@@ -135,32 +134,37 @@ impl Fold {
         &self.pretrain
     }
 
+    /// The groups of the fold's training people its cross-fits score, without the
+    /// executions: [`Fold::cross_fits`]'s `people`, in the same order.
+    pub fn cross_fit_groups(&self, groups: CrossFitGroups) -> Vec<Vec<u32>> {
+        let mut people: Vec<u32> = self.train.iter().map(|e| e.info.participant_id).collect();
+        people.sort_unstable();
+        people.dedup();
+        feedlab_detector::calibration::person_groups(&people, groups.for_people(people.len()))
+    }
+
     /// The fold's cross-fits, one per group of its training people (`groups` groups,
     /// dealt in turn over the sorted ids): each learns from the fold's training and
     /// pre-training executions without its group, and is scored on the group's normal
     /// executions. Built from the fold, so the held-out participant is in none of them.
     pub fn cross_fits(&self, groups: CrossFitGroups) -> Vec<CrossFit> {
-        let mut people: Vec<u32> = self.train.iter().map(|e| e.info.participant_id).collect();
-        people.sort_unstable();
-        people.dedup();
-        feedlab_detector::calibration::person_groups(&people, groups.for_people(people.len()))
+        self.cross_fit_groups(groups)
             .into_iter()
             .map(|group| {
                 let outside = |e: &&Execution| !group.contains(&e.info.participant_id);
                 let train = self.train.iter().filter(outside).cloned().collect();
                 let calibration = self.train.iter().filter(|e| group.contains(&e.info.participant_id) && !e.label.is_anomalous()).cloned().collect();
                 let pretrain = self.pretrain.filter(|m| !group.contains(&m.participant_id));
-                CrossFit { people: group, train, pretrain, calibration }
+                CrossFit { train, pretrain, calibration }
             })
             .collect()
     }
 }
 
-/// One group of a fold's training people scored by a model fitted without them: what c
-/// is chosen on, so that it reflects a person the model never saw.
+/// One group of a fold's training people (its ids: [`Fold::cross_fit_groups`]) scored by
+/// a model fitted without them: what c is chosen on, so that it reflects a person the
+/// model never saw.
 pub struct CrossFit {
-    /// The group's participants.
-    pub people: Vec<u32>,
     /// What the model learns from: the fold's training executions without the group.
     pub train: Vec<Execution>,
     /// The fold's pre-training executions without the group.
@@ -198,15 +202,15 @@ pub struct Calibrating {
 }
 
 /// The cross-fits fold `job` chooses c on, one per group of its training people, each
-/// with the group: the same groups the folds file lists ([`Fold::cross_fits`]).
+/// with the group: the same groups the folds file lists ([`Fold::cross_fit_groups`]).
 fn cross_fit_jobs<'a>(job: &Job<'a>, fold: &Fold, groups: CrossFitGroups) -> Vec<(Vec<u32>, CrossFitJob<'a>)> {
-    fold.cross_fits(groups)
+    fold.cross_fit_groups(groups)
         .into_iter()
-        .map(|cf| {
-            let mut left_out = cf.people.clone();
+        .map(|group| {
+            let mut left_out = group.clone();
             left_out.push(job.participant_id);
             left_out.sort_unstable();
-            (cf.people, CrossFitJob { input: job.input, pretrain: job.pretrain, methods: job.methods.clone(), left_out })
+            (group, CrossFitJob { input: job.input, pretrain: job.pretrain, methods: job.methods.clone(), left_out })
         })
         .collect()
 }
@@ -472,13 +476,8 @@ impl Run<'_, '_> {
     /// What fold `name`'s cache entry is computed from (settings, data, code).
     fn key(&self, job: &Job, name: &str) -> Result<String> {
         let calibrating = self.study.calibrating;
-        let mut h = Sha256::new();
         let calibrating_text = format!("{:?} {} {}", calibrating.groups, calibrating.target_false_alarm_rate, calibrating.min_alarm_steps);
-        for part in [name, self.settings_json, self.study.dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), &calibrating_text, self.code] {
-            h.update(part.as_bytes());
-            h.update([0]);
-        }
-        Ok(h.finalize().iter().map(|b| format!("{b:02x}")).collect::<String>())
+        Ok(super::code::cache_key(&[name, self.settings_json, self.study.dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), &calibrating_text, self.code]))
     }
 
     /// Fold `name`'s cache entry, whatever computed it.
@@ -594,14 +593,15 @@ mod tests {
         for p in 0..8 {
             let fold = Fold::new(&set, &set, &pretrain, p, "pretrain").expect("fold");
             let fits = fold.cross_fits(CrossFitGroups::Count(2));
-            assert_eq!(fits.len(), 2);
+            let groups = fold.cross_fit_groups(CrossFitGroups::Count(2));
+            assert_eq!((fits.len(), groups.len()), (2, 2));
             let mut scored: Vec<u32> = Vec::new();
-            for cf in &fits {
+            for (people, cf) in groups.iter().zip(&fits) {
                 let learns: Vec<u32> = cf.train.iter().map(|e| e.info.participant_id).chain(cf.pretrain.members().iter().map(|m| m.participant_id)).collect();
                 assert!(!learns.contains(&p), "fold {p}: a cross-fit learns from the held-out person");
-                assert!(cf.calibration.iter().all(|e| e.info.participant_id != p && cf.people.contains(&e.info.participant_id)));
-                assert!(learns.iter().all(|q| !cf.people.contains(q)), "fold {p}: group {:?} is scored by a model that learnt from it", cf.people);
-                scored.extend(&cf.people);
+                assert!(cf.calibration.iter().all(|e| e.info.participant_id != p && people.contains(&e.info.participant_id)));
+                assert!(learns.iter().all(|q| !people.contains(q)), "fold {p}: group {people:?} is scored by a model that learnt from it");
+                scored.extend(people);
             }
             scored.sort_unstable();
             assert_eq!(scored, (0..8).filter(|&q| q != p).collect::<Vec<u32>>(), "fold {p}: every training person in exactly one group");
