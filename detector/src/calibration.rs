@@ -18,8 +18,8 @@ use crate::error::DetectorError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CalibrationConfig {
-    /// Groups the training people of a fold are split into for cross-fitting: one per
-    /// person (`"people"`, the default) or a number (at least 2).
+    /// Groups the training people of a fold are split into for cross-fitting: a number
+    /// (at least 2; 2 by default) or one per person (`"people"`).
     pub groups: CrossFitGroups,
     /// The false-alarm rate c is chosen for, on normal executions of new people.
     pub target_false_alarm_rate: f64,
@@ -30,7 +30,7 @@ pub struct CalibrationConfig {
 
 impl Default for CalibrationConfig {
     fn default() -> Self {
-        CalibrationConfig { groups: CrossFitGroups::EachPerson, target_false_alarm_rate: 0.05, adapt: vec![0, 1, 3, 5] }
+        CalibrationConfig { groups: CrossFitGroups::Count(2), target_false_alarm_rate: 0.05, adapt: vec![0, 1, 3, 5] }
     }
 }
 

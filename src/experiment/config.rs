@@ -271,12 +271,13 @@ mod tests {
     #[test]
     fn cross_fit_groups_read_as_a_number_or_people_and_anything_else_is_refused_by_name() {
         let read = |text: &str| toml::from_str::<CalibrationConfig>(text).map(|c| c.groups);
-        assert_eq!(read("").expect("default"), CrossFitGroups::EachPerson);
+        assert_eq!(read("").expect("default"), CrossFitGroups::Count(2));
         assert_eq!(read("groups = \"people\"").expect("people"), CrossFitGroups::EachPerson);
         assert_eq!(read("groups = 3").expect("a number"), CrossFitGroups::Count(3));
         let err = read("groups = \"half\"").expect_err("refused").to_string();
         assert!(err.contains("groups") && err.contains("\"half\""), "{err}");
-        let back = toml::to_string(&CalibrationConfig::default()).expect("written");
+        let each = CalibrationConfig { groups: CrossFitGroups::EachPerson, ..Default::default() };
+        let back = toml::to_string(&each).expect("written");
         assert!(back.contains("groups = \"people\""), "{back}");
     }
 }

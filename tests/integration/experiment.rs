@@ -415,13 +415,13 @@ fn an_external_python_detector_goes_through_the_study_and_its_gate() {
     assert!(auc > 0.75 && lo <= auc && auc <= hi, "progress_band AUC {auc} [{lo}, {hi}]");
     assert_eq!(s["auc_per_type"].as_object().expect("per type").len(), 12);
     assert!(s["delay_median_s"].as_f64().is_some(), "no delays: {s}");
-    // Its c is chosen across people on the cross-fit folds' scores (10 people, one per
-    // group: 10 study folds, then 9 cross-fits each), its own threshold reported beside it.
+    // Its c is chosen across people on the cross-fit folds' scores (10 people, 2 groups:
+    // 10 study folds, then 20 cross-fits), its own threshold reported beside it.
     // The held-out person is in no cross-fit of their fold, neither trained on nor scored.
     let check = "import pandas as pd, sys\nf = pd.read_parquet(sys.argv[1])\ncross = f[f.calibrates.notna()]\nheld = f[f.calibrates.isna()].groupby('fold').held_out_participant.first()\nseen = (cross.participant_id == cross.calibrates.astype(int).map(held)).sum()\nprint(f.fold.max(), cross.fold.nunique(), bool((cross.calibrates < 10).all()), seen, ','.join(sorted(set(cross.role))))";
     let output = python(&["-c", check, &folds.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(String::from_utf8_lossy(&output.stdout).trim(), "99 90 True 0 pretrain,test,train", "max fold, cross-fit folds, each calibrating a study fold, rows of the held-out person in them, roles");
+    assert_eq!(String::from_utf8_lossy(&output.stdout).trim(), "29 20 True 0 pretrain,test,train", "max fold, cross-fit folds, each calibrating a study fold, rows of the held-out person in them, roles");
     assert_eq!(s["calibration"]["target_false_alarm_rate"].as_f64(), Some(0.05), "{s}");
     // A c chosen on a pool (its median known) is what the k-execution adaptation needs.
     assert_eq!(s["calibration"]["adapted"].as_array().map(Vec::len), Some(4), "c from the cross-fit pool: {s}");
