@@ -10,17 +10,36 @@ use std::time::{Duration, Instant};
 
 /// Every path under `dir`, relative to it (folders included), sorted.
 fn listing(dir: &Path) -> Vec<String> {
-    fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
-        for entry in std::fs::read_dir(dir).expect("list") {
-            let path = entry.expect("entry").path();
+    walk_all(dir, false)
+}
+
+/// [`listing`] of a folder a live run is writing in: a folder renamed or removed while
+/// it is walked is passed over instead of failing the test.
+fn listing_while_running(dir: &Path) -> Vec<String> {
+    walk_all(dir, true)
+}
+
+fn walk_all(dir: &Path, tolerant: bool) -> Vec<String> {
+    fn walk(root: &Path, dir: &Path, tolerant: bool, out: &mut Vec<String>) {
+        let entries = match std::fs::read_dir(dir) {
+            Ok(entries) => entries,
+            Err(_) if tolerant => return,
+            Err(error) => panic!("list {}: {error}", dir.display()),
+        };
+        for entry in entries {
+            let Ok(entry) = entry else {
+                assert!(tolerant, "an entry of {} could not be read", dir.display());
+                continue;
+            };
+            let path = entry.path();
             out.push(path.strip_prefix(root).expect("inside").display().to_string());
             if path.is_dir() {
-                walk(root, &path, out);
+                walk(root, &path, tolerant, out);
             }
         }
     }
     let mut out = Vec::new();
-    walk(dir, dir, &mut out);
+    walk(dir, dir, tolerant, &mut out);
     out.sort();
     out
 }
@@ -76,9 +95,15 @@ fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
-/// Runs `first(OUT)` to the end in a fresh folder, then, for each seed, in another fresh
-/// folder: starts it, kills it with SIGKILL after a seeded share of the uninterrupted
-/// run's time, runs `again(OUT)` to the end, and compares what the folder holds.
+/// Runs `first(OUT)` to the end in a fresh folder, then kills it with SIGKILL in other
+/// fresh folders and runs `again(OUT)` to the end there, comparing what each folder
+/// holds with what the uninterrupted run left:
+/// - once for each seed, after a seeded share of the uninterrupted run's time (such a
+///   kill may land before the output is begun, while it is written or, under a loaded
+///   suite, after the run ended);
+/// - once while it writes: as soon as the folder holds something the uninterrupted run
+///   does not leave (staging, a lock, a half-written file), so that every command is
+///   seen killed mid-write whatever the machine's load.
 fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], first: impl Fn(&Path) -> Vec<String>, again: impl Fn(&Path) -> Vec<String>) {
     let tmp = tempfile::tempdir().expect("temp dir");
     let whole = tmp.path().join("whole");
@@ -89,32 +114,66 @@ fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], f
     assert!(out.status.success(), "{name}: {}", stderr(&out));
     let took = started.elapsed();
     let expected = listing(&whole);
-    let (mut landed, mut unfinished) = (0, 0);
+    let rerun_and_compare = |dir: &Path, when: &str| {
+        let args = again(&dir.join("out"));
+        let out = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(out.status.success(), "{name}: rerun after a kill {when}: {}", stderr(&out));
+        assert_eq!(listing(dir), expected, "{name}: killed {when}, then run again");
+    };
     for &seed in seeds {
         let dir = tmp.path().join(format!("killed-{seed}"));
         std::fs::create_dir(&dir).expect("folder");
-        let target = dir.join("out");
         // A share of the whole run's time from 5% to 95%, drawn from the seed.
         let share = 0.05 + 0.9 * ((seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as f64 / (1u64 << 24) as f64);
-        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
-            .args(first(&target))
-            .current_dir(root())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("spawned");
+        let mut child = spawn_quiet(&first(&dir.join("out")));
         std::thread::sleep(Duration::from_secs_f64(took.as_secs_f64() * share));
-        landed += usize::from(child.try_wait().expect("status").is_none());
         child.kill().expect("SIGKILL");
         child.wait().expect("reaped");
-        // What the kill left (half-written output, staging, a lock) for the rerun to clean.
-        unfinished += usize::from(listing(&dir) != expected);
-        let args = again(&target);
-        let out = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
-        assert!(out.status.success(), "{name}: rerun after a kill at {:.0}% of its time: {}", 100.0 * share, stderr(&out));
-        assert_eq!(listing(&dir), expected, "{name}: killed at {:.0}% of its time, then run again", 100.0 * share);
+        rerun_and_compare(&dir, &format!("at {:.0}% of its time", 100.0 * share));
     }
-    assert!(landed > 0 && unfinished > 0, "{name}: {landed} of {} kills landed while it ran, {unfinished} left it unfinished", seeds.len());
+    let dir = tmp.path().join("killed-mid-write");
+    std::fs::create_dir(&dir).expect("folder");
+    let left = kill_while_writing(&dir, &expected, || first(&dir.join("out")))
+        .unwrap_or_else(|| panic!("{name}: in {MID_WRITE_ATTEMPTS} runs, none was seen writing something an uninterrupted run does not leave"));
+    rerun_and_compare(&dir, &format!("while it wrote (it left {left:?})"));
+}
+
+/// How many runs [`kill_while_writing`] starts before it gives up.
+const MID_WRITE_ATTEMPTS: usize = 10;
+
+/// Starts `args()` in the empty folder `dir` until a run is seen with something in `dir`
+/// that `expected` does not hold, kills it there, and returns what the kill left that an
+/// uninterrupted run does not (None if no run was caught before it ended).
+fn kill_while_writing(dir: &Path, expected: &[String], args: impl Fn() -> Vec<String>) -> Option<Vec<String>> {
+    let extra = || listing_while_running(dir).into_iter().filter(|p| !expected.contains(p)).collect::<Vec<_>>();
+    for _ in 0..MID_WRITE_ATTEMPTS {
+        for entry in std::fs::read_dir(dir).expect("list") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() { std::fs::remove_dir_all(&path) } else { std::fs::remove_file(&path) }.expect("emptied");
+        }
+        let mut child = spawn_quiet(&args());
+        while child.try_wait().expect("status").is_none() && extra().is_empty() {
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        child.kill().expect("SIGKILL");
+        child.wait().expect("reaped");
+        // Between the look and the kill, the run may have finished what it was writing.
+        let left = extra();
+        if !left.is_empty() {
+            return Some(left);
+        }
+    }
+    None
+}
+
+fn spawn_quiet(args: &[String]) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawned")
 }
 
 fn with(mut args: Vec<String>, extra: &[&str]) -> Vec<String> {
