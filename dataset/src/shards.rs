@@ -157,12 +157,13 @@ impl Generation {
     /// (`who` names the writer in the message: "shard 1/4").
     pub fn claim(&self, dir: &Path, who: &str) -> Result<(), DatasetError> {
         let path = dir.join(GENERATION_FILE);
+        // A shard killed between writing its private copy and removing it (before or
+        // after linking it) left that copy: it goes whether or not the record exists.
+        crate::staging::remove_stale_files(&path);
         if !path.exists() {
             // Written to a private file, then linked under the final name: linking fails if
             // another shard got there first, and then its claim is the one checked.
             let partial = atomic::sibling(&path, "partial")?;
-            // A shard killed between its write and its link left its private copy.
-            crate::staging::remove_stale_files(&path);
             fs::write(&partial, self.to_json()?).map_err(DatasetError::io(&partial))?;
             let linked = fs::hard_link(&partial, &path);
             let _ = fs::remove_file(&partial);
@@ -349,4 +350,31 @@ pub(crate) fn incomplete(dir: &Path) -> Option<String> {
 /// Whether `dir` is a feeding dataset, complete or being generated in shards.
 pub(crate) fn is_generation(dir: &Path) -> bool {
     matches!(Generation::read(dir), Ok(Some(_)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::manifest::Source;
+
+    fn generation() -> Generation {
+        let source = Source { scenario: "s".into(), scenario_toml: "name = \"s\"\n".into(), seed: 1, scenario_path: "s.toml".into(), generator: "test".into(), mujoco_version: "3".into() };
+        Generation::new(source, "program".into(), 10, 2)
+    }
+
+    #[test]
+    fn a_claim_removes_the_private_copy_a_killed_shard_left_beside_the_record_it_linked() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        generation().claim(dir, "shard 0/2").unwrap();
+        // Killed after linking its record, before removing its private copy.
+        let mut child = std::process::Command::new("true").spawn().unwrap();
+        let gone = child.id();
+        child.wait().unwrap();
+        let left = dir.join(format!("{GENERATION_FILE}.partial-{gone}"));
+        fs::copy(dir.join(GENERATION_FILE), &left).unwrap();
+        generation().claim(dir, "shard 1/2").unwrap();
+        assert!(!left.exists(), "the dead shard's private copy stayed");
+        assert_eq!(Generation::read(dir).unwrap(), Some(generation()));
+    }
 }
