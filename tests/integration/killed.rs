@@ -1,7 +1,8 @@
 //! Nothing left behind: every command that writes an output, killed with SIGKILL at
-//! seeded points and then run again to the same target, leaves the folder it writes in
-//! holding exactly what an uninterrupted run leaves (issue 36): no `NAME.partial-PID`
-//! staging, no `.NAME.lock`, no `NAME.old-PID` of a swap cut in the middle.
+//! seeded points and at each of its first write stages, then run again to the same
+//! target, leaves the folder it writes in holding exactly what an uninterrupted run
+//! leaves (issue 36): no `NAME.partial-PID` staging, no `.NAME.lock`, no `NAME.old-PID`
+//! of a swap cut in the middle.
 
 use crate::common::{feedlab, root, small_scenario_with_anomalies, stderr, write_scenario};
 use std::path::{Path, PathBuf};
@@ -101,9 +102,10 @@ fn s(p: &Path) -> String {
 /// - once for each seed, after a seeded share of the uninterrupted run's time (such a
 ///   kill may land before the output is begun, while it is written or, under a loaded
 ///   suite, after the run ended);
-/// - once while it writes: as soon as the folder holds something the uninterrupted run
-///   does not leave (staging, a lock, a half-written file), so that every command is
-///   seen killed mid-write whatever the machine's load.
+/// - at each of its first write stages, in turn: when what the folder holds beyond the
+///   uninterrupted run's (staging, a lock, a half-written file) changes for the first,
+///   second, … time, so that every command is seen killed mid-write whatever the
+///   machine's load, and not only at its first write.
 fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], first: impl Fn(&Path) -> Vec<String>, again: impl Fn(&Path) -> Vec<String>) {
     let tmp = tempfile::tempdir().expect("temp dir");
     let whole = tmp.path().join("whole");
@@ -131,35 +133,56 @@ fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], f
         child.wait().expect("reaped");
         rerun_and_compare(&dir, &format!("at {:.0}% of its time", 100.0 * share));
     }
-    let dir = tmp.path().join("killed-mid-write");
-    std::fs::create_dir(&dir).expect("folder");
-    let left = kill_while_writing(&dir, &expected, || first(&dir.join("out")))
-        .unwrap_or_else(|| panic!("{name}: in {MID_WRITE_ATTEMPTS} runs, none was seen writing something an uninterrupted run does not leave"));
-    rerun_and_compare(&dir, &format!("while it wrote (it left {left:?})"));
+    for stage in 1..=MID_WRITE_STAGES {
+        let dir = tmp.path().join(format!("killed-mid-write-{stage}"));
+        std::fs::create_dir(&dir).expect("folder");
+        // Every command must be caught at its first stage; a short one may end before a later.
+        let attempts = if stage == 1 { MID_WRITE_ATTEMPTS } else { 1 };
+        match kill_while_writing(&dir, &expected, stage, attempts, || first(&dir.join("out"))) {
+            Some(left) => rerun_and_compare(&dir, &format!("at its write stage {stage} (it left {left:?})")),
+            None if stage == 1 => panic!("{name}: in {MID_WRITE_ATTEMPTS} runs, none was seen writing something an uninterrupted run does not leave"),
+            None => break,
+        }
+    }
 }
 
-/// How many runs [`kill_while_writing`] starts before it gives up.
+/// How many write stages [`kill_while_writing`] kills a command at, in separate runs.
+const MID_WRITE_STAGES: usize = 8;
+
+/// How many runs [`kill_while_writing`] starts at the first stage before it gives up.
 const MID_WRITE_ATTEMPTS: usize = 10;
 
-/// Starts `args()` in the empty folder `dir` until a run is seen with something in `dir`
-/// that `expected` does not hold, kills it there, and returns what the kill left that an
-/// uninterrupted run does not (None if no run was caught before it ended).
-fn kill_while_writing(dir: &Path, expected: &[String], args: impl Fn() -> Vec<String>) -> Option<Vec<String>> {
+/// Starts `args()` in the empty folder `dir`, up to `attempts` times, watching what `dir`
+/// holds that `expected` does not (staging, a lock, a half-written file). Each change of
+/// that set is a write stage; the run is killed when it reaches stage `stage`. Returns
+/// what the kill left that an uninterrupted run does not (at stage 1, only a kill that
+/// left something counts), or None if no run was caught at that stage before it ended.
+fn kill_while_writing(dir: &Path, expected: &[String], stage: usize, attempts: usize, args: impl Fn() -> Vec<String>) -> Option<Vec<String>> {
     let extra = || listing_while_running(dir).into_iter().filter(|p| !expected.contains(p)).collect::<Vec<_>>();
-    for _ in 0..MID_WRITE_ATTEMPTS {
+    for _ in 0..attempts {
         for entry in std::fs::read_dir(dir).expect("list") {
             let path = entry.expect("entry").path();
             if path.is_dir() { std::fs::remove_dir_all(&path) } else { std::fs::remove_file(&path) }.expect("emptied");
         }
         let mut child = spawn_quiet(&args());
-        while child.try_wait().expect("status").is_none() && extra().is_empty() {
+        let (mut seen, mut last) = (0, Vec::new());
+        while child.try_wait().expect("status").is_none() {
+            let now = extra();
+            if !now.is_empty() && now != last {
+                seen += 1;
+                last = now;
+                if seen == stage {
+                    break;
+                }
+            }
             std::thread::sleep(Duration::from_micros(200));
         }
         child.kill().expect("SIGKILL");
         child.wait().expect("reaped");
-        // Between the look and the kill, the run may have finished what it was writing.
+        // Between the look and the kill, the run may have finished what it was writing:
+        // the first stage is tried again then, so that one kill surely lands mid-write.
         let left = extra();
-        if !left.is_empty() {
+        if seen == stage && (stage > 1 || !left.is_empty()) {
             return Some(left);
         }
     }
@@ -194,7 +217,9 @@ fn generate_resumed_and_sharded_leave_one_dataset() {
     let resume = |out: &Path| vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--resume".into(), "--jobs".into(), "2".into()];
     killed_then_rerun_leaves_what_a_whole_run_leaves("generate --resume", &[4, 5], resume, resume);
     let shard = |out: &Path| vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--shard".into(), "0/1".into()];
-    killed_then_rerun_leaves_what_a_whole_run_leaves("generate --shard", &[6, 7], shard, shard);
+    // A shard killed after it finished is already written: the rerun a user makes (the
+    // refusal says so) skips it with --resume.
+    killed_then_rerun_leaves_what_a_whole_run_leaves("generate --shard", &[6, 7], shard, |out| with(shard(out), &["--resume"]));
 }
 
 #[test]
