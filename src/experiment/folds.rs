@@ -104,9 +104,16 @@ impl Fold {
     /// without that participant. Refused when nothing of the pre-training set would be
     /// left, or when `tested` has nothing of the participant.
     pub fn new(set: &[Execution], tested: &[Execution], pretrain: &Selection, participant_id: u32, pretrain_set: &str) -> Result<Fold> {
-        let train: Vec<Execution> = set.iter().filter(|e| e.info.participant_id != participant_id).cloned().collect();
+        let pretrain = Fold::checked_pretrain(tested, pretrain, participant_id, pretrain_set)?;
+        let train: Vec<Execution> = training_executions(set, participant_id).cloned().collect();
         let test: Vec<Execution> = tested.iter().filter(|e| e.info.participant_id == participant_id).cloned().collect();
-        if test.is_empty() {
+        Ok(Fold { train, test, pretrain })
+    }
+
+    /// [`Fold::new`]'s refusals, without copying any execution: the pre-training set the
+    /// fold keeps, or why the fold cannot be built.
+    fn checked_pretrain(tested: &[Execution], pretrain: &Selection, participant_id: u32, pretrain_set: &str) -> Result<Selection> {
+        if !tested.iter().any(|e| e.info.participant_id == participant_id) {
             anyhow::bail!("participant {participant_id} has no executions in the set the study tests on");
         }
         let kept = pretrain.filter(|m| m.participant_id != participant_id);
@@ -115,8 +122,7 @@ impl Fold {
                 "the pre-training set `{pretrain_set}` holds only participant {participant_id}, who is held out in this fold: give it other participants"
             );
         }
-        let pretrain = kept;
-        Ok(Fold { train, test, pretrain })
+        Ok(kept)
     }
 
     /// The executions methods fit on.
@@ -137,10 +143,7 @@ impl Fold {
     /// The groups of the fold's training people its cross-fits score, without the
     /// executions: [`Fold::cross_fits`]'s `people`, in the same order.
     pub fn cross_fit_groups(&self, groups: CrossFitGroups) -> Vec<Vec<u32>> {
-        let mut people: Vec<u32> = self.train.iter().map(|e| e.info.participant_id).collect();
-        people.sort_unstable();
-        people.dedup();
-        feedlab_detector::calibration::person_groups(&people, groups.for_people(people.len()))
+        cross_fit_groups_of(&self.train, groups)
     }
 
     /// The fold's cross-fits, one per group of its training people (`groups` groups,
@@ -159,6 +162,19 @@ impl Fold {
             })
             .collect()
     }
+}
+
+/// The executions of `set` that the fold holding out `participant_id` learns from.
+fn training_executions(set: &[Execution], participant_id: u32) -> impl Iterator<Item = &Execution> {
+    set.iter().filter(move |e| e.info.participant_id != participant_id)
+}
+
+/// The people of `train` in `groups` groups, dealt in turn over the sorted ids.
+fn cross_fit_groups_of<'e>(train: impl IntoIterator<Item = &'e Execution>, groups: CrossFitGroups) -> Vec<Vec<u32>> {
+    let mut people: Vec<u32> = train.into_iter().map(|e| e.info.participant_id).collect();
+    people.sort_unstable();
+    people.dedup();
+    feedlab_detector::calibration::person_groups(&people, groups.for_people(people.len()))
 }
 
 /// One group of a fold's training people (its ids: [`Fold::cross_fit_groups`]) scored by
@@ -201,10 +217,11 @@ pub struct Calibrating {
     pub min_alarm_steps: usize,
 }
 
-/// The cross-fits fold `job` chooses c on, one per group of its training people, each
-/// with the group: the same groups the folds file lists ([`Fold::cross_fit_groups`]).
-fn cross_fit_jobs<'a>(job: &Job<'a>, fold: &Fold, groups: CrossFitGroups) -> Vec<(Vec<u32>, CrossFitJob<'a>)> {
-    fold.cross_fit_groups(groups)
+/// The cross-fits fold `job` chooses c on, one per group of its training people
+/// (`groups`, as [`Fold::cross_fit_groups`] gives them and the folds file lists them),
+/// each with the group.
+fn cross_fit_jobs<'a>(job: &Job<'a>, groups: Vec<Vec<u32>>) -> Vec<(Vec<u32>, CrossFitJob<'a>)> {
+    groups
         .into_iter()
         .map(|group| {
             let mut left_out = group.clone();
@@ -220,7 +237,7 @@ fn cross_fit_jobs<'a>(job: &Job<'a>, fold: &Fold, groups: CrossFitGroups) -> Vec
 fn cross_fitted_pools(job: &Job, fold: &Fold, run: &Run) -> Result<(BTreeMap<Method, Vec<f64>>, f64)> {
     let mut pools: BTreeMap<Method, Vec<f64>> = BTreeMap::new();
     let mut duration_secs = 0.0;
-    for (group, cf) in cross_fit_jobs(job, fold, run.study.calibrating.groups) {
+    for (group, cf) in cross_fit_jobs(job, fold.cross_fit_groups(run.study.calibrating.groups)) {
         let fitted = run.cross_fits.get(&cf)?;
         duration_secs += fitted.duration_secs / run.users.get(&cf.name()).copied().unwrap_or(1).max(1) as f64;
         for &m in fitted.statistics.keys() {
@@ -425,8 +442,11 @@ fn run_jobs(work: &[Job], study: &Study, cache: &Path, jobs: usize) -> Result<Ve
         if run.is_cached(job, &job.name())? {
             continue;
         }
-        let fold = run.fold_data(job)?;
-        for (_, cf) in cross_fit_jobs(job, &fold, study.calibrating.groups) {
+        // The fold's groups, without building it (that copies its executions): refused
+        // here as the fold would be, before any cross-fit runs.
+        run.check_fold(job)?;
+        let groups = cross_fit_groups_of(training_executions(study.set, job.participant_id), study.calibrating.groups);
+        for (_, cf) in cross_fit_jobs(job, groups) {
             *run.users.entry(cf.name()).or_default() += 1;
             needed.entry(cf.name()).or_insert(cf);
         }
@@ -492,11 +512,20 @@ impl Run<'_, '_> {
         Ok(self.cache_entry(name).is_some_and(|c| c.key == key))
     }
 
+    /// The pre-training executions `job`'s fold may use (none if it does not pre-train).
+    fn pretrain_of(&self, job: &Job) -> Selection {
+        if job.pretrain { self.study.pretrain.clone() } else { Selection::empty() }
+    }
+
     /// The executions `job`'s fold learns from and tests on.
     fn fold_data(&self, job: &Job) -> Result<Fold> {
-        let Study { set, tested, pretrain, pretrain_set, .. } = *self.study;
-        let none = Selection::empty();
-        Fold::new(set, tested, if job.pretrain { pretrain } else { &none }, job.participant_id, pretrain_set)
+        let Study { set, tested, pretrain_set, .. } = *self.study;
+        Fold::new(set, tested, &self.pretrain_of(job), job.participant_id, pretrain_set)
+    }
+
+    /// Whether `job`'s fold can be built (what [`Fold::new`] refuses), without building it.
+    fn check_fold(&self, job: &Job) -> Result<()> {
+        Fold::checked_pretrain(self.study.tested, &self.pretrain_of(job), job.participant_id, self.study.pretrain_set).map(|_| ())
     }
 
     /// Runs (or reads from the cache) one fold.
