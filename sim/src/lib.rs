@@ -25,6 +25,7 @@ pub mod anomaly;
 pub mod behaviour;
 pub mod camera;
 pub mod clock;
+pub mod controller;
 pub mod error;
 pub mod execution;
 pub mod generate;

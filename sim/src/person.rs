@@ -8,7 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::TAU;
 
 /// Radius around the mouth inside which the person starts taking the food, m.
-const TAKE_RADIUS_M: f64 = 0.025;
+pub const TAKE_RADIUS_M: f64 = 0.025;
 /// The lower lip's force as a share of the upper lip's.
 const LOWER_LIP_SHARE: f64 = 0.5;
 /// Tremor correlation time, s (tremor is a few-hertz, band-limited wobble).
@@ -82,11 +82,12 @@ impl Person {
     }
 
     /// Lip forces (upper, lower) in N at `t_s`, given the spoon tip's distance to the
-    /// true mouth. Also reports whether the lips are closed.
-    pub fn lip_forces(&mut self, t_s: f64, tip_to_mouth_m: f64, feeding: bool) -> ([f64; 2], bool) {
+    /// true mouth: the person takes the food from a spoon that has come close, whatever
+    /// the robot meant. Also reports whether the lips are closed.
+    pub fn lip_forces(&mut self, t_s: f64, tip_to_mouth_m: f64) -> ([f64; 2], bool) {
         let p = &self.participant;
         self.lips = match self.lips {
-            Lips::Waiting if feeding && tip_to_mouth_m < TAKE_RADIUS_M => Lips::Arrived { since_s: t_s },
+            Lips::Waiting if tip_to_mouth_m < TAKE_RADIUS_M => Lips::Arrived { since_s: t_s },
             Lips::Arrived { since_s } if t_s - since_s >= p.take_delay_s => Lips::Closed { since_s: t_s },
             Lips::Closed { since_s } if t_s - since_s >= p.take_duration_s => Lips::Done,
             // A second go at a spoon still at the lips, after the usual delay.
@@ -101,6 +102,11 @@ impl Person {
             Lips::Closed { .. } => ([-p.lip_force_n, LOWER_LIP_SHARE * p.lip_force_n], true),
             _ => ([0.0, 0.0], false),
         }
+    }
+
+    /// How long the lips take to take the food off the spoon, s.
+    pub fn take_duration_s(&self) -> f64 {
+        self.participant.take_duration_s
     }
 
     /// Current lip state.

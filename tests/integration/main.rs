@@ -14,6 +14,7 @@ mod docs;
 mod experiment;
 mod fuzz;
 mod generate_cli;
+mod honesty;
 mod import;
 mod killed;
 mod nominal;

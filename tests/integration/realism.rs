@@ -98,14 +98,15 @@ fn pearson(pairs: &[(f64, f64)]) -> f64 {
 }
 
 #[test]
-fn a_planning_robot_holds_the_spoon_until_the_person_has_taken_the_food() {
+fn a_planning_robot_holds_the_spoon_until_its_ft_says_the_food_is_taken() {
+    // The demo's realistic scenario: its foods and utensils, sensors, clock and people.
     let tmp = tempfile::tempdir().expect("temp dir");
-    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(4, 16));
     let out = tmp.path().join("d");
-    generate(&scenario, &out, &["--jobs", "2"]);
+    generate(&crate::common::root().join("scenarios/quick-realistic.toml"), &out, &["--jobs", "2"]);
     let dataset = store::read(&out).expect("dataset");
     let (mut take_and_hold, mut lengths) = (Vec::new(), Vec::new());
-    for e in &dataset.executions {
+    let timeout_s = feedlab_sim::realism::PlanningSpec::default().dwell_timeout_s;
+    for e in dataset.executions.iter().filter(|e| e.label.anomaly_type.is_none()) {
         let b = &e.info.behaviour;
         for name in ["lip_force_n", "acceptance_s", "take_s", "chewing_hz", "lean_m", "head_motion_m", "hold_s"] {
             assert!(b.get(name).is_some_and(|v| v.is_finite() && *v >= 0.0), "execution {}: behaviour {b:?} lacks {name}", e.info.execution_id);
@@ -117,10 +118,14 @@ fn a_planning_robot_holds_the_spoon_until_the_person_has_taken_the_food() {
         take_and_hold.push((b["acceptance_s"] + b["take_s"], b["hold_s"]));
         lengths.push(window(e).len());
     }
-    // The hold lasts as long as the person takes (from the spoon's arrival, a little
-    // before the approach ends), plus the robot's latency in noticing: it follows the take.
+    // The robot backs out when its F/T has seen the lips press and let go, or at its
+    // timeout: the hold follows the person's take (a robot ignoring its F/T, holding to
+    // the timeout, has no correlation), though more loosely than the take itself, since
+    // the face resting on the spoon hides some releases (docs/src/realism.md).
     let r = pearson(&take_and_hold);
-    assert!(r > 0.8, "hold and take correlate by {r}: {take_and_hold:?}");
+    assert!(r > 0.4, "hold and take correlate by {r}: {take_and_hold:?}");
+    let timed_out = take_and_hold.iter().filter(|(_, hold)| *hold >= timeout_s).count();
+    assert!(timed_out * 8 <= take_and_hold.len(), "{timed_out} of {} holds timed out", take_and_hold.len());
     // So the feeding window varies with the take: by seconds, not a few samples.
     let (lo, hi) = (lengths.iter().min().expect("some"), lengths.iter().max().expect("some"));
     assert!(hi - lo >= 15, "feeding windows of {lo}–{hi} samples");
