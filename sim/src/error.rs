@@ -59,6 +59,12 @@ pub enum SimError {
         /// What is wrong with it.
         problem: String,
     },
+    /// A program registered an anomaly type under a name already taken.
+    #[error("an anomaly type named `{name}` is already registered")]
+    AnomalyNameTaken {
+        /// The name.
+        name: String,
+    },
     /// Simulating an execution panicked (a bug): reported as that execution's error.
     #[error("execution {execution_id}: the simulator failed ({message}); please report it with the scenario and seed")]
     Panicked {

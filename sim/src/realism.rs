@@ -504,6 +504,12 @@ impl RealismSpec {
         c.range("microphone.speech_dba", a.speech_dba, 0.0, 100.0);
         c.range("microphone.speech_s", a.speech_s, 0.05, 30.0);
         c.within("microphone.floor_factor", a.floor_factor, 0.0, 5.0);
+        self.check_rest(&mut c);
+        c.first.map_or(Ok(()), Err)
+    }
+
+    /// The clock, person, session, people, planning and contacts knobs.
+    fn check_rest(&self, c: &mut Checker) {
         let k = &self.clock;
         c.within("clock.jitter_s", k.jitter_s, 0.0, 0.01);
         c.within("clock.spike_chance", k.spike_chance, 0.0, 1.0);
@@ -544,7 +550,6 @@ impl RealismSpec {
         c.within("contacts.hand_thickness_m", t.hand_thickness_m, 0.001, 0.05);
         c.within("contacts.tissue_mass_kg", t.tissue_mass_kg, 0.001, 0.5);
         c.within("contacts.damping_ratio", t.damping_ratio, 0.0, 2.0);
-        c.first.map_or(Ok(()), Err)
     }
 }
 

@@ -138,7 +138,7 @@ impl SetSpec {
     /// The anomaly types of the set, in cycling order (names checked at load).
     pub fn kinds(&self) -> Vec<AnomalyKind> {
         match &self.anomaly_types {
-            None => AnomalyKind::ALL.to_vec(),
+            None => crate::anomaly::builtin(),
             Some(names) => names.iter().filter_map(|n| AnomalyKind::parse(n)).collect(),
         }
     }
@@ -227,6 +227,15 @@ impl Scenario {
         if !self.robot_path.is_file() {
             return Err(self.error("robot", format!("`{}`: no such robot ({} does not exist)", f.robot, self.robot_path.display())));
         }
+        self.check_population()?;
+        self.check_props()?;
+        self.check_sets()?;
+        self.check_anomalies()
+    }
+
+    /// The population's ranges.
+    fn check_population(&self) -> Result<(), SimError> {
+        let f = &self.file;
         let p = &f.population;
         if p.participants == 0 {
             return Err(self.error("population.participants", "must be at least 1"));
@@ -253,6 +262,12 @@ impl Scenario {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// The foods and utensils.
+    fn check_props(&self) -> Result<(), SimError> {
+        let f = &self.file;
         let positive = |key: String, v: f64, max: f64| {
             if v.is_finite() && v > 0.0 && v <= max { Ok(()) } else { Err(self.error(key, format!("{v} is not in (0, {max}]"))) }
         };
@@ -278,6 +293,12 @@ impl Scenario {
         }
         unique(f.food.iter().map(|x| x.name.as_str()), |name| self.error("food.name", format!("`{name}` is defined twice")))?;
         unique(f.utensil.iter().map(|x| x.name.as_str()), |name| self.error("utensil.name", format!("`{name}` is defined twice")))?;
+        Ok(())
+    }
+
+    /// The sets: sizes, participants, foods, utensils and anomaly types they name.
+    fn check_sets(&self) -> Result<(), SimError> {
+        let f = &self.file;
         if f.set.is_empty() {
             return Err(self.error("set", "at least one [[set]] is needed"));
         }
@@ -298,7 +319,7 @@ impl Scenario {
                     return Err(self.error(key("anomaly_types"), "must name at least one type when `anomalous` > 0"));
                 }
                 if let Some(bad) = names.iter().find(|n| AnomalyKind::parse(n).is_none()) {
-                    return Err(self.error(key("anomaly_types"), format!("unknown anomaly type `{bad}`")));
+                    return Err(self.error(key("anomaly_types"), unknown_type(bad)));
                 }
             }
             if set.participants.is_empty() {
@@ -322,12 +343,18 @@ impl Scenario {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The realism knobs and the anomaly tables.
+    fn check_anomalies(&self) -> Result<(), SimError> {
+        let f = &self.file;
         if let Err((key, problem)) = f.realism.check() {
             return Err(self.error(format!("realism.{key}"), problem));
         }
         for (name, overrides) in &f.anomaly {
             let Some(kind) = AnomalyKind::parse(name) else {
-                return Err(self.error(format!("anomaly.{name}"), "unknown anomaly type"));
+                return Err(self.error(format!("anomaly.{name}"), unknown_type(name)));
             };
             let r = overrides.apply(kind, f.realism.magnitudes());
             let checks = [("onset_s", r.onset_s, 0.0, 7.0), ("duration_s", r.duration_s, 0.0, 7.0)];
@@ -355,6 +382,12 @@ impl Scenario {
     pub fn execution_count(&self) -> usize {
         self.file.set.iter().map(SetSpec::executions).sum()
     }
+}
+
+/// The refusal of an anomaly type name nobody registered, listing those registered.
+fn unknown_type(name: &str) -> String {
+    let known: Vec<&str> = crate::anomaly::registered().iter().map(|k| k.name()).collect();
+    format!("unknown anomaly type `{name}`; the registered types are {}", known.join(", "))
 }
 
 fn unique<'a>(names: impl Iterator<Item = &'a str>, err: impl Fn(&str) -> SimError) -> Result<(), SimError> {

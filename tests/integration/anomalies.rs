@@ -3,7 +3,7 @@
 //! not in those it should not.
 
 use feedlab_dataset::Execution;
-use feedlab_sim::anomaly::{AnomalyKind, AnomalyRanges, Injection};
+use feedlab_sim::anomaly::{self, AnomalyKind, AnomalyRanges, DrawContext};
 use feedlab_sim::scenario::Range;
 use feedlab_sim::{Scenario, Scene, execution, population};
 
@@ -41,6 +41,11 @@ impl Group {
         }
     }
     const ALL: [Group; 5] = [Group::Sound, Group::Force, Group::Torque, Group::Spoon, Group::Mouth];
+}
+
+/// The registered type `name`.
+fn kind(name: &str) -> AnomalyKind {
+    AnomalyKind::parse(name).unwrap_or_else(|| panic!("no anomaly type {name}"))
 }
 
 struct Pair {
@@ -110,103 +115,104 @@ use Group::*;
 
 #[test]
 fn touch_by_user() {
-    check(AnomalyKind::TouchByUser, &[Torque, Spoon], &[]);
+    check(kind("touch_by_user"), &[Torque, Spoon], &[]);
 }
 
 #[test]
 fn aggressive_eating() {
-    check(AnomalyKind::AggressiveEating, &[Force, Torque, Mouth], &[]);
+    check(kind("aggressive_eating"), &[Force, Torque, Mouth], &[]);
 }
 
 #[test]
 fn utensil_collision_by_user() {
-    check(AnomalyKind::UtensilCollisionByUser, &[Force, Mouth], &[]);
+    check(kind("utensil_collision_by_user"), &[Force, Mouth], &[]);
 }
 
 #[test]
 fn sound_from_user() {
-    check(AnomalyKind::SoundFromUser, &[Sound], &[Force, Torque, Spoon, Mouth]);
+    check(kind("sound_from_user"), &[Sound], &[Force, Torque, Spoon, Mouth]);
 }
 
 #[test]
 fn face_occlusion() {
-    check(AnomalyKind::FaceOcclusion, &[Mouth], &[Sound, Force, Torque, Spoon]);
+    check(kind("face_occlusion"), &[Mouth], &[Sound, Force, Torque, Spoon]);
 }
 
 #[test]
 fn utensil_miss_by_user() {
-    check(AnomalyKind::UtensilMissByUser, &[Force, Mouth], &[]);
+    check(kind("utensil_miss_by_user"), &[Force, Mouth], &[]);
 }
 
 #[test]
 fn unreachable_location() {
-    let pair = pair(AnomalyKind::UnreachableLocation);
+    let pair = pair(kind("unreachable_location"));
     assert!(pair.with.info.max_ik_residual_m > 0.02, "IK residual {}", pair.with.info.max_ik_residual_m);
     assert!(!pair.with.info.lip_contact, "the spoon should not reach the lips");
-    check(AnomalyKind::UnreachableLocation, &[Torque, Spoon, Mouth], &[]);
+    check(kind("unreachable_location"), &[Torque, Spoon, Mouth], &[]);
 }
 
 #[test]
 fn environmental_collision() {
-    check(AnomalyKind::EnvironmentalCollision, &[Torque, Spoon], &[]);
+    check(kind("environmental_collision"), &[Torque, Spoon], &[]);
 }
 
 #[test]
 fn environmental_noise() {
-    check(AnomalyKind::EnvironmentalNoise, &[Sound], &[Force, Torque, Spoon, Mouth]);
+    check(kind("environmental_noise"), &[Sound], &[Force, Torque, Spoon, Mouth]);
 }
 
 #[test]
 fn utensil_miss_by_system_fault() {
-    let pair = pair(AnomalyKind::UtensilMissBySystemFault);
+    let pair = pair(kind("utensil_miss_by_system_fault"));
     assert!(!pair.with.info.lip_contact, "a miss leaves the lips untouched");
-    check(AnomalyKind::UtensilMissBySystemFault, &[Force, Spoon], &[]);
+    check(kind("utensil_miss_by_system_fault"), &[Force, Spoon], &[]);
 }
 
 #[test]
 fn utensil_collision_by_system_fault() {
-    check(AnomalyKind::UtensilCollisionBySystemFault, &[Force, Spoon], &[]);
+    check(kind("utensil_collision_by_system_fault"), &[Force, Spoon], &[]);
 }
 
 #[test]
 fn system_freeze() {
-    check(AnomalyKind::SystemFreeze, &[Torque, Spoon], &[]);
+    check(kind("system_freeze"), &[Torque, Spoon], &[]);
 }
 
 /// Each type's signature, as in the PR2's tests above.
-const SIGNATURES: [(AnomalyKind, &[Group], &[Group]); 12] = [
-    (AnomalyKind::TouchByUser, &[Torque, Spoon], &[]),
-    (AnomalyKind::AggressiveEating, &[Force, Torque, Mouth], &[]),
-    (AnomalyKind::UtensilCollisionByUser, &[Force, Mouth], &[]),
-    (AnomalyKind::SoundFromUser, &[Sound], &[Force, Torque, Spoon, Mouth]),
-    (AnomalyKind::FaceOcclusion, &[Mouth], &[Sound, Force, Torque, Spoon]),
-    (AnomalyKind::UtensilMissByUser, &[Force, Mouth], &[]),
-    (AnomalyKind::UnreachableLocation, &[Torque, Spoon, Mouth], &[]),
-    (AnomalyKind::EnvironmentalCollision, &[Torque, Spoon], &[]),
-    (AnomalyKind::EnvironmentalNoise, &[Sound], &[Force, Torque, Spoon, Mouth]),
-    (AnomalyKind::UtensilMissBySystemFault, &[Force, Spoon], &[]),
-    (AnomalyKind::UtensilCollisionBySystemFault, &[Force, Spoon], &[]),
-    (AnomalyKind::SystemFreeze, &[Torque, Spoon], &[]),
+const SIGNATURES: [(&str, &[Group], &[Group]); 12] = [
+    ("touch_by_user", &[Torque, Spoon], &[]),
+    ("aggressive_eating", &[Force, Torque, Mouth], &[]),
+    ("utensil_collision_by_user", &[Force, Mouth], &[]),
+    ("sound_from_user", &[Sound], &[Force, Torque, Spoon, Mouth]),
+    ("face_occlusion", &[Mouth], &[Sound, Force, Torque, Spoon]),
+    ("utensil_miss_by_user", &[Force, Mouth], &[]),
+    ("unreachable_location", &[Torque, Spoon, Mouth], &[]),
+    ("environmental_collision", &[Torque, Spoon], &[]),
+    ("environmental_noise", &[Sound], &[Force, Torque, Spoon, Mouth]),
+    ("utensil_miss_by_system_fault", &[Force, Spoon], &[]),
+    ("utensil_collision_by_system_fault", &[Force, Spoon], &[]),
+    ("system_freeze", &[Torque, Spoon], &[]),
 ];
 
 #[test]
 fn every_anomaly_type_leaves_its_signature_when_the_fr3_feeds() {
-    for (kind, affected, unaffected) in SIGNATURES {
-        check_with("fr3", kind, affected, unaffected);
+    for (name, affected, unaffected) in SIGNATURES {
+        check_with("fr3", kind(name), affected, unaffected);
     }
-    let unreachable = pair_with("fr3", AnomalyKind::UnreachableLocation);
+    let unreachable = pair_with("fr3", kind("unreachable_location"));
     assert!(unreachable.with.info.max_ik_residual_m > 0.02, "IK residual {}", unreachable.with.info.max_ik_residual_m);
     assert!(!unreachable.with.info.lip_contact, "the spoon should not reach the lips");
-    let miss = pair_with("fr3", AnomalyKind::UtensilMissBySystemFault);
+    let miss = pair_with("fr3", kind("utensil_miss_by_system_fault"));
     assert!(!miss.with.info.lip_contact, "a miss leaves the lips untouched");
 }
 
 #[test]
 fn injected_magnitudes_span_the_configured_range_with_subtle_draws() {
     let mut rng = population::stream_rng(3, 9);
-    for kind in AnomalyKind::ALL {
+    let at = DrawContext { feeding_start_s: 10.7, end_of_run_s: 17.7 };
+    for kind in anomaly::builtin() {
         let ranges = kind.default_ranges();
-        let draws: Vec<Injection> = (0..300).map(|_| Injection::draw(kind, &ranges, 10.7, 17.7, &mut rng)).collect();
+        let draws: Vec<_> = (0..300).map(|_| kind.draw(&ranges, &at, &mut rng)).collect();
         let (lo, hi) = (ranges.magnitude.lo, ranges.magnitude.hi);
         let min = draws.iter().map(|d| d.magnitude).fold(f64::INFINITY, f64::min);
         let max = draws.iter().map(|d| d.magnitude).fold(f64::NEG_INFINITY, f64::max);
@@ -215,7 +221,77 @@ fn injected_magnitudes_span_the_configured_range_with_subtle_draws() {
         assert!(min <= lo + 0.05 * width, "{kind:?}: no subtle draw near {lo} (smallest {min})");
         assert!(max >= hi - 0.05 * width, "{kind:?}: no strong draw near {hi} (largest {max})");
         for d in &draws {
-            assert!(d.onset_s <= d.end_s && d.end_s <= 17.7, "{kind:?}: onset {} end {}", d.onset_s, d.end_s);
+            let w = d.anomaly.window();
+            assert!(w.onset_s <= w.end_s && w.end_s <= 17.7, "{kind:?}: onset {} end {}", w.onset_s, w.end_s);
         }
     }
+}
+
+/// A type the tests register: a push on the spoon's head along the world's z.
+struct TestPush;
+
+struct Push {
+    window: anomaly::Window,
+    force_n: f64,
+}
+
+impl anomaly::AnomalyType for TestPush {
+    fn name(&self) -> &'static str {
+        "test_push"
+    }
+    fn magnitude_meaning(&self) -> &'static str {
+        "force_n"
+    }
+    fn gross_ranges(&self) -> AnomalyRanges {
+        AnomalyRanges::of([1.0, 1.0], [1.0, 1.0], [0.5, 0.5])
+    }
+    fn graded_magnitude_lo(&self) -> f64 {
+        0.5
+    }
+    fn draw(&self, window: anomaly::Window, magnitude: f64, _: &DrawContext, _: &mut rand_chacha::ChaCha8Rng) -> Box<dyn anomaly::Anomaly> {
+        Box::new(Push { window, force_n: magnitude })
+    }
+}
+
+impl anomaly::Anomaly for Push {
+    fn window(&self) -> anomaly::Window {
+        self.window
+    }
+    fn window_mut(&mut self) -> &mut anomaly::Window {
+        &mut self.window
+    }
+    fn forces(&mut self, t_s: f64, world: &mut anomaly::WorldEdit<'_, '_>) {
+        if self.window.active(t_s) {
+            world.data.xfrc_applied_mut()[world.ids.utensil_head_body][2] += self.force_n;
+        }
+    }
+}
+
+static TEST_PUSH: TestPush = TestPush;
+
+#[test]
+fn a_registered_type_is_named_by_a_scenario_and_acts_only_after_its_onset() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = common::small_scenario_with_anomalies(1, 1, &["test_push"]).replace("SCENE", &common::root().join("assets/feeding_scene.xml").display().to_string());
+    let path = tmp.path().join("s.toml");
+    std::fs::write(&path, &text).expect("write");
+    // Before it is registered, the scenario is refused with the registered types listed.
+    let err = Scenario::load(&path).expect_err("an unknown type").to_string();
+    assert!(err.contains("unknown anomaly type `test_push`") && err.contains("touch_by_user") && err.contains("system_freeze"), "{err}");
+    let registered = anomaly::register(&TEST_PUSH).expect("register");
+    assert!(anomaly::register(&TEST_PUSH).is_err(), "a name is registered once");
+    assert!(anomaly::builtin().iter().all(|k| *k != registered), "the 12 stay the default cycle");
+    let scenario = Scenario::load(&path).expect("now it loads");
+    let scene = Scene::for_scenario(&scenario).expect("scene");
+    let specs = population::executions(&scenario);
+    let with = specs.iter().find(|s| s.anomaly.is_some()).expect("the anomalous execution");
+    let mut without = with.clone();
+    without.anomaly = None;
+    let (a, b) = (execution::simulate(&scene, with).expect("with"), execution::simulate(&scene, &without).expect("without"));
+    assert_eq!(a.label.anomaly_type.as_deref(), Some("test_push"));
+    assert_eq!(a.label.params.get("force_n"), Some(&0.5));
+    let onset = a.label.onset_s.expect("onset");
+    let differs = |after: bool| a.samples.iter().zip(&b.samples).filter(|(x, _)| (x.time_s >= onset) == after).any(|(x, y)| x.signals != y.signals);
+    assert!(!differs(false), "the push changed the run before its onset");
+    assert!(differs(true), "the push left no trace");
 }

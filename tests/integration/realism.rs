@@ -198,3 +198,28 @@ fn the_one_liner_search_never_sees_the_participant_it_tests() {
         assert_eq!(pooled(&before), pooled(&after), "pooled: fold {held_out}");
     }
 }
+
+/// SHA-256 over the `content_sha256` lines (`path=digest\n`, sorted by path) of the
+/// manifest each ideal scenario's dataset gets: its steps and executions, part by part.
+/// Pinned from main's build of 8f23c87, before the simulator was split into parts
+/// (issue 48); `scenarios/paper-ideal.toml` (98 parts: 970d2b48…) was compared by hand
+/// then, being too slow for the suite.
+const IDEAL_SCENARIO_DIGESTS: [(&str, &str); 2] = [
+    ("quick", "80cb36ab5a2f15ac6c8f4b33f718d4bf707025597352cc8a13ee3e693b779818"),
+    ("quick-fr3", "9201e54a18681e2365c3052e449038d01b3f3e9cfa2e3efafee51c134c67f3e3"),
+];
+
+#[test]
+fn the_ideal_scenarios_give_the_pinned_datasets() {
+    for (name, pinned) in IDEAL_SCENARIO_DIGESTS {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let out = tmp.path().join("d");
+        generate(&crate::common::root().join(format!("scenarios/{name}.toml")), &out, &["--jobs", "2"]);
+        let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).expect("manifest")).expect("json");
+        let parts = manifest["content_sha256"].as_object().expect("content_sha256");
+        let mut lines: Vec<String> = parts.iter().map(|(path, digest)| format!("{path}={}\n", digest.as_str().unwrap_or(""))).collect();
+        lines.sort();
+        let digest: String = Sha256::digest(lines.concat().as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+        assert_eq!(digest, pinned, "scenarios/{name}.toml's dataset changed");
+    }
+}

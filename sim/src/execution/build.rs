@@ -8,7 +8,7 @@ use super::recorder::Recorder;
 use super::sensors::{IdealSensors, RealSensors, SensorSuite};
 use super::world::{Food, World};
 use super::{CONTROL_HZ, Episode, RECORD_HZ};
-use crate::anomaly::Injection;
+use crate::anomaly::DrawContext;
 use crate::behaviour::{Behaviour, Take};
 use crate::clock::LoopClock;
 use crate::controller::arm::Arm;
@@ -25,9 +25,7 @@ use crate::person::Person;
 use crate::population::{ExecutionSpec, stream_rng};
 use crate::realism::{Part, RealismSpec};
 use crate::scene::{Scene, world_from_site};
-use crate::sensors::{
-    force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera::MouthCamera, room::Room,
-};
+use crate::sensors::{force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera::MouthCamera, room::Room};
 use feedlab_dataset::ExecutionInfo;
 use mujoco_rs::prelude::*;
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -54,10 +52,7 @@ pub(super) struct Draws {
 }
 
 fn realism_rng(spec: &ExecutionSpec, k: u64) -> ChaCha8Rng {
-    stream_rng(
-        spec.seed,
-        REALISM_STREAM_BASE + 8 * u64::from(spec.execution_id) + k,
-    )
+    stream_rng(spec.seed, REALISM_STREAM_BASE + 8 * u64::from(spec.execution_id) + k)
 }
 
 impl Draws {
@@ -65,10 +60,7 @@ impl Draws {
         let mut rng = stream_rng(spec.seed, u64::from(spec.execution_id));
         // The anomaly's draws and effects have their own stream: before its onset, an
         // execution with an injection is the same execution without it.
-        let mut anomaly_rng = stream_rng(
-            spec.seed,
-            ANOMALY_STREAM_BASE + u64::from(spec.execution_id),
-        );
+        let mut anomaly_rng = stream_rng(spec.seed, ANOMALY_STREAM_BASE + u64::from(spec.execution_id));
         let realism = &spec.realism;
         let base_to_bowl_s = timing.to_bowl_s;
         let timing = if realism.is_real(Part::Clock) {
@@ -83,16 +75,14 @@ impl Draws {
         } else {
             timing.total_s()
         };
-        let injection = spec.anomaly.map(|(kind, ranges)| {
-            Injection::draw(
-                kind,
-                &ranges,
-                timing.feeding_start_s(),
-                end_of_run_s,
-                &mut anomaly_rng,
-            )
-        });
-        let anomalies = Anomalies::new(injection);
+        let at = DrawContext {
+            feeding_start_s: timing.feeding_start_s(),
+            end_of_run_s,
+        };
+        let anomalies = Anomalies::new(
+            spec.anomaly
+                .map(|(kind, ranges)| kind.draw(&ranges, &at, &mut anomaly_rng)),
+        );
         let extra_seat = anomalies.seat_offset_m();
         let session_seat = if realism.is_real(Part::People) {
             spec.session.seat_m
@@ -117,11 +107,7 @@ impl Draws {
 
 /// The execution's model: the scene configured for the participant, the seating, the
 /// session's bowl (planning robot) and the joints' friction (real sensors).
-pub(super) fn model(
-    scene: &Scene,
-    spec: &ExecutionSpec,
-    draws: &Draws,
-) -> Result<MjModel, SimError> {
+pub(super) fn model(scene: &Scene, spec: &ExecutionSpec, draws: &Draws) -> Result<MjModel, SimError> {
     let realism = &spec.realism;
     let mut model = scene.configure(&spec.participant, draws.seating_m, &spec.utensil)?;
     if realism.is_real(Part::Planning) {
@@ -131,12 +117,7 @@ pub(super) fn model(
         bowl[1] += spec.session.bowl_m[1];
     }
     if realism.is_real(Part::Sensors) {
-        for (&dof, mu) in scene
-            .ids
-            .arm_dof
-            .iter()
-            .zip(realism.joint_effort.coulomb_nm)
-        {
+        for (&dof, mu) in scene.ids.arm_dof.iter().zip(realism.joint_effort.coulomb_nm) {
             model.dof_frictionloss_mut()[dof] = mu;
         }
     }
@@ -169,49 +150,16 @@ impl<'m> Episode<'m> {
         data.forward();
         // The signals' frame: the arm's base link (the PR2's torso).
         let world_from_base = world_from_site(&data, ids.base_site);
-        let mut food;
-        let (controller, settle_residual_m) = {
-            let task = &scene.robot.file.task;
-            let mut ik = IkSolver::new(
-                model,
-                ids.clone(),
-                IkParams::default(),
-                task.rest_posture_rad,
-            );
-            let start_pose = start_pose(scene, spec, &data, &world_from_base, &timing);
-            let mut q = task.rest_posture_rad;
-            let settle = ik.solve_for(&mut q, &start_pose, 200);
-            let qpos = data.qpos_mut();
-            for (adr, v) in ids.arm_qpos.iter().zip(q) {
-                qpos[*adr] = v;
-            }
-            let ctrl = data.ctrl_mut();
-            for (a, v) in ids.arm_actuators.iter().zip(q) {
-                ctrl[*a] = v;
-            }
-            data.forward();
-            let start = ik.forward(&q);
-            food = self::food(model, spec, &data, ids.food);
-            let shoulder_m = (world_from_base * Point3::from(scene.robot.shoulder_m())).coords;
-            let bowl = BowlMap {
-                centre_m: food.centre_m,
-                half_height_m: food.half_height_m,
-            };
-            let task = feeding_task(
-                scene,
-                spec,
-                &timing,
-                base_to_bowl_s,
-                &bowl,
-                shoulder_m,
-                start,
-            );
-            let limits = realism
-                .is_real(Part::Planning)
-                .then(|| velocity_limits(scene));
-            let arm = Arm::new(ik, q, control_every, dt_s, scene.servo_lead_s(), limits);
-            (Controller::new(task, arm), settle)
+        let setup = RobotSetup {
+            scene,
+            spec,
+            timing: &timing,
+            base_to_bowl_s,
+            world_from_base,
+            control_every,
+            dt_s,
         };
+        let (controller, settle_residual_m, mut food) = setup.robot(model, &mut data);
         let (person, spoonful) = person(spec, &mut rng);
         food.mass_kg *= spoonful;
         let n_steps = (controller.end_s() / dt_s).round() as usize;
@@ -237,6 +185,50 @@ impl<'m> Episode<'m> {
             end_known_at_start: !realism.is_real(Part::Planning),
             info: info(spec),
         })
+    }
+}
+
+/// What the robot is built from.
+struct RobotSetup<'a> {
+    scene: &'a Scene,
+    spec: &'a ExecutionSpec,
+    timing: &'a TaskTiming,
+    base_to_bowl_s: f64,
+    world_from_base: Isometry3<f64>,
+    control_every: usize,
+    dt_s: f64,
+}
+
+impl RobotSetup<'_> {
+    /// The robot, its arm settled on its start pose in `data` (returns the IK residual of
+    /// settling, m), and the food in the bowl the robot plans its scoop in.
+    fn robot<'m>(&self, model: &'m MjModel, data: &mut MjData<&'m MjModel>) -> (Controller<'m>, f64, Food) {
+        let (scene, spec, ids) = (self.scene, self.spec, &self.scene.ids);
+        let task = &scene.robot.file.task;
+        let mut ik = IkSolver::new(model, ids.clone(), IkParams::default(), task.rest_posture_rad);
+        let start_pose = start_pose(scene, spec, data, &self.world_from_base, self.timing);
+        let mut q = task.rest_posture_rad;
+        let settle = ik.solve_for(&mut q, &start_pose, 200);
+        let qpos = data.qpos_mut();
+        for (adr, v) in ids.arm_qpos.iter().zip(q) {
+            qpos[*adr] = v;
+        }
+        let ctrl = data.ctrl_mut();
+        for (a, v) in ids.arm_actuators.iter().zip(q) {
+            ctrl[*a] = v;
+        }
+        data.forward();
+        let start = ik.forward(&q);
+        let food = food(model, spec, data, ids.food);
+        let shoulder_m = (self.world_from_base * Point3::from(scene.robot.shoulder_m())).coords;
+        let bowl = BowlMap {
+            centre_m: food.centre_m,
+            half_height_m: food.half_height_m,
+        };
+        let task = feeding_task(scene, spec, self.timing, self.base_to_bowl_s, &bowl, shoulder_m, start);
+        let limits = spec.realism.is_real(Part::Planning).then(|| velocity_limits(scene));
+        let arm = Arm::new(ik, q, self.control_every, self.dt_s, scene.servo_lead_s(), limits);
+        (Controller::new(task, arm), settle, food)
     }
 }
 
@@ -294,10 +286,7 @@ fn feeding_task(
     shoulder_m: Vector3<f64>,
     start: Pose,
 ) -> Box<dyn Task> {
-    let planning = spec
-        .realism
-        .is_real(Part::Planning)
-        .then_some(spec.realism.planning);
+    let planning = spec.realism.is_real(Part::Planning).then_some(spec.realism.planning);
     let start_latency_s = timing.to_bowl_s - base_to_bowl_s;
     let to_bowl = planning.map_or(ToBowl::Fixed(timing.to_bowl_s), |p| {
         ToBowl::AtSpeed(start_latency_s.max(0.0), p.transport_speed_m_per_s)
@@ -337,12 +326,7 @@ fn velocity_limits(scene: &Scene) -> [f64; 7] {
 }
 
 /// The control and record loops' clocks: exact, or late by the clock's jitter.
-fn clocks(
-    spec: &ExecutionSpec,
-    control_every: usize,
-    record_every: usize,
-    dt_s: f64,
-) -> (LoopClock, LoopClock) {
+fn clocks(spec: &ExecutionSpec, control_every: usize, record_every: usize, dt_s: f64) -> (LoopClock, LoopClock) {
     let realism = &spec.realism;
     if realism.is_real(Part::Clock) {
         (
@@ -367,12 +351,7 @@ fn sensors(spec: &ExecutionSpec) -> Box<dyn SensorSuite> {
         ft: ForceTorque::new(realism.force_torque, realism_rng(spec, 0)),
         effort: JointEffort::new(realism.joint_effort, realism_rng(spec, 1)),
         camera: MouthCamera::new(realism.camera, realism_rng(spec, 2)),
-        room: Room::new(
-            realism.microphone,
-            &spec.session,
-            RECORD_HZ,
-            realism_rng(spec, 3),
-        ),
+        room: Room::new(realism.microphone, &spec.session, RECORD_HZ, realism_rng(spec, 3)),
         microphone: Microphone::new(0.0),
     })
 }
@@ -382,28 +361,16 @@ fn person(spec: &ExecutionSpec, rng: &mut ChaCha8Rng) -> (Box<dyn PersonModel>, 
     let realism = &spec.realism;
     if !realism.is_real(Part::People) {
         return (
-            Box::new(ScriptedPerson::new(Person::new(
-                spec.participant.clone(),
-                rng,
-            ))),
+            Box::new(ScriptedPerson::new(Person::new(spec.participant.clone(), rng))),
             1.0,
         );
     }
     let traits = spec.participant.traits.times(spec.session.traits);
-    let behaviour = Behaviour::new(
-        realism.person,
-        &realism.people,
-        traits,
-        realism_rng(spec, 4),
-    );
+    let behaviour = Behaviour::new(realism.person, &realism.people, traits, realism_rng(spec, 4));
     let take: Take = behaviour.take();
     let person = Person::new(take.participant(&spec.participant), rng).with_retake(take.retake);
     (
-        Box::new(RealPerson::new(
-            person,
-            behaviour,
-            realism.microphone.sensitivity_dbfs,
-        )),
+        Box::new(RealPerson::new(person, behaviour, realism.microphone.sensitivity_dbfs)),
         take.spoonful,
     )
 }

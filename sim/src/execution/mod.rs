@@ -117,18 +117,16 @@ impl Episode<'_> {
             }
             if self.record_clock.due(step) {
                 let occlusion = self.anomalies.occlusion(t);
-                let fresh = self.sensors.on_record_tick(
-                    &self.world,
-                    occlusion,
-                    &mut self.rng,
-                    &mut self.anomaly_rng,
-                );
+                let fresh = self
+                    .sensors
+                    .on_record_tick(&self.world, occlusion, &mut self.rng, &mut self.anomaly_rng);
                 self.controller.see_mouth(fresh);
                 self.record(t, observer.as_deref_mut())?;
             }
             self.world.command_arm(self.controller.servo(step));
             self.world
                 .apply_food_forces(self.person.lips(), self.person.take_duration_s(), t);
+            self.anomalies.forces(t, &mut self.world);
             if let Some(observer) = observer.as_deref_mut() {
                 observer.physics_step(&self.world.data);
             }
@@ -156,16 +154,11 @@ impl Episode<'_> {
         self.anomalies.world(t, &mut self.world);
         self.world.command_person(head, lips);
         let contact = self.world.sample_contacts();
-        self.recorder
-            .contacts(contact, self.controller.phase(), tip_to_mouth_m);
+        self.recorder.contacts(contact, self.controller.phase(), tip_to_mouth_m);
     }
 
     /// Logs the sample at `t`: the sounds of the buffer, the signals as the sensors give them.
-    fn record<'o>(
-        &mut self,
-        t: f64,
-        observer: Option<&mut (dyn Observer + 'o)>,
-    ) -> Result<(), SimError> {
+    fn record<'o>(&mut self, t: f64, observer: Option<&mut (dyn Observer + 'o)>) -> Result<(), SimError> {
         let mut sounds: Vec<Sound> = Vec::with_capacity(3);
         self.world.sounds(&mut sounds);
         self.anomalies.sounds(t, &mut sounds);
@@ -175,14 +168,8 @@ impl Episode<'_> {
         let estimate_m = self.sensors.observation(t, &self.world).mouth_m;
         let mut signals = self.recorder.ideal_signals(&self.world, sound, estimate_m);
         self.sensors.measure(&mut signals);
-        self.recorder.record(
-            t,
-            self.controller.phase(),
-            signals,
-            &self.world,
-            estimate_m,
-            observer,
-        )
+        self.recorder
+            .record(t, self.controller.phase(), signals, &self.world, estimate_m, observer)
     }
 
     /// The recorded execution.
@@ -196,7 +183,6 @@ impl Episode<'_> {
             behaviour.insert("hold_s".to_string(), hold);
         }
         let label = self.anomalies.label();
-        self.recorder
-            .finish(&self.world, self.info, behaviour, label)
+        self.recorder.finish(&self.world, self.info, behaviour, label)
     }
 }

@@ -105,9 +105,7 @@ impl RealPerson {
     /// Leans toward a spoon due within [`LEAN_S`] at the speed it closes in, or held near.
     fn lean(&mut self, view: &PersonView) -> Lean {
         let d = view.tip_to_mouth_m;
-        let closing_m_per_s = self
-            .last_tip_to_mouth_m
-            .map_or(0.0, |last| (last - d) / view.dt_s);
+        let closing_m_per_s = self.last_tip_to_mouth_m.map_or(0.0, |last| (last - d) / view.dt_s);
         self.last_tip_to_mouth_m = Some(d);
         match self.person.lips() {
             Lips::Arrived { .. } | Lips::Closed { .. } => Lean::Hold,
@@ -128,10 +126,7 @@ impl PersonModel for RealPerson {
     fn act(&mut self, t_s: f64, view: &PersonView, rng: &mut ChaCha8Rng) -> PersonCommand {
         let mut head = self.person.head_targets(t_s, view.dt_s, rng);
         let lean = self.lean(view);
-        for (h, o) in head
-            .iter_mut()
-            .zip(self.behaviour.head_offset(t_s, view.dt_s, lean))
-        {
+        for (h, o) in head.iter_mut().zip(self.behaviour.head_offset(t_s, view.dt_s, lean)) {
             *h += o;
         }
         let (lips, _) = self.person.lip_forces(t_s, view.tip_to_mouth_m);

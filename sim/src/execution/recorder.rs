@@ -71,17 +71,8 @@ impl Recorder {
     }
 
     /// The signals the ideal sensors give now with `sound` and the robot's mouth estimate.
-    pub fn ideal_signals(
-        &self,
-        world: &World<'_>,
-        sound: f64,
-        estimate_m: Option<Vector3<f64>>,
-    ) -> [f64; N_SIGNALS] {
-        let in_base = |p: Vector3<f64>| {
-            self.world_from_base
-                .inverse_transform_point(&Point3::from(p))
-                .coords
-        };
+    pub fn ideal_signals(&self, world: &World<'_>, sound: f64, estimate_m: Option<Vector3<f64>>) -> [f64; N_SIGNALS] {
+        let in_base = |p: Vector3<f64>| self.world_from_base.inverse_transform_point(&Point3::from(p)).coords;
         world.signals(
             sound,
             in_base(world.tip_m()),
@@ -158,9 +149,7 @@ impl Recorder {
 
 /// Fills in the 4 features over the feeding window.
 fn add_features(samples: &mut [Sample]) {
-    let window: Vec<usize> = (0..samples.len())
-        .filter(|&i| samples[i].phase.is_feeding())
-        .collect();
+    let window: Vec<usize> = (0..samples.len()).filter(|&i| samples[i].phase.is_feeding()).collect();
     let times: Vec<f64> = window.iter().map(|&i| samples[i].time_s).collect();
     let signals: Vec<[f64; N_SIGNALS]> = window.iter().map(|&i| samples[i].signals).collect();
     for (&i, f) in window.iter().zip(features::compute(&times, &signals)) {

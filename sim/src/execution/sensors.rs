@@ -8,8 +8,7 @@ use crate::controller::Observation;
 use crate::ik::site_rotation;
 use crate::microphone::{Microphone, Sound};
 use crate::sensors::{
-    force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera, mouth_camera::MouthCamera,
-    room::Room,
+    force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera, mouth_camera::MouthCamera, room::Room,
 };
 use feedlab_dataset::channels::N_SIGNALS;
 use nalgebra::Vector3;
@@ -28,12 +27,7 @@ pub type Occlusion = Option<Option<Vector3<f64>>>;
 pub trait SensorSuite: Send {
     /// Every physics step: sensors running at their own rate read the world. Returns a
     /// fresh mouth pose if the camera delivered one.
-    fn on_physics_step(
-        &mut self,
-        t_s: f64,
-        world: &World<'_>,
-        occlusion: Occlusion,
-    ) -> Option<Vector3<f64>>;
+    fn on_physics_step(&mut self, t_s: f64, world: &World<'_>, occlusion: Occlusion) -> Option<Vector3<f64>>;
     /// Every record tick: sensors sampled with the log read the world. Returns a fresh
     /// mouth pose if the camera delivered one.
     fn on_record_tick(
@@ -70,12 +64,7 @@ impl Default for IdealSensors {
 }
 
 impl SensorSuite for IdealSensors {
-    fn on_physics_step(
-        &mut self,
-        _t_s: f64,
-        _world: &World<'_>,
-        _occlusion: Occlusion,
-    ) -> Option<Vector3<f64>> {
+    fn on_physics_step(&mut self, _t_s: f64, _world: &World<'_>, _occlusion: Occlusion) -> Option<Vector3<f64>> {
         None
     }
 
@@ -90,12 +79,8 @@ impl SensorSuite for IdealSensors {
         let camera_m = Vector3::from(world.data.site_xpos()[ids.camera]);
         let xmat = site_rotation(&world.data.site_xmat()[ids.camera]);
         match occlusion {
-            None => self
-                .camera
-                .observe(camera_m, xmat * Vector3::x(), world.mouth_m(), rng),
-            Some(jump) => self
-                .camera
-                .occluded(jump, world.mouth_m(), rng, anomaly_rng),
+            None => self.camera.observe(camera_m, xmat * Vector3::x(), world.mouth_m(), rng),
+            Some(jump) => self.camera.occluded(jump, world.mouth_m(), rng, anomaly_rng),
         }
     }
 
@@ -132,12 +117,7 @@ pub struct RealSensors {
 }
 
 impl SensorSuite for RealSensors {
-    fn on_physics_step(
-        &mut self,
-        t_s: f64,
-        world: &World<'_>,
-        occlusion: Occlusion,
-    ) -> Option<Vector3<f64>> {
+    fn on_physics_step(&mut self, t_s: f64, world: &World<'_>, occlusion: Occlusion) -> Option<Vector3<f64>> {
         let ids = &world.ids;
         // The camera's and the F/T's inputs are read only at their own instants.
         let frame = || mouth_camera::Frame {

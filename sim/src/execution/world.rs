@@ -136,29 +136,20 @@ impl<'m> World<'m> {
             .map(|&d| self.data.qvel()[d].powi(2))
             .sum::<f64>()
             .sqrt();
-        out.push(Sound::Noise {
-            rms: 60.0 * arm_speed,
-        });
+        out.push(Sound::Noise { rms: 60.0 * arm_speed });
         if in_food(&self.food, &self.data, self.ids.spoon_bowl) {
             let v = self
                 .data
                 .object_velocity(MjtObjBase::mjOBJ_SITE, self.ids.spoon_bowl, false);
             let speed = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt();
-            out.push(Sound::Noise {
-                rms: 4_000.0 * speed,
-            });
+            out.push(Sound::Noise { rms: 4_000.0 * speed });
         }
     }
 
     /// The 17 signals of one sample as the ideal sensors give them, in the dataset's
     /// channel order: `sound`, the true F/T force, the motors' torques, and the tip and
     /// mouth estimate in the arm's base frame.
-    pub fn signals(
-        &self,
-        sound: f64,
-        tip_base_m: Vector3<f64>,
-        mouth_base_m: Vector3<f64>,
-    ) -> [f64; N_SIGNALS] {
+    pub fn signals(&self, sound: f64, tip_base_m: Vector3<f64>, mouth_base_m: Vector3<f64>) -> [f64; N_SIGNALS] {
         let mut signals = [0.0; N_SIGNALS];
         signals[0] = sound;
         signals[1..4].copy_from_slice(&self.ft_n());
@@ -172,14 +163,7 @@ impl<'m> World<'m> {
 
     /// Sets the food's forces on the spoon for the next physics step, the lips being `lips`.
     pub fn apply_food_forces(&mut self, lips: Lips, take_duration_s: f64, t_s: f64) {
-        apply_food_forces(
-            &mut self.food,
-            &mut self.data,
-            &self.ids,
-            lips,
-            take_duration_s,
-            t_s,
-        );
+        apply_food_forces(&mut self.food, &mut self.data, &self.ids, lips, take_duration_s, t_s);
     }
 
     /// Runs `mj_step`.
@@ -252,6 +236,5 @@ fn apply_food_forces<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     let p = Vector3::from(data.site_xpos()[ids.spoon_bowl]);
     let com = Vector3::from(data.xipos()[ids.utensil_head_body]);
     let torque = (p - com).cross(&force);
-    data.xfrc_applied_mut()[ids.utensil_head_body] =
-        [force.x, force.y, force.z, torque.x, torque.y, torque.z];
+    data.xfrc_applied_mut()[ids.utensil_head_body] = [force.x, force.y, force.z, torque.x, torque.y, torque.z];
 }
