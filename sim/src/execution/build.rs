@@ -10,7 +10,7 @@ use super::world::{Food, World};
 use super::{CONTROL_HZ, Episode, RECORD_HZ};
 use crate::anomaly::DrawContext;
 use crate::behaviour::{Behaviour, Take};
-use crate::clock::LoopClock;
+use crate::clock::{Clock, ExactClock, JitteredClock};
 use crate::controller::arm::Arm;
 use crate::controller::course::Course;
 use crate::controller::plan::{BowlMap, Plan, ScoopTiming, ToBowl, level, plan_scoop};
@@ -326,18 +326,15 @@ fn velocity_limits(scene: &Scene) -> [f64; 7] {
 }
 
 /// The control and record loops' clocks: exact, or late by the clock's jitter.
-fn clocks(spec: &ExecutionSpec, control_every: usize, record_every: usize, dt_s: f64) -> (LoopClock, LoopClock) {
+fn clocks(spec: &ExecutionSpec, control_every: usize, record_every: usize, dt_s: f64) -> (Box<dyn Clock>, Box<dyn Clock>) {
     let realism = &spec.realism;
     if realism.is_real(Part::Clock) {
         (
-            LoopClock::jittered(control_every, dt_s, realism.clock, realism_rng(spec, 6)),
-            LoopClock::jittered(record_every, dt_s, realism.clock, realism_rng(spec, 7)),
+            Box::new(JitteredClock::new(control_every, dt_s, realism.clock, realism_rng(spec, 6))),
+            Box::new(JitteredClock::new(record_every, dt_s, realism.clock, realism_rng(spec, 7))),
         )
     } else {
-        (
-            LoopClock::exact(control_every, dt_s),
-            LoopClock::exact(record_every, dt_s),
-        )
+        (Box::new(ExactClock::new(control_every)), Box::new(ExactClock::new(record_every)))
     }
 }
 

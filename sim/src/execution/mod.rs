@@ -16,7 +16,7 @@ pub use crate::controller::timing::TaskTiming;
 pub use people::{PersonCommand, PersonModel, PersonView};
 pub use sensors::{Occlusion, SensorSuite};
 
-use crate::clock::LoopClock;
+use crate::clock::Clock;
 use crate::controller::Controller;
 use crate::error::SimError;
 use crate::microphone::Sound;
@@ -85,8 +85,8 @@ struct Episode<'m> {
     sensors: Box<dyn SensorSuite>,
     person: Box<dyn PersonModel>,
     anomalies: Anomalies,
-    control_clock: LoopClock,
-    record_clock: LoopClock,
+    control_clock: Box<dyn Clock>,
+    record_clock: Box<dyn Clock>,
     recorder: Recorder,
     /// The execution's main stream (seating, the person's tremor, the ideal camera, the microphone).
     rng: ChaCha8Rng,
