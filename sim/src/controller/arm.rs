@@ -75,10 +75,4 @@ impl<'m> Arm<'m> {
             from + (to - from) * ramp + self.servo_lead_s[i] * (to - from) / self.tick_s
         })
     }
-
-    /// The spoon pose the current joint targets give.
-    pub fn commanded_pose(&mut self) -> Pose {
-        let q = self.q_cmd;
-        self.ik.forward(&q)
-    }
 }

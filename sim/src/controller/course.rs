@@ -109,9 +109,4 @@ impl Course {
     pub fn approach_start(&self) -> Pose {
         self.plan.last_pose().unwrap_or(self.lift)
     }
-
-    /// The standoff in front of the mouth, m.
-    pub fn standoff_m(&self) -> f64 {
-        self.standoff_m
-    }
 }

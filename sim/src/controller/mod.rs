@@ -123,9 +123,4 @@ impl<'m> Controller<'m> {
     pub fn hold_s(&self) -> Option<f64> {
         self.task.hold_s()
     }
-
-    /// Where the spoon is commanded to be now.
-    pub fn commanded_pose(&mut self) -> Pose {
-        self.arm.commanded_pose()
-    }
 }
