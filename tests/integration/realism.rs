@@ -223,3 +223,58 @@ fn the_ideal_scenarios_give_the_pinned_datasets() {
         assert_eq!(digest, pinned, "scenarios/{name}.toml's dataset changed");
     }
 }
+
+/// At the last sample before the retreat: the tip's and the true mouth's position along
+/// the approach (world x), m, for each execution of `scenario`.
+fn tip_and_mouth_at_hold_end(scenario: &str) -> Vec<(f64, f64)> {
+    use feedlab_sim::execution::{Observer, SampleView};
+    struct Last {
+        at_hold: Option<(f64, f64)>,
+        retreating: bool,
+    }
+    impl Observer for Last {
+        fn sample(&mut self, view: &SampleView<'_, '_>) {
+            let phase = view.sample.phase;
+            self.retreating |= phase == feedlab_dataset::Phase::Retreat;
+            if phase == feedlab_dataset::Phase::Approach && !self.retreating {
+                let tip = view.data.site_xpos()[view.ids.spoon_tip];
+                self.at_hold = Some((tip[0], view.true_mouth_m[0]));
+            }
+        }
+    }
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let path = write_scenario(tmp.path(), "s.toml", scenario);
+    let scenario = feedlab_sim::Scenario::load(&path).expect("scenario");
+    let scene = feedlab_sim::Scene::for_scenario(&scenario).expect("scene");
+    let timing = feedlab_sim::execution::TaskTiming::default();
+    feedlab_sim::population::executions(&scenario)
+        .iter()
+        .map(|spec| {
+            let mut last = Last { at_hold: None, retreating: false };
+            feedlab_sim::execution::simulate_with(&scene, spec, &timing, Some(&mut last)).expect("simulate");
+            last.at_hold.expect("an approach")
+        })
+        .collect()
+}
+
+#[test]
+fn a_person_who_leans_3_cm_toward_the_spoon_is_reached_where_they_are() {
+    let lean = |m: f64| format!("\n[realism.people.lean_m]\nmedian = {m}\ncv = 0.0\nicc = 0.5\nsession_share = 0.5\n");
+    let still = tip_and_mouth_at_hold_end(&(small_scenario(3, 6) + &lean(0.0)));
+    let leaning = tip_and_mouth_at_hold_end(&(small_scenario(3, 6) + &lean(0.03)));
+    let median = |v: &[(f64, f64)], f: &dyn Fn(&(f64, f64)) -> f64| {
+        let mut v: Vec<f64> = v.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let tip = |p: &(f64, f64)| p.0;
+    let past = |p: &(f64, f64)| p.0 - p.1;
+    // The mouth comes toward the robot in the approach's last second. The robot re-targets
+    // on its camera and meets it there: its tip ends well short of where a still person's
+    // mouth was (a robot aiming at the pause's mouth ends within a few millimetres of it,
+    // the face pushed back by the spoon), and no deeper past the mouth than with a still person.
+    let followed_m = median(&still, &tip) - median(&leaning, &tip);
+    assert!(followed_m > 0.01, "the tip ended {followed_m:.4} m closer to the robot for a 3 cm lean");
+    let deeper_m = median(&leaning, &past) - median(&still, &past);
+    assert!(deeper_m.abs() < 0.01, "the tip ended {deeper_m:.4} m deeper past a leaning person's mouth");
+}
