@@ -102,6 +102,8 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
 /// Makes `out` ready to be written in place: absent (created), empty, or a generation
 /// that feedlab started there. Anything else is not ours to add to.
 fn prepare_in_place(out: &Path) -> Result<()> {
+    // A run killed while it wrote the record leaves only its private copy: ours to remove.
+    feedlab_dataset::staging::remove_stale_files(&out.join(shards::GENERATION_FILE));
     let ours = Generation::read(out).map(|g| g.is_some()).unwrap_or(false);
     let empty = std::fs::read_dir(out).map(|mut d| d.next().is_none()).unwrap_or(true);
     if out.exists() && !ours && !empty {

@@ -192,3 +192,28 @@ fn a_study_run_as_shards_gives_the_results_of_one_process() {
     assert_eq!(result_rows(&split.join("results.json")), result_rows(&whole.join("results.json")));
     assert!(tree(&split.join("folds")) == folds, "the report run recomputed folds the shards had cached");
 }
+
+#[test]
+fn a_resume_removes_the_record_copy_a_run_killed_before_linking_it_left_and_goes_on() {
+    // Killed while writing generation.json: only its private copy is in the folder.
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 2));
+    let out = tmp.path().join("out");
+    std::fs::create_dir_all(&out).expect("out");
+    let mut child = std::process::Command::new("true").spawn().expect("spawn");
+    let gone = child.id();
+    child.wait().expect("wait");
+    let left = out.join(format!("{GENERATION_FILE}.partial-{gone}"));
+    std::fs::write(&left, "{\"half\": ").expect("write");
+    let run = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--resume"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(!left.exists(), "the dead run's copy stayed");
+    store::read(&out).expect("a dataset");
+    // A copy whose writer still runs is not ours to remove: the folder is refused.
+    let other = tmp.path().join("other");
+    std::fs::create_dir_all(&other).expect("other");
+    let live = other.join(format!("{GENERATION_FILE}.partial-{}", std::process::id()));
+    std::fs::write(&live, "{").expect("write");
+    let run = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &other.display().to_string(), "--resume"]);
+    assert!(!run.status.success() && live.exists(), "{}", stderr(&run));
+}
