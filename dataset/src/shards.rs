@@ -5,7 +5,9 @@
 //!   it; every later one checks that it is the same generation, so shards of another
 //!   seed, scenario text, program or N are refused before they write anything.
 //! - `steps/`, `executions/`: the parts ([`crate::parts`]); shard K of N writes parts
-//!   K, K + N, K + 2N, … (round robin, so the shards' work is balanced across sets).
+//!   the K-th of N contiguous runs of parts (contiguous, so a planning robot's sessions,
+//!   whose executions carry on from each other, cross a shard's edge only once: the
+//!   simulator re-simulates, unrecorded, the executions before that edge a session needs).
 //! - `shards/K-of-N.json`: shard K's record, written last: its parts and their SHA-256.
 //! - `manifest.json`: written by [`merge`] once all N records are there, the same
 //!   bytes as a dataset generated in one process, since it is made from the same parts.
@@ -77,14 +79,14 @@ impl Shard {
     /// # Examples
     /// ```
     /// use feedlab_dataset::shards::Shard;
-    /// assert_eq!(Shard { index: 1, count: 3 }.parts(8), vec![1, 4, 7]);
+    /// assert_eq!(Shard { index: 1, count: 3 }.parts(8), vec![2, 3, 4]);
     /// ```
     pub fn parts(&self, parts: usize) -> Vec<usize> {
-        (self.index..parts).step_by(self.count).collect()
+        (self.index * parts / self.count..(self.index + 1) * parts / self.count).collect()
     }
 
-    /// Whether this shard takes the item at `position` of a list (the same round robin as
-    /// parts; used for a study's folds).
+    /// Whether this shard takes the item at `position` of a list (round robin; used for a
+    /// study's folds).
     pub fn takes(&self, position: usize) -> bool {
         position % self.count == self.index
     }

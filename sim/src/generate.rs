@@ -2,7 +2,8 @@
 //! thread count: every execution has its own random stream and its own MuJoCo data.
 
 use crate::error::SimError;
-use crate::execution::{self, Observer};
+use crate::execution::{self, ArmStart, Observer, Simulated, TaskTiming};
+use crate::session_starts::{NoStart, SessionStarts};
 use crate::population::ExecutionSpec;
 use crate::population::Population;
 use crate::scenario::Scenario;
@@ -55,9 +56,10 @@ pub fn stream<E: From<SimError>>(
     let stop = AtomicBool::new(false);
     let handed = (Mutex::new(0usize), Condvar::new());
     let (tx, rx) = mpsc::channel::<(usize, Result<Execution, SimError>)>();
+    let starts = SessionStarts::new(population, scene, ids);
     std::thread::scope(|s| {
         for _ in 0..jobs {
-            let (tx, next, stop, handed) = (tx.clone(), &next, &stop, &handed);
+            let (tx, next, stop, handed, starts) = (tx.clone(), &next, &stop, &handed, &starts);
             s.spawn(move || {
                 let _guard = StopOnPanic(stop, &handed.1);
                 loop {
@@ -71,14 +73,13 @@ pub fn stream<E: From<SimError>>(
                     if stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    let spec = population.spec(id);
-                    let mut observer = observe(&spec);
-                    let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
-                    // A panic is this execution's error, named, not the end of the process.
-                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                        execution::simulate_with(scene, &spec, &execution::TaskTiming::default(), observer)
-                    }))
-                    .unwrap_or_else(|panic| Err(SimError::Panicked { execution_id: spec.execution_id, message: panic_message(panic.as_ref()) }));
+                    let result = match starts.start_of(id, stop) {
+                        Ok(start) => simulate_recorded(population, id, scene, start, observe),
+                        Err(NoStart::Stopped) => break,
+                        Err(NoStart::Failed(e)) => Err(e),
+                    };
+                    starts.finished(id, result.as_ref().ok().map(|s| s.end));
+                    let result = result.map(|s| s.execution);
                     if tx.send((i, result)).is_err() {
                         break;
                     }
@@ -96,8 +97,49 @@ pub fn stream<E: From<SimError>>(
     })
 }
 
-fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    feedlab_dataset::panic_message(panic).unwrap_or_else(|| "no message".into())
+/// Simulates execution `id` of `population` from `start`, shown to the observer `observe`
+/// makes for it.
+fn simulate_recorded(
+    population: &Population,
+    id: usize,
+    scene: &Scene,
+    start: ArmStart,
+    observe: &ObserverFactory<'_>,
+) -> Result<Simulated, SimError> {
+    let spec = population.spec(id);
+    let mut observer = observe(&spec);
+    let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
+    // A panic is this execution's error, named, not the end of the process.
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        execution::simulate_from(scene, &spec, &TaskTiming::default(), start, observer)
+    }))
+    .unwrap_or_else(|panic| Err(panicked(spec.execution_id, panic.as_ref())))
+}
+
+/// Simulates execution `id` of `population` as its dataset holds it (a planning robot's
+/// later executions of a session start where the previous one ended: those are simulated
+/// first), showing each sample to `observer`.
+pub fn simulate_one(
+    population: &Population,
+    id: usize,
+    scene: &Scene,
+    observer: Option<&mut dyn Observer>,
+) -> Result<Execution, SimError> {
+    let starts = SessionStarts::new(population, scene, &[]);
+    let start = match starts.start_of(id, &AtomicBool::new(false)) {
+        Ok(start) => start,
+        Err(NoStart::Failed(e)) => return Err(e),
+        // Nothing stops a run of one.
+        Err(NoStart::Stopped) => ArmStart::Home,
+    };
+    let spec = population.spec(id);
+    Ok(execution::simulate_from(scene, &spec, &TaskTiming::default(), start, observer)?.execution)
+}
+
+/// The error of an execution whose simulation panicked.
+pub(crate) fn panicked(execution_id: u32, panic: &(dyn std::any::Any + Send)) -> SimError {
+    let message = feedlab_dataset::panic_message(panic).unwrap_or_else(|| "no message".into());
+    SimError::Panicked { execution_id, message }
 }
 
 /// Stops the other workers when a worker panics (the scope then re-raises the panic);

@@ -39,6 +39,7 @@ pub mod scenario;
 pub mod scene;
 pub mod sensors;
 pub mod session;
+mod session_starts;
 pub mod traits;
 pub mod trajectory;
 

@@ -181,6 +181,19 @@ impl<'a> Population<'a> {
         self.len() == 0
     }
 
+    /// The execution of the same session just before `id`, if the robot carries on from
+    /// it (a planning robot is not reset between the scoops of a session).
+    pub fn previous_in_session(&self, id: usize) -> Option<usize> {
+        let f = &self.scenario.file;
+        if !f.realism.is_real(crate::realism::Part::Planning) || id >= self.len() {
+            return None;
+        }
+        let set_index = self.starts.partition_point(|&start| start <= id).saturating_sub(1);
+        let n_people = f.set[set_index].participants.len();
+        let round = (id - self.starts[set_index]) / n_people;
+        (round as u32 % f.realism.session.executions > 0).then(|| id - n_people)
+    }
+
     /// Execution `id` (`id < len()`).
     pub fn spec(&self, id: usize) -> ExecutionSpec {
         let f = &self.scenario.file;

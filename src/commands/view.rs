@@ -10,8 +10,7 @@ use feedlab_detector::method::Method;
 use feedlab_detector::pointwise::ScoredSeries;
 use feedlab_detector::threshold::{ThresholdKind, margins};
 use feedlab_dataset::store;
-use feedlab_sim::execution::{self, TaskTiming};
-use feedlab_sim::{Scenario, Scene, population};
+use feedlab_sim::{Scenario, Scene, generate, population};
 use std::path::{Path, PathBuf};
 
 /// With no destination given, open a viewer, as `rerun::clap::RerunArgs` does.
@@ -77,10 +76,11 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
             .context("re-reading the dataset's scenario (pass --scenario FILE if it moved)")?,
     };
     scenario.file.seed = source.seed;
-    let spec = population::executions(&scenario)
-        .into_iter()
-        .find(|s| s.execution_id == execution_id)
-        .with_context(|| format!("the scenario has no execution {execution_id}"))?;
+    let population = population::Population::new(&scenario);
+    let id = execution_id as usize;
+    if id >= population.len() {
+        bail!("the scenario has no execution {execution_id} (it has {})", population.len());
+    }
     let scene = Scene::for_scenario(&scenario)?;
 
     let args = destination(args);
@@ -96,7 +96,7 @@ pub fn run(dir: &Path, execution_id: u32, scenario_override: Option<&Path>, mode
         crate::recording::detector::log(stream, detector, &scores[0])?;
     }
     let mut logger = SceneLogger::new(stream, execution_id);
-    let replayed = execution::simulate_with(&scene, &spec, &TaskTiming::default(), Some(&mut logger))?;
+    let replayed = generate::simulate_one(&population, id, &scene, Some(&mut logger))?;
     if let Some(e) = logger.error.take() {
         return Err(e).context("logging the scene");
     }

@@ -246,15 +246,42 @@ fn tip_and_mouth_at_hold_end(scenario: &str) -> Vec<(f64, f64)> {
     let path = write_scenario(tmp.path(), "s.toml", scenario);
     let scenario = feedlab_sim::Scenario::load(&path).expect("scenario");
     let scene = feedlab_sim::Scene::for_scenario(&scenario).expect("scene");
-    let timing = feedlab_sim::execution::TaskTiming::default();
-    feedlab_sim::population::executions(&scenario)
-        .iter()
-        .map(|spec| {
+    let population = feedlab_sim::population::Population::new(&scenario);
+    (0..population.len())
+        .map(|id| {
             let mut last = Last { at_hold: None, retreating: false };
-            feedlab_sim::execution::simulate_with(&scene, spec, &timing, Some(&mut last)).expect("simulate");
+            feedlab_sim::generate::simulate_one(&population, id, &scene, Some(&mut last)).expect("simulate");
             last.at_hold.expect("an approach")
         })
         .collect()
+}
+
+#[test]
+fn a_sessions_next_execution_starts_where_the_last_one_ended() {
+    use feedlab_dataset::channels::index::SPOON;
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let path = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 8));
+    let scenario = feedlab_sim::Scenario::load(&path).expect("scenario");
+    let scene = feedlab_sim::Scene::for_scenario(&scenario).expect("scene");
+    let population = feedlab_sim::population::Population::new(&scenario);
+    let executions = feedlab_sim::generate::run(&scenario, &scene, 2, &|_| {}).expect("generate");
+    let spoon = |e: &feedlab_dataset::Execution, at: usize| -> [f64; 3] { std::array::from_fn(|i| e.samples[at].signals[SPOON + i]) };
+    let distance = |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+    let home = spoon(&executions[0], 0);
+    let mut later = 0;
+    for (id, e) in executions.iter().enumerate() {
+        let Some(previous) = population.previous_in_session(id) else {
+            assert!(distance(spoon(e, 0), home) < 0.002, "execution {id}, a session's first, does not start at home");
+            continue;
+        };
+        later += 1;
+        let before = &executions[previous];
+        let (ended, starts) = (spoon(before, before.samples.len() - 1), spoon(e, 0));
+        // The same arm angles, seen through the same encoders: within their noise.
+        assert!(distance(ended, starts) < 0.002, "execution {id} starts {:.4} m from where {previous} ended", distance(ended, starts));
+        assert!(distance(starts, home) > 0.05, "execution {id} starts at home, not in front of the mouth");
+    }
+    assert_eq!(later, 6, "2 people, 4 executions each, sessions of 12: 6 carry on from another");
 }
 
 #[test]

@@ -7,13 +7,13 @@ use super::people::{PersonModel, RealPerson, ScriptedPerson};
 use super::recorder::Recorder;
 use super::sensors::{IdealSensors, RealSensors, SensorSuite};
 use super::world::{Food, World};
-use super::{CONTROL_HZ, Episode, RECORD_HZ};
+use super::{ArmStart, CONTROL_HZ, Episode, RECORD_HZ};
 use crate::anomaly::DrawContext;
 use crate::behaviour::{Behaviour, Take};
 use crate::clock::{Clock, ExactClock, JitteredClock};
 use crate::controller::arm::Arm;
 use crate::controller::course::Course;
-use crate::controller::plan::{BowlMap, Plan, ScoopTiming, ToBowl, level, plan_scoop};
+use crate::controller::plan::{BowlMap, Plan, ScoopTiming, ToBowl, plan_scoop};
 use crate::controller::planning::PlanningTask;
 use crate::controller::scripted::ScriptedTask;
 use crate::controller::timing::TaskTiming;
@@ -131,6 +131,7 @@ impl<'m> Episode<'m> {
         spec: &ExecutionSpec,
         model: &'m MjModel,
         draws: Draws,
+        start: ArmStart,
     ) -> Result<Self, SimError> {
         let Draws {
             mut rng,
@@ -158,6 +159,7 @@ impl<'m> Episode<'m> {
             world_from_base,
             control_every,
             dt_s,
+            start,
         };
         let (controller, settle_residual_m, mut food) = setup.robot(model, &mut data);
         let (person, spoonful) = person(spec, &mut rng);
@@ -197,6 +199,7 @@ struct RobotSetup<'a> {
     world_from_base: Isometry3<f64>,
     control_every: usize,
     dt_s: f64,
+    start: ArmStart,
 }
 
 impl RobotSetup<'_> {
@@ -206,9 +209,7 @@ impl RobotSetup<'_> {
         let (scene, spec, ids) = (self.scene, self.spec, &self.scene.ids);
         let task = &scene.robot.file.task;
         let mut ik = IkSolver::new(model, ids.clone(), IkParams::default(), task.rest_posture_rad);
-        let start_pose = start_pose(scene, spec, data, &self.world_from_base, self.timing);
-        let mut q = task.rest_posture_rad;
-        let settle = ik.solve_for(&mut q, &start_pose, 200);
+        let (q, settle) = self.start_joints(&mut ik);
         let qpos = data.qpos_mut();
         for (adr, v) in ids.arm_qpos.iter().zip(q) {
             qpos[*adr] = v;
@@ -232,27 +233,22 @@ impl RobotSetup<'_> {
     }
 }
 
-/// Where the arm starts: at home, or (a planning robot's later executions of a session)
-/// backed out in front of the mouth where the previous execution left it.
-fn start_pose(
-    scene: &Scene,
-    spec: &ExecutionSpec,
-    data: &MjData<&MjModel>,
-    world_from_base: &Isometry3<f64>,
-    timing: &TaskTiming,
-) -> Pose {
-    let task = &scene.robot.file.task;
-    let home_m = Vector3::from(task.home_m) + Vector3::x() * spec.utensil.length_m;
-    let home = Pose {
-        position_m: (world_from_base * Point3::from(home_m)).coords,
-        rotation: world_from_base.rotation,
-    };
-    if spec.realism.is_real(Part::Planning) && spec.index_in_session > 0 {
-        // Its estimate there is not known here; the true mouth of this execution stands
-        // in for it, within the seating jitter and the camera's error.
-        level(Vector3::from(data.site_xpos()[scene.ids.mouth]) - Vector3::x() * timing.standoff_m)
-    } else {
-        home
+impl RobotSetup<'_> {
+    /// The arm's joints at the start (with the IK residual of reaching home, m): where
+    /// the session's previous execution left a planning robot, else at home.
+    fn start_joints(&self, ik: &mut IkSolver<'_>) -> ([f64; 7], f64) {
+        if let (true, ArmStart::At { q_rad }) = (self.spec.realism.is_real(Part::Planning), self.start) {
+            return (q_rad, 0.0);
+        }
+        let task = &self.scene.robot.file.task;
+        let home_m = Vector3::from(task.home_m) + Vector3::x() * self.spec.utensil.length_m;
+        let home = Pose {
+            position_m: (self.world_from_base * Point3::from(home_m)).coords,
+            rotation: self.world_from_base.rotation,
+        };
+        let mut q = task.rest_posture_rad;
+        let settle = ik.solve_for(&mut q, &home, 200);
+        (q, settle)
     }
 }
 

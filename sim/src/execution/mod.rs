@@ -59,21 +59,59 @@ pub trait Observer {
     fn physics_step(&mut self, _data: &MjData<&MjModel>) {}
 }
 
-/// Simulates one execution and records it.
+/// Where the arm is when an execution starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ArmStart {
+    /// At the robot's home pose (every execution of a scripted robot, and the first of a
+    /// planning robot's session).
+    Home,
+    /// Where the session's previous execution left it (a planning robot is not reset
+    /// between the scoops of a session).
+    At {
+        /// The arm's joint angles, rad.
+        q_rad: [f64; 7],
+    },
+}
+
+/// A simulated execution and where it left the arm.
+#[derive(Debug, Clone)]
+pub struct Simulated {
+    /// The recorded execution.
+    pub execution: Execution,
+    /// The arm at the run's end: the next execution of the session starts there.
+    pub end: ArmStart,
+}
+
+/// Simulates one execution from home and records it (a planning robot's later executions
+/// of a session start where the previous one ended: [`crate::generate::simulate_one`]
+/// simulates an execution as its dataset holds it).
 pub fn simulate(scene: &Scene, spec: &ExecutionSpec) -> Result<Execution, SimError> {
     simulate_with(scene, spec, &TaskTiming::default(), None)
 }
 
-/// Simulates one execution with the given task timing, showing each sample to `observer`.
+/// Simulates one execution from home with the given task timing, showing each sample to
+/// `observer`.
 pub fn simulate_with(
     scene: &Scene,
     spec: &ExecutionSpec,
     timing: &TaskTiming,
     observer: Option<&mut dyn Observer>,
 ) -> Result<Execution, SimError> {
+    Ok(simulate_from(scene, spec, timing, ArmStart::Home, observer)?.execution)
+}
+
+/// Simulates one execution with its arm starting at `start` (ignored by a scripted
+/// robot, which starts at home).
+pub fn simulate_from(
+    scene: &Scene,
+    spec: &ExecutionSpec,
+    timing: &TaskTiming,
+    start: ArmStart,
+    observer: Option<&mut dyn Observer>,
+) -> Result<Simulated, SimError> {
     let draws = build::Draws::new(spec, timing);
     let model = build::model(scene, spec, &draws)?;
-    let mut episode = Episode::build(scene, spec, &model, draws)?;
+    let mut episode = Episode::build(scene, spec, &model, draws, start)?;
     episode.run(observer)?;
     Ok(episode.finish())
 }
@@ -172,8 +210,8 @@ impl Episode<'_> {
             .record(t, self.controller.phase(), signals, &self.world, estimate_m, observer)
     }
 
-    /// The recorded execution.
-    fn finish(mut self) -> Execution {
+    /// The recorded execution and where the arm ended.
+    fn finish(mut self) -> Simulated {
         if !self.end_known_at_start {
             self.anomalies.finish(self.end_step() as f64 * self.dt_s);
         }
@@ -183,6 +221,8 @@ impl Episode<'_> {
             behaviour.insert("hold_s".to_string(), hold);
         }
         let label = self.anomalies.label();
-        self.recorder.finish(&self.world, self.info, behaviour, label)
+        let end = ArmStart::At { q_rad: self.world.arm_q_rad() };
+        let execution = self.recorder.finish(&self.world, self.info, behaviour, label);
+        Simulated { execution, end }
     }
 }

@@ -90,6 +90,12 @@ impl<'m> World<'m> {
         std::array::from_fn(|i| self.data.sensordata()[adr + i])
     }
 
+    /// The arm's joint angles, rad.
+    pub fn arm_q_rad(&self) -> [f64; 7] {
+        let qpos = self.data.qpos();
+        std::array::from_fn(|i| qpos[self.ids.arm_qpos[i]])
+    }
+
     /// Sets the person's head and lip actuators.
     pub fn command_person(&mut self, head: [f64; 6], lips: [f64; 2]) {
         let ctrl = self.data.ctrl_mut();
