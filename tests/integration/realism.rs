@@ -257,31 +257,36 @@ fn tip_and_mouth_at_hold_end(scenario: &str) -> Vec<(f64, f64)> {
 }
 
 #[test]
-fn a_sessions_next_execution_starts_where_the_last_one_ended() {
+fn a_sessions_next_execution_starts_where_the_last_normal_one_ended() {
     use feedlab_dataset::channels::index::SPOON;
     let tmp = tempfile::tempdir().expect("temp dir");
-    let path = write_scenario(tmp.path(), "s.toml", &small_scenario(2, 8));
+    let text = small_scenario_with_anomalies(2, 10, &["environmental_collision", "system_freeze"]);
+    let path = write_scenario(tmp.path(), "s.toml", &text);
     let scenario = feedlab_sim::Scenario::load(&path).expect("scenario");
     let scene = feedlab_sim::Scene::for_scenario(&scenario).expect("scene");
     let population = feedlab_sim::population::Population::new(&scenario);
     let executions = feedlab_sim::generate::run(&scenario, &scene, 2, &|_| {}).expect("generate");
-    let spoon = |e: &feedlab_dataset::Execution, at: usize| -> [f64; 3] { std::array::from_fn(|i| e.samples[at].signals[SPOON + i]) };
+    let spoon = |e: &Execution, at: usize| -> [f64; 3] { std::array::from_fn(|i| e.samples[at].signals[SPOON + i]) };
     let distance = |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
     let home = spoon(&executions[0], 0);
-    let mut later = 0;
+    let (mut carried, mut reset) = (0, 0);
     for (id, e) in executions.iter().enumerate() {
-        let Some(previous) = population.previous_in_session(id) else {
-            assert!(distance(spoon(e, 0), home) < 0.002, "execution {id}, a session's first, does not start at home");
-            continue;
-        };
-        later += 1;
-        let before = &executions[previous];
-        let (ended, starts) = (spoon(before, before.samples.len() - 1), spoon(e, 0));
-        // The same arm angles, seen through the same encoders: within their noise.
-        assert!(distance(ended, starts) < 0.002, "execution {id} starts {:.4} m from where {previous} ended", distance(ended, starts));
-        assert!(distance(starts, home) > 0.05, "execution {id} starts at home, not in front of the mouth");
+        let starts = spoon(e, 0);
+        match population.previous_in_session(id).map(|p| (p, &executions[p])) {
+            Some((previous, before)) if !before.label.is_anomalous() => {
+                carried += 1;
+                let ended = spoon(before, before.samples.len() - 1);
+                // The same arm angles, seen through the same encoders: within their noise.
+                assert!(distance(ended, starts) < 0.002, "execution {id} starts {:.4} m from where {previous} ended", distance(ended, starts));
+                assert!(distance(starts, home) > 0.05, "execution {id} starts at home, not where {previous} left the arm");
+            }
+            next_after => {
+                reset += usize::from(next_after.is_some());
+                assert!(distance(starts, home) < 0.002, "execution {id} does not start at home ({next_after:?})", next_after = next_after.map(|p| p.0));
+            }
+        }
     }
-    assert_eq!(later, 6, "2 people, 4 executions each, sessions of 12: 6 carry on from another");
+    assert!(carried >= 4 && reset >= 1, "{carried} executions carried on from a normal one, {reset} followed an anomalous one");
 }
 
 #[test]

@@ -62,11 +62,14 @@ pub trait Observer {
 /// Where the arm is when an execution starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ArmStart {
-    /// At the robot's home pose (every execution of a scripted robot, and the first of a
-    /// planning robot's session).
+    /// At the robot's home pose: every execution of a scripted robot; of a planning
+    /// robot's session, the first and any after an anomalous one (staged anomalies end
+    /// with the run stopped and the arm put back at home, as an experimenter would: an arm
+    /// left pressed into an obstacle or the table would make the rest of the session one
+    /// long failure).
     Home,
-    /// Where the session's previous execution left it (a planning robot is not reset
-    /// between the scoops of a session).
+    /// Where the session's previous, normal execution left it (a planning robot is not
+    /// reset between the scoops of a session).
     At {
         /// The arm's joint angles, rad.
         q_rad: [f64; 7],
@@ -78,7 +81,7 @@ pub enum ArmStart {
 pub struct Simulated {
     /// The recorded execution.
     pub execution: Execution,
-    /// The arm at the run's end: the next execution of the session starts there.
+    /// Where the session's next execution starts.
     pub end: ArmStart,
 }
 
@@ -221,7 +224,11 @@ impl Episode<'_> {
             behaviour.insert("hold_s".to_string(), hold);
         }
         let label = self.anomalies.label();
-        let end = ArmStart::At { q_rad: self.world.arm_q_rad() };
+        let end = if label.is_anomalous() {
+            ArmStart::Home
+        } else {
+            ArmStart::At { q_rad: self.world.arm_q_rad() }
+        };
         let execution = self.recorder.finish(&self.world, self.info, behaviour, label);
         Simulated { execution, end }
     }
