@@ -33,7 +33,7 @@ test: setup
 
 bench: setup
 	@./scripts/setup-torch.sh
-	$(CARGO) bench --bench generation
+	$(CARGO) bench -p feedlab-sim --bench generation
 	$(CARGO) bench -p feedlab-detector --bench lstm_vae
 
 # Mutation fuzzing of every reader for about 10 minutes (13 targets x 45 s), printing the

@@ -52,7 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut results = Vec::new();
     for k in 0..=tries {
         let rest: [f64; 7] = if k == 0 { robot.file.task.rest_posture_rad } else { std::array::from_fn(|i| rng.random_range(limits[i][0] * 0.8..=limits[i][1] * 0.8)) };
-        let mut ik = IkSolver::new(m, ids.clone(), IkParams::default(), rest);
+        let mut ik = IkSolver::new(m, ids.into(), IkParams::default(), rest);
         let mut q = rest;
         let (mut worst, mut margin, mut travel) = (0.0_f64, f64::INFINITY, 0.0);
         for (_, pose) in &poses {

@@ -3,7 +3,7 @@
 //! It runs on a kinematic copy of the state (never the simulated one), as the study's
 //! controller did: Cartesian targets become joint targets for the low-gain servos.
 
-use crate::scene::SceneIds;
+use crate::scene::arm_model::IkIds;
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -57,15 +57,18 @@ pub fn site_rotation(xmat: &[f64; 9]) -> Rotation3<f64> {
 /// The solver, with its own kinematic `MjData`.
 pub struct IkSolver<'m> {
     data: MjData<&'m MjModel>,
-    ids: SceneIds,
+    ids: IkIds,
     params: IkParams,
     rest: [f64; 7],
+    /// The joint angles `data`'s kinematics (and, if flagged, centres of mass) are of: a
+    /// tick starts where the last one ended, so its first evaluation is often done already.
+    evaluated: Option<([f64; 7], bool)>,
 }
 
 impl<'m> IkSolver<'m> {
     /// A solver for `model`, biased toward the `rest` posture in its null space.
-    pub fn new(model: &'m MjModel, ids: SceneIds, params: IkParams, rest: [f64; 7]) -> Self {
-        IkSolver { data: MjData::new(model), ids, params, rest }
+    pub fn new(model: &'m MjModel, ids: IkIds, params: IkParams, rest: [f64; 7]) -> Self {
+        IkSolver { data: MjData::new(model), ids, params, rest, evaluated: None }
     }
 
     /// The spoon pose that joint angles `q` give.
@@ -74,13 +77,26 @@ impl<'m> IkSolver<'m> {
         self.pose()
     }
 
+    /// Evaluates the kinematics at `q` (a pure function of it: skipped if done already).
     fn set(&mut self, q: &[f64; 7]) {
+        if matches!(self.evaluated, Some((at, _)) if at == *q) {
+            return;
+        }
         let qpos = self.data.qpos_mut();
         for (adr, v) in self.ids.arm_qpos.iter().zip(q) {
             qpos[*adr] = *v;
         }
         self.data.kinematics();
-        self.data.com_pos();
+        self.evaluated = Some((*q, false));
+    }
+
+    /// The subtree centres of mass at the angles last set, which the Jacobian needs and
+    /// the pose does not (most ticks converge without one).
+    fn centres_of_mass(&mut self) {
+        if let Some((_, done @ false)) = &mut self.evaluated {
+            self.data.com_pos();
+            *done = true;
+        }
     }
 
     fn pose(&self) -> Pose {
@@ -114,6 +130,7 @@ impl<'m> IkSolver<'m> {
             e.fixed_rows_mut::<3>(0).copy_from(&position_error);
             e.fixed_rows_mut::<3>(3).copy_from(&(rotation_error * p.rotation_weight_m));
 
+            self.centres_of_mass();
             let (jacp, jacr) = self.data.jac_site(true, true, self.ids.spoon_tip);
             let mut j = SMatrix::<f64, 6, 7>::zeros();
             for (c, &dof) in self.ids.arm_dof.iter().enumerate() {

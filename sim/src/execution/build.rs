@@ -127,7 +127,7 @@ pub(super) fn model(scene: &Scene, spec: &ExecutionSpec, draws: &Draws) -> Resul
 impl<'m> Episode<'m> {
     /// The execution of `spec` on `model` (from [`model`]) with `draws`.
     pub(super) fn build(
-        scene: &Scene,
+        scene: &'m Scene,
         spec: &ExecutionSpec,
         model: &'m MjModel,
         draws: Draws,
@@ -161,7 +161,10 @@ impl<'m> Episode<'m> {
             dt_s,
             start,
         };
-        let (controller, settle_residual_m, mut food) = setup.robot(model, &mut data);
+        // The arm's own model when the scene has it (the same solutions, faster).
+        let (ik_model, ik_ids) = scene.ik_model(&spec.utensil).map_or_else(|| (model, (&ids).into()), |(m, i)| (m, i.clone()));
+        let ik = IkSolver::new(ik_model, ik_ids, IkParams::default(), scene.robot.file.task.rest_posture_rad);
+        let (controller, settle_residual_m, mut food) = setup.robot(model, ik, &mut data);
         let (person, spoonful) = person(spec, &mut rng);
         food.mass_kg *= spoonful;
         let n_steps = (controller.end_s() / dt_s).round() as usize;
@@ -203,12 +206,10 @@ struct RobotSetup<'a> {
 }
 
 impl RobotSetup<'_> {
-    /// The robot, its arm settled on its start pose in `data` (returns the IK residual of
+    /// The robot (solving its joint targets with `ik`), its arm settled on its start pose in `data` (returns the IK residual of
     /// settling, m), and the food in the bowl the robot plans its scoop in.
-    fn robot<'m>(&self, model: &'m MjModel, data: &mut MjData<&'m MjModel>) -> (Controller<'m>, f64, Food) {
+    fn robot<'m>(&self, model: &'m MjModel, mut ik: IkSolver<'m>, data: &mut MjData<&'m MjModel>) -> (Controller<'m>, f64, Food) {
         let (scene, spec, ids) = (self.scene, self.spec, &self.scene.ids);
-        let task = &scene.robot.file.task;
-        let mut ik = IkSolver::new(model, ids.clone(), IkParams::default(), task.rest_posture_rad);
         let (q, settle) = self.start_joints(&mut ik);
         let qpos = data.qpos_mut();
         for (adr, v) in ids.arm_qpos.iter().zip(q) {

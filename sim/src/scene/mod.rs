@@ -3,6 +3,7 @@
 //! scenario, assembled with MuJoCo's model editing API and compiled; then its parts
 //! found by name, and what a scenario varies set (the person's seat, the utensil).
 
+pub mod arm_model;
 pub mod tissue;
 pub mod utensil;
 
@@ -94,6 +95,8 @@ pub struct Scene {
     pub ids: SceneIds,
     /// Compiled variants of the model, one per utensil.
     pub variants: BTreeMap<String, MjModel>,
+    /// The arm with each utensil alone, for the inverse kinematics ([`arm_model`]).
+    arm_variants: BTreeMap<String, (MjModel, arm_model::IkIds)>,
     /// Where the scene seats a nominal person's mouth, world frame, m: the robot's
     /// prior before its camera has seen the face.
     pub nominal_mouth_m: [f64; 3],
@@ -159,7 +162,7 @@ impl Scene {
             data.forward();
             data.site_xpos()[ids.mouth]
         };
-        Ok(Scene { model, path: path.to_path_buf(), robot, ids, variants: BTreeMap::new(), nominal_mouth_m, contacts })
+        Ok(Scene { model, path: path.to_path_buf(), robot, ids, variants: BTreeMap::new(), arm_variants: BTreeMap::new(), nominal_mouth_m, contacts })
     }
 
     fn resolve(model: &MjModel, path: &Path, robot: &Robot) -> Result<SceneIds, SimError> {
@@ -253,9 +256,17 @@ impl Scene {
             if !self.variants.contains_key(&u.name) {
                 let model = self.compile_variant(u)?;
                 self.variants.insert(u.name.clone(), model);
+                let arm = arm_model::assemble_arm(&self.path, &self.robot, u)?;
+                self.arm_variants.insert(u.name.clone(), arm);
             }
         }
         Ok(())
+    }
+
+    /// The arm with `utensil` alone, for the inverse kinematics, if prepared (the whole
+    /// scene gives the same solutions, more slowly).
+    pub fn ik_model(&self, utensil: &UtensilSpec) -> Option<(&MjModel, &arm_model::IkIds)> {
+        self.arm_variants.get(&utensil.name).map(|(m, ids)| (m, ids))
     }
 
     /// What the arm's servos add to their position command per unit of commanded joint

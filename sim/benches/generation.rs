@@ -1,5 +1,7 @@
 //! Generation speed: the full generator's simulated steps per second against bare
-//! `mj_step` on the same model, and executions per second on 1 and 2 threads.
+//! `mj_step` on the same model, and executions per second on 1 and 2 threads
+//! (`make bench`, or `cargo bench -p feedlab-sim --bench generation`: it builds the
+//! simulator alone, not the workspace).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use feedlab_sim::execution::{self, Observer, SampleView, TaskTiming};
@@ -7,10 +9,10 @@ use feedlab_sim::{Scenario, Scene, generate, population};
 use mujoco_rs::prelude::*;
 use std::hint::black_box;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 fn quick() -> (Scenario, Scene) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let scenario = Scenario::load(&root.join("scenarios/quick.toml")).expect("quick scenario");
     let scene = Scene::for_scenario(&scenario).expect("scene");
     (scenario, scene)
@@ -52,20 +54,49 @@ fn steps_per_second(c: &mut Criterion) {
     execution::simulate_with(&scene, spec, &TaskTiming::default(), Some(&mut log)).expect("simulate");
     assert_eq!(log.ctrl.len() as u64, n_steps);
     let (model, qpos0) = log.start.take().expect("the execution stepped");
-    group.bench_function("bare_mj_step", |b| {
-        b.iter(|| {
-            let mut data = MjData::new(&model);
-            data.qpos_mut().copy_from_slice(&qpos0);
-            for (ctrl, xfrc) in log.ctrl.iter().zip(&log.xfrc) {
-                data.ctrl_mut().copy_from_slice(ctrl);
-                data.xfrc_applied_mut().copy_from_slice(xfrc);
-                data.step();
-            }
-            black_box(data.time())
-        })
-    });
+    group.bench_function("bare_mj_step", |b| b.iter(|| black_box(replay(&log, &model, &qpos0))));
     group.bench_function("generator", |b| b.iter(|| black_box(execution::simulate(&scene, spec).expect("simulate"))));
     group.finish();
+    paired_overhead(&scene, spec, &log, &model, &qpos0);
+}
+
+/// The generator's overhead over bare `mj_step`, paired: the two alternate, so a machine
+/// that slows down slows both; prints the median of the per-pair ratios with its 95%
+/// distribution-free interval (the order statistics around the median).
+fn paired_overhead(scene: &Scene, spec: &population::ExecutionSpec, log: &ControlLog, model: &MjModel, qpos0: &[f64]) {
+    const PAIRS: usize = 61;
+    let mut ratios: Vec<f64> = (0..PAIRS)
+        .map(|_| {
+            let t = Instant::now();
+            black_box(replay(log, model, qpos0));
+            let bare_secs = t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            black_box(execution::simulate(scene, spec).expect("simulate"));
+            t.elapsed().as_secs_f64() / bare_secs
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let n = PAIRS as f64;
+    let k = (n / 2.0 - 0.98 * n.sqrt()).floor() as usize;
+    let percent = |r: f64| 100.0 * (r - 1.0);
+    println!(
+        "steps/overhead: generator over bare mj_step {:.1}% [95%: {:.1}, {:.1}] (median of {PAIRS} alternated pairs)",
+        percent(ratios[PAIRS / 2]),
+        percent(ratios[k]),
+        percent(ratios[PAIRS - 1 - k]),
+    );
+}
+
+/// Replays the logged controls and applied forces with bare `mj_step`.
+fn replay(log: &ControlLog, model: &MjModel, qpos0: &[f64]) -> f64 {
+    let mut data = MjData::new(model);
+    data.qpos_mut().copy_from_slice(qpos0);
+    for (ctrl, xfrc) in log.ctrl.iter().zip(&log.xfrc) {
+        data.ctrl_mut().copy_from_slice(ctrl);
+        data.xfrc_applied_mut().copy_from_slice(xfrc);
+        data.step();
+    }
+    data.time()
 }
 
 fn executions_per_second(c: &mut Criterion) {
