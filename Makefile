@@ -10,7 +10,10 @@ CARGO ?= cargo
 TARGET_DIR := $(or $(CARGO_TARGET_DIR),target)
 FEEDLAB := $(TARGET_DIR)/debug/feedlab
 
-.PHONY: demo test setup build bench fuzz
+.PHONY: demo test setup build install bench fuzz
+
+# Where `make install` puts feedlab: $(PREFIX)/bin.
+PREFIX ?= $(HOME)/.local
 
 setup:
 	@./scripts/setup-mujoco.sh
@@ -26,6 +29,13 @@ demo: build
 	$(FEEDLAB) train --data out/quick-realistic --pretrain out/quick-realistic --channels raw17 --out out/quick-realistic-model --force
 	$(FEEDLAB) score --model out/quick-realistic-model --data out/quick-realistic --set test --out out/quick-realistic-scores.parquet --plot out/quick-realistic-scores.png
 	@echo "next: every detector on these 10 people, leave-one-person-out, with intervals: $(FEEDLAB) experiment experiments/quick-realistic.toml --jobs 2"
+
+# Puts the binary the demo and the tests use on PATH (no second build). It loads MuJoCo
+# from this clone's .deps/, so keep the clone.
+install: build
+	install -d "$(PREFIX)/bin"
+	install -m 755 "$(FEEDLAB)" "$(PREFIX)/bin/feedlab"
+	@echo "installed $(PREFIX)/bin/feedlab; if \`feedlab --version\` is not found, add $(PREFIX)/bin to PATH"
 
 test: setup
 	$(CARGO) test --workspace

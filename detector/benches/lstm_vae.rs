@@ -2,7 +2,7 @@
 //! channels, batch 32, at T 200 / hidden 64 and at the paper's T 140 / hidden 32, with
 //! 1 and 2 kernel threads) and streaming latency (per step, batch 1), then the same
 //! architecture in PyTorch with 1 and 2 threads for comparison
-//! (`benches/lstm_vae_torch.py`, in the environment `scripts/setup-torch.sh` makes):
+//! (`detector/benches/lstm_vae_torch.py`, in the environment `scripts/setup-torch.sh` makes):
 //! once before and once after burn's lines, and then paired, burn and PyTorch
 //! alternating round by round on every training and scoring line (see [`paired`]).
 
@@ -340,7 +340,7 @@ fn torch_python() -> Option<PathBuf> {
 }
 
 fn torch_script() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/lstm_vae_torch.py")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/lstm_vae_torch.py")
 }
 
 /// The PyTorch comparison, each line tagged with `when`.
@@ -383,7 +383,7 @@ fn paired_batches(training: bool) -> usize {
     if training { 12 } else { 40 }
 }
 
-/// PyTorch answering `benches/lstm_vae_torch.py --serve` commands.
+/// PyTorch answering `detector/benches/lstm_vae_torch.py --serve` commands.
 struct TorchServer {
     child: std::process::Child,
     answers: BufReader<std::process::ChildStdout>,

@@ -11,6 +11,7 @@ mod contacts;
 mod cross_robot;
 mod detector;
 mod docs;
+mod docs_numbers;
 mod experiment;
 mod fuzz;
 mod generate_cli;

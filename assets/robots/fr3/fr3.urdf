@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The Franka Research 3 arm, written from ../shared/reference/fr3-arm.md (Franka's
+<!-- The Franka Research 3 arm, written from its public description (Franka's
      franka_description robots/fr3/*.yaml, Apache-2.0): joint origins (xyz, rpy) relative
      to the parent link, rotation about the local z axis, limits, damping and friction of
      Franka's simulation description, link inertials (about the centre of mass, in the

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The PR2's torso and right arm, written from ../shared/reference/pr2-right-arm.md
+<!-- The PR2's torso and right arm, written from Willow Garage's description
      (pr2_description 1.13.1, BSD): joint origins (rpy 0), axes, limits (velocity already
      scaled by 0.6), damping and link inertials. The torso lift is fixed at 0.2 m (the
      torso frame 0.739675 + 0.2 m above base_link, which stands 0.051 m above the floor).
