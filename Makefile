@@ -37,7 +37,10 @@ install: build
 	install -m 755 "$(FEEDLAB)" "$(PREFIX)/bin/feedlab"
 	@echo "installed $(PREFIX)/bin/feedlab; if \`feedlab --version\` is not found, add $(PREFIX)/bin to PATH"
 
+# The house habits first (formatting, lints as errors), then every test.
 test: setup
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --workspace --all-targets --quiet -- -D warnings
 	$(CARGO) test --workspace
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --quiet
 

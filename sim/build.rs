@@ -7,14 +7,12 @@ fn main() {
     match std::env::var("MUJOCO_DYNAMIC_LINK_DIR") {
         Ok(dir) => {
             if !std::path::Path::new(&dir).join("libmujoco.so").exists() {
-                println!(
-                    "cargo::error=MuJoCo 3.17.0 is missing from {dir}: run `make setup` (scripts/setup-mujoco.sh) first"
-                );
+                println!("cargo::error=MuJoCo 3.17.0 is missing from {dir}: run `make setup` (scripts/setup-mujoco.sh) first");
             }
             println!("cargo::rustc-link-arg=-Wl,-rpath,{dir}");
         }
-        Err(_) => println!(
-            "cargo::error=MUJOCO_DYNAMIC_LINK_DIR is not set: build from the project root, where .cargo/config.toml sets it"
-        ),
+        Err(_) => {
+            println!("cargo::error=MUJOCO_DYNAMIC_LINK_DIR is not set: build from the project root, where .cargo/config.toml sets it")
+        }
     }
 }

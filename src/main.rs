@@ -1,9 +1,9 @@
 //! `feedlab`: generate simulated feeding datasets or import labelled time series,
 //! inspect them, and train, run and compare anomaly detectors on them.
 
-mod plot;
 mod commands;
 mod experiment;
+mod plot;
 mod recording;
 
 use clap::{Parser, Subcommand};
@@ -349,7 +349,17 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Generate { scenario, out, seed, jobs, force, resume, shard, record } => {
-            commands::generate::run(&commands::generate::GenerateArgs { scenario: &scenario, scenario_text: None, out: &out, seed, jobs, force, resume, shard, record: &record })
+            commands::generate::run(&commands::generate::GenerateArgs {
+                scenario: &scenario,
+                scenario_text: None,
+                out: &out,
+                seed,
+                jobs,
+                force,
+                resume,
+                shard,
+                record: &record,
+            })
         }
         Command::Merge { dir } => commands::merge::run(&dir),
         Command::View { dir, execution, scenario, model, record } => {
@@ -374,26 +384,38 @@ fn main() -> ExitCode {
                 .and_then(|target| commands::experiment::command(target, out.as_deref(), jobs, shard, &record))
         }
         Command::Folds { file, out, jobs } => commands::folds::run(&file, &out, jobs),
-        Command::Evaluate { file, scores, input, out, jobs, record } => commands::evaluate::run(&file, &scores, input.as_deref(), out.as_deref(), jobs, &record),
+        Command::Evaluate { file, scores, input, out, jobs, record } => {
+            commands::evaluate::run(&file, &scores, input.as_deref(), out.as_deref(), jobs, &record)
+        }
         Command::Report { results, out } => commands::report::run(&results, out.as_deref()),
         Command::Regress { baseline, tolerance, experiment, results, out, jobs } => {
             commands::regress::run(&baseline, tolerance, experiment.as_deref(), results.as_deref(), out.as_deref(), jobs)
         }
-        Command::Import { input, out, delimiter, time_column, signals, label_column, change_point_column, rate_hz, train_files, train_rows, force } => {
-            commands::import::run(&commands::import::ImportArgs {
-                inputs: &input,
-                out: &out,
-                delimiter,
-                time_column: time_column.as_deref(),
-                signals: signals.as_deref(),
-                label_column: &label_column,
-                change_point_column: change_point_column.as_deref(),
-                rate_hz,
-                train_files: train_files.as_deref(),
-                train_rows,
-                force,
-            })
-        }
+        Command::Import {
+            input,
+            out,
+            delimiter,
+            time_column,
+            signals,
+            label_column,
+            change_point_column,
+            rate_hz,
+            train_files,
+            train_rows,
+            force,
+        } => commands::import::run(&commands::import::ImportArgs {
+            inputs: &input,
+            out: &out,
+            delimiter,
+            time_column: time_column.as_deref(),
+            signals: signals.as_deref(),
+            label_column: &label_column,
+            change_point_column: change_point_column.as_deref(),
+            rate_hz,
+            train_files: train_files.as_deref(),
+            train_rows,
+            force,
+        }),
         Command::Inspect { dir, plot, raw } => commands::inspect::run(&dir, plot.as_deref(), raw),
     };
     // With --web the recording is served once the work is done, until Ctrl-C.

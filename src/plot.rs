@@ -188,7 +188,10 @@ impl Figure {
             self.render(&root).map_err(|e| anyhow::anyhow!("drawing {}: {e}", path.with_extension("svg").display()))?;
             root.present().map_err(|e| anyhow::anyhow!("drawing {}: {e}", path.with_extension("svg").display()))?;
         }
-        feedlab_dataset::atomic::write_file(path, &encode_png(&pixels, self.size).with_context(|| format!("encoding {}", path.display()))?)?;
+        feedlab_dataset::atomic::write_file(
+            path,
+            &encode_png(&pixels, self.size).with_context(|| format!("encoding {}", path.display()))?,
+        )?;
         feedlab_dataset::atomic::write_file(&path.with_extension("svg"), svg.as_bytes())?;
         Ok(())
     }
@@ -255,7 +258,9 @@ fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) 
         .build_cartesian_2d(chart.x_range.clone(), chart.y_range.clone())?;
     let x_format = |v: &f64| chart.x_categories.as_ref().map_or_else(|| number_label(*v), |c| category_label(c, *v));
     let y_format = |v: &f64| chart.y_categories.as_ref().map_or_else(|| number_label(*v), |c| category_label(c, *v));
-    let ticks = |categories: &Option<Categories>, range: &Range<f64>| categories.as_ref().map_or(8, |_| (range.end - range.start).round() as usize + 1);
+    let ticks = |categories: &Option<Categories>, range: &Range<f64>| {
+        categories.as_ref().map_or(8, |_| (range.end - range.start).round() as usize + 1)
+    };
     c.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
@@ -294,7 +299,9 @@ fn draw_chart<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) 
         let col = colour(m.colour);
         let drawn = match m.shape {
             Shape::Dot(r) => c.draw_series(m.points.iter().map(|&p| Circle::new(p, r, col.mix(0.9).filled())))?,
-            Shape::Bar(h) => c.draw_series(m.points.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-1, -(h as i32)), (1, h as i32)], col.filled())))?,
+            Shape::Bar(h) => c.draw_series(
+                m.points.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-1, -(h as i32)), (1, h as i32)], col.filled())),
+            )?,
         };
         if let Some(label) = &m.label {
             labelled = true;
@@ -343,9 +350,18 @@ mod tests {
 
     fn figure() -> Figure {
         let mut chart = Chart::new("a chart", ("time (s)", "force (N)"), 0.0..10.0, -1.0..1.0);
-        chart.lines.push(Line::new([214, 39, 40], 2, (0..100).map(|i| (f64::from(i) / 10.0, (f64::from(i) / 10.0).sin())).collect()).labelled("sine"));
+        chart.lines.push(
+            Line::new([214, 39, 40], 2, (0..100).map(|i| (f64::from(i) / 10.0, (f64::from(i) / 10.0).sin())).collect()).labelled("sine"),
+        );
         chart.spans.push((2.0, 3.0, [214, 39, 40]));
-        Figure { size: (640, 400), title: "TITLE of the figure".into(), grid: (1, 1), charts: vec![chart], footnote: Some("a note".into()), row_labels: None }
+        Figure {
+            size: (640, 400),
+            title: "TITLE of the figure".into(),
+            grid: (1, 1),
+            charts: vec![chart],
+            footnote: Some("a note".into()),
+            row_labels: None,
+        }
     }
 
     #[test]
@@ -359,7 +375,9 @@ mod tests {
         let info = reader.next_frame(&mut pixels).expect("png data");
         assert_eq!((info.width, info.height), (640, 400));
         // The title is drawn with the shipped font: dark pixels in the top band, centred.
-        let dark = |x0: usize, x1: usize, y0: usize, y1: usize| (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| pixels[(y * 640 + x) * 3] < 100).count();
+        let dark = |x0: usize, x1: usize, y0: usize, y1: usize| {
+            (y0..y1).flat_map(|y| (x0..x1).map(move |x| (x, y))).filter(|&(x, y)| pixels[(y * 640 + x) * 3] < 100).count()
+        };
         assert!(dark(200, 440, 0, 30) > 100, "no title text drawn");
         assert_eq!(dark(0, 150, 0, 30), 0, "the title is not centred");
         // Axis tick values are drawn left of the chart (the y axis runs from -1 to 1).

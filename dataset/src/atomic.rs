@@ -123,7 +123,12 @@ pub fn check_target(dir: &Path, force: bool, artifact: &Artifact) -> Result<(), 
 /// While it writes, it holds the output's [`WriteLock`] (a second run writing the same
 /// output is refused) and marks its staging folder with its owner, so a later run
 /// removes a crashed run's staging (saying so) and never a live one's.
-pub fn write_dir<E: From<DatasetError>>(dir: &Path, force: bool, artifact: &Artifact, fill: impl FnOnce(&Path) -> Result<(), E>) -> Result<(), E> {
+pub fn write_dir<E: From<DatasetError>>(
+    dir: &Path,
+    force: bool,
+    artifact: &Artifact,
+    fill: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
     check_target(dir, force, artifact)?;
     if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(DatasetError::io(parent))?;

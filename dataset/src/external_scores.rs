@@ -62,7 +62,12 @@ struct Row<'a> {
 
 impl Row<'_> {
     fn error(&self, column: &str, problem: impl Into<String>) -> DatasetError {
-        DatasetError::Cell { path: self.path.to_path_buf(), location: format!("row {}", self.row), column: column.to_string(), problem: problem.into() }
+        DatasetError::Cell {
+            path: self.path.to_path_buf(),
+            location: format!("row {}", self.row),
+            column: column.to_string(),
+            problem: problem.into(),
+        }
     }
 
     fn int(&self, array: &Int64Array, column: &str) -> Result<i64, DatasetError> {
@@ -91,7 +96,10 @@ type Progress = BTreeMap<(u32, u32), (usize, usize)>;
 pub fn read(path: &Path, expected: &Expected) -> Result<ExternalScores, DatasetError> {
     let size = std::fs::metadata(path).map_err(DatasetError::io(path))?.len();
     if size > MAX_FILE_BYTES {
-        return Err(DatasetError::invalid(path, format!("{size} bytes: larger than the {MAX_FILE_BYTES} bytes a scores file may hold (it is read whole)")));
+        return Err(DatasetError::invalid(
+            path,
+            format!("{size} bytes: larger than the {MAX_FILE_BYTES} bytes a scores file may hold (it is read whole)"),
+        ));
     }
     let bytes = bytes::Bytes::from(std::fs::read(path).map_err(DatasetError::io(path))?);
     let columns = Columns::from_bytes(path, bytes)?;
@@ -100,7 +108,8 @@ pub fn read(path: &Path, expected: &Expected) -> Result<ExternalScores, DatasetE
     let time = columns.floats("time_s")?;
     let margin = columns.floats("margin")?;
     let threshold = columns.has("threshold").then(|| columns.floats("threshold")).transpose()?;
-    let mut margins: BTreeMap<(u32, u32), Vec<Option<f64>>> = expected.executions.iter().map(|(key, times)| (*key, vec![None; times.len()])).collect();
+    let mut margins: BTreeMap<(u32, u32), Vec<Option<f64>>> =
+        expected.executions.iter().map(|(key, times)| (*key, vec![None; times.len()])).collect();
     let mut progress = Progress::new();
     for row in 0..columns.rows() {
         let at = Row { path, row };
@@ -123,13 +132,21 @@ pub fn read(path: &Path, expected: &Expected) -> Result<ExternalScores, DatasetE
 
 /// The (fold, execution) and step index of row `at`, checking its fold, execution, time
 /// and order.
-fn locate(at: &Row, expected: &Expected, fold: &Int64Array, execution: &Int64Array, time: &Float64Array, progress: &mut Progress) -> Result<((u32, u32), usize), DatasetError> {
+fn locate(
+    at: &Row,
+    expected: &Expected,
+    fold: &Int64Array,
+    execution: &Int64Array,
+    time: &Float64Array,
+    progress: &mut Progress,
+) -> Result<((u32, u32), usize), DatasetError> {
     let f = at.int(fold, "fold")?;
     let Some(f) = u32::try_from(f).ok().filter(|&f| f < expected.folds) else {
         return Err(at.error("fold", format!("{f}: the study's folds are 0 to {}", i64::from(expected.folds) - 1)));
     };
     let raw_id = at.int(execution, "execution_id")?;
-    let unknown = || at.error("execution_id", format!("{raw_id} is not a test execution of this study (the folds file lists them with role `test`)"));
+    let unknown =
+        || at.error("execution_id", format!("{raw_id} is not a test execution of this study (the folds file lists them with role `test`)"));
     let id = u32::try_from(raw_id).map_err(|_| unknown())?;
     // One lookup per row; the scan of every (fold, execution) only to word an error.
     let Some(times) = expected.executions.get(&(f, id)) else {
@@ -145,7 +162,10 @@ fn locate(at: &Row, expected: &Expected, fold: &Int64Array, execution: &Int64Arr
             (Some(a), Some(b)) => format!("its scored steps run from {a} to {b} s"),
             _ => "it has no scored step".to_string(),
         };
-        at.error("time_s", format!("{t} s is not a scored step of execution {id} (the feeding window, phases approach and retreat: {span})"))
+        at.error(
+            "time_s",
+            format!("{t} s is not a scored step of execution {id} (the feeding window, phases approach and retreat: {span})"),
+        )
     })?;
     if let Some(&(last, last_row)) = progress.get(&(f, id)) {
         if step == last {
@@ -153,7 +173,10 @@ fn locate(at: &Row, expected: &Expected, fold: &Int64Array, execution: &Int64Arr
         }
         if step < last {
             let before = times.get(last).copied().unwrap_or(f64::NAN);
-            return Err(at.error("time_s", format!("{t} s of execution {id} comes after {before} s (row {last_row}): rows of an execution must be in time order")));
+            return Err(at.error(
+                "time_s",
+                format!("{t} s of execution {id} comes after {before} s (row {last_row}): rows of an execution must be in time order"),
+            ));
         }
     }
     progress.insert((f, id), (step, at.row));
@@ -169,20 +192,41 @@ fn nearest(times: &[f64], t: f64) -> Option<usize> {
 
 /// Every expected step's margin, or an error naming the first (fold, execution) with
 /// steps missing.
-fn complete(path: &Path, expected: &Expected, margins: BTreeMap<(u32, u32), Vec<Option<f64>>>) -> Result<BTreeMap<(u32, u32), Vec<f64>>, DatasetError> {
-    let lacking: Vec<((u32, u32), usize)> = margins.iter().map(|(key, v)| (*key, v.iter().filter(|m| m.is_none()).count())).filter(|(_, n)| *n > 0).collect();
+fn complete(
+    path: &Path,
+    expected: &Expected,
+    margins: BTreeMap<(u32, u32), Vec<Option<f64>>>,
+) -> Result<BTreeMap<(u32, u32), Vec<f64>>, DatasetError> {
+    let lacking: Vec<((u32, u32), usize)> =
+        margins.iter().map(|(key, v)| (*key, v.iter().filter(|m| m.is_none()).count())).filter(|(_, n)| *n > 0).collect();
     if let Some(&((fold, id), missing)) = lacking.first() {
         let times = expected.executions.get(&(fold, id)).map_or(&[][..], Vec::as_slice);
-        let first = margins.get(&(fold, id)).and_then(|v| v.iter().position(Option::is_none)).and_then(|i| times.get(i)).copied().unwrap_or(f64::NAN);
+        let first = margins
+            .get(&(fold, id))
+            .and_then(|v| v.iter().position(Option::is_none))
+            .and_then(|i| times.get(i))
+            .copied()
+            .unwrap_or(f64::NAN);
         let cross_fit = expected.calibrates.get(&fold).map_or_else(String::new, |of| format!(", a cross-fit fold choosing fold {of}'s c"));
         let what = if missing == times.len() {
             format!("execution {id} (fold {fold}{cross_fit}) has no rows")
         } else {
-            format!("execution {id} (fold {fold}{cross_fit}): {missing} of its {} scored steps have no row, the first at {first} s", times.len())
+            format!(
+                "execution {id} (fold {fold}{cross_fit}): {missing} of its {} scored steps have no row, the first at {first} s",
+                times.len()
+            )
         };
-        let others = if lacking.len() > 1 { format!("; {} (fold, execution) pairs in all lack steps", lacking.len()) } else { String::new() };
-        let hint = if cross_fit.is_empty() { "" } else { "; a folds file written before 2026-12-23 has no cross-fit folds: write it again with `feedlab folds` and score every fold it lists" };
-        return Err(DatasetError::invalid(path, format!("{what}{others} (every step of every test execution of every fold needs a margin{hint})")));
+        let others =
+            if lacking.len() > 1 { format!("; {} (fold, execution) pairs in all lack steps", lacking.len()) } else { String::new() };
+        let hint = if cross_fit.is_empty() {
+            ""
+        } else {
+            "; a folds file written before 2026-12-23 has no cross-fit folds: write it again with `feedlab folds` and score every fold it lists"
+        };
+        return Err(DatasetError::invalid(
+            path,
+            format!("{what}{others} (every step of every test execution of every fold needs a margin{hint})"),
+        ));
     }
     Ok(margins.into_iter().map(|(key, v)| (key, v.into_iter().flatten().collect())).collect())
 }
@@ -198,7 +242,11 @@ mod tests {
     /// Execution 1 tested in fold 0 at 0, 0.05 and 0.1 s; execution 2 in fold 1 at 0 and
     /// 0.05 s; fold 2 a cross-fit of fold 0 that tests nothing (see the cross-fit test).
     fn expected() -> Expected {
-        Expected { folds: 3, executions: BTreeMap::from([((0, 1), vec![0.0, 0.05, 0.1]), ((1, 2), vec![0.0, 0.05])]), calibrates: BTreeMap::from([(2, 0)]) }
+        Expected {
+            folds: 3,
+            executions: BTreeMap::from([((0, 1), vec![0.0, 0.05, 0.1]), ((1, 2), vec![0.0, 0.05])]),
+            calibrates: BTreeMap::from([(2, 0)]),
+        }
     }
 
     type Rows = Vec<(i64, i64, f64, f64)>;
@@ -253,7 +301,10 @@ mod tests {
         assert_eq!(scores.margins[&(1, 2)], vec![-1.0, f64::NEG_INFINITY]);
         assert_eq!(scores.margins[&(2, 2)], vec![7.0, 8.0]);
         let err = read(&file(dir.path(), &good(), vec![]), &expected).expect_err("refused").to_string();
-        assert!(err.contains("execution 2 (fold 2, a cross-fit fold choosing fold 0's c) has no rows") && err.contains("feedlab folds"), "{err}");
+        assert!(
+            err.contains("execution 2 (fold 2, a cross-fit fold choosing fold 0's c) has no rows") && err.contains("feedlab folds"),
+            "{err}"
+        );
         rows[0].0 = 2;
         let err = read(&file(dir.path(), &rows, vec![]), &expected).expect_err("refused").to_string();
         assert!(err.contains("row 0") && err.contains("execution 1 is tested in fold 0, not in fold 2"), "{err}");
@@ -265,7 +316,8 @@ mod tests {
         let rows = good();
         let threshold: ArrayRef = Arc::new(Float64Array::from(vec![0.5; rows.len()]));
         let times: ArrayRef = Arc::new(Float32Array::from(rows.iter().map(|r| r.2 as f32).collect::<Vec<_>>()));
-        let extra = vec![(Field::new("threshold", DataType::Float64, false), threshold), (Field::new("time_s", DataType::Float32, false), times)];
+        let extra =
+            vec![(Field::new("threshold", DataType::Float64, false), threshold), (Field::new("time_s", DataType::Float32, false), times)];
         let scores = read(&file(dir.path(), &rows, extra), &expected()).expect("read");
         assert_eq!(scores.margins[&(0, 1)], vec![0.5, 1.5, 2.5]);
         assert!(scores.own_threshold);
@@ -282,9 +334,13 @@ mod tests {
             ("not a step", Box::new(|r| r[1].2 = 0.07), &["row 1", "`time_s`", "not a scored step of execution 1", "0 to 0.1 s"]),
             ("unsorted", Box::new(|r| r.swap(0, 2)), &["row 1", "`time_s`", "comes after 0.1 s (row 0)"]),
             ("duplicated", Box::new(|r| r[1].2 = 0.0), &["row 1", "`time_s`", "duplicated (also row 0)"]),
-            ("missing step", Box::new(|r| {
-                r.remove(1);
-            }), &["execution 1 (fold 0): 1 of its 3 scored steps have no row, the first at 0.05 s"]),
+            (
+                "missing step",
+                Box::new(|r| {
+                    r.remove(1);
+                }),
+                &["execution 1 (fold 0): 1 of its 3 scored steps have no row, the first at 0.05 s"],
+            ),
             ("missing execution", Box::new(|r| r.truncate(3)), &["execution 2 (fold 1) has no rows"]),
         ];
         for (what, edit, needles) in cases {
@@ -310,7 +366,8 @@ mod tests {
         assert!(err.contains("row 2") && err.contains("`threshold`") && err.contains("finite"), "{err}");
         let dir = tempfile::tempdir().expect("dir");
         let path = dir.path().join("scores.parquet");
-        write_columns(&path, vec![(Field::new("fold", DataType::Int64, false), Arc::new(Int64Array::from(vec![0])) as ArrayRef)]).expect("written");
+        write_columns(&path, vec![(Field::new("fold", DataType::Int64, false), Arc::new(Int64Array::from(vec![0])) as ArrayRef)])
+            .expect("written");
         let err = read(&path, &expected()).expect_err("refused").to_string();
         assert!(err.contains("`execution_id`") && err.contains("missing"), "{err}");
     }

@@ -1,7 +1,7 @@
 //! The study's 4 hand-engineered features, computed from the raw signals of the
 //! feeding window (Park et al. 2018; offsets from the window's first 4 samples).
 
-use crate::channels::{index, N_FEATURES, N_SIGNALS};
+use crate::channels::{N_FEATURES, N_SIGNALS, index};
 
 /// Samples whose mean is the offset removed from a feature.
 const OFFSET_SAMPLES: usize = 4;
@@ -36,16 +36,9 @@ pub fn compute(times_s: &[f64], signals: &[[f64; N_SIGNALS]]) -> Vec<[f64; N_FEA
             *f0 += v / k;
         }
     }
-    let distance = |s: &[f64; N_SIGNALS]| {
-        (0..3)
-            .map(|i| (s[index::MOUTH + i] - s[index::SPOON + i]).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
+    let distance = |s: &[f64; N_SIGNALS]| (0..3).map(|i| (s[index::MOUTH + i] - s[index::SPOON + i]).powi(2)).sum::<f64>().sqrt();
     let distance0 = head.iter().map(distance).sum::<f64>() / k;
-    let force_dev = |s: &[f64; N_SIGNALS]| {
-        (0..3).map(|i| (s[index::FORCE + i] - force0[i]).powi(2)).sum::<f64>().sqrt()
-    };
+    let force_dev = |s: &[f64; N_SIGNALS]| (0..3).map(|i| (s[index::FORCE + i] - force0[i]).powi(2)).sum::<f64>().sqrt();
 
     let mut out = Vec::with_capacity(n);
     let mut accumulated = 0.0;
@@ -55,12 +48,7 @@ pub fn compute(times_s: &[f64], signals: &[[f64; N_SIGNALS]]) -> Vec<[f64; N_FEA
             accumulated += 0.5 * (force_dev(&signals[i]) + force_dev(&signals[i - 1])) * dt;
         }
         let s = &signals[i];
-        out.push([
-            s[index::SOUND],
-            s[index::TORQUE] - torque0,
-            accumulated,
-            distance(s) - distance0,
-        ]);
+        out.push([s[index::SOUND], s[index::TORQUE] - torque0, accumulated, distance(s) - distance0]);
     }
     out
 }

@@ -67,11 +67,15 @@ pub struct FoldRow {
 /// Writes `rows` to `path` atomically.
 pub fn write(path: &Path, rows: &[FoldRow]) -> Result<(), DatasetError> {
     let u32s = |f: fn(&FoldRow) -> u32| -> ArrayRef { Arc::new(UInt32Array::from(rows.iter().map(f).collect::<Vec<u32>>())) };
-    let opt_u32s = |f: fn(&FoldRow) -> Option<u32>| -> ArrayRef { Arc::new(UInt32Array::from(rows.iter().map(f).collect::<Vec<Option<u32>>>())) };
+    let opt_u32s =
+        |f: fn(&FoldRow) -> Option<u32>| -> ArrayRef { Arc::new(UInt32Array::from(rows.iter().map(f).collect::<Vec<Option<u32>>>())) };
     let columns = vec![
         (Field::new("fold", DataType::UInt32, false), u32s(|r| r.fold)),
         (Field::new("held_out_participant", DataType::UInt32, true), opt_u32s(|r| r.held_out_participant)),
-        (Field::new("role", DataType::Utf8, false), Arc::new(StringArray::from(rows.iter().map(|r| r.role.as_str()).collect::<Vec<&str>>())) as ArrayRef),
+        (
+            Field::new("role", DataType::Utf8, false),
+            Arc::new(StringArray::from(rows.iter().map(|r| r.role.as_str()).collect::<Vec<&str>>())) as ArrayRef,
+        ),
         (Field::new("execution_id", DataType::UInt32, false), u32s(|r| r.execution_id)),
         (Field::new("participant_id", DataType::UInt32, true), opt_u32s(|r| r.participant_id)),
         (Field::new("calibrates", DataType::UInt32, true), opt_u32s(|r| r.calibrates)),

@@ -4,9 +4,7 @@
 use crate::channels::{FEATURES, N_FEATURES, N_SIGNALS, SIGNALS};
 use crate::error::DatasetError;
 use crate::record::{Execution, ExecutionInfo, Label, Phase, Sample};
-use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array,
-};
+use arrow_array::{Array, ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
@@ -19,17 +17,13 @@ use std::sync::Arc;
 
 fn writer_properties() -> WriterProperties {
     // Row groups of a fixed size keep files identical for identical content.
-    WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .set_max_row_group_row_count(Some(65_536))
-        .build()
+    WriterProperties::builder().set_compression(Compression::SNAPPY).set_max_row_group_row_count(Some(65_536)).build()
 }
 
 pub(crate) fn write_batch(path: &Path, batch: &RecordBatch) -> Result<(), DatasetError> {
     let file = File::create(path).map_err(DatasetError::io(path))?;
     let parquet_err = |error| DatasetError::Parquet { path: path.to_path_buf(), error };
-    let mut writer =
-        ArrowWriter::try_new(file, batch.schema(), Some(writer_properties())).map_err(parquet_err)?;
+    let mut writer = ArrowWriter::try_new(file, batch.schema(), Some(writer_properties())).map_err(parquet_err)?;
     writer.write(batch).map_err(parquet_err)?;
     let file = writer.into_inner().map_err(parquet_err)?;
     file.sync_all().map_err(DatasetError::io(path))
@@ -45,8 +39,7 @@ fn opt_f64_column(values: Vec<Option<f64>>) -> ArrayRef {
 
 pub(crate) fn make_batch(path: &Path, columns: Vec<(Field, ArrayRef)>) -> Result<RecordBatch, DatasetError> {
     let (fields, arrays): (Vec<Field>, Vec<ArrayRef>) = columns.into_iter().unzip();
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
-        .map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|error| DatasetError::Arrow { path: path.to_path_buf(), error })
 }
 
 /// Writes one table of named columns to `path`, atomically: to a temporary sibling
@@ -112,22 +105,15 @@ pub fn write_steps(path: &Path, executions: &[Execution]) -> Result<(), DatasetE
 
 /// Writes `executions.parquet`: one row per execution with its facts and labels.
 pub fn write_executions(path: &Path, executions: &[Execution]) -> Result<(), DatasetError> {
-    let strings = |f: fn(&Execution) -> Option<&str>| -> ArrayRef {
-        Arc::new(StringArray::from(executions.iter().map(f).collect::<Vec<_>>()))
-    };
+    let strings =
+        |f: fn(&Execution) -> Option<&str>| -> ArrayRef { Arc::new(StringArray::from(executions.iter().map(f).collect::<Vec<_>>())) };
     let floats = |f: fn(&Execution) -> f64| f64_column(executions.iter().map(f).collect());
     let opt_floats = |f: fn(&Execution) -> Option<f64>| opt_f64_column(executions.iter().map(f).collect());
-    let uints = |f: fn(&Execution) -> u32| -> ArrayRef {
-        Arc::new(UInt32Array::from(executions.iter().map(f).collect::<Vec<_>>()))
-    };
-    let bools = |f: fn(&Execution) -> bool| -> ArrayRef {
-        Arc::new(BooleanArray::from(executions.iter().map(f).collect::<Vec<_>>()))
-    };
+    let uints = |f: fn(&Execution) -> u32| -> ArrayRef { Arc::new(UInt32Array::from(executions.iter().map(f).collect::<Vec<_>>())) };
+    let bools = |f: fn(&Execution) -> bool| -> ArrayRef { Arc::new(BooleanArray::from(executions.iter().map(f).collect::<Vec<_>>())) };
     // Drawn anomaly parameters as a JSON object per execution (null when normal).
-    let params_json: Vec<Option<String>> = executions
-        .iter()
-        .map(|e| e.label.is_anomalous().then(|| serde_json::to_string(&e.label.params).unwrap_or_default()))
-        .collect();
+    let params_json: Vec<Option<String>> =
+        executions.iter().map(|e| e.label.is_anomalous().then(|| serde_json::to_string(&e.label.params).unwrap_or_default())).collect();
     let params: ArrayRef = Arc::new(StringArray::from(params_json));
     let mut columns = vec![
         (Field::new("execution_id", DataType::UInt32, false), uints(|e| e.info.execution_id)),
@@ -218,10 +204,7 @@ impl<'a> Columns<'a> {
 
     fn column<T: Array + 'static>(&self, name: &str, expected: &str) -> Result<&T, DatasetError> {
         let array = self.array(name)?;
-        array
-            .as_any()
-            .downcast_ref::<T>()
-            .ok_or_else(|| self.problem(name, format!("expected {expected}, found {}", array.data_type())))
+        array.as_any().downcast_ref::<T>().ok_or_else(|| self.problem(name, format!("expected {expected}, found {}", array.data_type())))
     }
 
     pub(crate) fn f64s(&self, name: &str) -> Result<&Float64Array, DatasetError> {
@@ -257,7 +240,13 @@ impl<'a> Columns<'a> {
         self.cast(name, &DataType::Float64, "floats", DataType::is_floating)
     }
 
-    fn cast<T: Array + Clone + 'static>(&self, name: &str, to: &DataType, expected: &str, accept: fn(&DataType) -> bool) -> Result<T, DatasetError> {
+    fn cast<T: Array + Clone + 'static>(
+        &self,
+        name: &str,
+        to: &DataType,
+        expected: &str,
+        accept: fn(&DataType) -> bool,
+    ) -> Result<T, DatasetError> {
         let array = self.array(name)?;
         let wrong = || self.problem(name, format!("expected {expected}, found {}", array.data_type()));
         if !accept(array.data_type()) {

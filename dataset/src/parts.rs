@@ -57,10 +57,9 @@ pub struct WrittenPart {
 pub fn write(dir: &Path, part: usize, executions: &[Execution]) -> Result<WrittenPart, DatasetError> {
     let (steps, table) = files(part);
     let mut content_sha256 = BTreeMap::new();
-    for (relative, write) in [
-        (steps, parquet_io::write_steps as fn(&Path, &[Execution]) -> Result<(), DatasetError>),
-        (table, parquet_io::write_executions),
-    ] {
+    for (relative, write) in
+        [(steps, parquet_io::write_steps as fn(&Path, &[Execution]) -> Result<(), DatasetError>), (table, parquet_io::write_executions)]
+    {
         let path = dir.join(&relative);
         if let Some(parent) = path.parent() {
             fs::create_dir_all(parent).map_err(DatasetError::io(parent))?;
@@ -98,8 +97,11 @@ pub fn existing(dir: &Path, part: usize, expected_ids: std::ops::Range<usize>) -
     }
     let executions = read(dir, part, &mut checked).ok()?;
     let ids: Vec<usize> = executions.iter().map(|e| e.info.execution_id as usize).collect();
-    (ids == expected_ids.collect::<Vec<_>>() && executions.iter().all(|e| !e.samples.is_empty()))
-        .then(|| WrittenPart { part, content_sha256, counts: Counts::of(&executions) })
+    (ids == expected_ids.collect::<Vec<_>>() && executions.iter().all(|e| !e.samples.is_empty())).then(|| WrittenPart {
+        part,
+        content_sha256,
+        counts: Counts::of(&executions),
+    })
 }
 
 /// The part numbers whose files `content_sha256` lists, in order, checking that they are
@@ -116,7 +118,10 @@ pub(crate) fn listed(dir: &Path, content_sha256: &BTreeMap<String, String>) -> R
         }
     }
     if content_sha256.len() != 2 * parts {
-        return Err(DatasetError::invalid(dir.join(crate::store::MANIFEST_FILE), "content_sha256 lists files that are not parts of the two tables"));
+        return Err(DatasetError::invalid(
+            dir.join(crate::store::MANIFEST_FILE),
+            "content_sha256 lists files that are not parts of the two tables",
+        ));
     }
     Ok(parts)
 }

@@ -3,7 +3,6 @@
 use crate::channels::{N_FEATURES, N_SIGNALS};
 use serde::{Deserialize, Serialize};
 
-
 /// The phase of the feeding task a sample belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

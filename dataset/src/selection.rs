@@ -122,7 +122,10 @@ impl Selection {
                     while i < self.members.len() && self.members[i].at == part {
                         let id = self.members[i].execution_id;
                         let e = executions.iter().find(|e| e.info.execution_id == id).ok_or_else(|| {
-                            DatasetError::invalid(&reader.dir, format!("execution {id} is no longer in part {part}: the dataset changed while it was read"))
+                            DatasetError::invalid(
+                                &reader.dir,
+                                format!("execution {id} is no longer in part {part}: the dataset changed while it was read"),
+                            )
                         })?;
                         f(e)?;
                         i += 1;

@@ -62,12 +62,12 @@ impl Series {
 }
 
 /// Runs of `true` in `labels` as half-open ranges.
-    ///
-    /// # Examples
-    /// ```
-    /// use feedlab_dataset::series::segments;
-    /// assert_eq!(segments(&[false, true, true, false, true]), vec![1..3, 4..5]);
-    /// ```
+///
+/// # Examples
+/// ```
+/// use feedlab_dataset::series::segments;
+/// assert_eq!(segments(&[false, true, true, false, true]), vec![1..3, 4..5]);
+/// ```
 pub fn segments(labels: &[bool]) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
     let mut start = None;

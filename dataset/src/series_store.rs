@@ -65,8 +65,7 @@ fn write_steps(path: &Path, channels: &[String], series: &[Series]) -> Result<()
 pub fn read_manifest(dir: &Path) -> Result<SeriesManifest, DatasetError> {
     let path = dir.join(MANIFEST_FILE);
     let text = fs::read_to_string(&path).map_err(DatasetError::io(&path))?;
-    let manifest: SeriesManifest =
-        serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
+    let manifest: SeriesManifest = serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
     if manifest.kind != SERIES_KIND {
         return Err(DatasetError::invalid(&path, format!("kind `{}`, expected `{SERIES_KIND}`", manifest.kind)));
     }

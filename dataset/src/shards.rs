@@ -180,7 +180,10 @@ impl Generation {
             None => Ok(()),
             Some(what) => Err(DatasetError::invalid(
                 &path,
-                format!("{} is being generated with {what}, so {who} does not belong to it; nothing was written (use another --out)", dir.display()),
+                format!(
+                    "{} is being generated with {what}, so {who} does not belong to it; nothing was written (use another --out)",
+                    dir.display()
+                ),
             )),
         }
     }
@@ -188,7 +191,8 @@ impl Generation {
     /// How `theirs` differs from this generation, in words, if it does.
     fn difference(&self, theirs: &Generation) -> Option<String> {
         let (a, b) = (&self.source, &theirs.source);
-        let differs = |what: &str, mine: &dyn std::fmt::Display, other: &dyn std::fmt::Display| Some(format!("{what} {other} (this run: {mine})"));
+        let differs =
+            |what: &str, mine: &dyn std::fmt::Display, other: &dyn std::fmt::Display| Some(format!("{what} {other} (this run: {mine})"));
         if theirs.format_version != self.format_version {
             return differs("format version", &self.format_version, &theirs.format_version);
         }
@@ -273,10 +277,16 @@ impl ShardRecord {
         };
         let record: ShardRecord = serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
         if record.shard != shard || record.generation_sha256 != generation.sha256()? {
-            return Err(DatasetError::invalid(&path, format!("the record of shard {shard} is from another generation than {GENERATION_FILE}: rerun shard {shard}")));
+            return Err(DatasetError::invalid(
+                &path,
+                format!("the record of shard {shard} is from another generation than {GENERATION_FILE}: rerun shard {shard}"),
+            ));
         }
         if record.parts != shard.parts(generation.parts()) {
-            return Err(DatasetError::invalid(&path, format!("shard {shard} lists parts {:?}, not its own {:?}", record.parts, shard.parts(generation.parts()))));
+            return Err(DatasetError::invalid(
+                &path,
+                format!("shard {shard} lists parts {:?}, not its own {:?}", record.parts, shard.parts(generation.parts())),
+            ));
         }
         Ok(Some(record))
     }
@@ -288,7 +298,10 @@ impl ShardRecord {
 /// dataset that is already complete is checked and returned.
 pub fn merge(dir: &Path) -> Result<Manifest, DatasetError> {
     let generation = Generation::read(dir)?.ok_or_else(|| {
-        DatasetError::invalid(dir, format!("no {GENERATION_FILE}: not a dataset generated in shards (`feedlab generate --shard K/N --out {}`)", dir.display()))
+        DatasetError::invalid(
+            dir,
+            format!("no {GENERATION_FILE}: not a dataset generated in shards (`feedlab generate --shard K/N --out {}`)", dir.display()),
+        )
     })?;
     let _lock = crate::staging::WriteLock::acquire(&dir.join(MANIFEST_FILE))?;
     let mut records = Vec::new();
@@ -319,7 +332,10 @@ pub fn merge(dir: &Path) -> Result<Manifest, DatasetError> {
             if &hex_digest(&bytes) != expected {
                 return Err(DatasetError::invalid(
                     &path,
-                    format!("differs from the record of shard {} (half-written or changed since): rerun shard {}", record.shard, record.shard),
+                    format!(
+                        "differs from the record of shard {} (half-written or changed since): rerun shard {}",
+                        record.shard, record.shard
+                    ),
                 ));
             }
         }
@@ -327,7 +343,10 @@ pub fn merge(dir: &Path) -> Result<Manifest, DatasetError> {
         content_sha256.extend(record.content_sha256.clone());
     }
     if counts.executions != generation.executions {
-        return Err(DatasetError::invalid(dir, format!("the shards hold {} executions, the generation {}", counts.executions, generation.executions)));
+        return Err(DatasetError::invalid(
+            dir,
+            format!("the shards hold {} executions, the generation {}", counts.executions, generation.executions),
+        ));
     }
     let mut manifest = Manifest::of_counts(generation.source, counts);
     manifest.content_sha256 = content_sha256;
@@ -360,7 +379,14 @@ mod tests {
     use crate::manifest::Source;
 
     fn generation() -> Generation {
-        let source = Source { scenario: "s".into(), scenario_toml: "name = \"s\"\n".into(), seed: 1, scenario_path: "s.toml".into(), generator: "test".into(), mujoco_version: "3".into() };
+        let source = Source {
+            scenario: "s".into(),
+            scenario_toml: "name = \"s\"\n".into(),
+            seed: 1,
+            scenario_path: "s.toml".into(),
+            generator: "test".into(),
+            mujoco_version: "3".into(),
+        };
         Generation::new(source, "program".into(), 10, 2)
     }
 

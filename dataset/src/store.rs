@@ -4,10 +4,10 @@ use crate::atomic::{Artifact, write_dir};
 use crate::channels::{FEATURES, SIGNALS};
 use crate::error::DatasetError;
 use crate::manifest::{Counts, FORMAT_VERSION, Manifest};
-use bytes::Bytes;
-use std::collections::BTreeMap;
 use crate::record::Execution;
+use bytes::Bytes;
 use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
@@ -67,19 +67,15 @@ pub const FEEDING_DATASET: Artifact = Artifact {
 };
 
 /// An imported series dataset: what `import --force` may replace.
-pub const SERIES_DATASET: Artifact = Artifact { what: "an imported feedlab series dataset", recognise: |dir| matches!(kind(dir), Ok(Kind::Series)) };
+pub const SERIES_DATASET: Artifact =
+    Artifact { what: "an imported feedlab series dataset", recognise: |dir| matches!(kind(dir), Ok(Kind::Series)) };
 
 /// Writes `executions` as a dataset folder at `dir`, in parts ([`crate::parts`]).
 ///
 /// Everything is written to a hidden sibling folder first and renamed into place at
 /// the end, so an interrupted run never leaves a folder that looks complete. An
 /// existing `dir` is an error unless `replace` is set.
-pub fn write(
-    dir: &Path,
-    manifest: Manifest,
-    executions: &[Execution],
-    replace: bool,
-) -> Result<Manifest, DatasetError> {
+pub fn write(dir: &Path, manifest: Manifest, executions: &[Execution], replace: bool) -> Result<Manifest, DatasetError> {
     let mut manifest = manifest;
     write_dir(dir, replace, &FEEDING_DATASET, |staging: &Path| -> Result<(), DatasetError> {
         for (part, chunk) in executions.chunks(crate::parts::EXECUTIONS_PER_PART).enumerate() {
@@ -143,8 +139,7 @@ pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
             "an imported series dataset, not simulated feeding executions (this command reads feeding datasets)",
         ));
     }
-    let manifest: Manifest =
-        serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|error| DatasetError::Manifest { path: path.clone(), error })?;
     if manifest.format_version != FORMAT_VERSION {
         return Err(DatasetError::invalid(
             &path,
@@ -371,11 +366,13 @@ mod tests {
 
     /// Enough executions for three parts, with people 0, 1, 2 in turn.
     fn three_parts() -> Vec<Execution> {
-        (0..70).map(|id| {
-            let mut e = execution(id, id as f64);
-            e.info.participant_id = id % 3;
-            e
-        }).collect()
+        (0..70)
+            .map(|id| {
+                let mut e = execution(id, id as f64);
+                e.info.participant_id = id % 3;
+                e
+            })
+            .collect()
     }
 
     /// `executions` written as a dataset (with `manifest`) in a temporary folder.

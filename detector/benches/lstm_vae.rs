@@ -51,15 +51,7 @@ fn sequences(rng: &mut ChaCha8Rng, steps: usize) -> Sequences {
     Sequences {
         steps,
         width: N_SIGNALS,
-        data: (0..SEQUENCES)
-            .map(|_| {
-                random_rows(rng, steps)
-                    .into_iter()
-                    .flatten()
-                    .map(|v| v as f32)
-                    .collect()
-            })
-            .collect(),
+        data: (0..SEQUENCES).map(|_| random_rows(rng, steps).into_iter().flatten().map(|v| v as f32).collect()).collect(),
     }
 }
 
@@ -72,7 +64,12 @@ fn lstm_flops(steps: usize, hidden: usize, latent: usize, training: bool) -> f64
 }
 
 /// A group measuring sequences of one batch per iteration.
-fn batch_group<'a>(c: &'a mut Criterion, name: &str, samples: usize, secs: u64) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+fn batch_group<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+    samples: usize,
+    secs: u64,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
     let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(BATCH as u64)).sample_size(samples).measurement_time(Duration::from_secs(secs));
     group
@@ -151,43 +148,20 @@ fn kernel(c: &mut Criterion) {
     use feedlab_detector::lstm::kernel::{self, Dims, Weights};
     backend::keep_freed_memory();
     let mut group = c.benchmark_group("lstm_kernel");
-    group
-        .sample_size(20)
-        .measurement_time(Duration::from_secs(8));
+    group.sample_size(20).measurement_time(Duration::from_secs(8));
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let d = Dims {
-        batch: BATCH,
-        steps: STEPS,
-        input: N_SIGNALS,
-        hidden: HIDDEN,
-    };
-    let mut random =
-        |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-0.5..0.5)).collect() };
-    let (x, state0) = (
-        random(BATCH * STEPS * N_SIGNALS),
-        vec![0.0; BATCH * 2 * HIDDEN],
-    );
-    let (wi, wh, b) = (
-        random(N_SIGNALS * 4 * HIDDEN),
-        random(HIDDEN * 4 * HIDDEN),
-        random(4 * HIDDEN),
-    );
+    let d = Dims { batch: BATCH, steps: STEPS, input: N_SIGNALS, hidden: HIDDEN };
+    let mut random = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-0.5..0.5)).collect() };
+    let (x, state0) = (random(BATCH * STEPS * N_SIGNALS), vec![0.0; BATCH * 2 * HIDDEN]);
+    let (wi, wh, b) = (random(N_SIGNALS * 4 * HIDDEN), random(HIDDEN * 4 * HIDDEN), random(4 * HIDDEN));
     let d_states = random(BATCH * STEPS * 2 * HIDDEN);
-    let w = Weights {
-        input: &wi,
-        recurrent: &wh,
-        bias: &b,
-    };
+    let w = Weights { input: &wi, recurrent: &wh, bias: &b };
     let flops = 2.0 * (BATCH * STEPS * (N_SIGNALS + HIDDEN) * 4 * HIDDEN) as f64;
-    println!(
-        "lstm_kernel flops: forward {flops:.3e}, backward {:.3e}",
-        2.0 * flops
-    );
+    println!("lstm_kernel flops: forward {flops:.3e}, backward {:.3e}", 2.0 * flops);
     for threads in THREADS {
-        group.bench_function(
-            format!("forward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"),
-            |bench| bench.iter(|| black_box(kernel::forward(d, &x, &state0, w, threads))),
-        );
+        group.bench_function(format!("forward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"), |bench| {
+            bench.iter(|| black_box(kernel::forward(d, &x, &state0, w, threads)))
+        });
         let saved = kernel::forward(d, &x, &state0, w, threads);
         group.bench_function(
             format!("backward_T{STEPS}_D{N_SIGNALS}_H{HIDDEN}_batch{BATCH}_threads{threads}"),
@@ -271,8 +245,7 @@ fn streaming(c: &mut Criterion) {
     let mut config = bench_config();
     config.training.max_epochs = 1;
     let train = executions(&mut rng, 40);
-    let detector = LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), config, &mut |_| {})
-        .expect("fitted");
+    let detector = LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), config, &mut |_| {}).expect("fitted");
     let device = backend::device();
     let rows = random_rows(&mut rng, STEPS);
     let mut group = c.benchmark_group("lstm_vae_streaming");
@@ -292,23 +265,16 @@ fn streaming(c: &mut Criterion) {
     });
     let mut stream = detector.stream(ThresholdKind::StateBased);
     let mut k = 0;
-    group.bench_function(
-        format!(
-            "{}_detector_push_H{HIDDEN}_svr{}",
-            backend::name(),
-            detector.threshold.fitted_points
-        ),
-        |b| {
-            b.iter(|| {
-                if k % STEPS == 0 {
-                    stream.reset();
-                }
-                let step = stream.push(&rows[k % STEPS]).expect("step");
-                k += 1;
-                black_box(step)
-            })
-        },
-    );
+    group.bench_function(format!("{}_detector_push_H{HIDDEN}_svr{}", backend::name(), detector.threshold.fitted_points), |b| {
+        b.iter(|| {
+            if k % STEPS == 0 {
+                stream.reset();
+            }
+            let step = stream.push(&rows[k % STEPS]).expect("step");
+            k += 1;
+            black_box(step)
+        })
+    });
     group.finish();
 }
 
@@ -350,22 +316,12 @@ fn pytorch(when: &str) {
         let output = Command::new(&python)
             .arg(torch_script())
             .args(["--threads", &threads.to_string()])
-            .args([
-                "--steps",
-                &steps.to_string(),
-                "--hidden",
-                &hidden.to_string(),
-                "--batch",
-                &BATCH.to_string(),
-            ])
+            .args(["--steps", &steps.to_string(), "--hidden", &hidden.to_string(), "--batch", &BATCH.to_string()])
             .args(["--sequences", &SEQUENCES.to_string()])
             .output()
             .expect("python runs");
         if !output.status.success() {
-            eprintln!(
-                "pytorch benchmark failed: {}",
-                String::from_utf8_lossy(&output.stderr)
-            );
+            eprintln!("pytorch benchmark failed: {}", String::from_utf8_lossy(&output.stderr));
             return;
         }
         for line in String::from_utf8_lossy(&output.stdout).lines() {
@@ -391,13 +347,8 @@ struct TorchServer {
 
 impl TorchServer {
     fn start(python: &Path) -> Option<TorchServer> {
-        let mut child = Command::new(python)
-            .arg(torch_script())
-            .arg("--serve")
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .ok()?;
+        let mut child =
+            Command::new(python).arg(torch_script()).arg("--serve").stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().ok()?;
         let answers = BufReader::new(child.stdout.take()?);
         Some(TorchServer { child, answers })
     }

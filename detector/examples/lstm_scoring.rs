@@ -3,12 +3,12 @@
 //! (the benchmark also runs PyTorch), so that it can be profiled alone:
 //! `cargo run --release -p feedlab-detector --example lstm_scoring [batch] [steps]
 //! [hidden] [calls]`.
+use feedlab_detector::backend;
 use feedlab_detector::lstm;
+use feedlab_detector::lstm_vae::LstmVaeConfig;
 use feedlab_detector::lstm_vae::data::Sequences;
 use feedlab_detector::lstm_vae::inference::score_sequences;
 use feedlab_detector::lstm_vae::model::LstmVae;
-use feedlab_detector::lstm_vae::LstmVaeConfig;
-use feedlab_detector::backend;
 
 mod common;
 

@@ -48,6 +48,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             std::hint::black_box(loss);
         }
     });
-    println!("threads {threads}, batch {batch}, T {steps}, H {hidden}: fastest / median of {batches} training steps {fastest:.2} / {median:.2} ms");
+    println!(
+        "threads {threads}, batch {batch}, T {steps}, H {hidden}: fastest / median of {batches} training steps {fastest:.2} / {median:.2} ms"
+    );
     Ok(())
 }

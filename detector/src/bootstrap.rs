@@ -116,7 +116,15 @@ mod tests {
         assert_eq!(a, resamples(5, &c));
         assert_ne!(a, resamples(5, &BootstrapConfig { seed: 1, ..c.clone() }));
         assert!(a.iter().all(|r| r.len() == 5 && r.iter().all(|&p| p < 5)));
-        assert!(a.iter().any(|r| { let mut s = r.clone(); s.sort(); s.dedup(); s.len() < 5 }), "never a repeat");
+        assert!(
+            a.iter().any(|r| {
+                let mut s = r.clone();
+                s.sort();
+                s.dedup();
+                s.len() < 5
+            }),
+            "never a repeat"
+        );
     }
 
     #[test]

@@ -40,14 +40,22 @@ impl CalibrationConfig {
         if let CrossFitGroups::Count(n) = self.groups
             && n < 2
         {
-            return Err(DetectorError::param("evaluation.calibration.groups", format!("must be at least 2 (each group is scored by a model fitted on the others) or \"people\" (one group per person), got {n}")));
+            return Err(DetectorError::param(
+                "evaluation.calibration.groups",
+                format!(
+                    "must be at least 2 (each group is scored by a model fitted on the others) or \"people\" (one group per person), got {n}"
+                ),
+            ));
         }
         let rate = self.target_false_alarm_rate;
         if !(rate > 0.0 && rate < 1.0) {
             return Err(DetectorError::param("evaluation.calibration.target_false_alarm_rate", format!("must be in (0, 1), got {rate}")));
         }
         if self.adapt.first() != Some(&0) || self.adapt.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(DetectorError::param("evaluation.calibration.adapt", format!("must start at 0 and increase, got {:?}", self.adapt)));
+            return Err(DetectorError::param(
+                "evaluation.calibration.adapt",
+                format!("must start at 0 and increase, got {:?}", self.adapt),
+            ));
         }
         Ok(())
     }

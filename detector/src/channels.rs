@@ -112,7 +112,8 @@ impl ChannelSet {
         } else {
             spec.split(',').map(str::trim).filter(|n| !n.is_empty()).collect()
         };
-        let mut set = ChannelSet { label: if spec.is_empty() { "all".into() } else { spec.to_string() }, names: Vec::new(), sources: Vec::new() };
+        let mut set =
+            ChannelSet { label: if spec.is_empty() { "all".into() } else { spec.to_string() }, names: Vec::new(), sources: Vec::new() };
         for name in names {
             let i = available.iter().position(|a| a == name).ok_or_else(|| {
                 DetectorError::param("channels", format!("`{name}` is not a channel of the dataset (channels: {})", available.join(",")))
@@ -138,18 +139,24 @@ impl ChannelSet {
     /// Reads this set's values from a row of series channels (a series set only:
     /// [`crate::series::chunks`] checks that once for all rows).
     pub fn read_columns(&self, row: &[f64]) -> Vec<f64> {
-        self.sources.iter().map(|s| match *s {
-            Source::Column(i) => row[i],
-            Source::Signal(_) | Source::Feature(_) => f64::NAN,
-        }).collect()
+        self.sources
+            .iter()
+            .map(|s| match *s {
+                Source::Column(i) => row[i],
+                Source::Signal(_) | Source::Feature(_) => f64::NAN,
+            })
+            .collect()
     }
 
     /// The series columns this set reads (a series set only; other sources are skipped).
     pub fn columns(&self) -> Vec<usize> {
-        self.sources.iter().filter_map(|s| match *s {
-            Source::Column(i) => Some(i),
-            Source::Signal(_) | Source::Feature(_) => None,
-        }).collect()
+        self.sources
+            .iter()
+            .filter_map(|s| match *s {
+                Source::Column(i) => Some(i),
+                Source::Signal(_) | Source::Feature(_) => None,
+            })
+            .collect()
     }
 
     /// Number of channels.
@@ -184,23 +191,23 @@ impl ChannelSet {
     pub fn window(&self, execution: &Execution) -> Result<RawWindow, DetectorError> {
         let what = format!("execution {}", execution.info.execution_id);
         if self.is_series() {
-            return Err(DetectorError::param("channels", format!("{what}: `{}` names imported series columns, not feeding signals", self.label)));
+            return Err(DetectorError::param(
+                "channels",
+                format!("{what}: `{}` names imported series columns, not feeding signals", self.label),
+            ));
         }
         let mut times_s = Vec::new();
         let mut values = Vec::new();
         for (step, sample) in execution.feeding_window().enumerate() {
-            let row = self.read(sample).ok_or_else(|| {
-                DetectorError::NotEnoughData(format!("{what}: features missing at feeding step {step}"))
-            })?;
+            let row = self
+                .read(sample)
+                .ok_or_else(|| DetectorError::NotEnoughData(format!("{what}: features missing at feeding step {step}")))?;
             check_finite(&what, &self.names, step, &row)?;
             times_s.push(sample.time_s);
             values.push(row);
         }
         if values.len() < 2 {
-            return Err(DetectorError::NotEnoughData(format!(
-                "{what}: the feeding window has {} samples (need at least 2)",
-                values.len()
-            )));
+            return Err(DetectorError::NotEnoughData(format!("{what}: the feeding window has {} samples (need at least 2)", values.len())));
         }
         Ok(RawWindow { id: execution.info.execution_id, times_s, values })
     }
@@ -234,11 +241,6 @@ pub struct RawWindow {
 pub(crate) fn check_finite(what: &str, names: &[String], step: usize, row: &[f64]) -> Result<(), DetectorError> {
     match row.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(DetectorError::NonFinite {
-            what: what.to_string(),
-            channel: names[i].clone(),
-            step,
-            value: row[i],
-        }),
+        Some(i) => Err(DetectorError::NonFinite { what: what.to_string(), channel: names[i].clone(), step, value: row[i] }),
     }
 }

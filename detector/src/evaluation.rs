@@ -124,7 +124,13 @@ pub struct EvaluationConfig {
 
 impl Default for EvaluationConfig {
     fn default() -> Self {
-        EvaluationConfig { min_alarm_steps: 2, delay_at_fpr: 0.10, tpr_at_fpr: 0.05, bootstrap: BootstrapConfig::default(), calibration: CalibrationConfig::default() }
+        EvaluationConfig {
+            min_alarm_steps: 2,
+            delay_at_fpr: 0.10,
+            tpr_at_fpr: 0.05,
+            bootstrap: BootstrapConfig::default(),
+            calibration: CalibrationConfig::default(),
+        }
     }
 }
 
@@ -437,7 +443,12 @@ fn operating_c(scored: &[Scored], fpr: f64) -> Option<f64> {
 /// The rates at the c `chosen` picks for each outcome, with intervals, per person, and
 /// after each adaptation `k` of `adapt` (an outcome's executions are in the order they
 /// were run: a person's first normal ones adapt).
-fn calibration_check(outcomes: &[Outcome], scored: &[Scored], chosen: fn(&Outcome) -> Option<CalibratedC>, adapt: &[usize]) -> Option<CalibrationCheck> {
+fn calibration_check(
+    outcomes: &[Outcome],
+    scored: &[Scored],
+    chosen: fn(&Outcome) -> Option<CalibratedC>,
+    adapt: &[usize],
+) -> Option<CalibrationCheck> {
     let target = chosen(outcomes.first()?)?.target_false_alarm_rate;
     let cs: Vec<CalibratedC> = outcomes.iter().map(chosen).collect::<Option<_>>()?;
     let flagged_at = |pick: &dyn Fn(usize) -> Option<f64>| {
@@ -462,7 +473,8 @@ fn calibration_check(outcomes: &[Outcome], scored: &[Scored], chosen: fn(&Outcom
     let per_person = people
         .iter()
         .map(|&p| {
-            let normal: Vec<usize> = (0..scored.len()).filter(|&i| scored[i].participant_id == p && scored[i].anomaly_type.is_none()).collect();
+            let normal: Vec<usize> =
+                (0..scored.len()).filter(|&i| scored[i].participant_id == p && scored[i].anomaly_type.is_none()).collect();
             (p, normal.len(), normal.iter().filter(|&&i| scored[i].statistic > cs[i].c).count())
         })
         .collect();
@@ -525,7 +537,8 @@ pub fn summarise(outcomes: &[Outcome], config: &EvaluationConfig) -> Summary {
     types.sort();
     types.dedup();
     let auc_per_type = types.iter().map(|t| (t.clone(), auc(&statistics, Positives::OfType(t)))).collect();
-    let auc_per_type_interval = types.iter().map(|t| (t.clone(), auc_interval(&statistics, Positives::OfType(t), &config.bootstrap))).collect();
+    let auc_per_type_interval =
+        types.iter().map(|t| (t.clone(), auc_interval(&statistics, Positives::OfType(t), &config.bootstrap))).collect();
     // The ROC curve's last point flags the executions no c can flag (-inf): leave it out
     // of the operating points.
     let tpr_at_low_fpr = curve.iter().filter(|p| p.fpr <= config.tpr_at_fpr + 1e-12).map(|p| p.tpr).fold(0.0, f64::max);
@@ -643,7 +656,13 @@ mod tests {
             let mut wins = 0.0;
             for p in &pos {
                 for q in &neg {
-                    wins += if p.statistic > q.statistic { 1.0 } else if p.statistic == q.statistic { 0.5 } else { 0.0 };
+                    wins += if p.statistic > q.statistic {
+                        1.0
+                    } else if p.statistic == q.statistic {
+                        0.5
+                    } else {
+                        0.0
+                    };
                 }
             }
             let brute = wins / (pos.len() * neg.len()) as f64;
@@ -713,7 +732,12 @@ mod tests {
                 for k in 0..12u32 {
                     let anomalous = k % 2 == 1;
                     let statistic = normal(&mut rng) + if anomalous { 1.0 } else { 0.0 };
-                    scored.push(Scored { execution_id: p * 12 + k, participant_id: p, anomaly_type: anomalous.then(|| "a".into()), statistic });
+                    scored.push(Scored {
+                        execution_id: p * 12 + k,
+                        participant_id: p,
+                        anomaly_type: anomalous.then(|| "a".into()),
+                        statistic,
+                    });
                 }
             }
             covered += usize::from(auc_interval(&scored, Positives::All, &bootstrap).contains(truth));
@@ -729,13 +753,21 @@ mod tests {
         let a: Vec<Scored> = (0..120u32)
             .map(|i| {
                 let anomalous = i % 2 == 0;
-                Scored { execution_id: i, participant_id: i % 8, anomaly_type: anomalous.then(|| "a".into()), statistic: rng.random::<f64>() + if anomalous { 0.8 } else { 0.0 } }
+                Scored {
+                    execution_id: i,
+                    participant_id: i % 8,
+                    anomaly_type: anomalous.then(|| "a".into()),
+                    statistic: rng.random::<f64>() + if anomalous { 0.8 } else { 0.0 },
+                }
             })
             .collect();
         let same = paired_difference(&a, &a, Positives::All, &bootstrap);
         assert_eq!((same.difference, same.interval.lo, same.interval.hi), (0.0, 0.0, 0.0));
         // The same executions with the anomalies' lead halved: worse on every resample.
-        let b: Vec<Scored> = a.iter().map(|s| Scored { statistic: if s.anomaly_type.is_some() { s.statistic - 0.4 } else { s.statistic }, ..s.clone() }).collect();
+        let b: Vec<Scored> = a
+            .iter()
+            .map(|s| Scored { statistic: if s.anomaly_type.is_some() { s.statistic - 0.4 } else { s.statistic }, ..s.clone() })
+            .collect();
         let gap = paired_difference(&b, &a, Positives::All, &bootstrap);
         assert!(gap.difference < 0.0 && gap.interval.hi < 0.0, "{gap:?}");
     }

@@ -22,7 +22,11 @@ pub fn threshold_sweep(positives: &[f64], negatives: &[f64]) -> Vec<(f64, f64)> 
     while i < all.len() {
         let s = all[i].0;
         while i < all.len() && all[i].0.total_cmp(&s).is_eq() {
-            if all[i].1 { tp += 1.0 } else { fp += 1.0 }
+            if all[i].1 {
+                tp += 1.0
+            } else {
+                fp += 1.0
+            }
             i += 1;
         }
         out.push((tp, fp));
@@ -81,7 +85,11 @@ pub fn mann_whitney_auc(positives: &[f64], negatives: &[f64]) -> f64 {
         let (mut p, mut n) = (0.0, 0.0);
         let s = all[i].0;
         while i < all.len() && all[i].0 == s {
-            if all[i].1 { p += 1.0 } else { n += 1.0 }
+            if all[i].1 {
+                p += 1.0
+            } else {
+                n += 1.0
+            }
             i += 1;
         }
         wins += p * negatives_below + 0.5 * p * n;

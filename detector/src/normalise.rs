@@ -108,7 +108,8 @@ pub fn normalise(series: &[Series], mode: Normalise) -> (Vec<Series>, Normalisat
         Normalise::PerSeries => true,
         Normalise::Pooled => false,
     };
-    let mut report = NormalisationReport { applied: if per_series { "per-series" } else { "pooled" }.into(), ..NormalisationReport::default() };
+    let mut report =
+        NormalisationReport { applied: if per_series { "per-series" } else { "pooled" }.into(), ..NormalisationReport::default() };
     for s in series.iter().filter(|s| per_series && s.set == TEST_SET) {
         if statistics.own.contains_key(s.file.as_str()) {
             report.own_statistics += 1;
@@ -326,7 +327,12 @@ mod tests {
                 .collect();
             s
         };
-        let data = vec![run(0, "a", TRAIN_SET, 1.0, 300), run(1, "b", TRAIN_SET, -0.5, 300), run(2, "a", TEST_SET, 1.0, 10), run(3, "b", TEST_SET, -0.5, 10)];
+        let data = vec![
+            run(0, "a", TRAIN_SET, 1.0, 300),
+            run(1, "b", TRAIN_SET, -0.5, 300),
+            run(2, "a", TEST_SET, 1.0, 10),
+            run(3, "b", TEST_SET, -0.5, 10),
+        ];
         let (standardised, report) = normalise(&data, Normalise::Auto);
         let white = whiten(&standardised, &[0, 1], &report);
         for s in white.iter().filter(|s| s.set == TRAIN_SET) {
@@ -337,7 +343,11 @@ mod tests {
             for (a, b, want) in [(0, 0, 1.0), (1, 1, 1.0), (0, 1, 0.0)] {
                 assert!((cov(a, b) - want).abs() < 1e-9, "file {}: cov({a}, {b}) = {}", s.file, cov(a, b));
             }
-            assert_eq!(s.values.iter().map(|r| r[2]).collect::<Vec<_>>(), standardised[s.series_id as usize].values.iter().map(|r| r[2]).collect::<Vec<_>>(), "channel 2 kept");
+            assert_eq!(
+                s.values.iter().map(|r| r[2]).collect::<Vec<_>>(),
+                standardised[s.series_id as usize].values.iter().map(|r| r[2]).collect::<Vec<_>>(),
+                "channel 2 kept"
+            );
         }
         // Pooled: the two runs' different mixing no longer whitens either exactly.
         let (pooled, report) = normalise(&data, Normalise::Pooled);

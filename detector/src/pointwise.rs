@@ -131,7 +131,10 @@ impl PointwiseConfig {
             return Err(DetectorError::param("pointwise.steps", format!("must be at least 4, got {}", self.steps)));
         }
         if !(self.threshold_quantile > 0.0 && self.threshold_quantile <= 1.0) {
-            return Err(DetectorError::param("pointwise.threshold_quantile", format!("must be in (0, 1], got {}", self.threshold_quantile)));
+            return Err(DetectorError::param(
+                "pointwise.threshold_quantile",
+                format!("must be in (0, 1], got {}", self.threshold_quantile),
+            ));
         }
         if !(self.warmup_fraction >= 0.0 && self.warmup_fraction < 1.0) {
             return Err(DetectorError::param("pointwise.warmup_fraction", format!("must be in [0, 1), got {}", self.warmup_fraction)));
@@ -140,17 +143,32 @@ impl PointwiseConfig {
             return Err(DetectorError::param("pointwise.drift_limit", format!("must be a positive number, got {}", self.drift_limit)));
         }
         if self.train_stride > self.steps {
-            return Err(DetectorError::param("pointwise.train_stride", format!("must be at most the chunk length {} (0: the chunk length), got {}", self.steps, self.train_stride)));
+            return Err(DetectorError::param(
+                "pointwise.train_stride",
+                format!("must be at most the chunk length {} (0: the chunk length), got {}", self.steps, self.train_stride),
+            ));
         }
         if !(self.calibration_fraction > 0.0 && self.calibration_fraction < 1.0) {
-            return Err(DetectorError::param("pointwise.calibration_fraction", format!("must be in (0, 1), got {}", self.calibration_fraction)));
+            return Err(DetectorError::param(
+                "pointwise.calibration_fraction",
+                format!("must be in (0, 1), got {}", self.calibration_fraction),
+            ));
         }
         if let Some(k) = self.smooth_steps {
-            return Err(DetectorError::param("pointwise.smooth_steps", format!("was replaced by pointwise.scales: write scales = [{k}] for one scale of {k} steps (the default is {:?})", crate::scales::default_scales(self.steps))));
+            return Err(DetectorError::param(
+                "pointwise.smooth_steps",
+                format!(
+                    "was replaced by pointwise.scales: write scales = [{k}] for one scale of {k} steps (the default is {:?})",
+                    crate::scales::default_scales(self.steps)
+                ),
+            ));
         }
         crate::scales::check_steps(&self.scales(), self.steps).map_err(|problem| DetectorError::param("pointwise.scales", problem))?;
         if self.relative_steps == 1 || self.relative_steps == 2 {
-            return Err(DetectorError::param("pointwise.relative_steps", format!("must be 0 (absolute margins) or at least 3, got {}", self.relative_steps)));
+            return Err(DetectorError::param(
+                "pointwise.relative_steps",
+                format!("must be 0 (absolute margins) or at least 3, got {}", self.relative_steps),
+            ));
         }
         Ok(())
     }
@@ -389,7 +407,13 @@ pub struct ScoredSeries {
 impl ScoredSeries {
     /// `series` with its per-step `margin`.
     pub fn of(series: &feedlab_dataset::series::Series, margin: Vec<f64>) -> ScoredSeries {
-        ScoredSeries { series_id: series.series_id, file: series.file.clone(), time_s: series.time_s.clone(), anomalous: series.anomalous.clone(), margin }
+        ScoredSeries {
+            series_id: series.series_id,
+            file: series.file.clone(),
+            time_s: series.time_s.clone(),
+            anomalous: series.anomalous.clone(),
+            margin,
+        }
     }
 
     /// The point-wise alarm of each step: its margin exceeds `c`.
@@ -497,7 +521,11 @@ pub fn false_alarm_rates(files: &[FileFalseAlarms]) -> FalseAlarmRates {
     let (n, fa) = (sum(|f| f.normal_steps), sum(|f| f.false_alarms));
     let (n_after, fa_after) = (sum(|f| f.normal_steps_after_anomaly), sum(|f| f.false_alarms_after_anomaly));
     let (n_before, fa_before) = (sum(|f| f.normal_steps_before_anomaly), sum(|f| f.false_alarms_before_anomaly));
-    FalseAlarmRates { all: ratio(fa, n), away: ratio(fa - fa_after, n - n_after), before_any: (n_before > 0).then(|| ratio(fa_before, n_before)) }
+    FalseAlarmRates {
+        all: ratio(fa, n),
+        away: ratio(fa - fa_after, n - n_after),
+        before_any: (n_before > 0).then(|| ratio(fa_before, n_before)),
+    }
 }
 
 /// Point-wise results of one method at one threshold.
@@ -586,7 +614,11 @@ pub fn roc_auc_interval(series: &[ScoredSeries], config: &crate::bootstrap::Boot
 
 /// Bootstrap intervals of the point-wise F1 and false-alarm rate at `c`, whole test series
 /// resampled as for [`roc_auc_interval`] (the steps of one series are not independent).
-pub fn f1_and_false_alarm_intervals(series: &[ScoredSeries], c: f64, config: &crate::bootstrap::BootstrapConfig) -> (crate::bootstrap::Interval, crate::bootstrap::Interval) {
+pub fn f1_and_false_alarm_intervals(
+    series: &[ScoredSeries],
+    c: f64,
+    config: &crate::bootstrap::BootstrapConfig,
+) -> (crate::bootstrap::Interval, crate::bootstrap::Interval) {
     let counts: Vec<StepCounts> = series.iter().map(|s| StepCounts::of(&s.anomalous, &s.alarms(c))).collect();
     let pooled = |resample: &[usize]| {
         let mut total = StepCounts::default();
@@ -637,8 +669,8 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize, memory
         let statistic = crate::evaluation::execution_statistic(&s.time_s, &s.margin, min_alarm_steps, onset);
         if onset.is_some() { anomalous_series.push(statistic) } else { normal_series.push(statistic) }
     }
-    let execution_auc =
-        (!anomalous_series.is_empty() && !normal_series.is_empty()).then(|| crate::metrics::mann_whitney_auc(&anomalous_series, &normal_series));
+    let execution_auc = (!anomalous_series.is_empty() && !normal_series.is_empty())
+        .then(|| crate::metrics::mann_whitney_auc(&anomalous_series, &normal_series));
     let mut detected: Vec<f64> = delays.iter().filter_map(|d| d.delay_s).collect();
     detected.sort_by(f64::total_cmp);
     PointwiseSummary {
@@ -655,7 +687,10 @@ pub fn summarise(series: &[ScoredSeries], c: f64, min_alarm_steps: usize, memory
         f1_interval: None,
         false_alarm_interval: None,
         pr_auc: average_precision(&pr),
-        best_f1_oracle: pr.iter().map(|p| if p.precision + p.recall > 0.0 { 2.0 * p.precision * p.recall / (p.precision + p.recall) } else { 0.0 }).fold(0.0, f64::max),
+        best_f1_oracle: pr
+            .iter()
+            .map(|p| if p.precision + p.recall > 0.0 { 2.0 * p.precision * p.recall / (p.precision + p.recall) } else { 0.0 })
+            .fold(0.0, f64::max),
         segments: delays.len(),
         segments_detected: detected.len(),
         delay_median_s: (!detected.is_empty()).then(|| quantile(&detected, 0.5)),
@@ -781,16 +816,24 @@ mod tests {
     /// values, are degenerate when every series counts alike, and widen when series differ.
     #[test]
     fn f1_and_false_alarm_intervals_resample_whole_series() {
-        let series = |id, margin: Vec<f64>, anomalous: Vec<bool>| ScoredSeries { series_id: id, file: format!("f{id}"), time_s: (0..margin.len()).map(|i| i as f64).collect(), anomalous, margin };
+        let series = |id, margin: Vec<f64>, anomalous: Vec<bool>| ScoredSeries {
+            series_id: id,
+            file: format!("f{id}"),
+            time_s: (0..margin.len()).map(|i| i as f64).collect(),
+            anomalous,
+            margin,
+        };
         let config = crate::bootstrap::BootstrapConfig::default();
         // Each: 2 anomalous steps, one caught; 4 normal, one flagged.
-        let alike: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 0.0, 2.0, 0.0, 0.0, 0.0], vec![true, true, false, false, false, false])).collect();
+        let alike: Vec<ScoredSeries> =
+            (0..6).map(|id| series(id, vec![2.0, 0.0, 2.0, 0.0, 0.0, 0.0], vec![true, true, false, false, false, false])).collect();
         let (f1, far) = f1_and_false_alarm_intervals(&alike, 1.0, &config);
         let point = summarise(&alike, 1.0, 1, 0);
         assert_eq!((f1.lo, f1.hi), (point.f1, point.f1), "{f1:?}");
         assert_eq!((far.lo, far.hi), (0.25, 0.25), "{far:?}");
         // Half the series flag all their normal steps, half none.
-        let mixed: Vec<ScoredSeries> = (0..6).map(|id| series(id, vec![2.0, 2.0, if id % 2 == 0 { 2.0 } else { 0.0 }, 0.0], vec![true, true, false, false])).collect();
+        let mixed: Vec<ScoredSeries> =
+            (0..6).map(|id| series(id, vec![2.0, 2.0, if id % 2 == 0 { 2.0 } else { 0.0 }, 0.0], vec![true, true, false, false])).collect();
         let (f1, far) = f1_and_false_alarm_intervals(&mixed, 1.0, &config);
         let point = summarise(&mixed, 1.0, 1, 0);
         assert!(far.lo < point.false_alarm_rate && point.false_alarm_rate < far.hi, "{far:?} around {}", point.false_alarm_rate);
@@ -818,7 +861,13 @@ mod tests {
 
     #[test]
     fn a_missed_segment_has_no_delay() {
-        let s = ScoredSeries { series_id: 3, file: "x".into(), time_s: vec![0.0, 1.0, 2.0], anomalous: vec![false, true, false], margin: vec![0.0, 0.1, 0.0] };
+        let s = ScoredSeries {
+            series_id: 3,
+            file: "x".into(),
+            time_s: vec![0.0, 1.0, 2.0],
+            anomalous: vec![false, true, false],
+            margin: vec![0.0, 0.1, 0.0],
+        };
         let r = summarise(&[s], 1.0, 2, 0);
         assert_eq!((r.segments, r.segments_detected, r.delay_median_s), (1, 0, None));
         assert_eq!(r.recall, 0.0);

@@ -78,7 +78,11 @@ impl Preprocessor {
             return Err(DetectorError::NotEnoughData("no normal execution to fit the scaling on".into()));
         }
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
-        let (step_secs, sample_secs) = if channels.is_series() { (None, None) } else { (Some(clock(normal.iter().filter_map(duration).fold(0.0, f64::max), steps, "training")?), Some(median_interval(normal)?)) };
+        let (step_secs, sample_secs) = if channels.is_series() {
+            (None, None)
+        } else {
+            (Some(clock(normal.iter().filter_map(duration).fold(0.0, f64::max), steps, "training")?), Some(median_interval(normal)?))
+        };
         let mut ranges = Ranges::new(channels.len());
         for window in normal {
             check_width(channels, window)?;
@@ -93,7 +97,11 @@ impl Preprocessor {
     /// The clock is the same as [`Self::fit`]'s (the longest window); the sample interval
     /// is the median of the windows' median intervals (`fit` takes the median of all
     /// intervals, which would hold every one).
-    pub fn fit_source(channels: &ChannelSet, source: &dyn crate::window_source::WindowSource, steps: usize) -> Result<Preprocessor, DetectorError> {
+    pub fn fit_source(
+        channels: &ChannelSet,
+        source: &dyn crate::window_source::WindowSource,
+        steps: usize,
+    ) -> Result<Preprocessor, DetectorError> {
         check_steps(steps)?;
         let offsets: Vec<Offset> = channels.sources.iter().map(|&s| Offset::for_source(s)).collect();
         let mut ranges = Ranges::new(channels.len());
@@ -109,7 +117,9 @@ impl Preprocessor {
             Ok(())
         })?;
         if windows == 0 {
-            return Err(DetectorError::NotEnoughData("no normal window in the pre-training set to fit the scaling on (training.pretraining = \"shared\" fits it there)".into()));
+            return Err(DetectorError::NotEnoughData(
+                "no normal window in the pre-training set to fit the scaling on (training.pretraining = \"shared\" fits it there)".into(),
+            ));
         }
         let (step_secs, sample_secs) = match (channels.is_series(), upper_median(&mut medians)) {
             (true, _) => (None, None),
@@ -133,7 +143,10 @@ impl Preprocessor {
             }
         }
         if let Some(c) = (0..d).find(|&c| !(self.min[c].is_finite() && self.max[c].is_finite() && self.min[c] <= self.max[c])) {
-            return Err(format!("channel `{}`: min {} and max {} are not a finite range", self.channels.names[c], self.min[c], self.max[c]));
+            return Err(format!(
+                "channel `{}`: min {} and max {} are not a finite range",
+                self.channels.names[c], self.min[c], self.max[c]
+            ));
         }
         if self.steps < 2 {
             return Err(format!("`steps` must be at least 2, got {}", self.steps));
@@ -165,9 +178,7 @@ impl Preprocessor {
 
     /// One row, given the execution's first row: offsets removed, scaled.
     pub fn row(&self, row: &[f64], first: &[f64]) -> Vec<f32> {
-        (0..self.width())
-            .map(|c| self.scale(c, remove_offset(self.offsets[c], row[c], first[c])) as f32)
-            .collect()
+        (0..self.width()).map(|c| self.scale(c, remove_offset(self.offsets[c], row[c], first[c])) as f32).collect()
     }
 
     /// Steps of `window` on the model's clock: those at or before its last sample (every
@@ -262,8 +273,9 @@ fn no_clock(what: &str) -> DetectorError {
 /// The median interval between consecutive samples of `windows`, s.
 fn median_interval(windows: &[RawWindow]) -> Result<f64, DetectorError> {
     let mut intervals: Vec<f64> = windows.iter().flat_map(|w| w.times_s.windows(2).map(|p| p[1] - p[0])).filter(|d| *d > 0.0).collect();
-    upper_median(&mut intervals)
-        .ok_or_else(|| DetectorError::NotEnoughData("the normal training windows have no two samples at different times, so no clock".into()))
+    upper_median(&mut intervals).ok_or_else(|| {
+        DetectorError::NotEnoughData("the normal training windows have no two samples at different times, so no clock".into())
+    })
 }
 
 /// The middle value of `values` (the upper one of an even count), `None` when empty.
@@ -387,12 +399,17 @@ mod tests {
     use crate::channels::Source;
 
     fn channels() -> ChannelSet {
-        ChannelSet { label: "two".into(), names: vec!["a".into(), "b".into()], sources: vec![Source::Signal(0), Source::Signal(index::FORCE)] }
+        ChannelSet {
+            label: "two".into(),
+            names: vec!["a".into(), "b".into()],
+            sources: vec![Source::Signal(0), Source::Signal(index::FORCE)],
+        }
     }
 
     /// A 20 Hz window whose stamps jitter, `n` samples long.
     fn window(n: usize, seed: usize) -> RawWindow {
-        let times_s: Vec<f64> = (0..n).map(|k| 3.0 + k as f64 * 0.05 + if k == 0 { 0.0 } else { ((k * 7 + seed) % 5) as f64 * 0.002 }).collect();
+        let times_s: Vec<f64> =
+            (0..n).map(|k| 3.0 + k as f64 * 0.05 + if k == 0 { 0.0 } else { ((k * 7 + seed) % 5) as f64 * 0.002 }).collect();
         RawWindow { id: seed as u32, values: times_s.iter().map(|t| vec![t.sin(), 2.0 * t]).collect(), times_s }
     }
 
@@ -411,7 +428,10 @@ mod tests {
         let long = window(200, 4);
         let rows = pre.scoring_rows(&long).expect("rows");
         assert_eq!(rows.len(), pre.scoring_steps(&long));
-        assert!(rows.len() > 60 && pre.step_times(&long).last().is_some_and(|&t| t <= long.times_s[199] + 1e-9), "scored to its last sample");
+        assert!(
+            rows.len() > 60 && pre.step_times(&long).last().is_some_and(|&t| t <= long.times_s[199] + 1e-9),
+            "scored to its last sample"
+        );
         let mut cut = long.clone();
         cut.values.truncate(120);
         cut.times_s.truncate(120);

@@ -44,8 +44,10 @@ impl RbfSum {
         let value = serde_json::to_value(svm).map_err(|e| DetectorError::Svr(e.to_string()))?;
         let eps = value.pointer("/kernel_method/Gaussian").and_then(Value::as_f64).ok_or_else(|| bad("kernel (Gaussian)"))?;
         let vectors = value.pointer("/sep_hyperplane/WeightedCombination").ok_or_else(|| bad("support vectors"))?;
-        let shape: Vec<u64> = vectors.get("dim").and_then(Value::as_array).map(|d| d.iter().filter_map(Value::as_u64).collect()).unwrap_or_default();
-        let data: Vec<f64> = vectors.get("data").and_then(Value::as_array).map(|d| d.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
+        let shape: Vec<u64> =
+            vectors.get("dim").and_then(Value::as_array).map(|d| d.iter().filter_map(Value::as_u64).collect()).unwrap_or_default();
+        let data: Vec<f64> =
+            vectors.get("data").and_then(Value::as_array).map(|d| d.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
         let weights: Vec<f64> = svm.alpha.iter().copied().filter(|&a| is_support(a)).collect();
         let n = weights.len();
         if shape != [n as u64, dims as u64] || data.len() != n * dims {

@@ -154,7 +154,12 @@ mod tests {
             (shift, alarms[900], quiet)
         };
         let (one, several) = (detect(&[1]), detect(&default_scales(64)));
-        assert!(one.0 < 0.2 && several.0 > 0.3 && several.0 > 3.0 * one.0, "share of the shift found: one scale {}, several {}", one.0, several.0);
+        assert!(
+            one.0 < 0.2 && several.0 > 0.3 && several.0 > 3.0 * one.0,
+            "share of the shift found: one scale {}, several {}",
+            one.0,
+            several.0
+        );
         assert!(one.1 && several.1, "the spike is found either way");
         assert!(several.2 < 0.03, "quiet steps stay near the 1% promised: {}", several.2);
     }

@@ -37,7 +37,12 @@ impl SequenceStore {
     pub fn push(&mut self, rows: &[Vec<f32>]) -> Result<(), DetectorError> {
         let flat: Vec<f32> = rows.iter().flatten().copied().collect();
         if flat.len() != self.steps * self.width {
-            return Err(DetectorError::Backend(format!("a sequence of {} values, the store holds {} x {}", flat.len(), self.steps, self.width)));
+            return Err(DetectorError::Backend(format!(
+                "a sequence of {} values, the store holds {} x {}",
+                flat.len(),
+                self.steps,
+                self.width
+            )));
         }
         if self.file.is_none() && (self.memory.len() + flat.len()) * std::mem::size_of::<f32>() > self.budget_bytes {
             let mut file = tempfile::tempfile().map_err(DetectorError::io(std::env::temp_dir()))?;
@@ -93,7 +98,10 @@ impl SequenceStore {
     /// Appends rows `steps` of sequence `i`, flattened row-major, to `values`.
     pub fn extend_steps(&self, i: usize, steps: std::ops::Range<usize>, values: &mut Vec<f32>) -> Result<(), DetectorError> {
         if i >= self.len || steps.end > self.steps || steps.start > steps.end {
-            return Err(DetectorError::Backend(format!("steps {steps:?} of sequence {i}: the store holds {} sequences of {} steps", self.len, self.steps)));
+            return Err(DetectorError::Backend(format!(
+                "steps {steps:?} of sequence {i}: the store holds {} sequences of {} steps",
+                self.len, self.steps
+            )));
         }
         let (from, to) = ((i * self.steps + steps.start) * self.width, (i * self.steps + steps.end) * self.width);
         match &self.file {

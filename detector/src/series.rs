@@ -30,7 +30,12 @@ pub struct ChunkPlace {
 /// Chunks of `series` in `channels`, `steps` samples long and not overlapping (but for a
 /// last one aligned to the end), with ids from `first_id` on. Series shorter than `steps`
 /// are an error naming the series and its file.
-pub fn chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+pub fn chunks(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    first_id: u32,
+) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
     scoring_chunks(series, channels, steps, 0, first_id)
 }
 
@@ -55,7 +60,13 @@ pub fn warmup(steps: usize, fraction: f64) -> usize {
 /// Chunks for scoring: as [`chunks`], but each one after the first of a series starts
 /// `warmup` samples (less than `steps`) before the previous one ends, its first `warmup`
 /// margins discarded when stitched.
-pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, warmup: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+pub fn scoring_chunks(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    warmup: usize,
+    first_id: u32,
+) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
     if warmup >= steps {
         return Err(DetectorError::param("pointwise.warmup", format!("must be below the chunk length {steps}, got {warmup}")));
     }
@@ -77,9 +88,17 @@ pub fn scoring_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, w
 
 /// The chunks of `series` in `channels` over the sample spans `spans` gives each series
 /// (in order; a span may overlap the one before it, whose margins are then kept).
-fn cut(series: &[&Series], channels: &ChannelSet, first_id: u32, spans: impl Fn(&Series) -> Result<Vec<(usize, usize)>, DetectorError>) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+fn cut(
+    series: &[&Series],
+    channels: &ChannelSet,
+    first_id: u32,
+    spans: impl Fn(&Series) -> Result<Vec<(usize, usize)>, DetectorError>,
+) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
     if !channels.is_series() {
-        return Err(DetectorError::param("channels", format!("`{}` names feeding signals, not columns of an imported series", channels.label)));
+        return Err(DetectorError::param(
+            "channels",
+            format!("`{}` names feeding signals, not columns of an imported series", channels.label),
+        ));
     }
     let mut windows = Vec::new();
     let mut places = Vec::new();
@@ -119,7 +138,12 @@ fn cut(series: &[&Series], channels: &ChannelSet, first_id: u32, spans: impl Fn(
 /// assert_eq!(places.iter().map(|p| p.start).collect::<Vec<_>>(), vec![0, 4, 8]);
 /// assert_eq!(windows[2].values.len(), 2, "the last chunk is what is left");
 /// ```
-pub fn stream_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, first_id: u32) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
+pub fn stream_chunks(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    first_id: u32,
+) -> Result<(Vec<RawWindow>, Vec<ChunkPlace>), DetectorError> {
     if steps == 0 {
         return Err(DetectorError::param("pointwise.steps", "must be at least 1"));
     }
@@ -134,7 +158,13 @@ pub fn normal_chunks(series: &[&Series], channels: &ChannelSet, steps: usize, fi
 
 /// The anomaly-free chunks starting every `stride` samples (at most `steps`; a last one
 /// aligned to the series' end), with their places.
-pub fn normal_chunks_placed(series: &[&Series], channels: &ChannelSet, steps: usize, stride: usize, first_id: u32) -> Result<Vec<(RawWindow, ChunkPlace)>, DetectorError> {
+pub fn normal_chunks_placed(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    stride: usize,
+    first_id: u32,
+) -> Result<Vec<(RawWindow, ChunkPlace)>, DetectorError> {
     if stride == 0 || stride > steps {
         return Err(DetectorError::param("pointwise.train_stride", format!("must be in 1..={steps}, got {stride}")));
     }
@@ -177,7 +207,15 @@ pub enum HeldOut {
 /// [`HeldOut::Random`]); the fitting chunks start every `stride` samples (the chunk
 /// length: the other non-overlapping chunks) and never share a sample with a held-out
 /// one, so c is chosen on rows the model never saw.
-pub fn fitting_and_held_out(series: &[&Series], channels: &ChannelSet, steps: usize, stride: usize, held_out: HeldOut, held_out_fraction: f64, seed: u64) -> Result<Split, DetectorError> {
+pub fn fitting_and_held_out(
+    series: &[&Series],
+    channels: &ChannelSet,
+    steps: usize,
+    stride: usize,
+    held_out: HeldOut,
+    held_out_fraction: f64,
+    seed: u64,
+) -> Result<Split, DetectorError> {
     let normal = normal_chunks_placed(series, channels, steps, steps, 0)?;
     // c is chosen on chunks that start where a test series' chunks do (every `steps`
     // samples): a last chunk aligned to a series' end starts elsewhere, and for a model
@@ -295,11 +333,18 @@ mod tests {
         let channels = ChannelSet::of_columns("all", &["a".into(), "b".into()]).expect("channels");
         let plain = fitting_and_held_out(&[&s], &channels, 10, 10, HeldOut::Random, 0.3, 1).expect("split");
         let (plain_fit, plain_held) = (plain.fitting, plain.held_out);
-        assert!(plain.held_out_places.iter().zip(&plain_held).all(|(p, w)| w.times_s[0] == s.time_s[p.start]), "the places are the held-out chunks'");
+        assert!(
+            plain.held_out_places.iter().zip(&plain_held).all(|(p, w)| w.times_s[0] == s.time_s[p.start]),
+            "the places are the held-out chunks'"
+        );
         assert_eq!(plain_fit.len() + plain_held.len(), 20, "non-overlapping chunks, split");
         let split = fitting_and_held_out(&[&s], &channels, 10, 2, HeldOut::Random, 0.3, 1).expect("split");
         let (fit, held) = (split.fitting, split.held_out);
-        assert_eq!(held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), plain_held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(), "the same chunks held out");
+        assert_eq!(
+            held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(),
+            plain_held.iter().map(|w| w.times_s[0]).collect::<Vec<_>>(),
+            "the same chunks held out"
+        );
         assert!(fit.len() > 2 * plain_fit.len(), "many more fitting chunks: {} against {}", fit.len(), plain_fit.len());
         for f in &fit {
             let (a, b) = (f.times_s[0], f.times_s[9]);

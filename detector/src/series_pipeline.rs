@@ -88,7 +88,12 @@ impl SeriesPipeline {
             ThresholdKind::StateBased => &self.state_based,
             ThresholdKind::Fixed => &self.fixed,
         };
-        threshold.as_ref().ok_or_else(|| DetectorError::param("threshold", format!("the study that saved this model did not run the {kind:?} threshold (methods lstm_vae / lstm_vae_fixed)")))
+        threshold.as_ref().ok_or_else(|| {
+            DetectorError::param(
+                "threshold",
+                format!("the study that saved this model did not run the {kind:?} threshold (methods lstm_vae / lstm_vae_fixed)"),
+            )
+        })
     }
 
     /// The c of `kind`.
@@ -200,13 +205,27 @@ impl<'a> SeriesStream<'a> {
     /// with `baseline_rows` training rows (the pipeline's `training_rows` when not
     /// given), which are not scored. What a stream cannot do as the study did is refused
     /// by name.
-    pub fn new(detector: &'a LstmVaeDetector, kind: ThresholdKind, c: Option<f64>, baseline_rows: Option<usize>) -> Result<SeriesStream<'a>, DetectorError> {
-        let pipeline = detector.pipeline.as_ref().ok_or_else(|| DetectorError::param("model", "has no point-wise pipeline (a point-wise study's checkpoint has one)"))?;
+    pub fn new(
+        detector: &'a LstmVaeDetector,
+        kind: ThresholdKind,
+        c: Option<f64>,
+        baseline_rows: Option<usize>,
+    ) -> Result<SeriesStream<'a>, DetectorError> {
+        let pipeline = detector
+            .pipeline
+            .as_ref()
+            .ok_or_else(|| DetectorError::param("model", "has no point-wise pipeline (a point-wise study's checkpoint has one)"))?;
         if pipeline.warmup > 0 {
-            return Err(DetectorError::param("pointwise.warmup_fraction", "the study scored overlapping chunks; a stream scores chunks one after the other (refit with warmup_fraction = 0)"));
+            return Err(DetectorError::param(
+                "pointwise.warmup_fraction",
+                "the study scored overlapping chunks; a stream scores chunks one after the other (refit with warmup_fraction = 0)",
+            ));
         }
         if pipeline.relative_steps > 0 && pipeline.held_out != HeldOut::Later {
-            return Err(DetectorError::param("pointwise.held_out", "relative margins start from a run's held-out chunks, which `random` draws across all runs; a stream knows only its own (refit with held_out = \"later\")"));
+            return Err(DetectorError::param(
+                "pointwise.held_out",
+                "relative margins start from a run's held-out chunks, which `random` draws across all runs; a stream knows only its own (refit with held_out = \"later\")",
+            ));
         }
         let threshold = pipeline.threshold(kind)?;
         let c = c.unwrap_or(threshold.c);
@@ -214,10 +233,22 @@ impl<'a> SeriesStream<'a> {
         if pipeline.per_run && baseline_rows < 2 {
             return Err(DetectorError::param(
                 "baseline_rows",
-                format!("the study standardised each run by its own training rows; say how many rows each run begins with (--baseline-rows N, at least 2; got {baseline_rows})"),
+                format!(
+                    "the study standardised each run by its own training rows; say how many rows each run begins with (--baseline-rows N, at least 2; got {baseline_rows})"
+                ),
             ));
         }
-        Ok(SeriesStream { detector, pipeline, kind, c, scales: &threshold.scales, baseline_rows, baseline: Vec::new(), scoring: None, step: 0 })
+        Ok(SeriesStream {
+            detector,
+            pipeline,
+            kind,
+            c,
+            scales: &threshold.scales,
+            baseline_rows,
+            baseline: Vec::new(),
+            scoring: None,
+            step: 0,
+        })
     }
 
     /// The c alarms are raised above.
@@ -260,10 +291,17 @@ impl<'a> SeriesStream<'a> {
         let p = self.pipeline;
         let transform = match &p.pooled {
             Some(pooled) => pooled.clone(),
-            None => RunTransform::fit(&self.baseline, p.whiten).ok_or_else(|| DetectorError::NotEnoughData(format!("{} training rows: too few for a run's transform", self.baseline.len())))?,
+            None => RunTransform::fit(&self.baseline, p.whiten).ok_or_else(|| {
+                DetectorError::NotEnoughData(format!("{} training rows: too few for a run's transform", self.baseline.len()))
+            })?,
         };
-        let histories = if p.relative_steps > 0 && !self.baseline.is_empty() { self.held_out_margins(&transform)? } else { vec![Vec::new(); self.scales.len()] };
-        let filters = self.scales.iter().zip(&histories).map(|(s, history)| MarginFilter::new(s.steps, p.relative_steps, history)).collect();
+        let histories = if p.relative_steps > 0 && !self.baseline.is_empty() {
+            self.held_out_margins(&transform)?
+        } else {
+            vec![Vec::new(); self.scales.len()]
+        };
+        let filters =
+            self.scales.iter().zip(&histories).map(|(s, history)| MarginFilter::new(s.steps, p.relative_steps, history)).collect();
         Ok(Scoring { transform, stream: self.detector.stream_with_c(self.kind, 0.0), filters })
     }
 
@@ -306,7 +344,11 @@ mod tests {
         let history: Vec<f64> = (0..90).map(|i| value(i + 500)).collect();
         let margins: Vec<f64> = (0..300).map(value).collect();
         for (smooth_steps, relative_steps) in [(1, 0), (3, 0), (1, 50), (3, 50), (5, 200), (4, 7)] {
-            let want = if relative_steps == 0 { smooth(&margins, smooth_steps) } else { relative(&smooth(&margins, smooth_steps), &history, relative_steps) };
+            let want = if relative_steps == 0 {
+                smooth(&margins, smooth_steps)
+            } else {
+                relative(&smooth(&margins, smooth_steps), &history, relative_steps)
+            };
             let mut filter = MarginFilter::new(smooth_steps, relative_steps, &history);
             let got: Vec<f64> = margins.iter().map(|&m| filter.push(m)).collect();
             assert_eq!(got, want, "smooth {smooth_steps}, relative {relative_steps}");

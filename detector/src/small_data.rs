@@ -97,10 +97,15 @@ pub fn plan(fit_chunks: usize, stride: usize, steps: usize, train_stride: usize,
     let train = train.len().max(1);
     let batch_size = training.batch_size.min(train.div_ceil(MIN_BATCHES_PER_EPOCH)).max(1);
     let updates_per_epoch = train.div_ceil(batch_size);
-    let patience = if train < SMALL_TRAIN_SEQUENCES { training.patience.max(MIN_PATIENCE_UPDATES.div_ceil(updates_per_epoch)) } else { training.patience };
+    let patience = if train < SMALL_TRAIN_SEQUENCES {
+        training.patience.max(MIN_PATIENCE_UPDATES.div_ceil(updates_per_epoch))
+    } else {
+        training.patience
+    };
     let max_epochs = training.max_epochs.max(2 * patience);
     let study_stride = if train_stride == 0 { steps } else { train_stride };
-    let adapted = stride != study_stride || batch_size != training.batch_size || patience != training.patience || max_epochs != training.max_epochs;
+    let adapted =
+        stride != study_stride || batch_size != training.batch_size || patience != training.patience || max_epochs != training.max_epochs;
     FitPlan { stride, fit_chunks, batch_size, patience, max_epochs, adapted }
 }
 
@@ -109,7 +114,14 @@ pub fn plan(fit_chunks: usize, stride: usize, steps: usize, train_stride: usize,
 pub fn as_given(fit_chunks: usize, steps: usize, train_stride: usize, training: &TrainingConfig) -> FitPlan {
     let stride = if train_stride == 0 { steps } else { train_stride };
     let batch_size = training.batch_size.min(fit_chunks).max(1);
-    FitPlan { stride, fit_chunks, batch_size, patience: training.patience, max_epochs: training.max_epochs, adapted: batch_size != training.batch_size }
+    FitPlan {
+        stride,
+        fit_chunks,
+        batch_size,
+        patience: training.patience,
+        max_epochs: training.max_epochs,
+        adapted: batch_size != training.batch_size,
+    }
 }
 
 impl FitPlan {

@@ -11,8 +11,8 @@ use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 
 use crate::error::DetectorError;
-use crate::rbf_sum::RbfSum;
 use crate::lstm_vae::ThresholdConfig;
+use crate::rbf_sum::RbfSum;
 use crate::sampling::{records, subsample};
 
 /// The expected score as a function of the latent state. The SVR is fitted on
@@ -70,7 +70,15 @@ impl StateThreshold {
             .gaussian_kernel(1.0 / config.svr_gamma)
             .fit(&Dataset::new(records, targets))
             .map_err(|e| DetectorError::Svr(e.to_string()))?;
-        Ok(StateThreshold { svr, score_mean, score_std, latent, fitted_points: chosen.len(), available_points: n, prepared: Prepared::default() })
+        Ok(StateThreshold {
+            svr,
+            score_mean,
+            score_std,
+            latent,
+            fitted_points: chosen.len(),
+            available_points: n,
+            prepared: Prepared::default(),
+        })
     }
 
     /// The expected score at latent state `z`.
@@ -193,7 +201,8 @@ mod tests {
         let fitted = StateThreshold::fit(&z, &scores, &ThresholdConfig::default(), 7).expect("fit");
         let loaded: StateThreshold = serde_json::from_str(&serde_json::to_string(&fitted).expect("save")).expect("load");
         assert_eq!(loaded, fitted);
-        let probes: Vec<Vec<f32>> = z.iter().take(50).cloned().chain((0..50).map(|i| (0..3).map(|k| 5.0 * value(i + 101 * k)).collect())).collect();
+        let probes: Vec<Vec<f32>> =
+            z.iter().take(50).cloned().chain((0..50).map(|i| (0..3).map(|k| 5.0 * value(i + 101 * k)).collect())).collect();
         let scale = fitted.score_std * (fitted.svr.alpha.iter().map(|a| a.abs()).sum::<f64>() + fitted.svr.rho.abs());
         for p in &probes {
             let (linfa, got) = (fitted.expected_by_linfa(p), fitted.expected(p));

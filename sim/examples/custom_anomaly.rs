@@ -33,10 +33,7 @@ impl AnomalyType for SpoonSlip {
         0.05
     }
     fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
-        Box::new(Slip {
-            window,
-            sag_n: magnitude,
-        })
+        Box::new(Slip { window, sag_n: magnitude })
     }
 }
 
@@ -61,29 +58,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/custom_anomaly.toml");
     let scenario = Scenario::load(&path)?;
     let scene = Scene::for_scenario(&scenario)?;
-    for spec in population::executions(&scenario)
-        .into_iter()
-        .filter(|s| s.anomaly.is_some())
-    {
+    for spec in population::executions(&scenario).into_iter().filter(|s| s.anomaly.is_some()) {
         let with = execution::simulate(&scene, &spec)?;
-        let without = execution::simulate(
-            &scene,
-            &ExecutionSpec {
-                anomaly: None,
-                ..spec.clone()
-            },
-        )?;
+        let without = execution::simulate(&scene, &ExecutionSpec { anomaly: None, ..spec.clone() })?;
         let onset_s = with.label.onset_s.unwrap_or(0.0);
         // The largest F/T difference the anomaly makes, before its onset (none) and after.
         let diff = |after: bool| {
-            let pairs = with
-                .samples
-                .iter()
-                .zip(&without.samples)
-                .filter(|(a, _)| (a.time_s >= onset_s) == after);
-            pairs
-                .flat_map(|(a, b)| (1..4).map(move |c| (a.signals[c] - b.signals[c]).abs()))
-                .fold(0.0, f64::max)
+            let pairs = with.samples.iter().zip(&without.samples).filter(|(a, _)| (a.time_s >= onset_s) == after);
+            pairs.flat_map(|(a, b)| (1..4).map(move |c| (a.signals[c] - b.signals[c]).abs())).fold(0.0, f64::max)
         };
         let kind = with.label.anomaly_type.as_deref().unwrap_or("");
         println!(

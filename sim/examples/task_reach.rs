@@ -51,7 +51,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut results = Vec::new();
     for k in 0..=tries {
-        let rest: [f64; 7] = if k == 0 { robot.file.task.rest_posture_rad } else { std::array::from_fn(|i| rng.random_range(limits[i][0] * 0.8..=limits[i][1] * 0.8)) };
+        let rest: [f64; 7] = if k == 0 {
+            robot.file.task.rest_posture_rad
+        } else {
+            std::array::from_fn(|i| rng.random_range(limits[i][0] * 0.8..=limits[i][1] * 0.8))
+        };
         let mut ik = IkSolver::new(m, ids.into(), IkParams::default(), rest);
         let mut q = rest;
         let (mut worst, mut margin, mut travel) = (0.0_f64, f64::INFINITY, 0.0);
@@ -76,7 +80,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("given rest: residual {:.4} m, margin {:.2} rad", results[0].0, results[0].1);
     results.sort_by(|a, b| (a.0 > 0.002, -a.1).partial_cmp(&(b.0 > 0.002, -b.1)).unwrap_or(std::cmp::Ordering::Equal));
     for (worst, margin, travel, rest, _) in results.iter().take(8) {
-        println!("residual {worst:.4} m, margin {margin:.2} rad, travel {travel:.2} rad: rest {:?}", rest.map(|v| (v * 100.0).round() / 100.0));
+        println!(
+            "residual {worst:.4} m, margin {margin:.2} rad, travel {travel:.2} rad: rest {:?}",
+            rest.map(|v| (v * 100.0).round() / 100.0)
+        );
     }
     Ok(())
 }

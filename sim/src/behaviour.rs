@@ -130,11 +130,8 @@ impl Behaviour {
         };
         let correction = self.correction_at(t_s);
         let breathing = self.spec.breathing_m * (TAU * self.breathing_hz * t_s + self.breathing_phase).sin();
-        let chewing = if t_s < self.take.chewing_until_s {
-            CHEWING_HEAD_M * (TAU * self.take.traits.chewing_hz() * t_s).sin()
-        } else {
-            0.0
-        };
+        let chewing =
+            if t_s < self.take.chewing_until_s { CHEWING_HEAD_M * (TAU * self.take.traits.chewing_hz() * t_s).sin() } else { 0.0 };
         [
             self.wander_m[0] + correction[0] + breathing - self.lean_m,
             self.wander_m[1] + correction[1],

@@ -24,10 +24,7 @@ pub struct ExactClock {
 impl ExactClock {
     /// Ticks every `period_steps` steps.
     pub fn new(period_steps: usize) -> Self {
-        ExactClock {
-            period_steps: period_steps.max(1),
-            next_step: 0,
-        }
+        ExactClock { period_steps: period_steps.max(1), next_step: 0 }
     }
 }
 
@@ -56,14 +53,7 @@ pub struct JitteredClock {
 impl JitteredClock {
     /// Ticks every `period_steps` steps of `dt_s` nominally, late by `spec`'s jitter drawn from `rng`.
     pub fn new(period_steps: usize, dt_s: f64, spec: ClockSpec, rng: ChaCha8Rng) -> Self {
-        let mut clock = JitteredClock {
-            period_steps: period_steps.max(1),
-            dt_s,
-            tick: 0,
-            next_step: 0,
-            spec,
-            rng,
-        };
+        let mut clock = JitteredClock { period_steps: period_steps.max(1), dt_s, tick: 0, next_step: 0, spec, rng };
         clock.next_step = clock.step_of(0);
         clock
     }
@@ -74,8 +64,7 @@ impl JitteredClock {
         let spec = &self.spec;
         let n: f64 = StandardNormal.sample(&mut self.rng);
         let spike = if self.rng.random::<f64>() < spec.spike_chance {
-            self.rng
-                .random_range(spec.spike_s[0]..=spec.spike_s[1].max(spec.spike_s[0]))
+            self.rng.random_range(spec.spike_s[0]..=spec.spike_s[1].max(spec.spike_s[0]))
         } else {
             0.0
         };
@@ -109,12 +98,7 @@ mod tests {
         let ticks: Vec<usize> = (0..1000).filter(|&s| exact.due(s)).collect();
         assert_eq!(ticks, (0..40).map(|k| k * 25).collect::<Vec<_>>());
 
-        let spec = ClockSpec {
-            jitter_s: 0.001,
-            spike_chance: 0.02,
-            spike_s: [0.01, 0.02],
-            ..ClockSpec::default()
-        };
+        let spec = ClockSpec { jitter_s: 0.001, spike_chance: 0.02, spike_s: [0.01, 0.02], ..ClockSpec::default() };
         let mut real = JitteredClock::new(25, 0.002, spec, stream_rng(9, 9));
         let ticks: Vec<usize> = (0..2_500_000).filter(|&s| real.due(s)).collect();
         assert_eq!(ticks.len(), 100_000, "one tick per period");

@@ -3,11 +3,11 @@
 
 use crate::error::SimError;
 use crate::execution::{self, ArmStart, Observer, Simulated, TaskTiming};
-use crate::session_starts::{NoStart, SessionStarts};
 use crate::population::ExecutionSpec;
 use crate::population::Population;
 use crate::scenario::Scenario;
 use crate::scene::Scene;
+use crate::session_starts::{NoStart, SessionStarts};
 use feedlab_dataset::{Execution, Manifest, Source};
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -18,12 +18,7 @@ pub type ObserverFactory<'a> = dyn Fn(&ExecutionSpec) -> Option<Box<dyn Observer
 
 /// Simulates every execution of `scenario` on `jobs` threads, calling `progress` with
 /// the number finished so far. Results are in execution-id order.
-pub fn run(
-    scenario: &Scenario,
-    scene: &Scene,
-    jobs: usize,
-    progress: &(dyn Fn(usize) + Sync),
-) -> Result<Vec<Execution>, SimError> {
+pub fn run(scenario: &Scenario, scene: &Scene, jobs: usize, progress: &(dyn Fn(usize) + Sync)) -> Result<Vec<Execution>, SimError> {
     let population = Population::new(scenario);
     let ids: Vec<usize> = (0..population.len()).collect();
     let mut out = Vec::with_capacity(ids.len());
@@ -119,12 +114,7 @@ fn simulate_recorded(
 /// Simulates execution `id` of `population` as its dataset holds it (a planning robot's
 /// later executions of a session start where the previous one ended: those are simulated
 /// first), showing each sample to `observer`.
-pub fn simulate_one(
-    population: &Population,
-    id: usize,
-    scene: &Scene,
-    observer: Option<&mut dyn Observer>,
-) -> Result<Execution, SimError> {
+pub fn simulate_one(population: &Population, id: usize, scene: &Scene, observer: Option<&mut dyn Observer>) -> Result<Execution, SimError> {
     let starts = SessionStarts::new(population, scene, &[]);
     let start = match starts.start_of(id, &AtomicBool::new(false)) {
         Ok(start) => start,

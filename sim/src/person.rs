@@ -68,17 +68,8 @@ impl Person {
             let n: f64 = StandardNormal.sample(rng);
             *v = a * *v + drive * n;
         }
-        let sway = |i: usize| {
-            p.head_sway_m * (TAU * p.head_sway_hz * self.sway_ratio[i] * t_s + self.sway_phase[i]).sin()
-        };
-        [
-            sway(0),
-            sway(1),
-            0.5 * sway(2),
-            p.head_yaw_rad + self.tremor[0],
-            p.head_pitch_rad + self.tremor[1],
-            self.tremor[2],
-        ]
+        let sway = |i: usize| p.head_sway_m * (TAU * p.head_sway_hz * self.sway_ratio[i] * t_s + self.sway_phase[i]).sin();
+        [sway(0), sway(1), 0.5 * sway(2), p.head_yaw_rad + self.tremor[0], p.head_pitch_rad + self.tremor[1], self.tremor[2]]
     }
 
     /// Lip forces (upper, lower) in N at `t_s`, given the spoon tip's distance to the

@@ -191,7 +191,7 @@ impl<'a> Population<'a> {
         let set_index = self.starts.partition_point(|&start| start <= id).saturating_sub(1);
         let n_people = f.set[set_index].participants.len();
         let round = (id - self.starts[set_index]) / n_people;
-        (round as u32 % f.realism.session.executions > 0).then(|| id - n_people)
+        (!(round as u32).is_multiple_of(f.realism.session.executions)).then(|| id - n_people)
     }
 
     /// Execution `id` (`id < len()`).

@@ -192,17 +192,14 @@ pub struct Scenario {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, SimError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|error| SimError::Io { path: path.to_path_buf(), error })?;
+        let text = std::fs::read_to_string(path).map_err(|error| SimError::Io { path: path.to_path_buf(), error })?;
         Scenario::parse(path, &text)
     }
 
     /// Parses and checks scenario text; `path` names it in errors and anchors `scene`.
     pub fn parse(path: &Path, text: &str) -> Result<Scenario, SimError> {
-        let file: ScenarioFile = toml::from_str(text).map_err(|e| SimError::ScenarioSyntax {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let file: ScenarioFile = toml::from_str(text)
+            .map_err(|e| SimError::ScenarioSyntax { path: path.to_path_buf(), message: e.to_string().trim_end().to_string() })?;
         let base = path.parent().unwrap_or(Path::new("."));
         let scene_path = base.join(&file.scene);
         let robot_path = if file.robot.ends_with(".toml") {
@@ -256,10 +253,9 @@ impl Scenario {
         ];
         for (key, range, lo, hi) in ranges {
             if range.lo < lo || range.hi > hi {
-                return Err(self.error(
-                    format!("population.{key}"),
-                    format!("[{}, {}] is outside the supported [{lo}, {hi}]", range.lo, range.hi),
-                ));
+                return Err(
+                    self.error(format!("population.{key}"), format!("[{}, {}] is outside the supported [{lo}, {hi}]", range.lo, range.hi))
+                );
             }
         }
         Ok(())
@@ -326,10 +322,9 @@ impl Scenario {
                 return Err(self.error(key("participants"), "must name at least one participant"));
             }
             if let Some(&bad) = set.participants.iter().find(|&&p| p >= f.population.participants) {
-                return Err(self.error(
-                    key("participants"),
-                    format!("participant {bad} is not in a population of {}", f.population.participants),
-                ));
+                return Err(
+                    self.error(key("participants"), format!("participant {bad} is not in a population of {}", f.population.participants))
+                );
             }
             for (list, k, known) in [
                 (&set.foods, "foods", f.food.iter().map(|x| x.name.as_str()).collect::<BTreeSet<_>>()),

@@ -31,14 +31,7 @@ pub struct Session {
 impl Session {
     /// A session with no differences (a 35 dBA room, nothing else).
     pub fn nominal() -> Self {
-        Session {
-            room_dba: 35.0,
-            hvac_dba: None,
-            speech_per_s: 0.0,
-            seat_m: [0.0; 3],
-            traits: Traits::ONE,
-            bowl_m: [0.0; 2],
-        }
+        Session { room_dba: 35.0, hvac_dba: None, speech_per_s: 0.0, seat_m: [0.0; 3], traits: Traits::ONE, bowl_m: [0.0; 2] }
     }
 
     /// Draws session `index` of `participant` in set `set_index` from the scenario's seed.

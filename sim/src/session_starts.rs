@@ -72,11 +72,7 @@ impl<'a> SessionStarts<'a> {
                 return Err(NoStart::Stopped);
             }
             // Timed, so a stop that nobody announces is still seen.
-            slots = self
-                .changed
-                .wait_timeout(slots, Duration::from_millis(50))
-                .unwrap_or_else(PoisonError::into_inner)
-                .0;
+            slots = self.changed.wait_timeout(slots, Duration::from_millis(50)).unwrap_or_else(PoisonError::into_inner).0;
         }
     }
 

@@ -42,9 +42,6 @@ impl Segment {
             Profile::MinJerk => u * u * u * (10.0 - 15.0 * u + 6.0 * u * u),
             Profile::Linear => u,
         };
-        Pose {
-            position_m: self.from.position_m.lerp(&self.to.position_m, s),
-            rotation: self.from.rotation.slerp(&self.to.rotation, s),
-        }
+        Pose { position_m: self.from.position_m.lerp(&self.to.position_m, s), rotation: self.from.rotation.slerp(&self.to.rotation, s) }
     }
 }

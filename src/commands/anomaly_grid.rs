@@ -3,8 +3,8 @@
 //! onset marked.
 
 use crate::plot::{Band, Chart, Figure, Line, Rgb, extent};
-use feedlab_dataset::channels::{FEATURES, SIGNALS};
 use feedlab_dataset::Execution;
+use feedlab_dataset::channels::{FEATURES, SIGNALS};
 use std::collections::BTreeMap;
 
 const BAND: Rgb = [120, 150, 200];
@@ -81,18 +81,15 @@ impl Examples {
 /// Draws the grid (anomaly types down, channels across); `None` when the dataset has
 /// no anomalies.
 pub fn draw(picked: &Examples, raw: bool) -> Option<Figure> {
-    let channels: Vec<(&str, &str)> = if raw { SIGNALS.iter().map(|c| (c.name, c.unit)).collect() } else { FEATURES.iter().map(|c| (c.name, c.unit)).collect() };
+    let channels: Vec<(&str, &str)> =
+        if raw { SIGNALS.iter().map(|c| (c.name, c.unit)).collect() } else { FEATURES.iter().map(|c| (c.name, c.unit)).collect() };
     let examples = &picked.anomalous;
     if examples.is_empty() {
         return None;
     }
     // The nominal band comes from normal executions of the examples' sets.
-    let nominal: Vec<&Execution> = picked
-        .normal
-        .iter()
-        .filter(|(set, _)| examples.values().any(|a| &a.info.set == *set))
-        .flat_map(|(_, kept)| kept.iter())
-        .collect();
+    let nominal: Vec<&Execution> =
+        picked.normal.iter().filter(|(set, _)| examples.values().any(|a| &a.info.set == *set)).flat_map(|(_, kept)| kept.iter()).collect();
     let bands: Vec<_> = (0..channels.len()).map(|c| band(&nominal, raw, c)).collect();
     let mut charts = Vec::new();
     for example in examples.values() {

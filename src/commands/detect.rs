@@ -31,9 +31,17 @@ impl Adaptation {
             anyhow::bail!("--adapt re-centres the checkpoint's calibrated c; it cannot be combined with --c");
         }
         let Some(across) = &detector.calibration.across_people else {
-            anyhow::bail!("--adapt needs a checkpoint whose c was chosen across people (`feedlab train` on a dataset of 2 or more participants, threshold.cross_fit_groups ≥ 2)");
+            anyhow::bail!(
+                "--adapt needs a checkpoint whose c was chosen across people (`feedlab train` on a dataset of 2 or more participants, threshold.cross_fit_groups ≥ 2)"
+            );
         };
-        Ok(Adaptation { k, pool_median: across.pool_median(kind), statistics: Vec::new(), margins: Vec::new(), min_steps: detector.config.threshold.min_alarm_steps })
+        Ok(Adaptation {
+            k,
+            pool_median: across.pool_median(kind),
+            statistics: Vec::new(),
+            margins: Vec::new(),
+            min_steps: detector.config.threshold.min_alarm_steps,
+        })
     }
 
     /// At an execution's end: the adapted c once the k-th execution has ended.
@@ -63,15 +71,25 @@ enum Monitor<'a> {
 }
 
 impl<'a> Monitor<'a> {
-    fn new(detector: &'a LstmVaeDetector, kind: ThresholdKind, c: Option<f64>, adapt: Option<usize>, baseline_rows: Option<usize>) -> Result<Monitor<'a>> {
+    fn new(
+        detector: &'a LstmVaeDetector,
+        kind: ThresholdKind,
+        c: Option<f64>,
+        adapt: Option<usize>,
+        baseline_rows: Option<usize>,
+    ) -> Result<Monitor<'a>> {
         if detector.pipeline.is_some() {
             if adapt.is_some() {
-                anyhow::bail!("--adapt re-centres a feeding checkpoint's c on a person; this model is a point-wise study's, whose runs begin with their training rows instead (--baseline-rows N)");
+                anyhow::bail!(
+                    "--adapt re-centres a feeding checkpoint's c on a person; this model is a point-wise study's, whose runs begin with their training rows instead (--baseline-rows N)"
+                );
             }
             return Ok(Monitor::Series(Box::new(SeriesStream::new(detector, kind, c, baseline_rows)?)));
         }
         if baseline_rows.is_some() {
-            anyhow::bail!("--baseline-rows: the model carries no point-wise pipeline (a point-wise study saves one with each LSTM-VAE, in OUT/models)");
+            anyhow::bail!(
+                "--baseline-rows: the model carries no point-wise pipeline (a point-wise study saves one with each LSTM-VAE, in OUT/models)"
+            );
         }
         let adaptation = adapt.map(|k| Adaptation::new(detector, kind, k, c.is_some())).transpose()?;
         let c = c.unwrap_or(detector.calibration.c(kind));
@@ -140,9 +158,10 @@ pub fn run(model: &Path, fixed: bool, c: Option<f64>, adapt: Option<usize>, base
     // Where each model channel sits among the input's columns.
     let mut position = Vec::with_capacity(names.len());
     for name in names {
-        let i = columns.iter().position(|c| c == name).with_context(|| {
-            format!("line 1: the header lacks channel `{name}` (the model reads: {})", names.join(","))
-        })?;
+        let i = columns
+            .iter()
+            .position(|c| c == name)
+            .with_context(|| format!("line 1: the header lacks channel `{name}` (the model reads: {})", names.join(",")))?;
         position.push(i);
     }
     let time_column = columns.iter().position(|c| *c == TIME_COLUMN);

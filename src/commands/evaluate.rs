@@ -78,13 +78,18 @@ pub fn pooled(external: &[External], study: &folds::Study) -> Result<Pooled> {
                 pools.entry(*of).or_default().push(alarm_statistic(margin, calibrating.min_alarm_steps));
             }
         }
-        let cross_fitted: BTreeMap<u32, CalibratedC> = pools.iter().map(|(fold, pool)| (*fold, CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate))).collect();
+        let cross_fitted: BTreeMap<u32, CalibratedC> =
+            pools.iter().map(|(fold, pool)| (*fold, CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate))).collect();
         let own = scores.own_threshold.then_some(CalibratedC::given(0.0, calibrating.target_false_alarm_rate));
         let mut margins = Vec::with_capacity(order.len());
         let mut calibrated = Vec::with_capacity(order.len());
         for e in &order {
             let id = e.info.execution_id;
-            let fold = u32::try_from(participants.binary_search(&e.info.participant_id).map_err(|_| anyhow::anyhow!("participant {} has no fold", e.info.participant_id))?)?;
+            let fold = u32::try_from(
+                participants
+                    .binary_search(&e.info.participant_id)
+                    .map_err(|_| anyhow::anyhow!("participant {} has no fold", e.info.participant_id))?,
+            )?;
             let (Some(times), Some(margin)) = (expected.executions.get(&(fold, id)), scores.margins.get(&(fold, id))) else {
                 anyhow::bail!("execution {id} lost its scores (a bug: the reader checked every execution)");
             };

@@ -2,8 +2,8 @@
 //! every input, and write the report.
 
 use super::evaluate::External;
-use crate::experiment::config::Experiment;
 use crate::experiment::ablation;
+use crate::experiment::config::Experiment;
 use crate::experiment::results::{Ablation, Comparison, DatasetInfo, MethodId, Results, Row, TransferDifference};
 use crate::experiment::{folds, report, series_report, series_study};
 use crate::recording::RecordArgs;
@@ -27,7 +27,10 @@ pub fn run(path: &Path, out: Option<&Path>, jobs: usize, record: &RecordArgs) ->
     let exp = Experiment::load(path)?;
     let out = exp.out_dir(out);
     if exp.kind == Kind::Series {
-        anyhow::bail!("{} is an imported series dataset: its results are point-wise, and the regression gate reads feeding studies", exp.dataset.display());
+        anyhow::bail!(
+            "{} is an imported series dataset: its results are point-wise, and the regression gate reads feeding studies",
+            exp.dataset.display()
+        );
     }
     run_feeding(&exp, &out, jobs, record, &[])
 }
@@ -43,7 +46,11 @@ pub(crate) fn run_series(exp: &Experiment, out: &Path, jobs: usize, record: &Rec
             std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
         }
         model.detector.save(&dir, true)?;
-        println!("model: {} (the LSTM-VAE of input `{}` with the study's pipeline and c: `feedlab detect --model` streams it as the study scored)", dir.display(), model.input);
+        println!(
+            "model: {} (the LSTM-VAE of input `{}` with the study's pipeline and c: `feedlab detect --model` streams it as the study scored)",
+            dir.display(),
+            model.input
+        );
     }
     if let Some(recording) = record.open(crate::recording::series::blueprint(dataset.of_set(feedlab_dataset::series::TEST_SET)))? {
         crate::recording::series::log(&recording.stream, &dataset, &scores)?;
@@ -81,7 +88,13 @@ struct Pair<'p> {
 
 impl<'p> Pair<'p> {
     fn study<'a>(&'a self, exp: &'a Experiment) -> folds::Study<'a> {
-        folds::Study { inputs: &self.inputs, tested: &self.test.set, dataset_key: &self.key, methods: self.methods, ..self.train.study(exp) }
+        folds::Study {
+            inputs: &self.inputs,
+            tested: &self.test.set,
+            dataset_key: &self.key,
+            methods: self.methods,
+            ..self.train.study(exp)
+        }
     }
 }
 
@@ -89,7 +102,13 @@ impl<'p> Pair<'p> {
 /// (training robot, test robot) pair, rows labelled `INPUT_TRAIN_to_TEST`.
 fn pairs<'p>(exp: &'p Experiment, main: &'p Prepared, other: Option<&'p Prepared>) -> Vec<Pair<'p>> {
     let (Some(t), Some(other)) = (&exp.transfer, other) else {
-        return vec![Pair { inputs: exp.inputs.clone(), train: main, test: main, key: main.dataset_key.clone(), methods: &exp.file.methods }];
+        return vec![Pair {
+            inputs: exp.inputs.clone(),
+            train: main,
+            test: main,
+            key: main.dataset_key.clone(),
+            methods: &exp.file.methods,
+        }];
     };
     let (a, b) = (t.name.as_str(), t.other.as_str());
     // Within each robot, then across.
@@ -124,7 +143,10 @@ impl Prepared {
             }
             println!("generating {} from {}", dir.display(), scenario.display());
             let record = RecordArgs::default();
-            super::generate::run(&super::generate::GenerateArgs { scenario_text: text, ..super::generate::GenerateArgs::whole(scenario, dir, jobs, &record) })?;
+            super::generate::run(&super::generate::GenerateArgs {
+                scenario_text: text,
+                ..super::generate::GenerateArgs::whole(scenario, dir, jobs, &record)
+            })?;
         }
         let reader = feedlab_dataset::store::Reader::open(dir).with_context(|| format!("reading {}", dir.display()))?;
         let manifest = reader.manifest.clone();
@@ -164,7 +186,11 @@ impl Prepared {
         let calibration = &exp.file.evaluation.calibration;
         // One target: the LSTM-VAE's own c (reported beside the cross-fitted one) aims at the study's.
         settings.lstm_vae.threshold.target_false_alarm_rate = calibration.target_false_alarm_rate;
-        let calibrating = folds::Calibrating { groups: calibration.groups, target_false_alarm_rate: calibration.target_false_alarm_rate, min_alarm_steps: k };
+        let calibrating = folds::Calibrating {
+            groups: calibration.groups,
+            target_false_alarm_rate: calibration.target_false_alarm_rate,
+            min_alarm_steps: k,
+        };
         let dataset_key = serde_json::to_string(&manifest.content_sha256)?;
         Ok(Prepared { manifest, set, pretrain, settings, dataset_key, calibrating })
     }
@@ -201,7 +227,13 @@ fn run_feeding_shard(exp: &Experiment, out: &Path, jobs: usize, shard: Shard) ->
 
 /// The leave-one-person-out study of a simulated feeding dataset, with the `external`
 /// detectors' scores beside our methods (`feedlab evaluate`).
-pub(crate) fn run_feeding(exp: &Experiment, out: &Path, jobs: usize, record: &RecordArgs, external: &[External]) -> Result<(Results, PathBuf)> {
+pub(crate) fn run_feeding(
+    exp: &Experiment,
+    out: &Path,
+    jobs: usize,
+    record: &RecordArgs,
+    external: &[External],
+) -> Result<(Results, PathBuf)> {
     let started = Instant::now();
     let prepared = Prepared::read(exp, jobs, true)?;
     let other = match &exp.transfer {
@@ -307,7 +339,13 @@ fn ablate(exp: &Experiment, real: &[Row], jobs: usize, out: &Path) -> Result<Vec
         let dir = ablation::dataset_dir(exp, part);
         println!("ablation: {} ideal, on {}", part.name(), dir.display());
         let prepared = Prepared::read_from(exp, scenario, &dir, jobs, true, Some(&text))?;
-        let pair = Pair { inputs: exp.inputs.clone(), train: &prepared, test: &prepared, key: prepared.dataset_key.clone(), methods: &ablation::METHODS };
+        let pair = Pair {
+            inputs: exp.inputs.clone(),
+            train: &prepared,
+            test: &prepared,
+            key: prepared.dataset_key.clone(),
+            methods: &ablation::METHODS,
+        };
         // Its folds have the realistic study's names: they are cached in a folder of their own.
         let cache = out.join("folds").join(format!("ideal-{}", part.name()));
         let pooled = folds::run_all(&pair.study(exp), &cache, jobs)?;
@@ -342,7 +380,8 @@ fn transfer_differences(rows: &[Row], pairs: &[Pair], exp: &Experiment) -> Vec<T
         for (a, w) in across.inputs.iter().zip(&within.inputs) {
             for m in exp.file.methods.iter().map(|&m| MethodId::Ours(m)) {
                 if let (Some(ra), Some(rw)) = (row(&a.label, &m), row(&w.label, &m)) {
-                    let difference = paired_difference(&ra.summary.statistics, &rw.summary.statistics, Positives::All, &exp.file.evaluation.bootstrap);
+                    let difference =
+                        paired_difference(&ra.summary.statistics, &rw.summary.statistics, Positives::All, &exp.file.evaluation.bootstrap);
                     out.push(TransferDifference { across: a.label.clone(), within: w.label.clone(), method: m, difference });
                 }
             }
@@ -366,7 +405,9 @@ pub fn command(target: Target, out: Option<&Path>, jobs: usize, shard: Option<Sh
     };
     let out = exp.out_dir(out);
     match (exp.kind, shard) {
-        (Kind::Series, Some(_)) => anyhow::bail!("--shard splits a feeding study's folds; a point-wise study of imported series runs in one process"),
+        (Kind::Series, Some(_)) => {
+            anyhow::bail!("--shard splits a feeding study's folds; a point-wise study of imported series runs in one process")
+        }
         (Kind::Series, None) => return run_series(&exp, &out, jobs, record, &[]),
         (Kind::Feeding, Some(shard)) => return run_feeding_shard(&exp, &out, jobs, shard),
         (Kind::Feeding, None) => {}

@@ -20,15 +20,23 @@ pub fn run(file: &Path, out: &Path, jobs: usize) -> Result<()> {
             (folds::fold_rows(&prepared.study(&exp))?, "the feeding window (phases approach and retreat) of every test execution")
         }
         Kind::Series => {
-            let dataset = feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
-            (crate::experiment::series_study::fold_rows(&dataset), "every step of every test series; a step alarms where its margin (less its own threshold) is above 0")
+            let dataset =
+                feedlab_dataset::series_store::read(&exp.dataset).with_context(|| format!("reading {}", exp.dataset.display()))?;
+            (
+                crate::experiment::series_study::fold_rows(&dataset),
+                "every step of every test series; a step alarms where its margin (less its own threshold) is above 0",
+            )
         }
     };
     feedlab_dataset::folds_file::write(out, &rows).with_context(|| format!("writing {}", out.display()))?;
     let folds = rows.iter().map(|r| r.fold + 1).max().unwrap_or(0);
     let cross_fits = rows.iter().filter(|r| r.calibrates.is_some()).map(|r| r.fold).collect::<std::collections::BTreeSet<_>>().len();
     let count = |role: Role| rows.iter().filter(|r| r.role == role).count();
-    let kinds = if cross_fits > 0 { format!(": {} of the study and {cross_fits} cross-fits, whose test scores choose each study fold's c", folds as usize - cross_fits) } else { String::new() };
+    let kinds = if cross_fits > 0 {
+        format!(": {} of the study and {cross_fits} cross-fits, whose test scores choose each study fold's c", folds as usize - cross_fits)
+    } else {
+        String::new()
+    };
     println!(
         "folds: {} ({folds} folds{kinds}; {} train, {} pretrain and {} test rows); the data: {}; in every fold, fit on its `train` rows and score {scored}",
         out.display(),

@@ -45,7 +45,9 @@ pub fn run(args: &GenerateArgs) -> Result<()> {
         scenario.file.seed = seed;
     }
     if args.force && (args.resume || args.shard.is_some()) {
-        anyhow::bail!("--force replaces a whole dataset: it does not go with --shard or --resume, which add to one (one shard must never delete another's work)");
+        anyhow::bail!(
+            "--force replaces a whole dataset: it does not go with --shard or --resume, which add to one (one shard must never delete another's work)"
+        );
     }
     let out = args.out;
     let in_place = args.resume || args.shard.is_some();
@@ -110,7 +112,10 @@ fn prepare_in_place(out: &Path) -> Result<()> {
         return Err(feedlab_dataset::DatasetError::NotOurs {
             path: out.to_path_buf(),
             what: "a dataset being generated in shards (it has no generation.json)",
-            found: format!("{} is there already", if out.join(feedlab_dataset::store::MANIFEST_FILE).is_file() { "a dataset generated in one go" } else { "other content" }),
+            found: format!(
+                "{} is there already",
+                if out.join(feedlab_dataset::store::MANIFEST_FILE).is_file() { "a dataset generated in one go" } else { "other content" }
+            ),
         }
         .into());
     }
@@ -124,7 +129,8 @@ fn run_shards(out: &Path, generation: &Generation, wanted: &[Shard], args: &Gene
     for &shard in wanted {
         let who = format!("shard {shard}");
         generation.claim(out, &who)?;
-        std::fs::create_dir_all(out.join(shards::SHARDS_DIR)).with_context(|| format!("creating {}", out.join(shards::SHARDS_DIR).display()))?;
+        std::fs::create_dir_all(out.join(shards::SHARDS_DIR))
+            .with_context(|| format!("creating {}", out.join(shards::SHARDS_DIR).display()))?;
         let _lock = WriteLock::acquire(&shard.lock_path(out))?;
         if let Some(record) = ShardRecord::read(out, shard, generation)? {
             if !args.resume {

@@ -112,7 +112,9 @@ impl Summary {
     pub fn print(&self, out: &Path, scenario: &Scenario, args: &GenerateArgs, elapsed_secs: f64) {
         let c = &self.counts;
         match args.shard {
-            Some(shard) => println!("shard {shard} of {}: written (once all shards are, run `feedlab merge {}`)", out.display(), out.display()),
+            Some(shard) => {
+                println!("shard {shard} of {}: written (once all shards are, run `feedlab merge {}`)", out.display(), out.display())
+            }
             None => println!("dataset: {}", out.display()),
         }
         println!(

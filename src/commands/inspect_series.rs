@@ -16,7 +16,15 @@ pub fn run(dir: &Path, plot: Option<&Path>) -> Result<()> {
     println!("\nseries:");
     for s in &dataset.series {
         let anomalous = s.anomalous.iter().filter(|&&a| a).count();
-        println!("  {:>3} {:<6} {:>7} samples, {:>6} anomalous in {:>3} segments  {}", s.series_id, s.set, s.len(), anomalous, s.segments().len(), s.file);
+        println!(
+            "  {:>3} {:<6} {:>7} samples, {:>6} anomalous in {:>3} segments  {}",
+            s.series_id,
+            s.set,
+            s.len(),
+            anomalous,
+            s.segments().len(),
+            s.file
+        );
     }
     println!("\nchannel ranges (all samples):");
     println!("  {:<30} {:>12} {:>12} {:>12}", "channel", "min", "mean", "max");
@@ -31,9 +39,7 @@ pub fn run(dir: &Path, plot: Option<&Path>) -> Result<()> {
         println!("  {name:<30} {lo:>12.4} {:>12.4} {hi:>12.4}", sum / n.max(1) as f64);
     }
     if let Some(path) = plot {
-        draw(&dataset)
-            .ok_or_else(|| anyhow::anyhow!("{}: no anomalous test series to plot", dir.display()))?
-            .save(path)?;
+        draw(&dataset).ok_or_else(|| anyhow::anyhow!("{}: no anomalous test series to plot", dir.display()))?.save(path)?;
         println!("\nsignal picture: {} (and {})", path.display(), path.with_extension("svg").display());
     }
     Ok(())
@@ -49,7 +55,8 @@ fn draw(dataset: &SeriesDataset) -> Option<Figure> {
     let lanes = names.len().min(8);
     let t = |k: usize| s.time_s.get(k).copied().unwrap_or(k as f64);
     let duration = t(s.len().saturating_sub(1));
-    let spans: Vec<(f64, f64, Rgb)> = s.segments().into_iter().map(|seg| (t(seg.start), t(seg.end.saturating_sub(1)).max(t(seg.start) + 1e-9), [214, 39, 40])).collect();
+    let spans: Vec<(f64, f64, Rgb)> =
+        s.segments().into_iter().map(|seg| (t(seg.start), t(seg.end.saturating_sub(1)).max(t(seg.start) + 1e-9), [214, 39, 40])).collect();
     let charts = names
         .iter()
         .take(lanes)
@@ -64,7 +71,11 @@ fn draw(dataset: &SeriesDataset) -> Option<Figure> {
         .collect();
     Some(Figure {
         size: (1400, 60 + 200 * lanes as u32),
-        title: format!("series {} ({}): labelled anomalies shaded", s.series_id, Path::new(&s.file).file_name().map_or(s.file.as_str(), |n| n.to_str().unwrap_or(&s.file))),
+        title: format!(
+            "series {} ({}): labelled anomalies shaded",
+            s.series_id,
+            Path::new(&s.file).file_name().map_or(s.file.as_str(), |n| n.to_str().unwrap_or(&s.file))
+        ),
         grid: (lanes, 1),
         charts,
         footnote: None,

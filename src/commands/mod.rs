@@ -14,7 +14,7 @@ pub mod merge;
 pub mod regress;
 pub mod report;
 pub mod score;
-pub mod score_series;
 pub mod score_plot;
+pub mod score_series;
 pub mod train;
 pub mod view;

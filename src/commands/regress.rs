@@ -19,7 +19,14 @@ fn read(path: &Path) -> Result<Results> {
     Ok(results)
 }
 
-pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: Option<&Path>, out: Option<&Path>, jobs: usize) -> Result<()> {
+pub fn run(
+    baseline: &Path,
+    tolerance: f64,
+    experiment: Option<&Path>,
+    results: Option<&Path>,
+    out: Option<&Path>,
+    jobs: usize,
+) -> Result<()> {
     if !(tolerance.is_finite() && tolerance >= 0.0) {
         anyhow::bail!("--tolerance must be a number >= 0, got {tolerance}");
     }
@@ -63,7 +70,10 @@ pub fn run(baseline: &Path, tolerance: f64, experiment: Option<&Path>, results: 
 /// One line per check: baseline and current AUC, the change and its paired interval.
 fn print_table(title: &str, checks: &[&Check], confidence: f64) {
     println!("{title}");
-    println!("{:<10} {:<16} {:<36} {:>9} {:>9} {:>8}  {confidence:.0}% interval of the change", "input", "method", "AUC", "baseline", "current", "change");
+    println!(
+        "{:<10} {:<16} {:<36} {:>9} {:>9} {:>8}  {confidence:.0}% interval of the change",
+        "input", "method", "AUC", "baseline", "current", "change"
+    );
     for c in checks {
         let now = match c.current {
             Some(v) if v.is_nan() => "NaN".to_string(),

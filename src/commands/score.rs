@@ -1,22 +1,23 @@
 //! `feedlab score`: checkpoint + dataset → per-step scores, thresholds, z and alarms.
 
 use super::train::executions_of_set;
+use crate::recording::{RecordArgs, execution as rec_execution};
 use anyhow::{Context, Result};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::metrics::{mann_whitney_auc, roc};
 use feedlab_detector::threshold::ThresholdKind;
-use crate::recording::{RecordArgs, execution as rec_execution};
 use std::path::Path;
 
 pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>, record: &RecordArgs) -> Result<()> {
     let detector = LstmVaeDetector::load(model, None)?;
-    if feedlab_dataset::store::kind(data).with_context(|| format!("reading the dataset {}", data.display()))? == feedlab_dataset::store::Kind::Series {
+    if feedlab_dataset::store::kind(data).with_context(|| format!("reading the dataset {}", data.display()))?
+        == feedlab_dataset::store::Kind::Series
+    {
         return super::score_series::run(&detector, data, set, out);
     }
     let executions = executions_of_set(data, set)?;
     let scores = detector.score(&executions)?;
-    feedlab_detector::scores_file::write(out, &detector, &executions, &scores)
-        .with_context(|| format!("writing {}", out.display()))?;
+    feedlab_detector::scores_file::write(out, &detector, &executions, &scores).with_context(|| format!("writing {}", out.display()))?;
 
     if let Some(recording) = record.open(rec_execution::blueprint(executions[0].info.execution_id, true))? {
         for (e, s) in executions.iter().zip(&scores) {
@@ -74,7 +75,11 @@ pub fn run(model: &Path, data: &Path, set: &str, out: &Path, plot: Option<&Path>
             None => String::new(),
         };
         let target = detector.calibration.target_false_alarm_rate;
-        let rate = if neg.is_empty() { String::new() } else { format!(" (false-alarm rate {:.1}%, target {:.1}%)", 100.0 * flagged(&neg) as f64 / neg.len() as f64, 100.0 * target) };
+        let rate = if neg.is_empty() {
+            String::new()
+        } else {
+            format!(" (false-alarm rate {:.1}%, target {:.1}%)", 100.0 * flagged(&neg) as f64 / neg.len() as f64, 100.0 * target)
+        };
         println!(
             "{name} threshold (c {c:.3}): {}/{} anomalous executions detected from their onset, {}/{} normal executions flagged{rate}{area}{timing}",
             flagged(&pos),

@@ -3,10 +3,10 @@
 //! for a few normal and anomalous executions.
 
 use crate::plot::{Chart, Figure, Line, Markers, Rgb, Shape, extent};
-use plotters::prelude::SeriesLabelPosition;
 use feedlab_dataset::Execution;
 use feedlab_detector::lstm_vae::ExecutionScores;
 use feedlab_detector::metrics::{RocPoint, auc};
+use plotters::prelude::SeriesLabelPosition;
 
 const BLACK: Rgb = [20, 20, 20];
 const GREY: Rgb = [150, 150, 150];
@@ -39,7 +39,9 @@ pub fn draw(curves: &[(&str, &[RocPoint])], shown: &[(&Execution, &ExecutionScor
     roc.lines.push(Line::new([190, 190, 190], 1, vec![(0.0, 0.0), (1.0, 1.0)]).dashed());
     for (i, (label, points)) in curves.iter().enumerate() {
         let colour = if i == 0 { BLUE } else { ORANGE };
-        roc.lines.push(Line::new(colour, 2, points.iter().map(|p| (p.fpr, p.tpr)).collect()).labelled(format!("{label}: AUC {:.3}", auc(points))));
+        roc.lines.push(
+            Line::new(colour, 2, points.iter().map(|p| (p.fpr, p.tpr)).collect()).labelled(format!("{label}: AUC {:.3}", auc(points))),
+        );
     }
     let charts = std::iter::once(roc).chain(shown.iter().take(7).map(|(e, s, c, alarm)| trace(e, s, *c, *alarm))).collect();
     Figure {

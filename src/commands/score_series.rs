@@ -6,13 +6,13 @@ use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
-use feedlab_detector::series_pipeline::SeriesStream;
 use feedlab_dataset::series_store;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::lstm_vae::{ExecutionScores, LstmVaeDetector};
 use feedlab_detector::method::StepMargins;
 use feedlab_detector::pointwise::{ScoredSeries, summarise};
 use feedlab_detector::series::{stitch, stream_chunks};
+use feedlab_detector::series_pipeline::SeriesStream;
 use feedlab_detector::threshold::{ThresholdKind, margins};
 use std::path::Path;
 use std::sync::Arc;
@@ -28,7 +28,11 @@ pub type PerSample = Vec<Vec<f64>>;
 pub fn scores(detector: &LstmVaeDetector, dataset: &SeriesDataset, series: &[&Series]) -> Result<(PerSample, PerSample)> {
     let model_channels = detector.channels();
     if !model_channels.is_series() {
-        anyhow::bail!("the model reads feeding signals ({}); {} is an imported series dataset", model_channels.label, dataset.dir.display());
+        anyhow::bail!(
+            "the model reads feeding signals ({}); {} is an imported series dataset",
+            model_channels.label,
+            dataset.dir.display()
+        );
     }
     // Column positions may differ from the training dataset's: match by name.
     let channels = ChannelSet::of_columns(&model_channels.joined(), &dataset.manifest.channel_names())
@@ -64,11 +68,8 @@ pub fn run(detector: &LstmVaeDetector, data: &Path, set: &str, out: &Path) -> Re
     let (state, fixed) = (scored(ThresholdKind::StateBased), scored(ThresholdKind::Fixed));
     let flat = |v: Vec<Vec<bool>>| -> ArrayRef { Arc::new(v.into_iter().flatten().map(Some).collect::<BooleanArray>()) };
 
-    let steps: Vec<Step> = series
-        .iter()
-        .zip(score.iter().zip(&expected))
-        .flat_map(|(s, (sc, ex))| (0..s.len()).map(move |k| (*s, k, sc[k], ex[k])))
-        .collect();
+    let steps: Vec<Step> =
+        series.iter().zip(score.iter().zip(&expected)).flat_map(|(s, (sc, ex))| (0..s.len()).map(move |k| (*s, k, sc[k], ex[k]))).collect();
     let f64s = |f: &dyn Fn(&Step) -> f64| -> ArrayRef { Arc::new(Float64Array::from_iter_values(steps.iter().map(f))) };
     let strs = |f: &dyn Fn(&Series) -> &str| -> ArrayRef { Arc::new(StringArray::from_iter_values(steps.iter().map(|r| f(r.0)))) };
     let columns: Vec<(Field, ArrayRef)> = vec![
@@ -104,10 +105,13 @@ pub fn pipeline_margins(detector: &LstmVaeDetector, kind: ThresholdKind, dataset
         .with_context(|| format!("{}: the model's channels", dataset.dir.display()))?;
     let training: Vec<&Series> = dataset.of_set(TRAIN_SET).filter(|s| s.file == test.file).collect();
     let rows = training.iter().map(|s| s.len()).sum();
-    let mut stream = SeriesStream::new(detector, kind, None, Some(rows)).with_context(|| format!("series {} ({})", test.series_id, test.file))?;
+    let mut stream =
+        SeriesStream::new(detector, kind, None, Some(rows)).with_context(|| format!("series {} ({})", test.series_id, test.file))?;
     let mut margins = Vec::with_capacity(test.len());
     for row in training.iter().flat_map(|s| s.values.iter()).chain(&test.values) {
-        if let Some(step) = stream.push(&channels.read_columns(row)).with_context(|| format!("series {} ({})", test.series_id, test.file))? {
+        if let Some(step) =
+            stream.push(&channels.read_columns(row)).with_context(|| format!("series {} ({})", test.series_id, test.file))?
+        {
             margins.push(step.margin);
         }
     }
@@ -120,7 +124,9 @@ pub fn pipeline_margins(detector: &LstmVaeDetector, kind: ThresholdKind, dataset
 fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, out: &Path) -> Result<()> {
     let Some(pipeline) = &detector.pipeline else { anyhow::bail!("the model has no point-wise pipeline") };
     if set != TEST_SET && set != "all" {
-        anyhow::bail!("--set {set}: a point-wise study's model scores the test rows, each run's training rows being its baseline (--set test)");
+        anyhow::bail!(
+            "--set {set}: a point-wise study's model scores the test rows, each run's training rows being its baseline (--set test)"
+        );
     }
     let test: Vec<&Series> = dataset.of_set(TEST_SET).collect();
     if test.is_empty() {
@@ -131,21 +137,44 @@ fn run_pipeline(detector: &LstmVaeDetector, dataset: &SeriesDataset, set: &str, 
         .filter_map(|(k, name)| pipeline.c(k).ok().map(|c| (k, name, c)))
         .collect();
     let mut columns: Vec<(Field, ArrayRef)> = vec![
-        (Field::new("series_id", DataType::UInt32, false), Arc::new(UInt32Array::from(test.iter().flat_map(|s| std::iter::repeat_n(s.series_id, s.len())).collect::<Vec<_>>()))),
-        (Field::new("file", DataType::Utf8, false), Arc::new(StringArray::from(test.iter().flat_map(|s| std::iter::repeat_n(s.file.as_str(), s.len())).collect::<Vec<_>>()))),
-        (Field::new("time_s", DataType::Float64, false), Arc::new(Float64Array::from_iter_values(test.iter().flat_map(|s| s.time_s.iter().copied())))),
-        (Field::new("anomalous", DataType::Boolean, false), Arc::new(test.iter().flat_map(|s| s.anomalous.iter().map(|&a| Some(a))).collect::<BooleanArray>())),
+        (
+            Field::new("series_id", DataType::UInt32, false),
+            Arc::new(UInt32Array::from(test.iter().flat_map(|s| std::iter::repeat_n(s.series_id, s.len())).collect::<Vec<_>>())),
+        ),
+        (
+            Field::new("file", DataType::Utf8, false),
+            Arc::new(StringArray::from(test.iter().flat_map(|s| std::iter::repeat_n(s.file.as_str(), s.len())).collect::<Vec<_>>())),
+        ),
+        (
+            Field::new("time_s", DataType::Float64, false),
+            Arc::new(Float64Array::from_iter_values(test.iter().flat_map(|s| s.time_s.iter().copied()))),
+        ),
+        (
+            Field::new("anomalous", DataType::Boolean, false),
+            Arc::new(test.iter().flat_map(|s| s.anomalous.iter().map(|&a| Some(a))).collect::<BooleanArray>()),
+        ),
     ];
     let mut summaries = Vec::new();
     for &(kind, name, c) in &kinds {
-        let scored: Vec<ScoredSeries> = test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, s)?))).collect::<Result<_>>()?;
-        columns.push((Field::new(format!("margin_{name}"), DataType::Float64, false), Arc::new(Float64Array::from_iter_values(scored.iter().flat_map(|s| s.margin.iter().copied())))));
-        columns.push((Field::new(format!("alarm_{name}"), DataType::Boolean, false), Arc::new(scored.iter().flat_map(|s| s.alarms(c)).map(Some).collect::<BooleanArray>())));
+        let scored: Vec<ScoredSeries> =
+            test.iter().map(|s| Ok(ScoredSeries::of(s, pipeline_margins(detector, kind, dataset, s)?))).collect::<Result<_>>()?;
+        columns.push((
+            Field::new(format!("margin_{name}"), DataType::Float64, false),
+            Arc::new(Float64Array::from_iter_values(scored.iter().flat_map(|s| s.margin.iter().copied()))),
+        ));
+        columns.push((
+            Field::new(format!("alarm_{name}"), DataType::Boolean, false),
+            Arc::new(scored.iter().flat_map(|s| s.alarms(c)).map(Some).collect::<BooleanArray>()),
+        ));
         summaries.push((name, c, summarise(&scored, c, detector.config.threshold.min_alarm_steps, detector.preprocessor.steps)));
     }
     feedlab_dataset::parquet_io::write_columns(out, columns).with_context(|| format!("writing {}", out.display()))?;
     let samples: usize = test.iter().map(|s| s.len()).sum();
-    println!("scores: {} ({} test series, {samples} samples, the study's pipeline: per-step margins and alarms)", out.display(), test.len());
+    println!(
+        "scores: {} ({} test series, {samples} samples, the study's pipeline: per-step margins and alarms)",
+        out.display(),
+        test.len()
+    );
     for (name, c, r) in summaries {
         println!(
             "{name} threshold (c {c:.3}, the study's): point-wise precision {:.3}, recall {:.3}, F1 {:.3}, false-alarm rate {:.3}, ROC-AUC {:.3}, PR-AUC {:.3}, {}/{} segments found",

@@ -4,9 +4,9 @@ use crate::experiment::config::Experiment;
 use crate::experiment::series_study::SavedModel;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
+use feedlab_dataset::selection::Selection;
 use feedlab_dataset::series::{SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_dataset::series_store;
-use feedlab_dataset::selection::Selection;
 use feedlab_dataset::store::{self, Kind, Reader};
 use feedlab_detector::channels::{ChannelSet, RawWindow};
 use feedlab_detector::drift::DriftingChannel;
@@ -153,7 +153,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         );
     }
     let (weights, early, svr, calibration) = r.split;
-    println!("normal training sequences: {weights} for the weights, {early} for early stopping, {svr} for the SVR, {calibration} for c (disjoint)");
+    println!(
+        "normal training sequences: {weights} for the weights, {early} for early stopping, {svr} for the SVR, {calibration} for c (disjoint)"
+    );
     let (fitted, available) = r.svr_points;
     if fitted < available {
         println!("state-based threshold: SVR fitted on {fitted} of {available} held-out steps (subsampled; threshold.svr_max_points)");
@@ -186,7 +188,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             }
         ),
     }
-    println!("model: {} ({} channels: {}, backend {}, {:.1} s)", args.out.display(), channels.len(), channels.label, r.backend, r.duration_secs);
+    println!(
+        "model: {} ({} channels: {}, backend {}, {:.1} s)",
+        args.out.display(),
+        channels.len(),
+        channels.label,
+        r.backend,
+        r.duration_secs
+    );
     Ok(())
 }
 
@@ -200,7 +209,10 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
         anyhow::bail!("--pretrain: pre-training reads simulated feeding datasets; {} is an imported series dataset", args.data.display());
     }
     if args.set != "all" && args.set != TRAIN_SET {
-        anyhow::bail!("--set {}: a series model learns from the dataset's training series (set `{TRAIN_SET}`, the default) and chooses c on their later rows", args.set);
+        anyhow::bail!(
+            "--set {}: a series model learns from the dataset's training series (set `{TRAIN_SET}`, the default) and chooses c on their later rows",
+            args.set
+        );
     }
     // The feeding default `raw17` means "every channel" on imported data.
     let spec = if args.channels == "raw17" { "all" } else { args.channels };
@@ -216,7 +228,10 @@ fn train_series(args: &TrainArgs, config: LstmVaeConfig, names_steps: bool) -> R
     let saved = saved.into_iter().next().context("the point-wise fit saved no model")?;
     saved.detector.save(args.out, args.force)?;
     for d in &drifting {
-        println!("left out of `all`: {} (its training rows drift by {:.2} standard deviations; --channels names channels to keep them)", d.channel, d.rise_sd);
+        println!(
+            "left out of `all`: {} (its training rows drift by {:.2} standard deviations; --channels names channels to keep them)",
+            d.channel, d.rise_sd
+        );
     }
     let pipeline = saved.detector.pipeline.as_ref().context("the point-wise fit saved no pipeline")?;
     println!(

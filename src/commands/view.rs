@@ -2,14 +2,14 @@
 //! re-simulating it from its seed for the 3D scene, with a detector's view of it when
 //! `--model` names one. On an imported series dataset, `--execution` names a series.
 
+use crate::experiment::series_study::StepScores;
 use crate::recording::{RecordArgs, execution as rec_execution, scene3d::SceneLogger};
 use anyhow::{Context, Result, bail};
-use crate::experiment::series_study::StepScores;
+use feedlab_dataset::store;
 use feedlab_detector::lstm_vae::LstmVaeDetector;
 use feedlab_detector::method::Method;
 use feedlab_detector::pointwise::ScoredSeries;
 use feedlab_detector::threshold::{ThresholdKind, margins};
-use feedlab_dataset::store;
 use feedlab_sim::{Scenario, Scene, generate, population};
 use std::path::{Path, PathBuf};
 

@@ -39,7 +39,14 @@ pub fn scenario_text(original: &str, part: Part) -> Result<String> {
 }
 
 /// The ablation entry of `part`: its `rows` against the realistic study's `real` rows.
-pub fn entry(part: Part, content_sha256: &BTreeMap<String, String>, rows: Vec<Row>, real: &[Row], difficulty: &Difficulty, evaluation: &EvaluationConfig) -> Ablation {
+pub fn entry(
+    part: Part,
+    content_sha256: &BTreeMap<String, String>,
+    rows: Vec<Row>,
+    real: &[Row],
+    difficulty: &Difficulty,
+    evaluation: &EvaluationConfig,
+) -> Ablation {
     let differences = rows
         .iter()
         .filter_map(|r| {
@@ -48,7 +55,13 @@ pub fn entry(part: Part, content_sha256: &BTreeMap<String, String>, rows: Vec<Ro
             Some(AblationDifference { input: r.input.clone(), method: r.method.clone(), difference })
         })
         .collect();
-    Ablation { part: part.name().to_string(), content_sha256: content_sha256.clone(), rows, differences, one_liner_solved: super::difficulty_report::solved_types(difficulty).len() }
+    Ablation {
+        part: part.name().to_string(),
+        content_sha256: content_sha256.clone(),
+        rows,
+        differences,
+        one_liner_solved: super::difficulty_report::solved_types(difficulty).len(),
+    }
 }
 
 /// The ablation's method ids, in report order.

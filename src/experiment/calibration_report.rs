@@ -30,7 +30,10 @@ pub fn tables(s: &mut String, results: &Results) {
         "c is chosen in each fold on the training people's normal executions, each scored by a model fitted without its group (cross-fitting), so it reflects a person the model never saw. \
          Rates are on the held-out people's test executions, with exact 95% intervals; the promise holds when the realised rate lies in the range a detector at the target would give 95% of the time.\n"
     );
-    let _ = writeln!(s, "| input | method | target (95% range) | false alarms | promise | detection | per-person false alarms (min–max) | own c (the LSTM-VAE's within its training people; an external detector's own threshold): false alarms, detection |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| input | method | target (95% range) | false alarms | promise | detection | per-person false alarms (min–max) | own c (the LSTM-VAE's within its training people; an external detector's own threshold): false alarms, detection |\n|---|---|---|---|---|---|---|---|"
+    );
     for (r, c) in &calibrated {
         let range = c.target_interval.map_or(String::new(), |i| format!(" ({:.1}–{:.1}%)", 100.0 * i.lo, 100.0 * i.hi));
         let promise = match c.keeps_promise() {
@@ -44,7 +47,9 @@ pub fn tables(s: &mut String, results: &Results) {
             (Some(lo), Some(hi)) => format!("{:.0}–{:.0}%", 100.0 * lo, 100.0 * hi),
             _ => "–".into(),
         };
-        let within = r.summary.calibration_within.as_ref().map_or("–".into(), |w| format!("{}, {:.1}%", percent_interval(w.false_alarm_rate, w.false_alarm_interval), 100.0 * w.detection_rate));
+        let within = r.summary.calibration_within.as_ref().map_or("–".into(), |w| {
+            format!("{}, {:.1}%", percent_interval(w.false_alarm_rate, w.false_alarm_interval), 100.0 * w.detection_rate)
+        });
         let _ = writeln!(
             s,
             "| {} | {} | {:.1}%{range} | {} ({} of {}) | {promise} | {:.1}% | {spread} | {within} |",
@@ -69,7 +74,11 @@ pub fn tables(s: &mut String, results: &Results) {
     let head: Vec<String> = ks.iter().map(|k| format!("k = {k}")).collect();
     let _ = writeln!(s, "| input | method | {} |\n|---|---|{}", head.join(" | "), "---|".repeat(ks.len()));
     for (r, c) in adapted {
-        let cells: Vec<String> = c.adapted.iter().map(|a| format!("{} / {:.1}%", percent_interval(a.false_alarm_rate, Some(a.false_alarm_interval)), 100.0 * a.detection_rate)).collect();
+        let cells: Vec<String> = c
+            .adapted
+            .iter()
+            .map(|a| format!("{} / {:.1}%", percent_interval(a.false_alarm_rate, Some(a.false_alarm_interval)), 100.0 * a.detection_rate))
+            .collect();
         let _ = writeln!(s, "| {} | {} | {} |", r.input, r.method.title(), cells.join(" | "));
     }
 }
@@ -77,13 +86,24 @@ pub fn tables(s: &mut String, results: &Results) {
 /// Each held-out person's false-alarm rate at the calibrated c, per method on `input`,
 /// against the target and the range a calibrated detector gives one person 95% of the time.
 pub fn per_person_picture(results: &Results, input: &str) -> Option<Figure> {
-    let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input).filter_map(|r| r.summary.calibration.as_ref().map(|c| (r, c))).collect();
+    let rows: Vec<_> =
+        results.rows.iter().filter(|r| r.input == input).filter_map(|r| r.summary.calibration.as_ref().map(|c| (r, c))).collect();
     if rows.is_empty() {
         return None;
     }
-    let rates = |c: &feedlab_detector::evaluation::CalibrationCheck| -> Vec<f64> { c.per_person.iter().filter(|p| p.1 > 0).map(|p| 100.0 * p.2 as f64 / p.1 as f64).collect() };
+    let rates = |c: &feedlab_detector::evaluation::CalibrationCheck| -> Vec<f64> {
+        c.per_person.iter().filter(|p| p.1 > 0).map(|p| 100.0 * p.2 as f64 / p.1 as f64).collect()
+    };
     let target = 100.0 * rows[0].1.target_false_alarm_rate;
-    let spreads: Vec<Spread> = rows.iter().map(|(r, c)| Spread { method: r.method.title().to_string(), colour: super::report::colour(&r.method), rates: rates(c), pooled: 100.0 * c.false_alarm_rate }).collect();
+    let spreads: Vec<Spread> = rows
+        .iter()
+        .map(|(r, c)| Spread {
+            method: r.method.title().to_string(),
+            colour: super::report::colour(&r.method),
+            rates: rates(c),
+            pooled: 100.0 * c.false_alarm_rate,
+        })
+        .collect();
     let top = spreads.iter().flat_map(|s| s.rates.iter().copied()).fold(20.0_f64, f64::max).min(100.0) + 5.0;
     let mut chart = spread_chart("false alarms of one held-out person (%)", &spreads, target, &format!("target {target:.0}%"), top);
     // One person's normal test executions: the typical count, for the target's range.
@@ -128,11 +148,14 @@ pub fn spread_chart(y_label: &str, spreads: &[Spread], target: f64, target_label
     let mut chart = Chart::new("", ("method", y_label), -0.6..n as f64 - 0.4, 0.0..top);
     chart.x_categories = Some(Categories(spreads.iter().map(|s| s.method.clone()).collect()));
     chart.legend = SeriesLabelPosition::UpperRight;
-    chart.lines.push(Line::new([40, 40, 40], 2, vec![(-0.6, target), (n as f64 - 0.4, target)]).dashed().labelled(target_label.to_string()));
+    chart
+        .lines
+        .push(Line::new([40, 40, 40], 2, vec![(-0.6, target), (n as f64 - 0.4, target)]).dashed().labelled(target_label.to_string()));
     for (k, s) in spreads.iter().enumerate() {
         // Spread side by side over 0.6 of the category's width.
         let step = 0.6 / s.rates.len().max(1) as f64;
-        let dots = s.rates.iter().enumerate().map(|(j, &v)| (k as f64 + step * (j as f64 - (s.rates.len() as f64 - 1.0) / 2.0), v)).collect();
+        let dots =
+            s.rates.iter().enumerate().map(|(j, &v)| (k as f64 + step * (j as f64 - (s.rates.len() as f64 - 1.0) / 2.0), v)).collect();
         chart.markers.push(Markers { label: None, colour: s.colour, shape: Shape::Dot(4), points: dots });
         chart.lines.push(Line::new([0, 0, 0], 3, vec![(k as f64 - 0.35, s.pooled), (k as f64 + 0.35, s.pooled)]));
     }

@@ -3,13 +3,13 @@
 //! protocol and the detectors.
 
 use anyhow::{Context, Result};
+use feedlab_dataset::store::Kind;
 use feedlab_detector::baselines::BaselineConfig;
 use feedlab_detector::channels::ChannelSet;
 use feedlab_detector::evaluation::EvaluationConfig;
 use feedlab_detector::lstm_vae::{LstmVaeConfig, Pretraining};
 use feedlab_detector::method::Method;
 use feedlab_detector::pointwise::PointwiseConfig;
-use feedlab_dataset::store::Kind;
 use feedlab_sim::realism::Part;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -223,7 +223,9 @@ fn check_shared_pretraining(file: &ExperimentFile, kind: Kind, inputs: &[Channel
         return Ok(());
     }
     if kind == Kind::Series {
-        anyhow::bail!("lstm_vae.training.pretraining = \"shared\" pre-trains on a pre-training set of feeding executions; a point-wise study of imported series has none (leave it at \"each_fit\")");
+        anyhow::bail!(
+            "lstm_vae.training.pretraining = \"shared\" pre-trains on a pre-training set of feeding executions; a point-wise study of imported series has none (leave it at \"each_fit\")"
+        );
     }
     match inputs.iter().find(|i| !file.pretrain_inputs.contains(&i.label)) {
         Some(input) => anyhow::bail!(

@@ -45,7 +45,11 @@ impl CrossFitJob<'_> {
     /// The methods whose statistics are pooled: both LSTM-VAE thresholds come from one
     /// scoring, whichever the study reports, so a fold's checkpoint carries both.
     fn pooled_methods(&self) -> Vec<Method> {
-        if self.methods.iter().any(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed)) { vec![Method::LstmVae, Method::LstmVaeFixed] } else { self.methods.clone() }
+        if self.methods.iter().any(|m| matches!(m, Method::LstmVae | Method::LstmVaeFixed)) {
+            vec![Method::LstmVae, Method::LstmVaeFixed]
+        } else {
+            self.methods.clone()
+        }
     }
 
     /// What the cached entry depends on: the model's data, settings and build, and how
@@ -53,7 +57,16 @@ impl CrossFitJob<'_> {
     fn key(&self, study: &Study, settings_json: &str, code: &str) -> Result<String> {
         let left_out = serde_json::to_string(&self.left_out)?;
         let min_steps = study.calibrating.min_alarm_steps.to_string();
-        Ok(super::code::cache_key(&[&self.name(), &left_out, settings_json, study.dataset_key, &serde_json::to_string(&self.input.names)?, &self.pretrain.to_string(), &min_steps, code]))
+        Ok(super::code::cache_key(&[
+            &self.name(),
+            &left_out,
+            settings_json,
+            study.dataset_key,
+            &serde_json::to_string(&self.input.names)?,
+            &self.pretrain.to_string(),
+            &min_steps,
+            code,
+        ]))
     }
 }
 
@@ -118,7 +131,8 @@ impl<'s, 'a> CrossFitStore<'s, 'a> {
             return Ok(cached);
         }
         let started = Instant::now();
-        let statistics = fit_and_score(job, self.study).with_context(|| format!("cross-fitting c: fitting without participants {:?}", job.left_out))?;
+        let statistics =
+            fit_and_score(job, self.study).with_context(|| format!("cross-fitting c: fitting without participants {:?}", job.left_out))?;
         let result = CrossFitResult { key, duration_secs: started.elapsed().as_secs_f64(), statistics };
         std::fs::create_dir_all(&self.dir).with_context(|| format!("creating {}", self.dir.display()))?;
         feedlab_dataset::atomic::write_file(&self.path(job, &result.key), &serde_json::to_vec(&result)?)?;
@@ -132,11 +146,16 @@ fn fit_and_score(job: &CrossFitJob, study: &Study) -> Result<BTreeMap<Method, Ve
     let left_out = |e: &Execution| job.left_out.binary_search(&e.info.participant_id).is_ok();
     let train: Vec<Execution> = study.set.iter().filter(|e| !left_out(e)).cloned().collect();
     let scored: Vec<Execution> = study.set.iter().filter(|e| left_out(e) && !e.label.is_anomalous()).cloned().collect();
-    let pretrain = if job.pretrain { study.pretrain.filter(|m| job.left_out.binary_search(&m.participant_id).is_err()) } else { Selection::empty() };
-    let model = method::fit(job.methods[0], &train, &NormalWindows { executions: &pretrain, channels: job.input }, job.input, study.settings)?;
+    let pretrain =
+        if job.pretrain { study.pretrain.filter(|m| job.left_out.binary_search(&m.participant_id).is_err()) } else { Selection::empty() };
+    let model =
+        method::fit(job.methods[0], &train, &NormalWindows { executions: &pretrain, channels: job.input }, job.input, study.settings)?;
     let mut out = BTreeMap::new();
     for (m, margins) in margins_per_method(&model, &job.pooled_methods(), &scored, job.input)? {
-        let stats = scored.iter().zip(&margins).map(|(e, s)| LeftOutStatistic { participant_id: e.info.participant_id, statistic: alarm_statistic(&s.margin, study.calibrating.min_alarm_steps) });
+        let stats = scored.iter().zip(&margins).map(|(e, s)| LeftOutStatistic {
+            participant_id: e.info.participant_id,
+            statistic: alarm_statistic(&s.margin, study.calibrating.min_alarm_steps),
+        });
         out.insert(m, stats.collect());
     }
     Ok(out)

@@ -2,12 +2,12 @@
 //! a one-liner achieves per anomaly type beside the detectors, the nuisance cues, the
 //! between-participant share of nominal variation, and detection by anomaly size.
 
-use super::results::{Results, interval_text};
-use feedlab_detector::difficulty::{ChosenCue, Difficulty};
 use super::results::MethodId;
+use super::results::{Results, interval_text};
 use crate::plot::{Categories, Chart, Figure, Line, Markers, Shape};
-use plotters::prelude::SeriesLabelPosition;
+use feedlab_detector::difficulty::{ChosenCue, Difficulty};
 use feedlab_detector::method::Method;
+use plotters::prelude::SeriesLabelPosition;
 use std::fmt::Write;
 
 /// A one-liner at or above this AUC solves its type (the bar).
@@ -23,7 +23,8 @@ pub const NUISANCE_BAND: f64 = 0.1;
 /// The best and worst of the five learnt methods on `input`, and best minus worst with
 /// its paired interval.
 pub fn spread(results: &Results, input: &str) -> Option<(MethodId, MethodId, f64, feedlab_detector::bootstrap::Interval)> {
-    let learnt: Vec<_> = results.rows.iter().filter(|r| r.input == input && matches!(&r.method, MethodId::Ours(m) if Method::LEARNT.contains(m))).collect();
+    let learnt: Vec<_> =
+        results.rows.iter().filter(|r| r.input == input && matches!(&r.method, MethodId::Ours(m) if Method::LEARNT.contains(m))).collect();
     let best = learnt.iter().max_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
     let worst = learnt.iter().min_by(|a, b| a.summary.auc.total_cmp(&b.summary.auc))?;
     let c = results.comparisons.iter().find(|c| {
@@ -72,7 +73,9 @@ pub fn markdown(results: &Results) -> String {
 /// anything (docs/src/realism.md, "People", has the sources in full).
 fn icc_source(name: &str) -> &'static str {
     match name {
-        "behaviour.lip_force_n" => "ICC 0.83 within a session (Hägg 2008), R 0.90 across days (Wood 1992); between-person CV 0.30 (Kugimiya 2021)",
+        "behaviour.lip_force_n" => {
+            "ICC 0.83 within a session (Hägg 2008), R 0.90 across days (Wood 1992); between-person CV 0.30 (Kugimiya 2021)"
+        }
         "behaviour.chewing_hz" => "ICC 0.88 across days (Po 2011)",
         "behaviour.acceptance_s" => "none for a robot's spoon: pooled 0.3 ± 0.1 s mouth-opening lead (HHCD), split as ICC 0.76 [EST]",
         "behaviour.take_s" => "pooled 0.9 ± 0.5 s utensil at the mouth (HHCD), split as ICC 0.76 [EST]",
@@ -104,10 +107,21 @@ fn ablation_table(s: &mut String, results: &Results, d: &Difficulty) {
         s,
         "Each part regenerates the dataset from the same scenario and seed with that part ideal (`[difficulty] ablate`). The difference is its AUC minus the realistic dataset's, paired over participants (95% interval).\n"
     );
-    let _ = writeln!(s, "| part ideal | types a one-liner solves | input | method | AUC | interval | minus realistic | interval |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| part ideal | types a one-liner solves | input | method | AUC | interval | minus realistic | interval |\n|---|---|---|---|---|---|---|---|"
+    );
     for r in results.rows.iter().filter(|r| super::ablation::METHODS.iter().any(|m| r.method == MethodId::Ours(*m))) {
         let a = &r.summary;
-        let _ = writeln!(s, "| none (realistic) | {} | {} | {} | {:.3} | {} | | |", solved_types(d).len(), r.input, r.method.title(), a.auc, a.auc_interval);
+        let _ = writeln!(
+            s,
+            "| none (realistic) | {} | {} | {} | {:.3} | {} | | |",
+            solved_types(d).len(),
+            r.input,
+            r.method.title(),
+            a.auc,
+            a.auc_interval
+        );
     }
     for entry in &results.ablation {
         for r in &entry.rows {
@@ -176,7 +190,9 @@ fn severity(s: &mut String, results: &Results, inputs: &[String]) {
             let cells: Vec<String> = rows
                 .iter()
                 .map(|r| {
-                    r.by_severity.get(t).map_or("–".into(), |ps| ps.iter().map(|p| format!("{:.2}", p.auc)).collect::<Vec<_>>().join(" / "))
+                    r.by_severity
+                        .get(t)
+                        .map_or("–".into(), |ps| ps.iter().map(|p| format!("{:.2}", p.auc)).collect::<Vec<_>>().join(" / "))
                 })
                 .collect();
             let _ = writeln!(s, "| {t} | {} | {} |", ranges.join(" / "), cells.join(" | "));
@@ -211,20 +227,33 @@ pub fn picture(results: &Results, input: &str) -> Option<Figure> {
     chart.y_categories = Some(Categories(types.iter().rev().cloned().collect()));
     chart.legend = SeriesLabelPosition::UpperLeft;
     let one_liners = std::iter::once(d.one_liner_pooled.auc).chain(d.one_liner_per_type.values().map(|c| c.auc));
-    chart.markers.push(Markers { label: Some("best one-liner".into()), colour: [0, 0, 0], shape: Shape::Bar(9), points: one_liners.enumerate().map(|(k, a)| (a.clamp(0.3, 1.0), y(k))).collect() });
+    chart.markers.push(Markers {
+        label: Some("best one-liner".into()),
+        colour: [0, 0, 0],
+        shape: Shape::Bar(9),
+        points: one_liners.enumerate().map(|(k, a)| (a.clamp(0.3, 1.0), y(k))).collect(),
+    });
     for r in &rows {
         let aucs = types.iter().enumerate().filter_map(|(k, t)| {
             let auc = if k == 0 { Some(r.summary.auc) } else { r.summary.auc_per_type.get(t).copied() };
             auc.filter(|a| a.is_finite()).map(|a| (a.clamp(0.3, 1.0), y(k)))
         });
-        chart.markers.push(Markers { label: Some(r.method.title().to_string()), colour: super::report::colour(&r.method), shape: Shape::Dot(4), points: aucs.collect() });
+        chart.markers.push(Markers {
+            label: Some(r.method.title().to_string()),
+            colour: super::report::colour(&r.method),
+            shape: Shape::Dot(4),
+            points: aucs.collect(),
+        });
     }
     Some(Figure {
         size: (1100, 160 + 30 * n as u32),
         title: format!("AUC per anomaly type, {input}"),
         grid: (1, 1),
         charts: vec![chart],
-        footnote: Some(format!("{}: dots are the methods, the black bar the best one-liner (chosen on the training folds); AUCs below 0.3 drawn at 0.3", results.experiment)),
+        footnote: Some(format!(
+            "{}: dots are the methods, the black bar the best one-liner (chosen on the training folds); AUCs below 0.3 drawn at 0.3",
+            results.experiment
+        )),
         row_labels: None,
     })
 }
@@ -236,12 +265,14 @@ pub fn severity_picture(results: &Results, input: &str) -> Option<Figure> {
     if rows.is_empty() {
         return None;
     }
-    let mut chart = Chart::new("", ("size of the anomaly, within its type's range", "execution AUC (mean over types)"), -0.2..2.2, 0.4..1.0);
+    let mut chart =
+        Chart::new("", ("size of the anomaly, within its type's range", "execution AUC (mean over types)"), -0.2..2.2, 0.4..1.0);
     chart.x_categories = Some(Categories(["smallest third", "middle third", "largest third"].map(String::from).to_vec()));
     for r in &rows {
         let means: Vec<(f64, f64)> = (0..3)
             .map(|k| {
-                let v: Vec<f64> = r.by_severity.values().filter_map(|parts| parts.get(k)).map(|p| p.auc).filter(|a| a.is_finite()).collect();
+                let v: Vec<f64> =
+                    r.by_severity.values().filter_map(|parts| parts.get(k)).map(|p| p.auc).filter(|a| a.is_finite()).collect();
                 (k as f64, v.iter().sum::<f64>() / v.len().max(1) as f64)
             })
             .collect();

@@ -3,6 +3,8 @@
 //! never sees its held-out participant in any data it learns from ([`Fold`]), and a
 //! cached fold is served only to the build that computed it ([`super::code`]).
 
+use super::cross_fits::{CrossFitJob, CrossFitStore};
+use super::results::MethodId;
 use anyhow::{Context, Result};
 use feedlab_dataset::Execution;
 use feedlab_dataset::external_scores::Expected;
@@ -16,8 +18,6 @@ use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins
 use feedlab_detector::threshold::ThresholdKind;
 use feedlab_detector::window_source::NormalWindows;
 use serde::{Deserialize, Serialize};
-use super::cross_fits::{CrossFitJob, CrossFitStore};
-use super::results::MethodId;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -73,7 +73,10 @@ pub(crate) fn method_groups(methods: &[Method]) -> Vec<Vec<Method>> {
 }
 
 /// The outcomes of `executions` with their `margins` (same order).
-pub(crate) fn outcomes<'e>(executions: impl IntoIterator<Item = &'e Execution>, margins: Vec<feedlab_detector::method::StepMargins>) -> Vec<Outcome> {
+pub(crate) fn outcomes<'e>(
+    executions: impl IntoIterator<Item = &'e Execution>,
+    margins: Vec<feedlab_detector::method::StepMargins>,
+) -> Vec<Outcome> {
     executions
         .into_iter()
         .zip(margins)
@@ -156,7 +159,8 @@ impl Fold {
             .map(|group| {
                 let outside = |e: &&Execution| !group.contains(&e.info.participant_id);
                 let train = self.train.iter().filter(outside).cloned().collect();
-                let calibration = self.train.iter().filter(|e| group.contains(&e.info.participant_id) && !e.label.is_anomalous()).cloned().collect();
+                let calibration =
+                    self.train.iter().filter(|e| group.contains(&e.info.participant_id) && !e.label.is_anomalous()).cloned().collect();
                 let pretrain = self.pretrain.filter(|m| !group.contains(&m.participant_id));
                 CrossFit { train, pretrain, calibration }
             })
@@ -196,7 +200,12 @@ fn kind_of(m: Method) -> ThresholdKind {
 
 /// The margins of `executions` under `fitted`, for each of the job's `methods` (both
 /// LSTM-VAE thresholds come from one scoring).
-pub(crate) fn margins_per_method(fitted: &Fitted, methods: &[Method], executions: &[Execution], input: &ChannelSet) -> Result<Vec<(Method, Vec<StepMargins>)>> {
+pub(crate) fn margins_per_method(
+    fitted: &Fitted,
+    methods: &[Method],
+    executions: &[Execution],
+    input: &ChannelSet,
+) -> Result<Vec<(Method, Vec<StepMargins>)>> {
     Ok(match fitted {
         Fitted::LstmVae(detector, _) => {
             let scores = detector.score(executions)?;
@@ -255,14 +264,23 @@ fn cross_fitted_pools(job: &Job, fold: &Fold, run: &Run) -> Result<(BTreeMap<Met
 fn run_job(job: &Job, fold: &Fold, run: &Run, model_dir: &Path) -> Result<(BTreeMap<Method, Vec<Outcome>>, f64)> {
     let (settings, calibrating) = (run.study.settings, run.study.calibrating);
     let test = fold.test();
-    let mut fitted = method::fit(job.methods[0], fold.train(), &NormalWindows { executions: fold.pretrain(), channels: job.input }, job.input, settings)?;
+    let mut fitted = method::fit(
+        job.methods[0],
+        fold.train(),
+        &NormalWindows { executions: fold.pretrain(), channels: job.input },
+        job.input,
+        settings,
+    )?;
     let (pools, cross_fit_secs) = cross_fitted_pools(job, fold, run)?;
     let within_c = match &fitted {
         Fitted::LstmVae(detector, _) => Some(detector.calibration.clone()),
         Fitted::Baseline(_) => None,
     };
-    if let (Fitted::LstmVae(detector, _), Some(state), Some(fixed)) = (&mut fitted, pools.get(&Method::LstmVae), pools.get(&Method::LstmVaeFixed)) {
-        let people: Vec<u32> = fold.train().iter().map(|e| e.info.participant_id).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    if let (Fitted::LstmVae(detector, _), Some(state), Some(fixed)) =
+        (&mut fitted, pools.get(&Method::LstmVae), pools.get(&Method::LstmVaeFixed))
+    {
+        let people: Vec<u32> =
+            fold.train().iter().map(|e| e.info.participant_id).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
         let groups = calibrating.groups.for_people(people.len());
         detector.set_c_across_people([state, fixed], calibrating.target_false_alarm_rate, groups, people.len());
         detector.save(model_dir, true).with_context(|| format!("saving the fold's model to {}", model_dir.display()))?;
@@ -270,7 +288,10 @@ fn run_job(job: &Job, fold: &Fold, run: &Run, model_dir: &Path) -> Result<(BTree
     let mut out = BTreeMap::new();
     for (m, margins) in margins_per_method(&fitted, &job.methods, test, job.input)? {
         let calibrated = pools.get(&m).map(|pool| CalibratedC::from_pool(pool, calibrating.target_false_alarm_rate));
-        let within = within_c.as_ref().map(|own| CalibratedC { pool_executions: own.executions, ..CalibratedC::given(own.c(kind_of(m)), own.target_false_alarm_rate) });
+        let within = within_c.as_ref().map(|own| CalibratedC {
+            pool_executions: own.executions,
+            ..CalibratedC::given(own.c(kind_of(m)), own.target_false_alarm_rate)
+        });
         let mut o = outcomes(test, margins);
         o.iter_mut().for_each(|o| (o.calibrated, o.within) = (calibrated, within));
         out.insert(m, o);
@@ -344,9 +365,23 @@ pub fn for_each_listed_fold(study: &Study, mut visit: impl FnMut(ListedFold) -> 
     let mut next = u32::try_from(participants.len())?;
     for (id, &p) in (0u32..).zip(&participants) {
         let fold = Fold::new(study.set, study.tested, study.pretrain, p, study.pretrain_set)?;
-        visit(ListedFold { id, held_out_participant: p, calibrates: None, train: fold.train(), pretrain: fold.pretrain(), test: fold.test() })?;
+        visit(ListedFold {
+            id,
+            held_out_participant: p,
+            calibrates: None,
+            train: fold.train(),
+            pretrain: fold.pretrain(),
+            test: fold.test(),
+        })?;
         for cf in fold.cross_fits(study.calibrating.groups) {
-            visit(ListedFold { id: next, held_out_participant: p, calibrates: Some(id), train: &cf.train, pretrain: &cf.pretrain, test: &cf.calibration })?;
+            visit(ListedFold {
+                id: next,
+                held_out_participant: p,
+                calibrates: Some(id),
+                train: &cf.train,
+                pretrain: &cf.pretrain,
+                test: &cf.calibration,
+            })?;
             next += 1;
         }
     }
@@ -361,7 +396,13 @@ pub fn fold_rows(study: &Study) -> Result<Vec<FoldRow>> {
         let normal = |e: &&Execution| !e.label.is_anomalous();
         let member = |e: &Execution| (e.info.execution_id, e.info.participant_id);
         let pretrain = f.pretrain.members().iter().filter(|m| !m.anomalous).map(|m| (Role::Pretrain, (m.execution_id, m.participant_id)));
-        let roles = f.train.iter().filter(normal).map(|e| (Role::Train, member(e))).chain(pretrain).chain(f.test.iter().map(|e| (Role::Test, member(e))));
+        let roles = f
+            .train
+            .iter()
+            .filter(normal)
+            .map(|e| (Role::Train, member(e)))
+            .chain(pretrain)
+            .chain(f.test.iter().map(|e| (Role::Test, member(e))));
         rows.extend(roles.map(|(role, (execution_id, participant_id))| FoldRow {
             fold: f.id,
             held_out_participant: Some(f.held_out_participant),
@@ -436,7 +477,15 @@ struct Run<'s, 'a> {
 fn run_jobs(work: &[Job], study: &Study, cache: &Path, jobs: usize) -> Result<Vec<FoldResult>> {
     let settings_json = serde_json::to_string(study.settings).context("settings")?;
     let code = super::code::identity()?;
-    let mut run = Run { study, settings_json: &settings_json, code, cache, cross_fits: CrossFitStore::new(study, &settings_json, code, cache), users: BTreeMap::new(), stale: AtomicUsize::new(0) };
+    let mut run = Run {
+        study,
+        settings_json: &settings_json,
+        code,
+        cache,
+        cross_fits: CrossFitStore::new(study, &settings_json, code, cache),
+        users: BTreeMap::new(),
+        stale: AtomicUsize::new(0),
+    };
     let mut needed: BTreeMap<String, CrossFitJob> = BTreeMap::new();
     for job in work {
         if run.is_cached(job, &job.name())? {
@@ -497,7 +546,15 @@ impl Run<'_, '_> {
     fn key(&self, job: &Job, name: &str) -> Result<String> {
         let calibrating = self.study.calibrating;
         let calibrating_text = format!("{:?} {} {}", calibrating.groups, calibrating.target_false_alarm_rate, calibrating.min_alarm_steps);
-        Ok(super::code::cache_key(&[name, self.settings_json, self.study.dataset_key, &serde_json::to_string(&job.input.names)?, &job.pretrain.to_string(), &calibrating_text, self.code]))
+        Ok(super::code::cache_key(&[
+            name,
+            self.settings_json,
+            self.study.dataset_key,
+            &serde_json::to_string(&job.input.names)?,
+            &job.pretrain.to_string(),
+            &calibrating_text,
+            self.code,
+        ]))
     }
 
     /// Fold `name`'s cache entry, whatever computed it.
@@ -553,8 +610,8 @@ impl Run<'_, '_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use feedlab_detector::threshold::alarm_statistic;
     use feedlab_dataset::record::{ExecutionInfo, Label};
+    use feedlab_detector::threshold::alarm_statistic;
 
     fn execution(id: u32, participant: u32, set: &str) -> Execution {
         let info = ExecutionInfo {
@@ -605,8 +662,14 @@ mod tests {
         let b: Vec<Execution> = (100..112).map(|i| execution(i, i % 3, "train")).collect();
         for p in 0..3 {
             let fold = Fold::new(&a, &b, &Selection::empty(), p, "pretrain").expect("fold");
-            assert!(fold.train().iter().all(|e| e.info.execution_id < 100 && e.info.participant_id != p), "fold {p} trains on robot A without its person");
-            assert!(fold.test().iter().all(|e| e.info.execution_id >= 100 && e.info.participant_id == p), "fold {p} tests its person on robot B");
+            assert!(
+                fold.train().iter().all(|e| e.info.execution_id < 100 && e.info.participant_id != p),
+                "fold {p} trains on robot A without its person"
+            );
+            assert!(
+                fold.test().iter().all(|e| e.info.execution_id >= 100 && e.info.participant_id == p),
+                "fold {p} tests its person on robot B"
+            );
             assert_eq!((fold.train().len(), fold.test().len()), (8, 4));
         }
         // A person robot B never fed is refused, not tested on nothing.
@@ -626,7 +689,8 @@ mod tests {
             assert_eq!((fits.len(), groups.len()), (2, 2));
             let mut scored: Vec<u32> = Vec::new();
             for (people, cf) in groups.iter().zip(&fits) {
-                let learns: Vec<u32> = cf.train.iter().map(|e| e.info.participant_id).chain(cf.pretrain.members().iter().map(|m| m.participant_id)).collect();
+                let learns: Vec<u32> =
+                    cf.train.iter().map(|e| e.info.participant_id).chain(cf.pretrain.members().iter().map(|m| m.participant_id)).collect();
                 assert!(!learns.contains(&p), "fold {p}: a cross-fit learns from the held-out person");
                 assert!(cf.calibration.iter().all(|e| e.info.participant_id != p && people.contains(&e.info.participant_id)));
                 assert!(learns.iter().all(|q| !people.contains(q)), "fold {p}: group {people:?} is scored by a model that learnt from it");
@@ -638,7 +702,13 @@ mod tests {
     }
 
     /// A study of the nominal band alone on `set`.
-    fn nominal_band_study<'a>(input: &'a ChannelSet, set: &'a [Execution], pretrain: &'a Selection, settings: &'a MethodSettings, calibrating: &'a Calibrating) -> Study<'a> {
+    fn nominal_band_study<'a>(
+        input: &'a ChannelSet,
+        set: &'a [Execution],
+        pretrain: &'a Selection,
+        settings: &'a MethodSettings,
+        calibrating: &'a Calibrating,
+    ) -> Study<'a> {
         Study {
             inputs: std::slice::from_ref(input),
             pretrain_inputs: &[],
@@ -781,7 +851,8 @@ mod tests {
         for p in participants(&set).expect("people") {
             let fold = Fold::new(&set, &set, &Selection::empty(), p, "pretrain").expect("fold");
             let fitted = method::fit(Method::NominalBand, fold.train(), &[], &input, &settings).expect("fit");
-            let own: Vec<f64> = fitted.margins_of(fold.train(), &input).expect("margins").iter().map(|m| alarm_statistic(&m.margin, 2)).collect();
+            let own: Vec<f64> =
+                fitted.margins_of(fold.train(), &input).expect("margins").iter().map(|m| alarm_statistic(&m.margin, 2)).collect();
             let c = CalibratedC::from_pool(&own, 0.05).c;
             for m in fitted.margins_of(fold.test(), &input).expect("margins") {
                 normal += 1;

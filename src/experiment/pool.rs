@@ -20,9 +20,11 @@ pub fn run_all<J: Sync, R: Send>(
     run: impl Fn(&J, &str) -> Result<R> + Sync,
 ) -> Result<Vec<R>> {
     let bar = ProgressBar::new(work.len() as u64).with_style(
-        ProgressStyle::with_template(&format!("{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}}, {{elapsed}} elapsed, ETA {{eta}}: {{msg}}"))
-            .context("progress bar template")?
-            .progress_chars("=> "),
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:30}}] {{pos}}/{{len}}, {{elapsed}} elapsed, ETA {{eta}}: {{msg}}"
+        ))
+        .context("progress bar template")?
+        .progress_chars("=> "),
     );
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, R)>> = Mutex::new(Vec::new());
@@ -36,33 +38,35 @@ pub fn run_all<J: Sync, R: Send>(
     feedlab_detector::lstm::threads::share_between(workers);
     std::thread::scope(|scope| {
         for _ in 0..workers {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::SeqCst);
-                if i >= work.len() || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
-                    break;
-                }
-                let job_name = name(&work[i]);
-                if let Ok(mut r) = running.lock() {
-                    r.insert(i, job_name.clone());
-                    show(&r);
-                }
-                // A panic in one job is that job's error, named, not the end of the run.
-                let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&work[i], &job_name)))
-                    .unwrap_or_else(|panic| Err(anyhow::anyhow!("panicked: {}", panic_message(panic.as_ref()))));
-                if let Ok(mut r) = running.lock() {
-                    r.remove(&i);
-                    show(&r);
-                }
-                match result {
-                    Ok(r) => {
-                        if let Ok(mut all) = results.lock() {
-                            all.push((i, r));
-                        }
-                        bar.inc(1);
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= work.len() || failure.lock().map(|f| f.is_some()).unwrap_or(true) {
+                        break;
                     }
-                    Err(e) => {
-                        if let Ok(mut f) = failure.lock() {
-                            *f = Some(e.context(format!("{what}: {job_name}")));
+                    let job_name = name(&work[i]);
+                    if let Ok(mut r) = running.lock() {
+                        r.insert(i, job_name.clone());
+                        show(&r);
+                    }
+                    // A panic in one job is that job's error, named, not the end of the run.
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(&work[i], &job_name)))
+                        .unwrap_or_else(|panic| Err(anyhow::anyhow!("panicked: {}", panic_message(panic.as_ref()))));
+                    if let Ok(mut r) = running.lock() {
+                        r.remove(&i);
+                        show(&r);
+                    }
+                    match result {
+                        Ok(r) => {
+                            if let Ok(mut all) = results.lock() {
+                                all.push((i, r));
+                            }
+                            bar.inc(1);
+                        }
+                        Err(e) => {
+                            if let Ok(mut f) = failure.lock() {
+                                *f = Some(e.context(format!("{what}: {job_name}")));
+                            }
                         }
                     }
                 }

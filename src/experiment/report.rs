@@ -3,10 +3,10 @@
 
 use super::results::{MethodId, Results};
 use crate::plot::{Chart, Figure, Line, Rgb};
-use plotters::prelude::SeriesLabelPosition;
 use anyhow::{Context, Result};
 use feedlab_detector::method::Method;
 use feedlab_detector::metrics::RocPoint;
+use plotters::prelude::SeriesLabelPosition;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -92,7 +92,10 @@ pub fn markdown(results: &Results) -> String {
     }
     super::calibration_report::tables(&mut s, results);
     for (title, f) in [
-        ("True-positive rate at 5% false positives", (|r: &super::results::Row| Some(r.summary.tpr_at_low_fpr)) as fn(&super::results::Row) -> Option<f64>),
+        (
+            "True-positive rate at 5% false positives",
+            (|r: &super::results::Row| Some(r.summary.tpr_at_low_fpr)) as fn(&super::results::Row) -> Option<f64>,
+        ),
         ("Median detection delay after onset at 10% false positives (s)", |r| r.summary.delay_median_s),
         ("90th-percentile detection delay at 10% false positives (s)", |r| r.summary.delay_p90_s),
         ("Wall time of all folds, fit and score (s)", |r| Some(r.duration_secs)),
@@ -110,17 +113,35 @@ pub fn markdown(results: &Results) -> String {
         for c in results.comparisons.iter().filter(|c| c.input == input) {
             let d = &c.difference;
             let sure = if d.interval.lo > 0.0 || d.interval.hi < 0.0 { " *" } else { "" };
-            let _ = writeln!(s, "| {} | {} | {:+.3}{sure} | {} |", c.first.title(), c.second.title(), d.difference, super::results::interval_text(Some(d.interval)));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:+.3}{sure} | {} |",
+                c.first.title(),
+                c.second.title(),
+                d.difference,
+                super::results::interval_text(Some(d.interval))
+            );
         }
         let _ = writeln!(s, "\n\\* the interval excludes 0.");
     }
     if !results.transfer.is_empty() {
-        let _ = writeln!(s, "\n## Across robots: AUC tested on the other robot minus tested on the training robot ({confidence:.0}% paired interval over participants)\n");
+        let _ = writeln!(
+            s,
+            "\n## Across robots: AUC tested on the other robot minus tested on the training robot ({confidence:.0}% paired interval over participants)\n"
+        );
         let _ = writeln!(s, "| tested across | tested within | method | difference | interval |\n|---|---|---|---|---|");
         for t in &results.transfer {
             let d = &t.difference;
             let sure = if d.interval.lo > 0.0 || d.interval.hi < 0.0 { " *" } else { "" };
-            let _ = writeln!(s, "| {} | {} | {} | {:+.3}{sure} | {} |", t.across, t.within, t.method.title(), d.difference, super::results::interval_text(Some(d.interval)));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:+.3}{sure} | {} |",
+                t.across,
+                t.within,
+                t.method.title(),
+                d.difference,
+                super::results::interval_text(Some(d.interval))
+            );
         }
         let _ = writeln!(s, "\n\\* the interval excludes 0.");
     }
@@ -198,8 +219,7 @@ pub type Curve = (String, Rgb, Vec<(f64, f64)>);
 
 /// ROC curves of `curves` in one picture.
 pub fn roc_picture(title: &str, curves: &[(String, Rgb, &[RocPoint])]) -> Figure {
-    let xy: Vec<Curve> =
-        curves.iter().map(|(l, c, pts)| (l.clone(), *c, pts.iter().map(|p| (p.fpr, p.tpr)).collect())).collect();
+    let xy: Vec<Curve> = curves.iter().map(|(l, c, pts)| (l.clone(), *c, pts.iter().map(|p| (p.fpr, p.tpr)).collect())).collect();
     curve_picture(title, ("false-positive rate (share of normal executions flagged)", "true-positive rate"), &xy, true)
 }
 

@@ -222,7 +222,15 @@ pub fn check(baseline: &Results, current: &Results, tolerance: f64, bootstrap: &
                 (Some(v), Some(d)) => v.is_nan() || d.interval.hi < -tolerance,
                 _ => true,
             };
-            out.push(Check { input: b.input.clone(), method: b.method.clone(), what: what.to_string(), baseline: base, current: now, change, fell });
+            out.push(Check {
+                input: b.input.clone(),
+                method: b.method.clone(),
+                what: what.to_string(),
+                baseline: base,
+                current: now,
+                change,
+                fell,
+            });
         };
         push("overall", b.summary.auc, Positives::All);
         for (t, base) in &b.summary.auc_per_type {

@@ -1,17 +1,17 @@
 //! The point-wise study's report: table.md, results.csv, results.json, scores.parquet
 //! (every test step's margin and alarm per method) and ROC/PR pictures per input.
 
+use super::calibration_report::{Spread, spread_chart};
 use super::report::{colour, curve_picture};
-use super::series_study::{SeriesResults, SeriesRow, StepScores};
-use feedlab_detector::small_data::FitPlan;
-use feedlab_detector::pointwise::FileFalseAlarms;
 use super::results::MethodId;
+use super::series_study::{SeriesResults, SeriesRow, StepScores};
+use crate::plot::Figure;
 use anyhow::{Context, Result};
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field};
 use feedlab_detector::method::Method;
-use super::calibration_report::{Spread, spread_chart};
-use crate::plot::Figure;
+use feedlab_detector::pointwise::FileFalseAlarms;
+use feedlab_detector::small_data::FitPlan;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -137,7 +137,11 @@ fn per_file_table(rows: &[&SeriesRow], target: f64, memory_steps: usize) -> Stri
         rates.sort_by(f64::total_cmp);
         let Some(worst) = files.iter().max_by(|a, b| a.rate().total_cmp(&b.rate())) else { continue };
         let ours = matches!(r.method, MethodId::Ours(_));
-        let above = if ours { format!("{} of {}", rates.iter().filter(|&&v| v > 2.0 * target).count(), rates.len()) } else { "– (own threshold)".into() };
+        let above = if ours {
+            format!("{} of {}", rates.iter().filter(|&&v| v > 2.0 * target).count(), rates.len())
+        } else {
+            "– (own threshold)".into()
+        };
         let rates_of = feedlab_detector::pointwise::false_alarm_rates(&r.summary.per_file);
         out += &format!(
             "| {} | {:.1}% | {:.1}% | {} | {:.1}% / {:.1}% / {:.1}% | {above} | {} ({:.1}%) |\n",
@@ -163,8 +167,17 @@ fn per_file_picture(results: &SeriesResults, input: &str) -> Option<Figure> {
         return None;
     }
     let n = rows.len();
-    let rates = |r: &SeriesRow| -> Vec<f64> { r.summary.per_file.iter().filter(|f| f.normal_steps > 0).map(|f| 100.0 * f.rate()).collect() };
-    let spreads: Vec<Spread> = rows.iter().map(|r| Spread { method: r.method.title().to_string(), colour: colour(&r.method), rates: rates(r), pooled: 100.0 * r.summary.false_alarm_rate }).collect();
+    let rates =
+        |r: &SeriesRow| -> Vec<f64> { r.summary.per_file.iter().filter(|f| f.normal_steps > 0).map(|f| 100.0 * f.rate()).collect() };
+    let spreads: Vec<Spread> = rows
+        .iter()
+        .map(|r| Spread {
+            method: r.method.title().to_string(),
+            colour: colour(&r.method),
+            rates: rates(r),
+            pooled: 100.0 * r.summary.false_alarm_rate,
+        })
+        .collect();
     let top = spreads.iter().flat_map(|s| s.rates.iter().copied()).fold(5.0_f64, f64::max).min(100.0) * 1.05;
     let target = 100.0 * (1.0 - results.config.pointwise.threshold_quantile);
     let chart = spread_chart("false alarms of one test file (%)", &spreads, target, &format!("target {target:.1}%"), top);
@@ -197,7 +210,11 @@ fn plan_line(rows: &[&SeriesRow], adapt: bool) -> String {
     if adapted.is_empty() {
         return String::new();
     }
-    let what = if adapt { "were adapted (`pointwise.adapt_small_data`)" } else { "had their batch capped at their chunks (`pointwise.adapt_small_data = false`: otherwise as given)" };
+    let what = if adapt {
+        "were adapted (`pointwise.adapt_small_data`)"
+    } else {
+        "had their batch capped at their chunks (`pointwise.adapt_small_data = false`: otherwise as given)"
+    };
     let mut line = format!(
         "\nSmall data: {} of {} model fits {what}; they fitted on chunks starting every {} samples ({} chunks per fit)",
         adapted.len(),
@@ -301,11 +318,23 @@ pub fn write(dir: &Path, results: &SeriesResults, scores: &[StepScores]) -> Resu
         let rows: Vec<_> = results.rows.iter().filter(|r| r.input == input && !r.method.is(Method::LstmVaeFixed)).collect();
         let roc: Vec<_> = rows
             .iter()
-            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.roc_auc), colour(&r.method), r.summary.roc.iter().map(|p| (p.fpr, p.tpr)).collect()))
+            .map(|r| {
+                (
+                    format!("{} {:.3}", r.method.title(), r.summary.roc_auc),
+                    colour(&r.method),
+                    r.summary.roc.iter().map(|p| (p.fpr, p.tpr)).collect(),
+                )
+            })
             .collect();
         let pr: Vec<_> = rows
             .iter()
-            .map(|r| (format!("{} {:.3}", r.method.title(), r.summary.pr_auc), colour(&r.method), r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect()))
+            .map(|r| {
+                (
+                    format!("{} {:.3}", r.method.title(), r.summary.pr_auc),
+                    colour(&r.method),
+                    r.summary.pr.iter().map(|p| (p.recall, p.precision)).collect(),
+                )
+            })
             .collect();
         let safe = file_stem(input);
         curve_picture(&format!("{}: per-step ROC, {input}", results.experiment), ("false-alarm rate", "recall"), &roc, true)
@@ -339,11 +368,18 @@ fn normalisation_line(n: &feedlab_detector::normalise::NormalisationReport, aske
                 n.own_statistics
             );
             if !n.pooled_fallback.is_empty() {
-                line += &format!("; {} file(s) with no training rows of their own ({}) by the pooled statistics", n.pooled_fallback.len(), n.pooled_fallback.join(", "));
+                line += &format!(
+                    "; {} file(s) with no training rows of their own ({}) by the pooled statistics",
+                    n.pooled_fallback.len(),
+                    n.pooled_fallback.join(", ")
+                );
             }
             line + ".\n"
         }
-        "pooled" => format!("\nEvery series was standardised by the statistics of all training rows (`normalise = \"{asked}\"`{}).\n", if asked == "auto" { ": some test series have no training rows of their own" } else { "" }),
+        "pooled" => format!(
+            "\nEvery series was standardised by the statistics of all training rows (`normalise = \"{asked}\"`{}).\n",
+            if asked == "auto" { ": some test series have no training rows of their own" } else { "" }
+        ),
         _ => String::new(),
     }
 }

@@ -5,20 +5,20 @@
 use super::config::Experiment;
 use super::results::MethodId;
 use crate::commands::evaluate::External;
+use anyhow::{Context, Result};
 use feedlab_dataset::external_scores::Expected;
 use feedlab_dataset::folds_file::{FoldRow, Role};
-use anyhow::{Context, Result};
 use feedlab_dataset::series::{Series, SeriesDataset, TEST_SET, TRAIN_SET};
 use feedlab_detector::channels::ChannelSet;
-use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
-use feedlab_detector::lstm_vae::Trained;
-use feedlab_detector::normalise::{NormalisationReport, RunTransform, normalise, whiten};
-use feedlab_detector::scales::{self, Scale};
-use feedlab_detector::series_pipeline::{PipelineThreshold, SeriesPipeline};
-use feedlab_detector::drift::{DriftingChannel, Drifting, drift_of_columns};
+use feedlab_detector::drift::{Drifting, DriftingChannel, drift_of_columns};
 use feedlab_detector::lstm_vae::LstmVaeDetector;
+use feedlab_detector::lstm_vae::Trained;
+use feedlab_detector::method::{self, Fitted, Method, MethodSettings, StepMargins};
+use feedlab_detector::normalise::{NormalisationReport, RunTransform, normalise, whiten};
 use feedlab_detector::pointwise::{Fit, PointwiseSummary, ScoredSeries, quantile, relative, smooth, summarise};
+use feedlab_detector::scales::{self, Scale};
 use feedlab_detector::series::{ChunkPlace, fitting_and_held_out, own_pasts, scoring_chunks, stitch, stream_chunks, warmup};
+use feedlab_detector::series_pipeline::{PipelineThreshold, SeriesPipeline};
 use feedlab_detector::small_data::{self, FitPlan};
 use feedlab_detector::threshold::ThresholdKind;
 use serde::{Deserialize, Serialize};
@@ -114,7 +114,13 @@ pub struct SavedModel {
 
 /// The pipeline `exp` scored `input` by, with the c's it chose: what a stream needs to
 /// do the same.
-fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, normalisation: &NormalisationReport, alarms: (Option<PipelineThreshold>, Option<PipelineThreshold>)) -> SeriesPipeline {
+fn pipeline_of(
+    exp: &Experiment,
+    dataset: &SeriesDataset,
+    input: &ChannelSet,
+    normalisation: &NormalisationReport,
+    alarms: (Option<PipelineThreshold>, Option<PipelineThreshold>),
+) -> SeriesPipeline {
     let p = &exp.file.pointwise;
     let per_run = normalisation.applied == "per-series";
     let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
@@ -151,15 +157,23 @@ fn pipeline_of(exp: &Experiment, dataset: &SeriesDataset, input: &ChannelSet, no
 /// The `all` input: every channel but those whose training rows drift more than the
 /// limit (with `drifting = "exclude"`), and those left out. If every channel drifts,
 /// none is left out (a detector needs channels), and the report says none was.
-fn all_but_drifting(dataset: &SeriesDataset, names: &[String], p: &feedlab_detector::pointwise::PointwiseConfig) -> Result<(ChannelSet, Vec<DriftingChannel>)> {
+fn all_but_drifting(
+    dataset: &SeriesDataset,
+    names: &[String],
+    p: &feedlab_detector::pointwise::PointwiseConfig,
+) -> Result<(ChannelSet, Vec<DriftingChannel>)> {
     let every = ChannelSet::of_columns("all", names).context("inputs")?;
     if p.drifting == Drifting::Keep {
         return Ok((every, Vec::new()));
     }
     let train: Vec<&Series> = dataset.of_set(TRAIN_SET).collect();
     let drift = drift_of_columns(&train, &every.columns());
-    let left_out: Vec<DriftingChannel> =
-        names.iter().zip(&drift).filter(|(_, d)| **d > p.drift_limit).map(|(n, d)| DriftingChannel { channel: n.clone(), rise_sd: *d }).collect();
+    let left_out: Vec<DriftingChannel> = names
+        .iter()
+        .zip(&drift)
+        .filter(|(_, d)| **d > p.drift_limit)
+        .map(|(n, d)| DriftingChannel { channel: n.clone(), rise_sd: *d })
+        .collect();
     if left_out.is_empty() || left_out.len() == names.len() {
         return Ok((every, Vec::new()));
     }
@@ -209,7 +223,11 @@ struct Part {
 }
 
 /// Margins of each method of a job (both LSTM-VAE thresholds come from one model).
-fn margins_of(fitted: &Fitted, methods: &[Method], windows: &[feedlab_detector::channels::RawWindow]) -> Result<Vec<(Method, Vec<StepMargins>)>> {
+fn margins_of(
+    fitted: &Fitted,
+    methods: &[Method],
+    windows: &[feedlab_detector::channels::RawWindow],
+) -> Result<Vec<(Method, Vec<StepMargins>)>> {
     Ok(match fitted {
         Fitted::LstmVae(detector, _) => {
             let scores = detector.score_windows(windows)?;
@@ -239,7 +257,11 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     // out for c stay the same), then the LSTM-VAE's batch and patience for that many.
     let plain = fitting_and_held_out(&train, &job.input, p.steps, p.steps, p.held_out, p.calibration_fraction, p.seed)?;
     let stride = if p.adapt_small_data { small_data::stride(p.steps, p.train_stride, plain.fitting.len()) } else { p.stride() };
-    let split = if stride == p.steps { plain } else { fitting_and_held_out(&train, &job.input, p.steps, stride, p.held_out, p.calibration_fraction, p.seed)? };
+    let split = if stride == p.steps {
+        plain
+    } else {
+        fitting_and_held_out(&train, &job.input, p.steps, stride, p.held_out, p.calibration_fraction, p.seed)?
+    };
     let (fit_chunks, calibration) = (&split.fitting, &split.held_out);
     if fit_chunks.len() < 2 || calibration.is_empty() {
         anyhow::bail!(
@@ -247,11 +269,19 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
             fit_chunks.len() + calibration.len(),
             p.steps,
             calibration.len(),
-            if p.held_out == feedlab_detector::series::HeldOut::Later { "; held_out = \"later\" holds out the end of each training series with two or more chunks, held_out = \"random\" draws from all" } else { "" }
+            if p.held_out == feedlab_detector::series::HeldOut::Later {
+                "; held_out = \"later\" holds out the end of each training series with two or more chunks, held_out = \"random\" draws from all"
+            } else {
+                ""
+            }
         );
     }
     let training = &settings.lstm_vae.training;
-    let plan = if p.adapt_small_data { small_data::plan(fit_chunks.len(), stride, p.steps, p.train_stride, training) } else { small_data::as_given(fit_chunks.len(), p.steps, p.train_stride, training) };
+    let plan = if p.adapt_small_data {
+        small_data::plan(fit_chunks.len(), stride, p.steps, p.train_stride, training)
+    } else {
+        small_data::as_given(fit_chunks.len(), p.steps, p.train_stride, training)
+    };
     let mut settings = settings.clone();
     settings.lstm_vae.training = plan.apply(&settings.lstm_vae.training);
     settings.baselines.batch_size = settings.baselines.batch_size.min(fit_chunks.len() * p.steps);
@@ -264,8 +294,11 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
     };
     let calibration_margins = margins_of(&fitted, &job.methods, calibration)?;
     // A fit to deploy may have no test series: nothing to score then.
-    let test_margins =
-        if test_windows.is_empty() { calibration_margins.iter().map(|(m, _)| (*m, Vec::new())).collect() } else { margins_of(&fitted, &job.methods, &test_windows)? };
+    let test_margins = if test_windows.is_empty() {
+        calibration_margins.iter().map(|(m, _)| (*m, Vec::new())).collect()
+    } else {
+        margins_of(&fitted, &job.methods, &test_windows)?
+    };
     let secs = started.elapsed().as_secs_f64() / job.methods.len() as f64;
     let trained = fitted.training();
     let mut model = match fitted {
@@ -289,8 +322,20 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
             .unzip();
         let maps = scales::fit(&p.scales(), &normal, p.threshold_quantile);
         let c = quantile(&scales::combine_pool(&maps, &normal), p.threshold_quantile);
-        let scored: Vec<ScoredSeries> = test.iter().zip(scales::combine_series(&maps, &test_scales)).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
-        out.push(Part { input: job.input.label.clone(), method, c, scales: maps, scored, chunks: (fit_chunks.len(), calibration.len()), plan, trained, secs, model: model.take() });
+        let scored: Vec<ScoredSeries> =
+            test.iter().zip(scales::combine_series(&maps, &test_scales)).map(|(s, margin)| ScoredSeries::of(s, margin)).collect();
+        out.push(Part {
+            input: job.input.label.clone(),
+            method,
+            c,
+            scales: maps,
+            scored,
+            chunks: (fit_chunks.len(), calibration.len()),
+            plan,
+            trained,
+            secs,
+            model: model.take(),
+        });
     }
     Ok(out)
 }
@@ -299,13 +344,24 @@ fn run_job(job: &Job, train: &[&Series], test: &[&Series], exp: &Experiment, set
 /// relative to its own series' past over `steps` margins ([`relative`]; 0: as they
 /// are). A file's held-out chunks, in time order, are one history: their own windows
 /// for c, and what comes before that file's test series.
-fn relative_to_own_past(train: &[&Series], test: &[&Series], places: &[ChunkPlace], held_out: Vec<Vec<f64>>, test_margins: Vec<Vec<f64>>, steps: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+fn relative_to_own_past(
+    train: &[&Series],
+    test: &[&Series],
+    places: &[ChunkPlace],
+    held_out: Vec<Vec<f64>>,
+    test_margins: Vec<Vec<f64>>,
+    steps: usize,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     if steps == 0 {
         return (held_out.into_iter().flatten().collect(), test_margins);
     }
     let history = own_pasts(train, places, &held_out);
     let normal = history.values().flat_map(|h| relative(h, &[], steps)).collect();
-    let test_margins = test.iter().zip(test_margins).map(|(s, m)| relative(&m, history.get(s.file.as_str()).map_or(&[][..], Vec::as_slice), steps)).collect();
+    let test_margins = test
+        .iter()
+        .zip(test_margins)
+        .map(|(s, m)| relative(&m, history.get(s.file.as_str()).map_or(&[][..], Vec::as_slice), steps))
+        .collect();
     (normal, test_margins)
 }
 
@@ -333,7 +389,10 @@ fn assemble(parts: Vec<Part>, exp: &Experiment) -> (SeriesRow, StepScores) {
     }
     series.sort_by_key(|s| s.series_id);
     let summary = summary(&series, c, exp);
-    (SeriesRow { input: input.clone(), method: method.into(), summary, chunks, plans, trained, duration_secs: secs }, StepScores { input, method: method.into(), c, series })
+    (
+        SeriesRow { input: input.clone(), method: method.into(), summary, chunks, plans, trained, duration_secs: secs },
+        StepScores { input, method: method.into(), c, series },
+    )
 }
 
 /// The point-wise metrics of `series` at constant `c`, with the ROC-AUC's interval.
@@ -348,13 +407,24 @@ fn summary(series: &[ScoredSeries], c: f64, exp: &Experiment) -> PointwiseSummar
 /// The steps an external detector scores in a point-wise study: every step of every
 /// test series (one fold, 0).
 pub fn expected_steps(dataset: &SeriesDataset) -> Expected {
-    Expected { folds: 1, executions: dataset.of_set(TEST_SET).map(|s| ((0, s.series_id), s.time_s.clone())).collect(), calibrates: BTreeMap::new() }
+    Expected {
+        folds: 1,
+        executions: dataset.of_set(TEST_SET).map(|s| ((0, s.series_id), s.time_s.clone())).collect(),
+        calibrates: BTreeMap::new(),
+    }
 }
 
 /// The folds file of a point-wise study: one fold that trains on the training series
 /// (anomaly-free by import's definition) and tests the test series.
 pub fn fold_rows(dataset: &SeriesDataset) -> Vec<FoldRow> {
-    let row = |role, s: &Series| FoldRow { fold: 0, held_out_participant: None, role, execution_id: s.series_id, participant_id: None, calibrates: None };
+    let row = |role, s: &Series| FoldRow {
+        fold: 0,
+        held_out_participant: None,
+        role,
+        execution_id: s.series_id,
+        participant_id: None,
+        calibrates: None,
+    };
     dataset.of_set(TRAIN_SET).map(|s| row(Role::Train, s)).chain(dataset.of_set(TEST_SET).map(|s| row(Role::Test, s))).collect()
 }
 
@@ -368,12 +438,22 @@ fn external_rows(external: &[External], dataset: &SeriesDataset, exp: &Experimen
     let expected = expected_steps(dataset);
     for x in external {
         let scores = feedlab_dataset::external_scores::read(&x.path, &expected).with_context(|| format!("the scores of `{}`", x.name))?;
-        let series: Vec<ScoredSeries> =
-            dataset.of_set(TEST_SET).filter_map(|s| scores.margins.get(&(0, s.series_id)).map(|m| ScoredSeries::of(s, m.clone()))).collect();
+        let series: Vec<ScoredSeries> = dataset
+            .of_set(TEST_SET)
+            .filter_map(|s| scores.margins.get(&(0, s.series_id)).map(|m| ScoredSeries::of(s, m.clone())))
+            .collect();
         let summary = summary(&series, 0.0, exp);
         let method = MethodId::External(x.name.clone());
         out.push((
-            SeriesRow { input: x.input.clone(), method: method.clone(), summary, chunks: (0, 0), plans: Vec::new(), trained: Vec::new(), duration_secs: 0.0 },
+            SeriesRow {
+                input: x.input.clone(),
+                method: method.clone(),
+                summary,
+                chunks: (0, 0),
+                plans: Vec::new(),
+                trained: Vec::new(),
+                duration_secs: 0.0,
+            },
             StepScores { input: x.input.clone(), method, c: 0.0, series },
         ));
     }
@@ -399,7 +479,11 @@ impl Prepared {
         let mut inputs = Vec::new();
         for spec in &exp.file.inputs {
             let spec = spec.trim();
-            inputs.push(if spec.is_empty() || spec == "all" { all.clone() } else { ChannelSet::of_columns(spec, &names).context("inputs")? });
+            inputs.push(if spec.is_empty() || spec == "all" {
+                all.clone()
+            } else {
+                ChannelSet::of_columns(spec, &names).context("inputs")?
+            });
         }
         // Whitening mixes the channels it is given, so each input gets its own.
         let whitened: Vec<Vec<Series>> = if exp.file.pointwise.whiten {
@@ -454,11 +538,18 @@ fn fit_all(prep: &Prepared, exp: &Experiment, jobs: usize) -> Result<Grouped> {
     for (k, input) in prep.inputs.iter().enumerate() {
         for methods in super::folds::method_groups(&exp.file.methods) {
             for file in &files {
-                work.push(Job { input: input.clone(), data: if prep.whitened.is_empty() { 0 } else { k }, methods: methods.clone(), file: file.clone() });
+                work.push(Job {
+                    input: input.clone(),
+                    data: if prep.whitened.is_empty() { 0 } else { k },
+                    methods: methods.clone(),
+                    file: file.clone(),
+                });
             }
         }
     }
-    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| run_job(job, &data[job.data].0, &data[job.data].1, exp, &prep.settings))?;
+    let done = super::pool::run_all(&work, jobs, "models", Job::name, |job, _| {
+        run_job(job, &data[job.data].0, &data[job.data].1, exp, &prep.settings)
+    })?;
     let mut grouped: Grouped = Vec::new();
     for part in done.into_iter().flatten() {
         let key = (part.input.clone(), part.method);
@@ -472,16 +563,32 @@ fn fit_all(prep: &Prepared, exp: &Experiment, jobs: usize) -> Result<Grouped> {
 
 /// The LSTM-VAE of each input (a pooled fit), taken from its parts and saved with the
 /// pipeline and the c's both its thresholds got.
-fn saved_models(grouped: &mut [((String, Method), Vec<Part>)], prep: &Prepared, exp: &Experiment, dataset: &SeriesDataset) -> Result<Vec<SavedModel>> {
-    let fitted: Vec<(String, Box<LstmVaeDetector>)> =
-        grouped.iter_mut().flat_map(|((input, _), parts)| parts.iter_mut().filter_map(|p| p.model.take().map(|m| (input.clone(), m)))).collect();
+fn saved_models(
+    grouped: &mut [((String, Method), Vec<Part>)],
+    prep: &Prepared,
+    exp: &Experiment,
+    dataset: &SeriesDataset,
+) -> Result<Vec<SavedModel>> {
+    let fitted: Vec<(String, Box<LstmVaeDetector>)> = grouped
+        .iter_mut()
+        .flat_map(|((input, _), parts)| parts.iter_mut().filter_map(|p| p.model.take().map(|m| (input.clone(), m))))
+        .collect();
     let c_of = |input: &str, method: Method| {
-        grouped.iter().find(|((i, m), _)| i == input && *m == method).map(|(_, parts)| PipelineThreshold { c: parts[0].c, scales: parts[0].scales.clone() })
+        grouped
+            .iter()
+            .find(|((i, m), _)| i == input && *m == method)
+            .map(|(_, parts)| PipelineThreshold { c: parts[0].c, scales: parts[0].scales.clone() })
     };
     let mut models = Vec::new();
     for (label, mut detector) in fitted {
         let input = prep.inputs.iter().find(|i| i.label == label).context("a model of an input the study did not read")?;
-        detector.pipeline = Some(pipeline_of(exp, dataset, input, &prep.normalisation, (c_of(&label, Method::LstmVae), c_of(&label, Method::LstmVaeFixed))));
+        detector.pipeline = Some(pipeline_of(
+            exp,
+            dataset,
+            input,
+            &prep.normalisation,
+            (c_of(&label, Method::LstmVae), c_of(&label, Method::LstmVaeFixed)),
+        ));
         models.push(SavedModel { input: label, detector });
     }
     Ok(models)
@@ -505,13 +612,19 @@ pub fn fit_models(exp: &Experiment, dataset: &SeriesDataset) -> Result<(Vec<Save
     let prep = Prepared::new(exp, dataset)?;
     let mut grouped = fit_all(&prep, exp, 1)?;
     let models = saved_models(&mut grouped, &prep, exp, dataset)?;
-    let thresholds = grouped.iter().map(|((_, method), parts)| FittedThreshold { method: *method, c: parts[0].c, chunks: parts[0].chunks }).collect();
+    let thresholds =
+        grouped.iter().map(|((_, method), parts)| FittedThreshold { method: *method, c: parts[0].c, chunks: parts[0].chunks }).collect();
     Ok((models, thresholds, prep.drifting))
 }
 
 /// Runs every method on every input of `exp` over `dataset`, with the `external`
 /// detectors' scores beside them.
-pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[External]) -> Result<(SeriesResults, Vec<StepScores>, Vec<SavedModel>)> {
+pub fn run(
+    exp: &Experiment,
+    dataset: &SeriesDataset,
+    jobs: usize,
+    external: &[External],
+) -> Result<(SeriesResults, Vec<StepScores>, Vec<SavedModel>)> {
     // External scores are checked before any model is fitted: a bad file fails at once.
     let theirs = external_rows(external, dataset, exp)?;
     let started = Instant::now();
@@ -527,7 +640,8 @@ pub fn run(exp: &Experiment, dataset: &SeriesDataset, jobs: usize, external: &[E
     }
     let mut grouped = fit_all(&prep, exp, jobs)?;
     let models = saved_models(&mut grouped, &prep, exp, dataset)?;
-    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) = grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).chain(theirs).unzip();
+    let (rows, scores): (Vec<SeriesRow>, Vec<StepScores>) =
+        grouped.into_iter().map(|(_, parts)| assemble(parts, exp)).chain(theirs).unzip();
     let versions = BTreeMap::from([
         ("feedlab".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ("burn".to_string(), "0.22.1".to_string()),

@@ -15,8 +15,14 @@ pub fn log(stream: &RecordingStream, detector: &LstmVaeDetector, scores: &Execut
     let c_fixed = detector.calibration.c(ThresholdKind::Fixed);
     let min_steps = detector.config.threshold.min_alarm_steps;
     stream.log_static(format!("{root}/score/score"), &rerun::SeriesLines::new().with_names(["score (-log likelihood)"]))?;
-    stream.log_static(format!("{root}/score/threshold"), &rerun::SeriesLines::new().with_names([format!("state-based threshold (c {c_state:.2})")]))?;
-    stream.log_static(format!("{root}/score/fixed_threshold"), &rerun::SeriesLines::new().with_names([format!("fixed threshold (c {c_fixed:.2})")]))?;
+    stream.log_static(
+        format!("{root}/score/threshold"),
+        &rerun::SeriesLines::new().with_names([format!("state-based threshold (c {c_state:.2})")]),
+    )?;
+    stream.log_static(
+        format!("{root}/score/fixed_threshold"),
+        &rerun::SeriesLines::new().with_names([format!("fixed threshold (c {c_fixed:.2})")]),
+    )?;
     let alarm = scores.alarm_step(ThresholdKind::StateBased, c_state, min_steps);
     for (k, t) in scores.time_s.iter().enumerate() {
         stream.set_duration_secs(TIMELINE, *t);

@@ -81,9 +81,7 @@ pub fn log(stream: &RecordingStream, execution: &Execution) -> Result<()> {
             last_phase = Some(s.phase);
         }
     }
-    if let (Some(t), Some(onset), Some(end)) =
-        (&execution.label.anomaly_type, execution.label.onset_s, execution.label.end_s)
-    {
+    if let (Some(t), Some(onset), Some(end)) = (&execution.label.anomaly_type, execution.label.onset_s, execution.label.end_s) {
         stream.set_duration_secs(TIMELINE, onset);
         stream.log(
             format!("{root}/labels/anomaly"),

@@ -24,7 +24,10 @@ pub fn log(stream: &RecordingStream, results: &Results, pooled: &Pooled, executi
     let mut failed: BTreeSet<u32> = BTreeSet::new();
     for row in &results.rows {
         let base = format!("results/{}/roc/{}", row.input, row.method.name());
-        stream.log_static(base.as_str(), &rerun::SeriesLines::new().with_names([format!("{} (AUC {:.3})", row.method.title(), row.summary.auc)]))?;
+        stream.log_static(
+            base.as_str(),
+            &rerun::SeriesLines::new().with_names([format!("{} (AUC {:.3})", row.method.title(), row.summary.auc)]),
+        )?;
         for p in &row.summary.roc {
             stream.set_time_sequence(FPR_TIMELINE, (p.fpr * 1000.0).round() as i64);
             stream.log(base.as_str(), &rerun::Scalars::new([p.tpr]))?;
@@ -72,9 +75,6 @@ pub fn blueprint(inputs: &[String]) -> rerun::blueprint::Blueprint {
     use rerun::blueprint::{Blueprint, Horizontal, Tabs, TextDocumentView, TimePanel, TimeSeriesView};
     let rocs: Vec<rerun::blueprint::ContainerLike> =
         inputs.iter().map(|i| TimeSeriesView::new(format!("ROC {i}")).with_origin(format!("results/{i}/roc")).into()).collect();
-    Blueprint::new(Horizontal::new([
-        TextDocumentView::new("results").with_origin("results/table").into(),
-        Tabs::new(rocs).into(),
-    ]))
-    .with_time_panel(TimePanel::new().with_timeline(FPR_TIMELINE))
+    Blueprint::new(Horizontal::new([TextDocumentView::new("results").with_origin("results/table").into(), Tabs::new(rocs).into()]))
+        .with_time_panel(TimePanel::new().with_timeline(FPR_TIMELINE))
 }

@@ -23,7 +23,13 @@ pub struct SceneLogger {
 impl SceneLogger {
     /// A logger for execution `execution_id` into `stream`.
     pub fn new(stream: &RecordingStream, execution_id: u32) -> Self {
-        SceneLogger { stream: stream.clone(), root: format!("{}/world", prefix(execution_id)), path: Vec::new(), geometry_logged: false, error: None }
+        SceneLogger {
+            stream: stream.clone(),
+            root: format!("{}/world", prefix(execution_id)),
+            path: Vec::new(),
+            geometry_logged: false,
+            error: None,
+        }
     }
 
     fn body_path(&self, model: &MjModel, body: usize) -> String {
@@ -49,8 +55,12 @@ impl SceneLogger {
             let [r, gr, b, a] = model.geom_rgba()[g];
             let colour = rerun::Color::from_unmultiplied_rgba((r * 255.0) as u8, (gr * 255.0) as u8, (b * 255.0) as u8, (a * 255.0) as u8);
             match model.geom_type()[g] {
-                MjtGeomBase::mjGEOM_SPHERE => self.stream.log_static(path, &rerun::Ellipsoids3D::from_radii([size[0]]).with_colors([colour]))?,
-                MjtGeomBase::mjGEOM_ELLIPSOID => self.stream.log_static(path, &rerun::Ellipsoids3D::from_half_sizes([size]).with_colors([colour]))?,
+                MjtGeomBase::mjGEOM_SPHERE => {
+                    self.stream.log_static(path, &rerun::Ellipsoids3D::from_radii([size[0]]).with_colors([colour]))?
+                }
+                MjtGeomBase::mjGEOM_ELLIPSOID => {
+                    self.stream.log_static(path, &rerun::Ellipsoids3D::from_half_sizes([size]).with_colors([colour]))?
+                }
                 // MuJoCo capsules are centred on their frame; Rerun's start at it.
                 MjtGeomBase::mjGEOM_CAPSULE => self.stream.log_static(
                     path,
@@ -58,16 +68,16 @@ impl SceneLogger {
                         .with_translations([[0.0, 0.0, -size[1]]])
                         .with_colors([colour]),
                 )?,
-                MjtGeomBase::mjGEOM_CYLINDER => self.stream.log_static(
-                    path,
-                    &rerun::Cylinders3D::from_lengths_and_radii([2.0 * size[1]], [size[0]]).with_colors([colour]),
-                )?,
+                MjtGeomBase::mjGEOM_CYLINDER => self
+                    .stream
+                    .log_static(path, &rerun::Cylinders3D::from_lengths_and_radii([2.0 * size[1]], [size[0]]).with_colors([colour]))?,
                 MjtGeomBase::mjGEOM_BOX => self.stream.log_static(path, &rerun::Boxes3D::from_half_sizes([size]).with_colors([colour]))?,
                 // A plane is infinite to MuJoCo; shown as a patch around the scene, so the
                 // view frames the scene rather than the plane's nominal extent.
                 MjtGeomBase::mjGEOM_PLANE => self.stream.log_static(
                     path,
-                    &rerun::Boxes3D::from_half_sizes([[size[0].min(PLANE_HALF_M), size[1].min(PLANE_HALF_M), 0.0005]]).with_colors([colour]),
+                    &rerun::Boxes3D::from_half_sizes([[size[0].min(PLANE_HALF_M), size[1].min(PLANE_HALF_M), 0.0005]])
+                        .with_colors([colour]),
                 )?,
                 _ => {}
             }

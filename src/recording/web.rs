@@ -10,8 +10,8 @@
 
 use anyhow::{Context, Result, bail};
 use std::io::Write;
-use std::os::unix::process::CommandExt;
 use std::net::{Ipv4Addr, SocketAddrV4, TcpListener, TcpStream};
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Mutex, MutexGuard};
@@ -60,7 +60,11 @@ fn check_version(tool: &Path) -> Result<()> {
         .with_context(|| format!("running {} (run `make setup`, or set FEEDLAB_RERUN to a Rerun {RERUN_VERSION} tool)", tool.display()))?;
     let text = String::from_utf8_lossy(&output.stdout);
     if !text.split_whitespace().any(|w| w == RERUN_VERSION) {
-        bail!("{} is not Rerun {RERUN_VERSION} (it says {:?}); recordings only open in the viewer of their version", tool.display(), text.trim());
+        bail!(
+            "{} is not Rerun {RERUN_VERSION} (it says {:?}); recordings only open in the viewer of their version",
+            tool.display(),
+            text.trim()
+        );
     }
     Ok(())
 }
@@ -99,7 +103,9 @@ pub fn start(http_port: u16) -> Result<String> {
         }
     }
     eprintln!("web viewer: {page_url}");
-    eprintln!("  (on a remote machine, tunnel both ports first: ssh -L {http_port}:127.0.0.1:{http_port} -L {grpc_port}:127.0.0.1:{grpc_port} HOST)");
+    eprintln!(
+        "  (on a remote machine, tunnel both ports first: ssh -L {http_port}:127.0.0.1:{http_port} -L {grpc_port}:127.0.0.1:{grpc_port} HOST)"
+    );
     Ok(grpc_url)
 }
 

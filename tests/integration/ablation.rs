@@ -52,7 +52,11 @@ fn an_ablation_regenerates_the_dataset_with_one_part_ideal_and_reports_paired_di
     let methods: Vec<&str> = people["rows"].as_array().expect("rows").iter().map(|r| r["method"].as_str().expect("method")).collect();
     assert_eq!(methods, ["nominal_band", "lstm_vae"]);
     for d in people["differences"].as_array().expect("differences") {
-        let (diff, lo, hi) = (d["difference"]["difference"].as_f64(), d["difference"]["interval"]["lo"].as_f64(), d["difference"]["interval"]["hi"].as_f64());
+        let (diff, lo, hi) = (
+            d["difference"]["difference"].as_f64(),
+            d["difference"]["interval"]["lo"].as_f64(),
+            d["difference"]["interval"]["hi"].as_f64(),
+        );
         let (diff, lo, hi) = (diff.expect("difference"), lo.expect("lo"), hi.expect("hi"));
         assert!(lo <= diff && diff <= hi && (-1.0..=1.0).contains(&diff), "{d}");
     }

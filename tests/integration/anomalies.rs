@@ -272,7 +272,8 @@ static TEST_PUSH: TestPush = TestPush;
 #[test]
 fn a_registered_type_is_named_by_a_scenario_and_acts_only_after_its_onset() {
     let tmp = tempfile::tempdir().expect("temp dir");
-    let text = common::small_scenario_with_anomalies(1, 1, &["test_push"]).replace("SCENE", &common::root().join("assets/feeding_scene.xml").display().to_string());
+    let text = common::small_scenario_with_anomalies(1, 1, &["test_push"])
+        .replace("SCENE", &common::root().join("assets/feeding_scene.xml").display().to_string());
     let path = tmp.path().join("s.toml");
     std::fs::write(&path, &text).expect("write");
     // Before it is registered, the scenario is refused with the registered types listed.
@@ -291,7 +292,8 @@ fn a_registered_type_is_named_by_a_scenario_and_acts_only_after_its_onset() {
     assert_eq!(a.label.anomaly_type.as_deref(), Some("test_push"));
     assert_eq!(a.label.params.get("force_n"), Some(&0.5));
     let onset = a.label.onset_s.expect("onset");
-    let differs = |after: bool| a.samples.iter().zip(&b.samples).filter(|(x, _)| (x.time_s >= onset) == after).any(|(x, y)| x.signals != y.signals);
+    let differs =
+        |after: bool| a.samples.iter().zip(&b.samples).filter(|(x, _)| (x.time_s >= onset) == after).any(|(x, y)| x.signals != y.signals);
     assert!(!differs(false), "the push changed the run before its onset");
     assert!(differs(true), "the push left no trace");
 }

@@ -171,7 +171,11 @@ fn bad_experiment_settings_are_named_with_their_file_and_key() {
         ("random", "[evaluation]\ndelay_at_fpr = 0.0\n", &["evaluation.delay_at_fpr"]),
         ("random", "[evaluation.bootstrap]\nresamples = 3\n", &["evaluation.bootstrap.resamples"]),
         // Shared pre-training on an input that does not pre-train: refused before any fold runs.
-        ("lstm_vae", "[lstm_vae.training]\npretraining = \"shared\"\n", &["lstm_vae.training.pretraining", "pretrain_inputs", "`features4`"]),
+        (
+            "lstm_vae",
+            "[lstm_vae.training]\npretraining = \"shared\"\n",
+            &["lstm_vae.training.pretraining", "pretrain_inputs", "`features4`"],
+        ),
     ];
     for (method, section, keys) in cases {
         let path = tmp.path().join("exp.toml");

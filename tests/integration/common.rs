@@ -2,9 +2,9 @@
 #![allow(dead_code)]
 
 use std::collections::BTreeMap;
-use std::sync::{Mutex, MutexGuard};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::{Mutex, MutexGuard};
 
 /// Held by the tests that need both cores for minutes at a time (the Slurm cluster's
 /// jobs, the headless browser's software rendering), so that they never run at the same
@@ -21,11 +21,7 @@ pub fn root() -> PathBuf {
 
 /// Runs the `feedlab` binary with `args` from the project root.
 pub fn feedlab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_feedlab"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the feedlab binary runs")
+    Command::new(env!("CARGO_BIN_EXE_feedlab")).args(args).current_dir(root()).output().expect("the feedlab binary runs")
 }
 
 /// Runs `feedlab generate` on `scenario` into `out` with `extra` arguments, asserting
@@ -135,7 +131,8 @@ pub fn rows(file: &Path, home: &Path) -> BTreeMap<(String, String), usize> {
     let mut out = BTreeMap::new();
     for line in text.lines().filter(|l| l.starts_with("Chunk(")) {
         // Chunk(ID) with N rows (SIZE) - ENTITY - data columns: [COLUMNS]
-        let n: usize = line.split(" with ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.replace(' ', "").parse().ok()).unwrap_or(0);
+        let n: usize =
+            line.split(" with ").nth(1).and_then(|r| r.split(' ').next()).and_then(|n| n.replace(' ', "").parse().ok()).unwrap_or(0);
         let mut parts = line.split(" - ");
         let (_, entity, columns) = (parts.next(), parts.next().unwrap_or(""), parts.next().unwrap_or(""));
         *out.entry((entity.to_string(), columns.to_string())).or_default() += n;
@@ -146,7 +143,6 @@ pub fn rows(file: &Path, home: &Path) -> BTreeMap<(String, String), usize> {
 pub fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, column: &str) -> usize {
     rows.iter().filter(|((e, c), _)| e == entity && c.contains(column)).map(|(_, n)| n).sum()
 }
-
 
 /// Every file under `dir` (recursively) with its bytes, by path relative to `dir`.
 pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {

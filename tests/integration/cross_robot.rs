@@ -62,7 +62,8 @@ fn a_cross_robot_study_trains_on_each_robot_and_tests_on_both() {
     assert_ne!(auc(&results, "raw17_fr3_to_pr2"), auc(&results, "raw17_fr3_to_fr3"));
     // The cost of changing robots, paired over participants: across minus within.
     let transfer = results["transfer"].as_array().expect("transfer differences");
-    let pairs: Vec<(&str, &str)> = transfer.iter().map(|t| (t["across"].as_str().expect("across"), t["within"].as_str().expect("within"))).collect();
+    let pairs: Vec<(&str, &str)> =
+        transfer.iter().map(|t| (t["across"].as_str().expect("across"), t["within"].as_str().expect("within"))).collect();
     assert_eq!(pairs, [("raw17_pr2_to_fr3", "raw17_pr2_to_pr2"), ("raw17_fr3_to_pr2", "raw17_fr3_to_fr3")]);
     for t in transfer {
         let d = &t["difference"];

@@ -58,8 +58,7 @@ anomalous = 24
         generate(&scenario, &data, &[]);
         let dataset = feedlab_dataset::store::read(&data).expect("dataset reads");
         let (train, test): (Vec<_>, Vec<_>) = dataset.executions.into_iter().partition(|e| e.info.set == "train");
-        let detector =
-            LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), small_config(), &mut |_| {}).expect("training runs");
+        let detector = LstmVaeDetector::fit(&train, &[], &ChannelSet::raw17(), small_config(), &mut |_| {}).expect("training runs");
         Fixture { _dir: dir, data, train, test, detector }
     })
 }
@@ -156,7 +155,9 @@ fn streaming_equals_batch_scoring_on_every_window_alarms_included() {
     let lengths: Vec<usize> = windows.iter().map(|w| pre.scoring_steps(w)).collect();
     assert!(lengths.iter().min() < lengths.iter().max(), "windows of different lengths are compared: {lengths:?}");
     let batch = f.detector.score_windows(&windows).expect("batch");
-    for (kind, c) in [(ThresholdKind::StateBased, f.detector.calibration.c_state_based), (ThresholdKind::Fixed, f.detector.calibration.c_fixed)] {
+    for (kind, c) in
+        [(ThresholdKind::StateBased, f.detector.calibration.c_state_based), (ThresholdKind::Fixed, f.detector.calibration.c_fixed)]
+    {
         let mut alarms = 0;
         for ((e, window), batch) in f.test.iter().zip(&windows).zip(&batch) {
             let mut stream = f.detector.stream_with_c(kind, c);
@@ -228,13 +229,15 @@ fn save_then_load_gives_identical_scores() {
     let err = LstmVaeDetector::load(&path, Some(&ChannelSet::features4())).expect_err("other channel set");
     assert!(err.to_string().contains("trained on channels `raw17`"), "{err}");
     let header = path.join("checkpoint.json");
-    let text = std::fs::read_to_string(&header).expect("header").replace(
-        &format!("\"format_version\": {}", feedlab_detector::lstm_vae::checkpoint::FORMAT_VERSION),
-        "\"format_version\": 99",
-    );
+    let text = std::fs::read_to_string(&header)
+        .expect("header")
+        .replace(&format!("\"format_version\": {}", feedlab_detector::lstm_vae::checkpoint::FORMAT_VERSION), "\"format_version\": 99");
     std::fs::write(&header, text).expect("written");
     let err = LstmVaeDetector::load(&path, None).expect_err("other format version");
-    assert!(err.to_string().contains("format version 99") && err.to_string().contains("feedlab train --data"), "refused with the command to refit: {err}");
+    assert!(
+        err.to_string().contains("format version 99") && err.to_string().contains("feedlab train --data"),
+        "refused with the command to refit: {err}"
+    );
 }
 
 #[test]
@@ -295,7 +298,19 @@ fn train_score_and_detect_commands_work_together() {
     let scores = dir.path().join("scores.parquet");
     let scores_s = scores.display().to_string();
     let rrd_path = dir.path().join("scores.rrd");
-    let out = common::feedlab(&["score", "--model", &model_s, "--data", &data, "--set", "test", "--out", &scores_s, "--save", &rrd_path.display().to_string()]);
+    let out = common::feedlab(&[
+        "score",
+        "--model",
+        &model_s,
+        "--data",
+        &data,
+        "--set",
+        "test",
+        "--out",
+        &scores_s,
+        "--save",
+        &rrd_path.display().to_string(),
+    ]);
     assert!(out.status.success(), "score: {}", common::stderr(&out));
     let rows = common::rows(&rrd_path, dir.path());
     let trained = LstmVaeDetector::load(&model, None).expect("the trained checkpoint");
@@ -326,11 +341,14 @@ fn train_score_and_detect_commands_work_together() {
     assert!(per_execution >= 2, "{dt} s steps over samples {sample} s apart");
     assert_eq!(lines.len(), 1 + 2 * per_execution, "{text}");
     // The same observations after a reset give the same scores.
-    let of = |execution: &str| lines[1..].iter().filter(|l| l.starts_with(&format!("{execution},"))).map(|l| l.split_once(',').map(|x| x.1)).collect::<Vec<_>>();
+    let of = |execution: &str| {
+        lines[1..].iter().filter(|l| l.starts_with(&format!("{execution},"))).map(|l| l.split_once(',').map(|x| x.1)).collect::<Vec<_>>()
+    };
     assert_eq!(of("0"), of("1"));
 
     // Trained on 4 people, the checkpoint's c was chosen across them.
-    let threshold: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(model.join("threshold.json")).expect("threshold.json")).expect("json");
+    let threshold: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(model.join("threshold.json")).expect("threshold.json")).expect("json");
     let across = &threshold["calibration"]["across_people"];
     assert_eq!((across["groups"].as_u64(), across["people"].as_u64()), (Some(2), Some(4)), "{threshold}");
     let c_fixed = threshold["calibration"]["c_fixed"].as_f64().expect("c_fixed");
@@ -364,7 +382,8 @@ fn train_score_and_detect_commands_work_together() {
     let output = detect(&model_s, "feat_sound_energy,feat_joint1_torque_nm\n0,0\n");
     assert!(!output.status.success());
     assert!(common::stderr(&output).contains("lacks channel `feat_accumulated_force_ns`"), "{}", common::stderr(&output));
-    let output = detect(&model_s, "feat_sound_energy,feat_joint1_torque_nm,feat_accumulated_force_ns,feat_spoon_mouth_distance_m\n0,0,nan,0\n");
+    let output =
+        detect(&model_s, "feat_sound_energy,feat_joint1_torque_nm,feat_accumulated_force_ns,feat_spoon_mouth_distance_m\n0,0,nan,0\n");
     assert!(!output.status.success());
     assert!(common::stderr(&output).contains("line 2"), "{}", common::stderr(&output));
 }
@@ -424,7 +443,11 @@ fn a_series_model_streams_in_chunks_of_its_training_length() {
     for (i, row) in values.iter().enumerate() {
         let step = stream.push(row).expect("step");
         let expected = batch[i / steps].score[i % steps];
-        assert!((step.score - expected).abs() <= 1e-4 * expected.abs().max(1.0), "sample {i}: {} streamed, {expected} in its chunk", step.score);
+        assert!(
+            (step.score - expected).abs() <= 1e-4 * expected.abs().max(1.0),
+            "sample {i}: {} streamed, {expected} in its chunk",
+            step.score
+        );
         assert_eq!(step.step, i, "one execution: the steps count on");
         restarted += usize::from(i > 0 && i % steps == 0);
     }
@@ -455,15 +478,17 @@ fn pretraining_streamed_from_disk_and_spilled_to_a_file_gives_the_same_detector(
     let held = LstmVaeDetector::fit(&f.train, &f.test, &channels, config.clone(), &mut |_| {}).expect("in memory");
     config.training.pretrain_memory_mib = 0;
     let train = channels.normal_windows(&f.train).expect("windows");
-    let streamed = LstmVaeDetector::fit_windows(&train, &NormalWindows { executions: &on_disk, channels: &channels }, &channels, config, &mut |_| {})
-        .expect("streamed");
+    let streamed =
+        LstmVaeDetector::fit_windows(&train, &NormalWindows { executions: &on_disk, channels: &channels }, &channels, config, &mut |_| {})
+            .expect("streamed");
     let losses = |d: &LstmVaeDetector| -> Vec<(String, usize, f64, f64)> {
         d.report.stages.iter().flat_map(|s| s.epochs.iter().map(|e| (e.stage.clone(), e.epoch, e.train_loss, e.valid_loss))).collect()
     };
     assert_eq!(held.report.stages[0].stage, "pretrain");
     assert_eq!(held.report.stages[0].train_sequences + held.report.stages[0].valid_sequences, NORMAL_TEST as usize);
     assert_eq!(losses(&held), losses(&streamed));
-    let scores = |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
+    let scores =
+        |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
     assert_eq!(scores(&held), scores(&streamed));
 }
 
@@ -486,17 +511,25 @@ fn shared_pretraining_is_fitted_once_and_equals_pretraining_for_each_fit() {
     let mut count = |e: &feedlab_detector::lstm_vae::training::EpochReport| pretrain_epochs += usize::from(e.stage == "pretrain");
     let first = LstmVaeDetector::fit_windows(&train, &pretrain, &channels, config.clone(), &mut count).expect("first fit");
     // Another fit on part of the training data, as a cross-fitting group's is.
-    let second = LstmVaeDetector::fit_windows(&train[..train.len() - 2], &pretrain, &channels, config.clone(), &mut count).expect("second fit");
+    let second =
+        LstmVaeDetector::fit_windows(&train[..train.len() - 2], &pretrain, &channels, config.clone(), &mut count).expect("second fit");
     assert_eq!(pretrain_epochs, first.report.stages[0].epochs.len(), "the second fit pre-trained again");
     let alone = LstmVaeDetector::fit(&f.train, &f.test, &channels, config, &mut |_| {}).expect("in memory");
-    let losses = |d: &LstmVaeDetector| -> Vec<(usize, f64, f64)> { d.report.stages[0].epochs.iter().map(|e| (e.epoch, e.train_loss, e.valid_loss)).collect() };
+    let losses = |d: &LstmVaeDetector| -> Vec<(usize, f64, f64)> {
+        d.report.stages[0].epochs.iter().map(|e| (e.epoch, e.train_loss, e.valid_loss)).collect()
+    };
     assert_eq!(alone.report.stages[0].stage, "pretrain");
     assert_eq!(losses(&first), losses(&alone));
     assert_eq!(losses(&second), losses(&alone));
     assert_eq!(first.preprocessor, second.preprocessor);
     assert_eq!(first.preprocessor, alone.preprocessor);
     let test_windows = channels.normal_windows(&f.test).expect("windows");
-    assert_eq!(first.preprocessor, Preprocessor::fit_source(&channels, &test_windows, first.preprocessor.steps).expect("fits"), "fitted on the pre-training set");
-    let scores = |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
+    assert_eq!(
+        first.preprocessor,
+        Preprocessor::fit_source(&channels, &test_windows, first.preprocessor.steps).expect("fits"),
+        "fitted on the pre-training set"
+    );
+    let scores =
+        |d: &LstmVaeDetector| d.score(&f.test[..4]).expect("scores").into_iter().map(|s| (s.score, s.expected)).collect::<Vec<_>>();
     assert_eq!(scores(&first), scores(&alone));
 }

@@ -161,7 +161,8 @@ fn feedlab_invocations(line: &str) -> Vec<Vec<String>> {
             continue;
         }
         let word = t.trim_matches(|c| c == '"' || c == '\'' || c == '(' || c == '`');
-        let is_feedlab = word == "feedlab" || word.ends_with("/feedlab") || word == "$(FEEDLAB)" || word == "$FEEDLAB" || word == "$feedlab";
+        let is_feedlab =
+            word == "feedlab" || word.ends_with("/feedlab") || word == "$(FEEDLAB)" || word == "$FEEDLAB" || word == "$feedlab";
         let cargo_run = t == "cargo" && tokens.get(i + 1) == Some(&"run");
         let start = if !at_command {
             None

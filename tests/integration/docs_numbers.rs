@@ -55,7 +55,15 @@ fn dates(text: &str) -> Vec<String> {
     let b = text.as_bytes();
     let digit = |i: usize| b.get(i).is_some_and(u8::is_ascii_digit);
     (0..b.len().saturating_sub(9))
-        .filter(|&i| (0..4).all(|k| digit(i + k)) && b[i + 4] == b'-' && digit(i + 5) && digit(i + 6) && b[i + 7] == b'-' && digit(i + 8) && digit(i + 9))
+        .filter(|&i| {
+            (0..4).all(|k| digit(i + k))
+                && b[i + 4] == b'-'
+                && digit(i + 5)
+                && digit(i + 6)
+                && b[i + 7] == b'-'
+                && digit(i + 8)
+                && digit(i + 9)
+        })
         .filter(|&i| i == 0 || !digit(i - 1))
         .map(|i| text[i..i + 10].to_string())
         .collect()
@@ -64,7 +72,8 @@ fn dates(text: &str) -> Vec<String> {
 #[test]
 fn the_readme_results_table_equals_its_results_file() {
     let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md reads");
-    let results: Value = serde_json::from_slice(&std::fs::read(root().join("experiments/baselines/paper_table1.json")).expect("results")).expect("json");
+    let results: Value =
+        serde_json::from_slice(&std::fs::read(root().join("experiments/baselines/paper_table1.json")).expect("results")).expect("json");
     let problems = table_problems(&readme, &results);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
     // The check itself: a changed digit, a dropped row.

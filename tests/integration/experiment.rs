@@ -70,14 +70,17 @@ fn aucs(v: &Value) -> Vec<(String, String, f64)> {
         .as_array()
         .expect("rows")
         .iter()
-        .map(|r| (r["input"].as_str().unwrap().to_string(), r["method"].as_str().unwrap().to_string(), r["summary"]["auc"].as_f64().unwrap()))
+        .map(|r| {
+            (r["input"].as_str().unwrap().to_string(), r["method"].as_str().unwrap().to_string(), r["summary"]["auc"].as_f64().unwrap())
+        })
         .collect()
 }
 
 #[test]
 fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
     let run = gated_run();
-    for file in ["table.md", "results.csv", "results.json", "experiment.toml", "roc_features4.png", "roc_raw17.png", "thresholds_raw17.png"] {
+    for file in ["table.md", "results.csv", "results.json", "experiment.toml", "roc_features4.png", "roc_raw17.png", "thresholds_raw17.png"]
+    {
         assert!(run.out.join(file).is_file(), "{file} missing");
     }
     let v = results(&run.out.join("results.json"));
@@ -154,7 +157,14 @@ fn a_second_run_resumes_from_the_cached_folds_and_one_thread_gives_the_same_tabl
 fn the_study_can_be_looked_at_in_rerun() {
     let run = gated_run();
     let rrd_path = run.dir.join("study.rrd");
-    let output = feedlab(&["experiment", &run.experiment.display().to_string(), "--out", &run.out.display().to_string(), "--save", &rrd_path.display().to_string()]);
+    let output = feedlab(&[
+        "experiment",
+        &run.experiment.display().to_string(),
+        "--out",
+        &run.out.display().to_string(),
+        "--save",
+        &rrd_path.display().to_string(),
+    ]);
     assert!(output.status.success(), "{}", stderr(&output));
     let rows = common::rows(&rrd_path, &run.dir);
     let v = results(&run.out.join("results.json"));
@@ -165,13 +175,18 @@ fn the_study_can_be_looked_at_in_rerun() {
     }
     assert_eq!(common::count(&rows, "/results/table", "TextDocument"), 1);
     // RANDOM misses or falsely flags some executions at any operating point.
-    let failures = rows.keys().filter(|(e, c)| e.starts_with("/failures/") && e.ends_with("/summary") && c.contains("TextDocument")).count();
+    let failures =
+        rows.keys().filter(|(e, c)| e.starts_with("/failures/") && e.ends_with("/summary") && c.contains("TextDocument")).count();
     assert!(failures > 0, "no failure entity");
     let random = rows.keys().find(|(e, _)| e.starts_with("/failures/raw17/random/")).expect("a RANDOM failure").0.clone();
     let id = random.split('/').nth(4).expect("an execution id");
     let dataset = feedlab_dataset::store::read(&run.dir.join("data")).expect("dataset");
     let n = dataset.executions.iter().find(|e| format!("{:04}", e.info.execution_id) == id).expect("the execution").samples.len();
-    assert_eq!(common::count(&rows, &format!("/executions/{id}/signals/force/force_z_n"), "Scalars:scalars"), n, "the failed execution's signals");
+    assert_eq!(
+        common::count(&rows, &format!("/executions/{id}/signals/force/force_z_n"), "Scalars:scalars"),
+        n,
+        "the failed execution's signals"
+    );
 }
 
 fn regress_results(baseline: &Value, current: &Value, dir: &Path) -> std::process::Output {
@@ -209,7 +224,10 @@ fn the_gate_fails_with_a_readable_diff_when_an_auc_really_falls() {
     let stdout = String::from_utf8_lossy(&output.stdout);
     // Every overall AUC is listed first; then the falls, this one among them.
     let (_, fell) = stdout.split_once("fell:").unwrap_or_else(|| panic!("no list of falls: {stdout}"));
-    assert!(fell.lines().any(|l| l.starts_with("raw17") && l.contains("lstm_vae ") && l.contains("overall") && l.contains('[')), "{stdout}");
+    assert!(
+        fell.lines().any(|l| l.starts_with("raw17") && l.contains("lstm_vae ") && l.contains("overall") && l.contains('[')),
+        "{stdout}"
+    );
     assert!(!fell.lines().any(|l| l.contains("nominal_band")), "an unchanged method listed as fallen: {stdout}");
     assert!(stderr(&output).contains("fell below"), "{}", stderr(&output));
 
@@ -235,18 +253,27 @@ fn lstm_vae_raw17_baseline() -> Value {
 }
 
 fn lstm_vae_raw17_only(text: String) -> String {
-    text.replace("inputs = [\"features4\", \"raw17\"]", "inputs = [\"raw17\"]")
-        .replace(
-            "methods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\", \"encdec_ad\", \"lstm_vae\", \"lstm_vae_fixed\"]",
-            "methods = [\"lstm_vae\"]",
-        )
+    text.replace("inputs = [\"features4\", \"raw17\"]", "inputs = [\"raw17\"]").replace(
+        "methods = [\"random\", \"osvm\", \"hmm_gp\", \"ae\", \"encdec_ad\", \"lstm_vae\", \"lstm_vae_fixed\"]",
+        "methods = [\"lstm_vae\"]",
+    )
 }
 
 fn regress_rerun(baseline: &Value, experiment: &Path, dir: &Path) -> std::process::Output {
     let b = dir.join(format!("{}-baseline.json", experiment.file_stem().unwrap().to_string_lossy()));
     std::fs::write(&b, serde_json::to_string(baseline).unwrap()).unwrap();
     let out = dir.join(format!("{}-results", experiment.file_stem().unwrap().to_string_lossy()));
-    feedlab(&["regress", "--baseline", &b.display().to_string(), "--experiment", &experiment.display().to_string(), "--out", &out.display().to_string(), "--jobs", "2"])
+    feedlab(&[
+        "regress",
+        "--baseline",
+        &b.display().to_string(),
+        "--experiment",
+        &experiment.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+        "--jobs",
+        "2",
+    ])
 }
 
 #[test]
@@ -255,11 +282,14 @@ fn the_gate_passes_another_training_seed_and_fails_a_model_trained_for_one_epoch
     let baseline = lstm_vae_raw17_baseline();
     let data = run.dir.join("data");
     // Noise: the same code with another training seed.
-    let reseeded = copy_experiment_as(&run.dir, &data, "reseeded.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 100\nseed = 99")));
+    let reseeded = copy_experiment_as(&run.dir, &data, "reseeded.toml", |t| {
+        lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 100\nseed = 99"))
+    });
     let output = regress_rerun(&baseline, &reseeded, &run.dir);
     assert!(output.status.success(), "another seed failed the gate:\n{}\n{}", String::from_utf8_lossy(&output.stdout), stderr(&output));
     // A real fall: one epoch of training.
-    let weakened = copy_experiment_as(&run.dir, &data, "weakened.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 1")));
+    let weakened =
+        copy_experiment_as(&run.dir, &data, "weakened.toml", |t| lstm_vae_raw17_only(t.replace("max_epochs = 100", "max_epochs = 1")));
     let output = regress_rerun(&baseline, &weakened, &run.dir);
     assert!(!output.status.success(), "a model trained for one epoch passed the gate:\n{}", String::from_utf8_lossy(&output.stdout));
     assert!(String::from_utf8_lossy(&output.stdout).contains("lstm_vae"), "{}", String::from_utf8_lossy(&output.stdout));
@@ -268,7 +298,9 @@ fn the_gate_passes_another_training_seed_and_fails_a_model_trained_for_one_epoch
 #[test]
 fn a_study_that_would_pretrain_on_its_test_set_is_refused() {
     let run = gated_run();
-    let overlapping = copy_experiment_as(&run.dir, &run.dir.join("data"), "overlap.toml", |t| t.replace("pretrain_set = \"pretrain\"", "pretrain_set = \"train\""));
+    let overlapping = copy_experiment_as(&run.dir, &run.dir.join("data"), "overlap.toml", |t| {
+        t.replace("pretrain_set = \"pretrain\"", "pretrain_set = \"train\"")
+    });
     let out = run.dir.join("overlap-results");
     let output = feedlab(&["experiment", &overlapping.display().to_string(), "--out", &out.display().to_string()]);
     assert!(!output.status.success(), "a study pre-training on its evaluated set ran");
@@ -310,7 +342,11 @@ fn a_fold_cached_by_another_build_is_recomputed_not_served() {
 fn a_malformed_experiment_is_named_and_nothing_is_written() {
     let dir = tempfile::tempdir().expect("temp dir");
     let path = dir.path().join("bad.toml");
-    std::fs::write(&path, "name = \"bad\"\nscenario = \"x.toml\"\ndataset = \"d\"\ninputs = [\"raw17\"]\nmethods = [\"lstm_vae\", \"magic\"]\n").unwrap();
+    std::fs::write(
+        &path,
+        "name = \"bad\"\nscenario = \"x.toml\"\ndataset = \"d\"\ninputs = [\"raw17\"]\nmethods = [\"lstm_vae\", \"magic\"]\n",
+    )
+    .unwrap();
     let out = dir.path().join("out");
     let output = feedlab(&["experiment", &path.display().to_string(), "--out", &out.display().to_string()]);
     assert!(!output.status.success());
@@ -342,7 +378,10 @@ fn a_study_killed_with_sigkill_resumes_to_the_same_results() {
             .spawn()
             .expect("spawned");
         let folds = out.join("folds");
-        let count = || std::fs::read_dir(&folds).map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".json")).count());
+        let count = || {
+            std::fs::read_dir(&folds)
+                .map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".json")).count())
+        };
         let started = std::time::Instant::now();
         while count() < cached && !out.join("results.json").exists() && started.elapsed().as_secs() < 120 {
             std::thread::sleep(std::time::Duration::from_millis(2));
@@ -399,10 +438,20 @@ fn an_external_python_detector_goes_through_the_study_and_its_gate() {
     let output = feedlab(&["folds", &exp, "--out", &folds.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
     let detector = root().join("examples/python-detector/detector.py").display().to_string();
-    let output = python(&[&detector, &folds.display().to_string(), &run.dir.join("data").display().to_string(), &scores.display().to_string()]);
+    let output =
+        python(&[&detector, &folds.display().to_string(), &run.dir.join("data").display().to_string(), &scores.display().to_string()]);
     assert!(output.status.success(), "detector.py: {}", stderr(&output));
     let evaluate = |scores: &Path, out: &Path| {
-        feedlab(&["evaluate", &exp, "--scores", &format!("progress_band={}", scores.display()), "--input", "raw17", "--out", &out.display().to_string()])
+        feedlab(&[
+            "evaluate",
+            &exp,
+            "--scores",
+            &format!("progress_band={}", scores.display()),
+            "--input",
+            "raw17",
+            "--out",
+            &out.display().to_string(),
+        ])
     };
     let output = evaluate(&scores, &results_dir);
     assert!(output.status.success(), "{}", stderr(&output));
@@ -421,7 +470,11 @@ fn an_external_python_detector_goes_through_the_study_and_its_gate() {
     let check = "import pandas as pd, sys\nf = pd.read_parquet(sys.argv[1])\ncross = f[f.calibrates.notna()]\nheld = f[f.calibrates.isna()].groupby('fold').held_out_participant.first()\nseen = (cross.participant_id == cross.calibrates.astype(int).map(held)).sum()\nprint(f.fold.max(), cross.fold.nunique(), bool((cross.calibrates < 10).all()), seen, ','.join(sorted(set(cross.role))))";
     let output = python(&["-c", check, &folds.display().to_string()]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(String::from_utf8_lossy(&output.stdout).trim(), "29 20 True 0 pretrain,test,train", "max fold, cross-fit folds, each calibrating a study fold, rows of the held-out person in them, roles");
+    assert_eq!(
+        String::from_utf8_lossy(&output.stdout).trim(),
+        "29 20 True 0 pretrain,test,train",
+        "max fold, cross-fit folds, each calibrating a study fold, rows of the held-out person in them, roles"
+    );
     assert_eq!(s["calibration"]["target_false_alarm_rate"].as_f64(), Some(0.05), "{s}");
     // A c chosen on a pool (its median known) is what the k-execution adaptation needs.
     assert_eq!(s["calibration"]["adapted"].as_array().map(Vec::len), Some(4), "c from the cross-fit pool: {s}");
@@ -429,7 +482,12 @@ fn an_external_python_detector_goes_through_the_study_and_its_gate() {
     assert_eq!(row["by_severity"].as_object().expect("terciles").len(), 12);
     // Ours are all there and unchanged; every pair on raw17 now includes it.
     assert_eq!(aucs(&v).into_iter().filter(|r| r.1 != "progress_band").collect::<Vec<_>>(), aucs(&results(&run.out.join("results.json"))));
-    let pairs = v["comparisons"].as_array().expect("comparisons").iter().filter(|c| c["first"] == "progress_band" || c["second"] == "progress_band").count();
+    let pairs = v["comparisons"]
+        .as_array()
+        .expect("comparisons")
+        .iter()
+        .filter(|c| c["first"] == "progress_band" || c["second"] == "progress_band")
+        .count();
     assert_eq!(pairs, 8);
     let table = std::fs::read_to_string(results_dir.join("table.md")).expect("table");
     assert!(table.contains("progress_band"), "{table}");
@@ -484,14 +542,16 @@ fn detect_on_a_fold_s_model_gives_the_study_s_margins_and_alarms() {
         .expect("an LSTM-VAE fold of raw17");
     let fold: Value = serde_json::from_str(&std::fs::read_to_string(folds.join(&name)).expect("fold")).expect("JSON");
     let model = folds.join(name.replace(".json", ".model"));
-    let threshold: Value = serde_json::from_str(&std::fs::read_to_string(model.join("threshold.json")).expect("the fold's model")).expect("JSON");
+    let threshold: Value =
+        serde_json::from_str(&std::fs::read_to_string(model.join("threshold.json")).expect("the fold's model")).expect("JSON");
     let outcomes = fold["outcomes"]["lstm_vae"].as_array().expect("outcomes");
     let c = outcomes[0]["calibrated"]["c"].as_f64().expect("the study's c");
     assert_eq!(threshold["calibration"]["c_state_based"].as_f64(), Some(c), "the saved model carries the study's c");
 
     let dataset = feedlab_dataset::store::read(&run.dir.join("data")).expect("dataset");
     let channels = feedlab_detector::channels::ChannelSet::raw17();
-    let by_id: std::collections::BTreeMap<u32, &feedlab_dataset::Execution> = dataset.executions.iter().map(|e| (e.info.execution_id, e)).collect();
+    let by_id: std::collections::BTreeMap<u32, &feedlab_dataset::Execution> =
+        dataset.executions.iter().map(|e| (e.info.execution_id, e)).collect();
     let mut input = format!("{},time_s\n", channels.names.join(","));
     for o in outcomes {
         let id = o["margins"]["execution_id"].as_u64().expect("id") as u32;
@@ -516,7 +576,8 @@ fn detect_on_a_fold_s_model_gives_the_study_s_margins_and_alarms() {
     let mut streamed: Vec<Vec<(f64, bool)>> = vec![Vec::new(); outcomes.len()];
     for line in text.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let (execution, score, threshold, alarm): (usize, f64, f64, bool) = (f[0].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap(), f[4] == "1");
+        let (execution, score, threshold, alarm): (usize, f64, f64, bool) =
+            (f[0].parse().unwrap(), f[2].parse().unwrap(), f[3].parse().unwrap(), f[4] == "1");
         streamed[execution].push((score - (threshold - c), alarm));
     }
     let min_steps = 2;
@@ -526,7 +587,11 @@ fn detect_on_a_fold_s_model_gives_the_study_s_margins_and_alarms() {
         assert_eq!(steps.len(), margins.len(), "execution {}: as many steps streamed as the study scored", o["margins"]["execution_id"]);
         for (k, ((m, _), want)) in steps.iter().zip(&margins).enumerate() {
             // detect prints 4 decimals of the score and of the threshold.
-            assert!((m - want).abs() <= 2e-4 + 1e-5 * want.abs(), "execution {} step {k}: detect's margin {m}, the study's {want}", o["margins"]["execution_id"]);
+            assert!(
+                (m - want).abs() <= 2e-4 + 1e-5 * want.abs(),
+                "execution {} step {k}: detect's margin {m}, the study's {want}",
+                o["margins"]["execution_id"]
+            );
         }
         // The study's alarm: the min_steps-th step whose margin exceeds c.
         let study_alarm = margins.iter().enumerate().filter(|(_, m)| **m > c).nth(min_steps - 1).map(|(k, _)| k);

@@ -148,7 +148,17 @@ fn checkpoints() {
     let config = tmp.path().join("c.toml");
     std::fs::write(&config, "[model]\nhidden = 4\nsteps = 20\n[training]\nmax_epochs = 2\n").expect("config");
     let model = tmp.path().join("m");
-    let out = feedlab(&["train", "--data", &data.display().to_string(), "--channels", "features4", "--config", &config.display().to_string(), "--out", &model.display().to_string()]);
+    let out = feedlab(&[
+        "train",
+        "--data",
+        &data.display().to_string(),
+        "--channels",
+        "features4",
+        "--config",
+        &config.display().to_string(),
+        "--out",
+        &model.display().to_string(),
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let files: Vec<String> = std::fs::read_dir(&model)
         .expect("list")
@@ -195,7 +205,17 @@ fn experiment_files_and_detect_input() {
     let config = tmp.path().join("c.toml");
     std::fs::write(&config, "[model]\nhidden = 4\nsteps = 20\n[training]\nmax_epochs = 2\n").expect("config");
     let model = tmp.path().join("m").display().to_string();
-    let out = feedlab(&["train", "--data", &data.display().to_string(), "--channels", "features4", "--config", &config.display().to_string(), "--out", &model]);
+    let out = feedlab(&[
+        "train",
+        "--data",
+        &data.display().to_string(),
+        "--channels",
+        "features4",
+        "--config",
+        &config.display().to_string(),
+        "--out",
+        &model,
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let input = "feat_spoon_mouth_distance_m,feat_accumulated_force_ns,feat_joint1_torque_nm,feat_sound_energy\n\
                  0.0,0.0,0.0,0.01\n-0.001,0.01,0.02,0.01\nreset\n-0.002,0.02,0.05,0.01\n";

@@ -4,7 +4,7 @@
 use feedlab_dataset::channels::index;
 use feedlab_dataset::store;
 
-use crate::common::{feedlab, generate, steps_part0, tree, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
+use crate::common::{feedlab, generate, small_scenario, small_scenario_with_anomalies, stderr, steps_part0, tree, write_scenario};
 
 #[test]
 fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
@@ -21,10 +21,7 @@ fn same_seed_gives_the_same_bytes_with_one_and_two_jobs() {
     // And a different seed gives different data.
     let other = tmp.path().join("other");
     generate(&scenario, &other, &["--seed", "12"]);
-    assert_ne!(
-        std::fs::read(steps_part0(&one)).expect("read"),
-        std::fs::read(steps_part0(&other)).expect("read")
-    );
+    assert_ne!(std::fs::read(steps_part0(&one)).expect("read"), std::fs::read(steps_part0(&other)).expect("read"));
 }
 
 #[test]

@@ -28,10 +28,7 @@ const FORBIDDEN: &[&str] = &[
 
 /// The code of a Rust file without its comments (line comments and doc comments).
 fn code_of(text: &str) -> String {
-    text.lines()
-        .map(|line| line.split("//").next().unwrap_or(""))
-        .collect::<Vec<_>>()
-        .join("\n")
+    text.lines().map(|line| line.split("//").next().unwrap_or("")).collect::<Vec<_>>().join("\n")
 }
 
 fn is_ident(c: char) -> bool {
@@ -76,10 +73,7 @@ fn the_controller_names_nothing_of_the_world_it_cannot_sense() {
 
 #[test]
 fn the_check_finds_a_name_in_code_but_not_in_a_comment_or_inside_another_name() {
-    assert!(names(
-        &code_of("let l = person.lips(); let x: Lips = l;"),
-        "Lips"
-    ));
+    assert!(names(&code_of("let l = person.lips(); let x: Lips = l;"), "Lips"));
     assert!(names(&code_of("fn f(d: &MjData<M>) {}"), "MjData"));
     assert!(!names(&code_of("// the Lips close\nlet ok = 1;"), "Lips"));
     assert!(!names(&code_of("struct PersonView;"), "Person"));

@@ -150,7 +150,8 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     let tmp = tempfile::tempdir().expect("temp dir");
     // Parquet: ISO datetimes at 2 Hz, an integer label, a float signal.
     let n = 20;
-    let times: Vec<String> = (0..n).map(|i| format!("2020-03-09 10:14:{:02}.{}", 10 + i / 2, if i % 2 == 0 { "000" } else { "500" })).collect();
+    let times: Vec<String> =
+        (0..n).map(|i| format!("2020-03-09 10:14:{:02}.{}", 10 + i / 2, if i % 2 == 0 { "000" } else { "500" })).collect();
     let signal: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
     let label: Vec<i64> = (0..n).map(|i| i64::from((12..15).contains(&i))).collect();
     let change_point: Vec<i64> = (0..n).map(|i| i64::from(i == 12)).collect();
@@ -163,7 +164,20 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     ];
     feedlab_dataset::parquet_io::write_columns(&parquet, columns).expect("parquet written");
     let out = tmp.path().join("pq");
-    let output = import(&["--input", &s(&parquet), "--out", &s(&out), "--time-column", "stamp", "--label-column", "anomaly", "--change-point-column", "cp", "--train-rows", "8"]);
+    let output = import(&[
+        "--input",
+        &s(&parquet),
+        "--out",
+        &s(&out),
+        "--time-column",
+        "stamp",
+        "--label-column",
+        "anomaly",
+        "--change-point-column",
+        "cp",
+        "--train-rows",
+        "8",
+    ]);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("read back");
     assert_eq!(ds.manifest.sample_rate_hz, 2.0);
@@ -203,7 +217,19 @@ fn parquet_iso_times_uneven_sampling_and_a_row_split() {
     let labelled = tmp.path().join("run_labelled.csv");
     std::fs::write(&labelled, "t,y,label,cp\n0,1,0,0\n1,5,1,1\n2,3,0,0\n").expect("written");
     let out = tmp.path().join("mixed");
-    let output = import(&["--input", &s(&normal), &s(&labelled), "--out", &s(&out), "--time-column", "t", "--change-point-column", "cp", "--train-files", "normal_*"]);
+    let output = import(&[
+        "--input",
+        &s(&normal),
+        &s(&labelled),
+        "--out",
+        &s(&out),
+        "--time-column",
+        "t",
+        "--change-point-column",
+        "cp",
+        "--train-files",
+        "normal_*",
+    ]);
     assert!(output.status.success(), "{}", stderr(&output));
     let ds = series_store::read(&out).expect("read back");
     assert_eq!(ds.manifest.channel_names(), vec!["y"]);
@@ -278,7 +304,9 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     assert!(output.status.success(), "{}", stderr(&output));
     // The recording holds each test series' signals and label, and every method's margin.
     let rows = common::rows(&recording, tmp.path());
-    for entity in ["/series/0003/signals/a", "/series/0005/label", "/series/0004/methods/all/lstm_vae/margin", "/series/0004/methods/all/random/c"] {
+    for entity in
+        ["/series/0003/signals/a", "/series/0005/label", "/series/0004/methods/all/lstm_vae/margin", "/series/0004/methods/all/random/c"]
+    {
         assert_eq!(common::count(&rows, entity, "Scalars:scalars"), 600, "{entity}");
     }
     let results: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("results.json")).expect("results")).expect("json");
@@ -307,7 +335,10 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     // parts of its false alarms, over parts of its normal steps.
     for f in row("lstm_vae")["summary"]["per_file"].as_array().expect("per file") {
         let n = |key: &str| f[key].as_u64().unwrap_or(u64::MAX);
-        assert!(n("normal_steps_before_anomaly") > 0 && n("normal_steps_before_anomaly") + n("normal_steps_after_anomaly") <= n("normal_steps"), "{f}");
+        assert!(
+            n("normal_steps_before_anomaly") > 0 && n("normal_steps_before_anomaly") + n("normal_steps_after_anomaly") <= n("normal_steps"),
+            "{f}"
+        );
         assert!(n("false_alarms_before_anomaly") + n("false_alarms_after_anomaly") <= n("false_alarms"), "{f}");
     }
 
@@ -318,7 +349,8 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     let mut inputs = Vec::new();
     for p in &paths {
         let text = std::fs::read_to_string(p).expect("csv");
-        let cleared: String = text.lines().map(|l| l.strip_suffix(";1").map_or_else(|| format!("{l}\n"), |rest| format!("{rest};0\n"))).collect();
+        let cleared: String =
+            text.lines().map(|l| l.strip_suffix(";1").map_or_else(|| format!("{l}\n"), |rest| format!("{rest};0\n"))).collect();
         let copy = unlabelled.join(p.file_name().expect("name"));
         std::fs::write(&copy, cleared).expect("written");
         inputs.push(s(&copy));
@@ -327,7 +359,8 @@ fn the_lstm_vae_finds_the_injected_segments_better_than_random() {
     let output = import_study(&inputs, &ds2);
     assert!(output.status.success(), "{}", stderr(&output));
     let study2 = tmp.path().join("study2.toml");
-    std::fs::write(&study2, std::fs::read_to_string(&experiment).expect("study").replace("dataset = \"ds\"", "dataset = \"ds2\"")).expect("written");
+    std::fs::write(&study2, std::fs::read_to_string(&experiment).expect("study").replace("dataset = \"ds\"", "dataset = \"ds2\""))
+        .expect("written");
     let out2 = tmp.path().join("results2");
     let output = feedlab(&["experiment", &s(&study2), "--out", &s(&out2)]);
     assert!(output.status.success(), "{}", stderr(&output));
@@ -356,7 +389,19 @@ fn train_score_and_inspect_work_on_an_imported_dataset() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let (train, test, config) = train_files(tmp.path());
     let ds = tmp.path().join("ds");
-    let output = import(&["--input", &s(&train), &s(&test), "--out", &s(&ds), "--time-column", "time", "--train-files", "normal.csv", "--signals", "c,a"]);
+    let output = import(&[
+        "--input",
+        &s(&train),
+        &s(&test),
+        "--out",
+        &s(&ds),
+        "--time-column",
+        "time",
+        "--train-files",
+        "normal.csv",
+        "--signals",
+        "c,a",
+    ]);
     assert!(output.status.success(), "{}", stderr(&output));
     let model = tmp.path().join("model");
     let output = feedlab(&["train", "--data", &s(&ds), "--config", &s(&config), "--out", &s(&model)]);
@@ -396,7 +441,15 @@ fn train_fits_the_same_model_on_recordings_of_normal_operation_alone() {
     let mut c_lines = Vec::new();
     for (name, inputs) in [("with-test", vec![s(&normal), s(&test)]), ("alone", vec![s(&normal)])] {
         let ds = tmp.path().join(format!("ds-{name}"));
-        let mut args = vec!["--out".to_string(), s(&ds), "--time-column".into(), "time".into(), "--train-files".into(), "normal.csv".into(), "--input".into()];
+        let mut args = vec![
+            "--out".to_string(),
+            s(&ds),
+            "--time-column".into(),
+            "time".into(),
+            "--train-files".into(),
+            "normal.csv".into(),
+            "--input".into(),
+        ];
         args.extend(inputs);
         let output = import(&args.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(output.status.success(), "{name}: {}", stderr(&output));
@@ -406,17 +459,28 @@ fn train_fits_the_same_model_on_recordings_of_normal_operation_alone() {
         let stdout = String::from_utf8_lossy(&output.stdout).to_string();
         assert_eq!(stdout.contains("no test series to score"), name == "alone", "{stdout}");
         // c and the chunks it was chosen on, without what the test series gave.
-        let lines: Vec<String> = stdout.lines().filter(|l| l.contains(": c ")).map(|l| l.split(" (no test").next().unwrap_or(l).split("; on the").next().unwrap_or(l).to_string()).collect();
+        let lines: Vec<String> = stdout
+            .lines()
+            .filter(|l| l.contains(": c "))
+            .map(|l| l.split(" (no test").next().unwrap_or(l).split("; on the").next().unwrap_or(l).to_string())
+            .collect();
         assert_eq!(lines.len(), 2, "{name}: a c per threshold: {stdout}");
         c_lines.push(lines);
         // Pooled standardisation either way: a stream needs no training rows of its own.
-        let pipeline: serde_json::Value = serde_json::from_slice(&std::fs::read(model.join("pipeline.json")).expect("pipeline")).expect("json");
+        let pipeline: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(model.join("pipeline.json")).expect("pipeline")).expect("json");
         assert_eq!(pipeline["per_run"], false, "{name}");
         if name == "alone" {
             // The same fit: each threshold's c and scales to the last digit.
-            let other: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp.path().join("model-with-test/pipeline.json")).expect("pipeline")).expect("json");
+            let other: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(tmp.path().join("model-with-test/pipeline.json")).expect("pipeline")).expect("json");
             for kind in ["state_based", "fixed"] {
-                assert!(pipeline[kind]["c"].is_f64() && pipeline[kind] == other[kind], "{kind}: {} against {}", pipeline[kind], other[kind]);
+                assert!(
+                    pipeline[kind]["c"].is_f64() && pipeline[kind] == other[kind],
+                    "{kind}: {} against {}",
+                    pipeline[kind],
+                    other[kind]
+                );
             }
             let mut input = "a,b,c\n".to_string();
             for row in std::fs::read_to_string(&test).expect("csv").lines().skip(1) {
@@ -428,7 +492,13 @@ fn train_fits_the_same_model_on_recordings_of_normal_operation_alone() {
             assert_eq!(String::from_utf8_lossy(&output.stdout).lines().count(), 1 + 400, "a line per row from the first one on");
             // A study needs test series, and says what to do.
             let output = feedlab(&["experiment", "--dataset", &s(&ds), "--methods", "lstm_vae", "--out", &s(&tmp.path().join("study"))]);
-            assert!(!output.status.success() && stderr(&output).contains("needs both training and test series") && stderr(&output).contains("feedlab train"), "{}", stderr(&output));
+            assert!(
+                !output.status.success()
+                    && stderr(&output).contains("needs both training and test series")
+                    && stderr(&output).contains("feedlab train"),
+                "{}",
+                stderr(&output)
+            );
         }
     }
     assert_eq!(c_lines[0], c_lines[1], "the same c from the same training series");
@@ -453,13 +523,25 @@ fn runs_study_full(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: 
 fn runs_study_epochs(dir: &Path, mode: &str, fit: &str, methods: &str, pointwise: &str, max_epochs: usize) -> (serde_json::Value, String) {
     let runs = dir.join("runs");
     if !runs.is_dir() {
-        let output = std::process::Command::new("python3").arg(common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
+        let output = std::process::Command::new("python3")
+            .arg(common::root().join("scripts/example-runs.py"))
+            .arg(&runs)
+            .output()
+            .expect("python3 runs");
         assert!(output.status.success(), "{}", stderr(&output));
     }
     if !dir.join("ds").is_dir() {
         let mut files: Vec<String> = std::fs::read_dir(&runs).expect("runs").map(|e| s(&e.expect("entry").path())).collect();
         files.sort();
-        let mut args = vec!["import".to_string(), "--out".into(), s(&dir.join("ds")), "--train-rows".into(), "400".into(), "--time-column".into(), "time_s".into()];
+        let mut args = vec![
+            "import".to_string(),
+            "--out".into(),
+            s(&dir.join("ds")),
+            "--train-rows".into(),
+            "400".into(),
+            "--time-column".into(),
+            "time_s".into(),
+        ];
         for f in files {
             args.extend(["--input".to_string(), f]);
         }
@@ -524,7 +606,10 @@ fn whitening_each_run_lifts_the_lstm_vae_past_the_standardised_t2() {
     let (plain, _) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [1]");
     let (white, table) = runs_study_full(tmp.path(), "auto", "pooled", methods, "scales = [1]\nwhiten = true");
     let (vae, vae_white, t2) = (f1(&plain, "lstm_vae"), f1(&white, "lstm_vae"), f1(&plain, "hotelling_t2"));
-    eprintln!("LSTM-VAE F1 {vae:.3} standardised, {vae_white:.3} whitened; T² {t2:.3} standardised, {:.3} whitened", f1(&white, "hotelling_t2"));
+    eprintln!(
+        "LSTM-VAE F1 {vae:.3} standardised, {vae_white:.3} whitened; T² {t2:.3} standardised, {:.3} whitened",
+        f1(&white, "hotelling_t2")
+    );
     assert!(vae_white > vae + 0.05, "whitening helps the LSTM-VAE: {vae} -> {vae_white}");
     assert!(vae_white > t2, "the whitened LSTM-VAE beats the standardised T²: {vae_white} against {t2}");
     assert!(table.contains("whitened (`whiten = true`) by the covariance"), "{table}");
@@ -543,7 +628,8 @@ fn relative_margins_keep_the_thresholds_promise_and_lift_the_lstm_vae_past_the_t
     let base = "whiten = true\nscales = [3]";
     let (absolute, _) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, base, 1000);
     let (rel, table) = runs_study_epochs(tmp.path(), "auto", "pooled", methods, &format!("{base}\nrelative_steps = 200"), 1000);
-    let (standardised, _) = runs_study_epochs(tmp.path(), "auto", "pooled", "[\"hotelling_t2\"]", "scales = [3]\nrelative_steps = 200", 1000);
+    let (standardised, _) =
+        runs_study_epochs(tmp.path(), "auto", "pooled", "[\"hotelling_t2\"]", "scales = [3]\nrelative_steps = 200", 1000);
     let (vae, t2, t2_std) = (get(&rel, "lstm_vae", "f1"), get(&rel, "hotelling_t2", "f1"), get(&standardised, "hotelling_t2", "f1"));
     eprintln!(
         "F1 LSTM-VAE {:.3} -> {vae:.3}, T² {:.3} -> {t2:.3}, standardised T² {t2_std:.3}; false alarms LSTM-VAE {:.3} -> {:.3}, T² {:.3} -> {:.3}, standardised T² {:.3}",
@@ -641,11 +727,18 @@ fn a_model_per_file_needs_training_rows_of_each_file() {
     let ds = tmp.path().join("ds");
     assert!(import_study(&paths.iter().map(|p| s(p)).collect::<Vec<_>>(), &ds).status.success());
     let experiment = tmp.path().join("study.toml");
-    std::fs::write(&experiment, "name = \"series\"\ndataset = \"ds\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nfit = \"per-series\"\n").expect("written");
+    std::fs::write(&experiment, "name = \"series\"\ndataset = \"ds\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nfit = \"per-series\"\n")
+        .expect("written");
     let out = tmp.path().join("results");
     let output = feedlab(&["experiment", &s(&experiment), "--out", &s(&out)]);
     let message = stderr(&output);
-    assert!(!output.status.success() && message.contains("3 of 3 have none") && message.contains("test_0.csv") && message.contains("test_2.csv"), "{message}");
+    assert!(
+        !output.status.success()
+            && message.contains("3 of 3 have none")
+            && message.contains("test_0.csv")
+            && message.contains("test_2.csv"),
+        "{message}"
+    );
     assert!(!out.join("results.json").exists());
 }
 
@@ -672,7 +765,9 @@ fn the_point_wise_protocol_never_reads_test_labels() {
         std::fs::write(runs.join(path.file_name().expect("name")), moved.join("\n") + "\n").expect("write");
     }
     let again = runs_study_with(tmp.path(), "auto", "pooled", "[\"hotelling_t2\", \"ae\"]");
-    let c = |v: &serde_json::Value| -> Vec<f64> { v["rows"].as_array().expect("rows").iter().filter_map(|r| r["summary"]["threshold_c"].as_f64()).collect() };
+    let c = |v: &serde_json::Value| -> Vec<f64> {
+        v["rows"].as_array().expect("rows").iter().filter_map(|r| r["summary"]["threshold_c"].as_f64()).collect()
+    };
     assert_eq!(c(&original).len(), 2);
     assert_eq!(c(&original), c(&again), "c moved with the test labels");
     assert_ne!(original["rows"][0]["summary"]["f1"], again["rows"][0]["summary"]["f1"], "the labels did change what is scored");
@@ -723,7 +818,11 @@ fn an_external_detector_is_evaluated_point_wise_on_imported_series() {
     let output = import_study(&write_study_files(tmp.path()).iter().map(|p| s(p)).collect::<Vec<_>>(), &ds);
     assert!(output.status.success(), "{}", stderr(&output));
     let experiment = tmp.path().join("ext.toml");
-    std::fs::write(&experiment, format!("name = \"ext\"\ndataset = {:?}\nmethods = [\"random\", \"hotelling_t2\"]\n\n[pointwise]\nsteps = 50\n", s(&ds))).expect("written");
+    std::fs::write(
+        &experiment,
+        format!("name = \"ext\"\ndataset = {:?}\nmethods = [\"random\", \"hotelling_t2\"]\n\n[pointwise]\nsteps = 50\n", s(&ds)),
+    )
+    .expect("written");
     let folds = tmp.path().join("folds.parquet");
     let output = feedlab(&["folds", &s(&experiment), "--out", &s(&folds)]);
     assert!(output.status.success(), "{}", stderr(&output));
@@ -781,7 +880,10 @@ fn a_channel_warming_up_in_its_training_rows_is_left_out_of_all_and_named() {
     assert!(output.status.success(), "{}", stderr(&output));
     let study = |drifting: &str| {
         let file = tmp.path().join(format!("{drifting}.toml"));
-        let text = format!("name = \"warm\"\ndataset = \"{}\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nsteps = 20\ndrifting = \"{drifting}\"\n", s(&ds));
+        let text = format!(
+            "name = \"warm\"\ndataset = \"{}\"\nmethods = [\"hotelling_t2\"]\n\n[pointwise]\nsteps = 20\ndrifting = \"{drifting}\"\n",
+            s(&ds)
+        );
         std::fs::write(&file, text).expect("written");
         let out = tmp.path().join(drifting);
         let output = feedlab(&["experiment", &s(&file), "--out", &s(&out)]);

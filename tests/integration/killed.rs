@@ -66,7 +66,8 @@ fn inputs() -> &'static Inputs {
         let data = dir.join("data");
         crate::common::generate(&scenario, &data, &[]);
         let config = dir.join("c.toml");
-        std::fs::write(&config, "[model]\nhidden = 8\n[training]\nmax_epochs = 3\nbatch_size = 8\n[threshold]\ncross_fit_groups = 0\n").expect("config");
+        std::fs::write(&config, "[model]\nhidden = 8\n[training]\nmax_epochs = 3\nbatch_size = 8\n[threshold]\ncross_fit_groups = 0\n")
+            .expect("config");
         let model = dir.join("model");
         let out = feedlab(&["train", "--data", &s(&data), "--channels", "features4", "--config", &s(&config), "--out", &s(&model)]);
         assert!(out.status.success(), "train: {}", stderr(&out));
@@ -106,7 +107,12 @@ fn s(p: &Path) -> String {
 ///   uninterrupted run's (staging, a lock, a half-written file) changes for the first,
 ///   second, … time, so that every command is seen killed mid-write whatever the
 ///   machine's load, and not only at its first write.
-fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], first: impl Fn(&Path) -> Vec<String>, again: impl Fn(&Path) -> Vec<String>) {
+fn killed_then_rerun_leaves_what_a_whole_run_leaves(
+    name: &str,
+    seeds: &[u64],
+    first: impl Fn(&Path) -> Vec<String>,
+    again: impl Fn(&Path) -> Vec<String>,
+) {
     let tmp = tempfile::tempdir().expect("temp dir");
     let whole = tmp.path().join("whole");
     std::fs::create_dir(&whole).expect("folder");
@@ -140,7 +146,9 @@ fn killed_then_rerun_leaves_what_a_whole_run_leaves(name: &str, seeds: &[u64], f
         let attempts = if stage == 1 { MID_WRITE_ATTEMPTS } else { 1 };
         match kill_while_writing(&dir, &expected, stage, attempts, || first(&dir.join("out"))) {
             Some(left) => rerun_and_compare(&dir, &format!("at its write stage {stage} (it left {left:?})")),
-            None if stage == 1 => panic!("{name}: in {MID_WRITE_ATTEMPTS} runs, none was seen writing something an uninterrupted run does not leave"),
+            None if stage == 1 => {
+                panic!("{name}: in {MID_WRITE_ATTEMPTS} runs, none was seen writing something an uninterrupted run does not leave")
+            }
             None => break,
         }
     }
@@ -157,7 +165,13 @@ const MID_WRITE_ATTEMPTS: usize = 10;
 /// that set is a write stage; the run is killed when it reaches stage `stage`. Returns
 /// what the kill left that an uninterrupted run does not (at stage 1, only a kill that
 /// left something counts), or None if no run was caught at that stage before it ended.
-fn kill_while_writing(dir: &Path, expected: &[String], stage: usize, attempts: usize, args: impl Fn() -> Vec<String>) -> Option<Vec<String>> {
+fn kill_while_writing(
+    dir: &Path,
+    expected: &[String],
+    stage: usize,
+    attempts: usize,
+    args: impl Fn() -> Vec<String>,
+) -> Option<Vec<String>> {
     let extra = || listing_while_running(dir).into_iter().filter(|p| !expected.contains(p)).collect::<Vec<_>>();
     for _ in 0..attempts {
         for entry in std::fs::read_dir(dir).expect("list") {
@@ -214,9 +228,12 @@ fn generate_killed_then_forced_leaves_one_dataset() {
 #[test]
 fn generate_resumed_and_sharded_leave_one_dataset() {
     let i = inputs();
-    let resume = |out: &Path| vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--resume".into(), "--jobs".into(), "2".into()];
+    let resume = |out: &Path| {
+        vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--resume".into(), "--jobs".into(), "2".into()]
+    };
     killed_then_rerun_leaves_what_a_whole_run_leaves("generate --resume", &[4, 5], resume, resume);
-    let shard = |out: &Path| vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--shard".into(), "0/1".into()];
+    let shard =
+        |out: &Path| vec!["generate".into(), "--scenario".into(), s(&i.scenario), "--out".into(), s(out), "--shard".into(), "0/1".into()];
     // A shard killed after it finished is already written: the rerun a user makes (the
     // refusal says so) skips it with --resume.
     killed_then_rerun_leaves_what_a_whole_run_leaves("generate --shard", &[6, 7], shard, |out| with(shard(out), &["--resume"]));
@@ -225,9 +242,23 @@ fn generate_resumed_and_sharded_leave_one_dataset() {
 #[test]
 fn train_score_and_import_killed_then_rerun_leave_one_output() {
     let i = inputs();
-    let train = |out: &Path| vec!["train".into(), "--data".into(), s(&i.data), "--channels".into(), "features4".into(), "--config".into(), s(&i.config), "--out".into(), s(out)];
+    let train = |out: &Path| {
+        vec![
+            "train".into(),
+            "--data".into(),
+            s(&i.data),
+            "--channels".into(),
+            "features4".into(),
+            "--config".into(),
+            s(&i.config),
+            "--out".into(),
+            s(out),
+        ]
+    };
     killed_then_rerun_leaves_what_a_whole_run_leaves("train", &[8, 9, 10], train, |out| with(train(out), &["--force"]));
-    let score = |out: &Path| vec!["score".into(), "--model".into(), s(&i.model), "--data".into(), s(&i.data), "--out".into(), format!("{}.parquet", s(out))];
+    let score = |out: &Path| {
+        vec!["score".into(), "--model".into(), s(&i.model), "--data".into(), s(&i.data), "--out".into(), format!("{}.parquet", s(out))]
+    };
     killed_then_rerun_leaves_what_a_whole_run_leaves("score", &[11, 12, 15], score, score);
     let import = |out: &Path| {
         let mut args = vec!["import".to_string(), "--input".into()];

@@ -41,11 +41,7 @@ fn the_fr3_feeds_as_the_pr2_does() {
 fn nominal_feeding_checks(robot: &str) {
     for id in [0, 1, 2, 3] {
         let e = simulate_with(robot, id);
-        assert!(
-            e.info.min_tip_mouth_distance_m < 0.02,
-            "{robot} execution {id}: closest approach {} m",
-            e.info.min_tip_mouth_distance_m
-        );
+        assert!(e.info.min_tip_mouth_distance_m < 0.02, "{robot} execution {id}: closest approach {} m", e.info.min_tip_mouth_distance_m);
         assert!(e.info.lip_contact, "{robot} execution {id}: the lips never touched the spoon");
         assert!(e.info.max_contact_force_n < 20.0, "{robot} execution {id}: contact force {} N", e.info.max_contact_force_n);
         assert_eq!(e.info.mujoco_warnings, 0, "{robot} execution {id}: MuJoCo warnings");
@@ -90,9 +86,7 @@ fn seventeen_signals(robot: &str) {
 #[test]
 fn lip_contact_shows_in_the_force_signal() {
     let e = simulate(1);
-    let force = |s: &feedlab_dataset::Sample| {
-        (0..3).map(|i| s.signals[index::FORCE + i].powi(2)).sum::<f64>().sqrt()
-    };
+    let force = |s: &feedlab_dataset::Sample| (0..3).map(|i| s.signals[index::FORCE + i].powi(2)).sum::<f64>().sqrt();
     let pause: Vec<f64> = e.samples.iter().filter(|s| s.phase == feedlab_dataset::Phase::Pause).map(force).collect();
     let resting = pause.iter().sum::<f64>() / pause.len() as f64;
     let peak = e.feeding_window().map(force).fold(0.0, f64::max);

@@ -2,7 +2,6 @@
 //! bytes, the default sensor chains show in the stored signals, a bad knob is named,
 //! and the difficulty report's one-liner search never sees the participant it tests.
 
-
 use crate::common::{feedlab, generate, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 use feedlab_dataset::channels::index;
 use feedlab_dataset::{Execution, store};
@@ -109,7 +108,11 @@ fn a_planning_robot_holds_the_spoon_until_its_ft_says_the_food_is_taken() {
     for e in dataset.executions.iter().filter(|e| e.label.anomaly_type.is_none()) {
         let b = &e.info.behaviour;
         for name in ["lip_force_n", "acceptance_s", "take_s", "chewing_hz", "lean_m", "head_motion_m", "hold_s"] {
-            assert!(b.get(name).is_some_and(|v| v.is_finite() && *v >= 0.0), "execution {}: behaviour {b:?} lacks {name}", e.info.execution_id);
+            assert!(
+                b.get(name).is_some_and(|v| v.is_finite() && *v >= 0.0),
+                "execution {}: behaviour {b:?} lacks {name}",
+                e.info.execution_id
+            );
         }
         // The approach ends where the camera's estimate put the mouth: the arm reaches
         // each planned pose, and the lips can take the food off the spoon.
@@ -170,7 +173,8 @@ fn a_bad_realism_knob_is_named_and_nothing_is_written() {
 fn the_one_liner_search_never_sees_the_participant_it_tests() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let types = ["touch_by_user", "sound_from_user", "system_freeze"];
-    let scenario = write_scenario(tmp.path(), "s.toml", &small_scenario_with_anomalies(4, 12, &types).replace("anomalous = 3", "anomalous = 12"));
+    let scenario =
+        write_scenario(tmp.path(), "s.toml", &small_scenario_with_anomalies(4, 12, &types).replace("anomalous = 3", "anomalous = 12"));
     let out = tmp.path().join("d");
     generate(&scenario, &out, &["--jobs", "2"]);
     let executions = store::read(&out).expect("dataset").executions;
@@ -215,7 +219,8 @@ fn the_ideal_scenarios_give_the_pinned_datasets() {
         let tmp = tempfile::tempdir().expect("temp dir");
         let out = tmp.path().join("d");
         generate(&crate::common::root().join(format!("scenarios/{name}.toml")), &out, &["--jobs", "2"]);
-        let manifest: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).expect("manifest")).expect("json");
+        let manifest: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("manifest.json")).expect("manifest")).expect("json");
         let parts = manifest["content_sha256"].as_object().expect("content_sha256");
         let mut lines: Vec<String> = parts.iter().map(|(path, digest)| format!("{path}={}\n", digest.as_str().unwrap_or(""))).collect();
         lines.sort();
@@ -277,12 +282,20 @@ fn a_sessions_next_execution_starts_where_the_last_normal_one_ended() {
                 carried += 1;
                 let ended = spoon(before, before.samples.len() - 1);
                 // The same arm angles, seen through the same encoders: within their noise.
-                assert!(distance(ended, starts) < 0.002, "execution {id} starts {:.4} m from where {previous} ended", distance(ended, starts));
+                assert!(
+                    distance(ended, starts) < 0.002,
+                    "execution {id} starts {:.4} m from where {previous} ended",
+                    distance(ended, starts)
+                );
                 assert!(distance(starts, home) > 0.05, "execution {id} starts at home, not where {previous} left the arm");
             }
             next_after => {
                 reset += usize::from(next_after.is_some());
-                assert!(distance(starts, home) < 0.002, "execution {id} does not start at home ({next_after:?})", next_after = next_after.map(|p| p.0));
+                assert!(
+                    distance(starts, home) < 0.002,
+                    "execution {id} does not start at home ({next_after:?})",
+                    next_after = next_after.map(|p| p.0)
+                );
             }
         }
     }

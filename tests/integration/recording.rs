@@ -2,7 +2,6 @@
 //! with the pinned Rerun 0.36.3 command-line tool (`rerun rrd`), which `make setup`
 //! installs into `.deps/rerun`.
 
-
 use crate::common;
 use crate::common::{count, feedlab, generate, rows, rrd, small_scenario, small_scenario_with_anomalies, stderr, write_scenario};
 
@@ -46,7 +45,14 @@ fn view_writes_a_recording_the_pinned_viewer_reads() {
     }
     assert_eq!(count(&rows, &format!("{root}/labels/phase"), "StateChange"), 5, "one state per phase");
     assert_eq!(count(&rows, &format!("{root}/labels/anomaly"), "TextLog:text"), 2, "onset and end events");
-    for entity in ["world/bodies/utensil", "world/bodies/head", "world/bodies/hand", "world/utensil_force", "world/mouth_estimate", "world/spoon_tip_path"] {
+    for entity in [
+        "world/bodies/utensil",
+        "world/bodies/head",
+        "world/bodies/hand",
+        "world/utensil_force",
+        "world/mouth_estimate",
+        "world/spoon_tip_path",
+    ] {
         assert_eq!(count(&rows, &format!("{root}/{entity}"), ""), n, "{entity}");
     }
     assert!(count(&rows, &format!("{root}/world/bodies/utensil_head/utensil_bowl"), "Boxes3D") == 1, "the spoon's bowl geometry");

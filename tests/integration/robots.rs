@@ -35,10 +35,15 @@ fn lookup(m: &MjModel, kind: MjtObjBase, name: &str) -> usize {
 
 /// Random joint angles within the limits (continuous joints within ±3 rad).
 fn random_q(robot: &Robot, rng: &mut impl Rng) -> Vec<f64> {
-    robot.chain.joints.iter().map(|j| {
-        let [lo, hi] = j.range_rad.unwrap_or([-3.0, 3.0]);
-        rng.random_range(lo..=hi)
-    }).collect()
+    robot
+        .chain
+        .joints
+        .iter()
+        .map(|j| {
+            let [lo, hi] = j.range_rad.unwrap_or([-3.0, 3.0]);
+            rng.random_range(lo..=hi)
+        })
+        .collect()
 }
 
 fn set_q(m: &MjModel, d: &mut MjData<&MjModel>, robot: &Robot, q: &[f64]) {
@@ -63,7 +68,13 @@ fn the_pr2_built_from_its_urdf_moves_as_the_hand_written_arm_within_a_nanometre(
         set_q(old, &mut dold, &robot, &q);
         // The flange in the world and in the base (torso) frame, the spoon's tip and the
         // wrist camera: all where the hand-written arm put them.
-        for (new_site, old_site) in [("flange", "tool_frame"), ("base_frame", "torso_frame"), ("spoon_tip", "spoon_tip"), ("wrist_camera", "wrist_camera"), ("ft_sensor", "ft_sensor")] {
+        for (new_site, old_site) in [
+            ("flange", "tool_frame"),
+            ("base_frame", "torso_frame"),
+            ("spoon_tip", "spoon_tip"),
+            ("wrist_camera", "wrist_camera"),
+            ("ft_sensor", "ft_sensor"),
+        ] {
             let a = world_from_site(&dn, site(new, new_site));
             let b = world_from_site(&dold, site(old, old_site));
             let dp = (a.translation.vector - b.translation.vector).norm();
@@ -76,14 +87,30 @@ fn the_pr2_built_from_its_urdf_moves_as_the_hand_written_arm_within_a_nanometre(
         let dp = (mujoco.translation.vector - urdf.translation.vector).norm();
         assert!(dp < 1e-9 && mujoco.rotation.angle_to(&urdf.rotation) < 1e-9, "q {q:?}: URDF and MuJoCo flanges {dp:e} m apart");
         // Every shape of the arm is where it was, with the same size and contacts.
-        for name in ["upper_arm", "elbow", "forearm", "wrist_flex", "palm", "finger_l", "finger_r", "shoulder_pan", "shoulder_lift", "torso", "base"] {
+        for name in [
+            "upper_arm",
+            "elbow",
+            "forearm",
+            "wrist_flex",
+            "palm",
+            "finger_l",
+            "finger_r",
+            "shoulder_pan",
+            "shoulder_lift",
+            "torso",
+            "base",
+        ] {
             let (gn, go) = (lookup(new, MjtObjBase::mjOBJ_GEOM, name), lookup(old, MjtObjBase::mjOBJ_GEOM, name));
             let dp = (Vector3::from(dn.geom_xpos()[gn]) - Vector3::from(dold.geom_xpos()[go])).norm();
             assert!(dp < 1e-9, "geom {name} off by {dp:e} m");
             assert_eq!(new.geom_type()[gn], old.geom_type()[go], "geom {name}: type");
             let ds = (Vector3::from(new.geom_size()[gn]) - Vector3::from(old.geom_size()[go])).norm();
             assert!(ds < 1e-12, "geom {name}: size {:?} vs {:?}", new.geom_size()[gn], old.geom_size()[go]);
-            assert_eq!((new.geom_contype()[gn], new.geom_conaffinity()[gn]), (old.geom_contype()[go], old.geom_conaffinity()[go]), "geom {name}: contacts");
+            assert_eq!(
+                (new.geom_contype()[gn], new.geom_conaffinity()[gn]),
+                (old.geom_contype()[go], old.geom_conaffinity()[go]),
+                "geom {name}: contacts"
+            );
         }
     }
 }
@@ -100,7 +127,8 @@ fn the_pr2_built_from_its_urdf_has_the_hand_written_arms_masses_ranges_dynamics_
     let robot = pr2();
     let scene = built();
     let (new, old) = (&scene.model, &hand_written());
-    let old_servos = ["r_shoulder_pan", "r_shoulder_lift", "r_upper_arm_roll", "r_elbow_flex", "r_forearm_roll", "r_wrist_flex", "r_wrist_roll"];
+    let old_servos =
+        ["r_shoulder_pan", "r_shoulder_lift", "r_upper_arm_roll", "r_elbow_flex", "r_forearm_roll", "r_wrist_flex", "r_wrist_roll"];
     for (joint, old_servo) in robot.chain.joints.iter().zip(old_servos) {
         let name = joint.name.as_str();
         let (jn, jo) = (lookup(new, MjtObjBase::mjOBJ_JOINT, name), lookup(old, MjtObjBase::mjOBJ_JOINT, name));
@@ -113,7 +141,12 @@ fn the_pr2_built_from_its_urdf_has_the_hand_written_arms_masses_ranges_dynamics_
         assert_eq!(new.dof_armature()[dn], old.dof_armature()[dof], "{name}: armature");
         assert_eq!(new.dof_frictionloss()[dn], old.dof_frictionloss()[dof], "{name}: friction");
         let (bn, bo) = (new.jnt_bodyid()[jn] as usize, old.jnt_bodyid()[jo] as usize);
-        assert!((new.body_mass()[bn] - old.body_mass()[bo]).abs() < 1e-12, "{name}: mass {} vs {}", new.body_mass()[bn], old.body_mass()[bo]);
+        assert!(
+            (new.body_mass()[bn] - old.body_mass()[bo]).abs() < 1e-12,
+            "{name}: mass {} vs {}",
+            new.body_mass()[bn],
+            old.body_mass()[bo]
+        );
         assert!((Vector3::from(new.body_ipos()[bn]) - Vector3::from(old.body_ipos()[bo])).norm() < 1e-12, "{name}: centre of mass");
         let di = (inertia(new, bn) - inertia(old, bo)).abs().max();
         assert!(di < 1e-12, "{name}: inertia differs by {di:e} kg m²");
@@ -161,10 +194,15 @@ fn bad_robots_are_refused_naming_the_file_and_the_element() {
     let (_, e) = refused(|t| t.replace("</robot>", ""), same);
     assert!(e.contains("pr2_right_arm.urdf") && e.contains("not a readable URDF"), "{e}");
     // Six revolute joints: the wrist roll made fixed.
-    let (_, e) = refused(|t| t.replace("name=\"r_wrist_roll_joint\" type=\"continuous\"", "name=\"r_wrist_roll_joint\" type=\"fixed\""), same);
-    assert!(e.contains("pr2_right_arm.urdf") && e.contains("chain torso_lift_link -> r_gripper_tool_frame") && e.contains("found 6"), "{e}");
+    let (_, e) =
+        refused(|t| t.replace("name=\"r_wrist_roll_joint\" type=\"continuous\"", "name=\"r_wrist_roll_joint\" type=\"fixed\""), same);
+    assert!(
+        e.contains("pr2_right_arm.urdf") && e.contains("chain torso_lift_link -> r_gripper_tool_frame") && e.contains("found 6"),
+        "{e}"
+    );
     // A prismatic joint in the chain.
-    let (_, e) = refused(|t| t.replace("name=\"r_elbow_flex_joint\" type=\"revolute\"", "name=\"r_elbow_flex_joint\" type=\"prismatic\""), same);
+    let (_, e) =
+        refused(|t| t.replace("name=\"r_elbow_flex_joint\" type=\"revolute\"", "name=\"r_elbow_flex_joint\" type=\"prismatic\""), same);
     assert!(e.contains("joint r_elbow_flex_joint") && e.contains("Prismatic"), "{e}");
     // A link the TOML names that the URDF lacks.
     let (_, e) = refused(same, |t| t.replace("flange_link = \"r_gripper_tool_frame\"", "flange_link = \"r_spoon_link\""));
@@ -190,7 +228,10 @@ fn bad_robots_are_refused_naming_the_file_and_the_element() {
     let (_, e) = refused(same, |t| t.replace("forearm = \"forearm\"", "forearm = \"wrist\""));
     assert!(e.contains("task.forearm") && e.contains("`wrist` is not the name of a collision shape"), "{e}");
     let (_, e) = refused(same, |t| t.replace("base_link = \"torso_lift_link\"", "base_link = \"r_shoulder_lift_link\""));
-    assert!(e.contains("pr2_right_arm.urdf") && e.contains("link r_shoulder_lift_link") && e.contains("not fixed to the URDF's root"), "{e}");
+    assert!(
+        e.contains("pr2_right_arm.urdf") && e.contains("link r_shoulder_lift_link") && e.contains("not fixed to the URDF's root"),
+        "{e}"
+    );
     // A mesh where the arm needs primitive shapes.
     let (_, e) = refused(|t| t.replace("<sphere radius=\"0.055\"/>", "<mesh filename=\"elbow.stl\"/>"), same);
     assert!(e.contains("link r_elbow_flex_link") && e.contains("has a mesh (elbow.stl)"), "{e}");
@@ -237,7 +278,8 @@ fn the_fr3_has_the_reach_limits_and_masses_of_its_facts() {
 #[test]
 fn the_fr3_built_in_the_scene_moves_as_its_urdf_says() {
     let root = common::root();
-    let scene = Scene::load(&root.join("assets/feeding_scene.xml"), &root.join("assets/robots/fr3/robot.toml")).expect("the FR3 scene builds");
+    let scene =
+        Scene::load(&root.join("assets/feeding_scene.xml"), &root.join("assets/robots/fr3/robot.toml")).expect("the FR3 scene builds");
     let (robot, m) = (&scene.robot, &scene.model);
     let mut d = MjData::new(m);
     let site = |name| lookup(m, MjtObjBase::mjOBJ_SITE, name);

@@ -17,7 +17,10 @@ fn s(p: &Path) -> String {
 /// Per series id: margins and alarms of the rows of `file` whose `method` column (when
 /// given) is `method`, from columns `margin` and `alarm`.
 fn read_scores(file: &Path, method: Option<&str>, margin: &str, alarm: &str) -> BTreeMap<u32, (Vec<f64>, Vec<bool>)> {
-    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(file).expect("scores")).expect("parquet").build().expect("reader");
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(file).expect("scores"))
+        .expect("parquet")
+        .build()
+        .expect("reader");
     let mut out: BTreeMap<u32, (Vec<f64>, Vec<bool>)> = BTreeMap::new();
     for batch in reader {
         let batch = batch.expect("batch");
@@ -67,12 +70,19 @@ fn study(dir: &Path, ds: &Path, name: &str, pointwise: &str) -> std::path::PathB
 fn score_and_detect_on_a_point_wise_study_s_model_give_the_study_s_margins_and_alarms() {
     let tmp = tempfile::tempdir().expect("temp dir");
     let runs = tmp.path().join("runs");
-    let output = std::process::Command::new("python3").arg(crate::common::root().join("scripts/example-runs.py")).arg(&runs).output().expect("python3 runs");
+    let output = std::process::Command::new("python3")
+        .arg(crate::common::root().join("scripts/example-runs.py"))
+        .arg(&runs)
+        .output()
+        .expect("python3 runs");
     assert!(output.status.success(), "{}", stderr(&output));
     let mut files: Vec<String> = std::fs::read_dir(&runs).expect("runs").map(|e| s(&e.expect("entry").path())).collect();
     files.sort();
     let ds = tmp.path().join("ds");
-    let mut args = vec!["import", "--out", &s(&ds), "--train-rows", "400", "--time-column", "time_s", "--input"].into_iter().map(String::from).collect::<Vec<_>>();
+    let mut args = vec!["import", "--out", &s(&ds), "--train-rows", "400", "--time-column", "time_s", "--input"]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
     args.extend(files.iter().take(4).cloned());
     let output = feedlab(&args.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(output.status.success(), "{}", stderr(&output));
@@ -91,8 +101,16 @@ fn score_and_detect_on_a_point_wise_study_s_model_give_the_study_s_margins_and_a
         let scored = tmp.path().join(format!("{name}-scores.parquet"));
         let output = feedlab(&["score", "--model", &s(&model), "--data", &s(&ds), "--set", "test", "--out", &s(&scored)]);
         assert!(output.status.success(), "{}", stderr(&output));
-        assert_eq!(read_scores(&scored, None, "margin_state_based", "alarm_state_based"), state, "{name}: score's state-based margins and alarms are the study's");
-        assert_eq!(read_scores(&scored, None, "margin_fixed", "alarm_fixed"), fixed, "{name}: score's fixed-threshold margins and alarms are the study's");
+        assert_eq!(
+            read_scores(&scored, None, "margin_state_based", "alarm_state_based"),
+            state,
+            "{name}: score's state-based margins and alarms are the study's"
+        );
+        assert_eq!(
+            read_scores(&scored, None, "margin_fixed", "alarm_fixed"),
+            fixed,
+            "{name}: score's fixed-threshold margins and alarms are the study's"
+        );
 
         // `detect`: each run's training rows, then its test rows, a run per `reset`.
         let mut input = format!("{}\n", channels.join(","));
@@ -118,10 +136,19 @@ fn score_and_detect_on_a_point_wise_study_s_model_give_the_study_s_margins_and_a
             }
             for (t, steps) in test.iter().zip(&streamed) {
                 let (margins, alarms) = &want[&t.series_id];
-                assert_eq!(steps.len(), margins.len(), "{name} {flags:?} series {}: a line per test row, none for the training rows", t.series_id);
+                assert_eq!(
+                    steps.len(),
+                    margins.len(),
+                    "{name} {flags:?} series {}: a line per test row, none for the training rows",
+                    t.series_id
+                );
                 for (k, ((m, c, alarm), (want_m, want_a))) in steps.iter().zip(margins.iter().zip(alarms)).enumerate() {
                     // detect prints 6 decimals.
-                    assert!((m - want_m).abs() <= 1e-6 + 1e-9 * want_m.abs(), "{name} {flags:?} series {} row {k}: detect's margin {m}, the study's {want_m}", t.series_id);
+                    assert!(
+                        (m - want_m).abs() <= 1e-6 + 1e-9 * want_m.abs(),
+                        "{name} {flags:?} series {} row {k}: detect's margin {m}, the study's {want_m}",
+                        t.series_id
+                    );
                     if (want_m - c).abs() > 1e-5 {
                         assert_eq!(alarm, want_a, "{name} {flags:?} series {} row {k}: alarm", t.series_id);
                     }

@@ -4,7 +4,9 @@
 
 use crate::common;
 
-use crate::common::{dataset_content, feedlab, generate, result_rows, root, small_scenario, small_scenario_with_anomalies, stderr, tree, write_scenario};
+use crate::common::{
+    dataset_content, feedlab, generate, result_rows, root, small_scenario, small_scenario_with_anomalies, stderr, tree, write_scenario,
+};
 use feedlab_dataset::shards::GENERATION_FILE;
 use feedlab_dataset::store::{self, MANIFEST_FILE};
 use std::path::{Path, PathBuf};
@@ -82,7 +84,8 @@ fn mismatched_duplicate_and_malformed_shards_are_refused_and_nothing_is_overwrit
     let resumed = shard(&scenario, &out, 0, 2, &["--resume"]);
     assert!(resumed.status.success() && String::from_utf8_lossy(&resumed.stdout).contains("already finished"), "{}", stderr(&resumed));
     for bad in ["2/2", "0/0", "1", "a/2"] {
-        let output = feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--shard", bad]);
+        let output =
+            feedlab(&["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--shard", bad]);
         assert!(!output.status.success() && stderr(&output).contains(bad), "--shard {bad}: {}", stderr(&output));
     }
     assert!(tree(&out) == before);
@@ -134,7 +137,9 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
     for (parts, seed) in (1..=3).zip([7u64, 11, 13]) {
         let extra = std::time::Duration::from_millis((seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 32) % 300);
         let out = tmp.path().join(format!("killed-{parts}"));
-        let args = ["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--resume", "--jobs", "2"].map(String::from);
+        let args =
+            ["generate", "--scenario", &scenario.display().to_string(), "--out", &out.display().to_string(), "--resume", "--jobs", "2"]
+                .map(String::from);
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_feedlab"))
             .args(&args)
             .current_dir(root())
@@ -142,7 +147,10 @@ fn a_generation_killed_with_sigkill_resumes_to_the_same_bytes() {
             .stderr(std::process::Stdio::null())
             .spawn()
             .expect("spawned");
-        let written = || std::fs::read_dir(out.join("executions")).map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".parquet")).count());
+        let written = || {
+            std::fs::read_dir(out.join("executions"))
+                .map_or(0, |d| d.filter_map(Result::ok).filter(|e| e.file_name().to_string_lossy().ends_with(".parquet")).count())
+        };
         let started = std::time::Instant::now();
         while written() < parts && !out.join(MANIFEST_FILE).exists() && started.elapsed().as_secs() < 120 {
             std::thread::sleep(std::time::Duration::from_millis(2));

@@ -3,7 +3,6 @@
 //! 4-task generation array and its merge, then the quick study as a 4-task array and its
 //! report, chained with `afterok`; the results must equal a one-process run's.
 
-
 use crate::common::{dataset_content, feedlab, result_rows, root, stderr, tree};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -17,7 +16,10 @@ struct Cluster {
 
 impl Cluster {
     fn start(dir: &Path) -> Cluster {
-        let output = Command::new(root().join("deploy/slurm/local-cluster.sh")).args(["start", &dir.display().to_string()]).output().expect("script runs");
+        let output = Command::new(root().join("deploy/slurm/local-cluster.sh"))
+            .args(["start", &dir.display().to_string()])
+            .output()
+            .expect("script runs");
         assert!(output.status.success(), "the local cluster did not start: {}{}", stderr(&output), String::from_utf8_lossy(&output.stdout));
         Cluster { dir: dir.to_path_buf(), conf: dir.join("slurm.conf") }
     }
@@ -79,7 +81,8 @@ fn the_quick_scenario_and_study_run_as_slurm_arrays_and_equal_one_process() {
     let (data, results) = (tmp.path().join("data"), tmp.path().join("results"));
     let scenario = root().join("scenarios/quick.toml");
     let experiment = tmp.path().join("quick.toml");
-    let text = std::fs::read_to_string(root().join("experiments/quick.toml")).expect("quick experiment")
+    let text = std::fs::read_to_string(root().join("experiments/quick.toml"))
+        .expect("quick experiment")
         .replace("scenario = \"../scenarios/quick.toml\"", &format!("scenario = {:?}", scenario.display().to_string()))
         .replace("dataset = \"../out/quick\"", &format!("dataset = {:?}", data.display().to_string()));
     std::fs::write(&experiment, text).expect("experiment written");
@@ -104,5 +107,9 @@ fn the_quick_scenario_and_study_run_as_slurm_arrays_and_equal_one_process() {
     let one = tmp.path().join("one-process");
     let output = feedlab(&["experiment", &experiment.display().to_string(), "--out", &one.display().to_string(), "--jobs", "2"]);
     assert!(output.status.success(), "{}", stderr(&output));
-    assert_eq!(result_rows(&results.join("results.json")), result_rows(&one.join("results.json")), "the study of 4 Slurm tasks differs from one process's");
+    assert_eq!(
+        result_rows(&results.join("results.json")),
+        result_rows(&one.join("results.json")),
+        "the study of 4 Slurm tasks differs from one process's"
+    );
 }

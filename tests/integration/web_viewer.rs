@@ -114,7 +114,8 @@ fn view_web_serves_the_recording_to_a_headless_browser() {
     let mut child = KillOnDrop(view.spawn().expect("feedlab view --web starts"));
     let url = served_url(&mut child.0);
     assert!(url.starts_with(&format!("http://127.0.0.1:{http_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A")), "{url}");
-    let grpc_port: u16 = url.split("%3A").nth(2).and_then(|p| p.split("%2F").next()).and_then(|p| p.parse().ok()).expect("gRPC port in the URL");
+    let grpc_port: u16 =
+        url.split("%3A").nth(2).and_then(|p| p.split("%2F").next()).and_then(|p| p.parse().ok()).expect("gRPC port in the URL");
 
     let shot = tmp.path().join("recording.png");
     let seen = browse(&url, &shot, grpc_port);

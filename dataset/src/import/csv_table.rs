@@ -50,12 +50,15 @@ pub fn read(path: &Path, bytes: &[u8], delimiter: Option<u8>) -> Result<Table, D
                 path: path.to_path_buf(),
                 location: format!("line {line}"),
                 column: header.get(record.len().min(header.len().saturating_sub(1))).cloned().unwrap_or_default(),
-                problem: format!("a ragged row: {} fields, the header has {} (delimiter `{}`)", record.len(), header.len(), char::from(delimiter)),
+                problem: format!(
+                    "a ragged row: {} fields, the header has {} (delimiter `{}`)",
+                    record.len(),
+                    header.len(),
+                    char::from(delimiter)
+                ),
             });
         }
-        rows.push(
-            record.iter().map(|f| if f.trim().is_empty() { Cell::Missing } else { Cell::Text(f.trim().to_string()) }).collect(),
-        );
+        rows.push(record.iter().map(|f| if f.trim().is_empty() { Cell::Missing } else { Cell::Text(f.trim().to_string()) }).collect());
         numbers.push(line);
     }
     Ok(Table { path: path.to_path_buf(), header, rows, numbers, numbering: Numbering::Line, sha256: String::new() })

@@ -18,7 +18,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::DatasetError;
 use crate::manifest::ChannelSpec;
-use crate::series::{ImportedFile, SERIES_FORMAT_VERSION, SERIES_KIND, Series, SeriesCounts, SeriesDataset, SeriesManifest, TEST_SET, TRAIN_SET};
+use crate::series::{
+    ImportedFile, SERIES_FORMAT_VERSION, SERIES_KIND, Series, SeriesCounts, SeriesDataset, SeriesManifest, TEST_SET, TRAIN_SET,
+};
 use resample::Rows;
 use table::{Cell, Table};
 
@@ -93,9 +95,7 @@ impl ImportParams {
 
 impl CheckedImport {
     fn is_train_file(&self, path: &Path) -> bool {
-        self.train_glob.as_ref().is_some_and(|g| {
-            g.matches_path(path) || path.file_name().is_some_and(|n| g.matches(&n.to_string_lossy()))
-        })
+        self.train_glob.as_ref().is_some_and(|g| g.matches_path(path) || path.file_name().is_some_and(|n| g.matches(&n.to_string_lossy())))
     }
 }
 
@@ -109,9 +109,7 @@ struct Layout {
 
 fn layout(table: &Table, params: &ImportParams, train_file: bool) -> Result<Layout, DatasetError> {
     let find = |name: &str, what: &str| {
-        table.column(name).ok_or_else(|| {
-            table.error(format!("no {what} column `{name}` (columns: {})", table.header.join(", ")))
-        })
+        table.column(name).ok_or_else(|| table.error(format!("no {what} column `{name}` (columns: {})", table.header.join(", "))))
     };
     let time = params.time_column.as_deref().map(|n| find(n, "time")).transpose()?;
     // Anomaly-free training files may come without labels or change points.
@@ -152,7 +150,12 @@ fn flag(table: &Table, i: usize, c: usize, what: &str) -> Result<bool, DatasetEr
 /// without a time column.
 fn parse(table: &Table, layout: &Layout, rate_hz: f64) -> Result<Rows, DatasetError> {
     let n = table.rows.len();
-    let mut rows = Rows { time_s: Vec::with_capacity(n), values: Vec::with_capacity(n), anomalous: Vec::with_capacity(n), change_point: Vec::with_capacity(n) };
+    let mut rows = Rows {
+        time_s: Vec::with_capacity(n),
+        values: Vec::with_capacity(n),
+        anomalous: Vec::with_capacity(n),
+        change_point: Vec::with_capacity(n),
+    };
     let datetimes = layout.time.is_some_and(|c| time::datetime_micros(&table.rows[0][c]).is_some());
     let mut t0_us = None;
     for i in 0..n {
@@ -223,7 +226,10 @@ fn check_sizes(inputs: &[PathBuf]) -> Result<(), DatasetError> {
     for path in inputs {
         let size = std::fs::metadata(path).map_err(DatasetError::io(path))?.len();
         if size > MAX_FILE_BYTES {
-            return Err(DatasetError::invalid(path, format!("{size} bytes: larger than the {MAX_FILE_BYTES} bytes `import` reads per file (files are read whole; split it)")));
+            return Err(DatasetError::invalid(
+                path,
+                format!("{size} bytes: larger than the {MAX_FILE_BYTES} bytes `import` reads per file (files are read whole; split it)"),
+            ));
         }
         total += size;
     }
@@ -281,21 +287,23 @@ pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
             Split::TrainRows(n) => {
                 let n = *n;
                 if n + 2 > rows.time_s.len() {
-                    return Err(table.error(format!(
-                        "--train-rows {n} leaves fewer than 2 test rows of the file's {}",
-                        rows.time_s.len()
-                    )));
+                    return Err(table.error(format!("--train-rows {n} leaves fewer than 2 test rows of the file's {}", rows.time_s.len())));
                 }
                 if let Some(i) = rows.anomalous[..n].iter().position(|&a| a) {
                     let c = layout.label.unwrap_or(0);
-                    return Err(table.cell_error(i, c, format!("labelled anomalous within the first {n} rows (--train-rows: training rows must be normal)")));
+                    return Err(table.cell_error(
+                        i,
+                        c,
+                        format!("labelled anomalous within the first {n} rows (--train-rows: training rows must be normal)"),
+                    ));
                 }
                 vec![(TRAIN_SET, part(&rows, 0..n)), (TEST_SET, part(&rows, n..rows.time_s.len()))]
             }
         };
         let sets: Vec<&str> = parts.iter().map(|(s, _)| *s).collect();
         for (set, rows) in parts {
-            let rows = if rows.time_s.len() >= 2 && !resample::is_even(&rows.time_s, rate) { resample::resample(&rows, rate) } else { rows };
+            let rows =
+                if rows.time_s.len() >= 2 && !resample::is_even(&rows.time_s, rate) { resample::resample(&rows, rate) } else { rows };
             series.push(Series {
                 series_id: series.len() as u32,
                 file: name.clone(),
@@ -321,7 +329,10 @@ pub fn import(checked: &CheckedImport) -> Result<SeriesDataset, DatasetError> {
         inputs,
         options: serde_json::to_value(params).map_err(|e| DatasetError::Options(format!("options: {e}")))?,
         sample_rate_hz: rate_hz.unwrap_or(1.0),
-        channels: names.iter().map(|n| ChannelSpec { name: n.clone(), unit: String::new(), description: format!("imported column `{n}`") }).collect(),
+        channels: names
+            .iter()
+            .map(|n| ChannelSpec { name: n.clone(), unit: String::new(), description: format!("imported column `{n}`") })
+            .collect(),
         counts: SeriesCounts::of(&series),
         content_sha256: Default::default(),
     };

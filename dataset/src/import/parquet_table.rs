@@ -61,13 +61,17 @@ pub fn read(path: &Path, bytes: Vec<u8>) -> Result<Table, DatasetError> {
     let columns = Columns::from_bytes(path, bytes::Bytes::from(bytes))?;
     let schema = columns.batch.schema();
     let header: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
-    let by_column = header
-        .iter()
-        .zip(columns.batch.columns())
-        .map(|(name, array)| cells(path, name, array))
-        .collect::<Result<Vec<_>, _>>()?;
+    let by_column =
+        header.iter().zip(columns.batch.columns()).map(|(name, array)| cells(path, name, array)).collect::<Result<Vec<_>, _>>()?;
     let n = columns.batch.num_rows();
     let mut by_column: Vec<std::vec::IntoIter<Cell>> = by_column.into_iter().map(Vec::into_iter).collect();
     let rows = (0..n).map(|_| by_column.iter_mut().map(|c| c.next().unwrap_or(Cell::Missing)).collect()).collect();
-    Ok(Table { path: path.to_path_buf(), header, rows, numbers: (1..=n as u64).collect(), numbering: Numbering::Row, sha256: String::new() })
+    Ok(Table {
+        path: path.to_path_buf(),
+        header,
+        rows,
+        numbers: (1..=n as u64).collect(),
+        numbering: Numbering::Row,
+        sha256: String::new(),
+    })
 }

@@ -57,7 +57,12 @@ pub fn resample(rows: &Rows, rate_hz: f64) -> Rows {
     let t_end = rows.time_s[n - 1];
     let dt = 1.0 / rate_hz;
     let steps = ((t_end - t0) / dt + 1e-9).floor() as usize + 1;
-    let mut out = Rows { time_s: Vec::with_capacity(steps), values: Vec::with_capacity(steps), anomalous: Vec::new(), change_point: vec![false; steps] };
+    let mut out = Rows {
+        time_s: Vec::with_capacity(steps),
+        values: Vec::with_capacity(steps),
+        anomalous: Vec::new(),
+        change_point: vec![false; steps],
+    };
     let mut j = 0;
     for k in 0..steps {
         let t = t0 + k as f64 * dt;

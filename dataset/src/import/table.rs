@@ -99,7 +99,8 @@ impl Table {
 /// Reads `path` as CSV or Parquet, by its extension (`.parquet`, `.pq`: Parquet); the
 /// file is read once, for both its content and its hash.
 pub fn read(path: &Path, delimiter: Option<u8>) -> Result<Table, DatasetError> {
-    let parquet = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("parquet") || e.eq_ignore_ascii_case("pq"));
+    let parquet =
+        path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("parquet") || e.eq_ignore_ascii_case("pq"));
     let bytes = std::fs::read(path).map_err(DatasetError::io(path))?;
     let sha256 = crate::store::hex_digest(&bytes);
     let mut table = if parquet { super::parquet_table::read(path, bytes)? } else { super::csv_table::read(path, &bytes, delimiter)? };

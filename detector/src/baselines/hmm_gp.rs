@@ -8,15 +8,14 @@
 //! Everything is in log space with per-step offsets, so 17 signals do not underflow
 //! (they did in the paper).
 
-
 use super::{Baseline, BaselineConfig, Prepared, prepare, sequences};
-use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm_vae::training::split;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
 use crate::sampling::subsample;
+use crate::window_source::WindowSource;
 
 const MIN_VARIANCE: f64 = 1e-4;
 const LN_2PI: f64 = 1.837_877_066_409_345_3;
@@ -72,7 +71,21 @@ impl Hmm {
         }
         let stay = 1.0 - states as f64 / steps as f64;
         let transition = (0..states)
-            .map(|i| (0..states).map(|j| if i == states - 1 { f64::from(u8::from(j == i)) } else if j == i { stay } else if j == i + 1 { 1.0 - stay } else { 0.0 }).collect())
+            .map(|i| {
+                (0..states)
+                    .map(|j| {
+                        if i == states - 1 {
+                            f64::from(u8::from(j == i))
+                        } else if j == i {
+                            stay
+                        } else if j == i + 1 {
+                            1.0 - stay
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let mut initial = vec![0.0; states];
         initial[0] = 1.0;
@@ -85,7 +98,13 @@ impl Hmm {
 
     fn log_emission(&self, x: &[f64]) -> Vec<f64> {
         (0..self.states())
-            .map(|k| -0.5 * x.iter().enumerate().map(|(c, v)| (v - self.mean[k][c]).powi(2) / self.variance[k][c] + self.variance[k][c].ln() + LN_2PI).sum::<f64>())
+            .map(|k| {
+                -0.5 * x
+                    .iter()
+                    .enumerate()
+                    .map(|(c, v)| (v - self.mean[k][c]).powi(2) / self.variance[k][c] + self.variance[k][c].ln() + LN_2PI)
+                    .sum::<f64>()
+            })
             .collect()
     }
 
@@ -205,7 +224,12 @@ fn to_f64(rows: &[Vec<f32>]) -> Sequence {
 impl HmmGp {
     /// Fits the HMM on 70% of the normal training and pre-training executions and the
     /// threshold regression on the other 30%.
-    pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<HmmGp, DetectorError> {
+    pub fn fit(
+        train: &[RawWindow],
+        pretrain: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &BaselineConfig,
+    ) -> Result<HmmGp, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config)?;
         let (tr, va) = split(prepared.len(), config.validation_fraction, config.seed);
         let fit_set = Fitting { prepared: &prepared, indices: &tr };
@@ -234,7 +258,8 @@ impl HmmGp {
     /// Expected log-likelihood and its spread at state distribution `g`.
     fn expected(&self, g: &[f64]) -> (f64, f64) {
         let h2 = 2.0 * self.bandwidth * self.bandwidth;
-        let weights: Vec<f64> = self.points.iter().map(|(p, _)| (-p.iter().zip(g).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / h2).exp()).collect();
+        let weights: Vec<f64> =
+            self.points.iter().map(|(p, _)| (-p.iter().zip(g).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / h2).exp()).collect();
         let total: f64 = weights.iter().sum();
         if total < 1e-300 {
             // Far from every normal state distribution: compare with the nearest point's.

@@ -51,7 +51,12 @@ fn moments(train: &[RawWindow], channels: &ChannelSet, config: &BaselineConfig) 
 }
 
 /// Per-step margins of `inputs` by `statistic` of the centred step.
-fn margins_by(preprocessor: &Preprocessor, mean: &DVector<f64>, inputs: &[RawWindow], statistic: impl Fn(&DVector<f64>) -> f64) -> Result<Vec<StepMargins>, DetectorError> {
+fn margins_by(
+    preprocessor: &Preprocessor,
+    mean: &DVector<f64>,
+    inputs: &[RawWindow],
+    statistic: impl Fn(&DVector<f64>) -> f64,
+) -> Result<Vec<StepMargins>, DetectorError> {
     let d = mean.len();
     Ok(sequences(preprocessor, inputs)?
         .into_iter()
@@ -116,7 +121,8 @@ impl PcaT2Q {
         while k < d.saturating_sub(1) && values.iter().take(k).sum::<f64>() / total < EXPLAINED {
             k += 1;
         }
-        let components = DMatrix::from_columns(&order.iter().take(k).map(|&i| eigen.eigenvectors.column(i).into_owned()).collect::<Vec<_>>());
+        let components =
+            DMatrix::from_columns(&order.iter().take(k).map(|&i| eigen.eigenvectors.column(i).into_owned()).collect::<Vec<_>>());
         let variances = DVector::from_iterator(k, values.iter().take(k).map(|v| v.max(f64::MIN_POSITIVE)));
         let residual_mean = values.iter().skip(k).sum::<f64>().max(RIDGE * total / d as f64);
         Ok(PcaT2Q { preprocessor: m.preprocessor, mean: m.mean, components, variances, residual_mean })

@@ -16,12 +16,12 @@ pub mod random;
 
 use serde::{Deserialize, Serialize};
 
-use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
 use crate::sequence_store::SequenceStore;
+use crate::window_source::WindowSource;
 
 /// A fitted baseline.
 pub trait Baseline: Send + Sync {
@@ -134,12 +134,18 @@ impl BaselineConfig {
         at_least("baselines.steps", self.steps, 2)?;
         at_least("baselines.window", self.window, 1)?;
         if self.window > self.steps {
-            return Err(DetectorError::param("baselines.window", format!("must not exceed baselines.steps ({}), got {}", self.steps, self.window)));
+            return Err(DetectorError::param(
+                "baselines.window",
+                format!("must not exceed baselines.steps ({}), got {}", self.steps, self.window),
+            ));
         }
         at_least("baselines.min_alarm_steps", self.min_alarm_steps, 1)?;
         fraction("baselines.osvm_nu", self.osvm_nu, true)?;
         if !(self.osvm_gamma.is_finite() && self.osvm_gamma >= 0.0) {
-            return Err(DetectorError::param("baselines.osvm_gamma", format!("must be >= 0 (0: 1 / (window * channels)), got {}", self.osvm_gamma)));
+            return Err(DetectorError::param(
+                "baselines.osvm_gamma",
+                format!("must be >= 0 (0: 1 / (window * channels)), got {}", self.osvm_gamma),
+            ));
         }
         at_least("baselines.osvm_max_points", self.osvm_max_points, 10)?;
         at_least("baselines.hmm_states", self.hmm_states, 1)?;
@@ -196,7 +202,12 @@ impl Prepared {
 /// `train` and `pretrain` are the normal windows (anomalous ones already left out); the
 /// pre-training windows are preprocessed as they stream into a store held within
 /// `config.pretrain_memory_mib`.
-pub(crate) fn prepare(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Prepared, DetectorError> {
+pub(crate) fn prepare(
+    train: &[RawWindow],
+    pretrain: &dyn WindowSource,
+    channels: &ChannelSet,
+    config: &BaselineConfig,
+) -> Result<Prepared, DetectorError> {
     if train.len() < 2 {
         return Err(DetectorError::NotEnoughData(format!("a baseline needs at least 2 normal sequences, got {}", train.len())));
     }
@@ -218,9 +229,7 @@ pub(crate) fn sequences(preprocessor: &Preprocessor, inputs: &[RawWindow]) -> Re
 /// The sliding window of `length` steps ending at each step, flattened; steps before the
 /// start repeat the first row.
 pub(crate) fn sliding_windows(rows: &[Vec<f32>], length: usize) -> Vec<Vec<f32>> {
-    (0..rows.len())
-        .map(|t| (0..length).flat_map(|j| rows[(t + j + 1).saturating_sub(length)].iter().copied()).collect())
-        .collect()
+    (0..rows.len()).map(|t| (0..length).flat_map(|j| rows[(t + j + 1).saturating_sub(length)].iter().copied()).collect()).collect()
 }
 
 /// The sliding windows (of `window` steps) of some of a [`Prepared`]'s sequences, made
@@ -294,7 +303,18 @@ mod tests {
     }
 
     fn config(pretrain_memory_mib: usize) -> BaselineConfig {
-        BaselineConfig { steps: 20, window: 3, max_epochs: 3, hmm_states: 4, hmm_iterations: 3, hmm_regression_points: 50, osvm_max_points: 200, batch_size: 16, pretrain_memory_mib, ..BaselineConfig::default() }
+        BaselineConfig {
+            steps: 20,
+            window: 3,
+            max_epochs: 3,
+            hmm_states: 4,
+            hmm_iterations: 3,
+            hmm_regression_points: 50,
+            osvm_max_points: 200,
+            batch_size: 16,
+            pretrain_memory_mib,
+            ..BaselineConfig::default()
+        }
     }
 
     /// A budget of 0 sends every pre-training sequence to the file.
@@ -337,7 +357,8 @@ mod tests {
             ("encdec_ad", |t, p, c, b| Ok(Box::new(encdec_ad::EncDecAd::fit(t, p, c, b)?))),
         ];
         for (name, fit) in fits {
-            let margins = |budget: usize| fit(&train, &pretrain, &channels(), &config(budget)).expect("fits").margins(&test).expect("scores");
+            let margins =
+                |budget: usize| fit(&train, &pretrain, &channels(), &config(budget)).expect("fits").margins(&test).expect("scores");
             let (held, spilled) = (margins(16), margins(0));
             assert_eq!(held, spilled, "{name}");
             assert!(held.iter().flat_map(|m| &m.margin).all(|v| v.is_finite()), "{name}");

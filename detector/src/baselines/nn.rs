@@ -49,7 +49,13 @@ pub(crate) fn batch(samples: &(impl Samples + ?Sized), indices: &[usize], device
     Ok(Tensor::from_data(TensorData::new(gather(samples, indices)?, [indices.len(), samples.width()]), device))
 }
 
-fn mean_loss<M: Module, F: Fn(&M, Tensor<2>) -> Tensor<1>>(model: &M, samples: &dyn Samples, batch_size: usize, device: &Device, loss: &F) -> Result<f64, DetectorError> {
+fn mean_loss<M: Module, F: Fn(&M, Tensor<2>) -> Tensor<1>>(
+    model: &M,
+    samples: &dyn Samples,
+    batch_size: usize,
+    device: &Device,
+    loss: &F,
+) -> Result<f64, DetectorError> {
     let indices: Vec<usize> = (0..samples.len()).collect();
     let mut sum = 0.0;
     for chunk in indices.chunks(batch_size) {
@@ -60,7 +66,14 @@ fn mean_loss<M: Module, F: Fn(&M, Tensor<2>) -> Tensor<1>>(model: &M, samples: &
 
 /// Trains `model` (on the autodiff `device`) to minimise the mean `loss` over batches of
 /// `train`, keeping the weights of the best epoch on `valid`.
-pub(crate) fn train<M, F>(mut model: M, train: &dyn Samples, valid: &dyn Samples, config: &BaselineConfig, device: &Device, loss: F) -> Result<M, DetectorError>
+pub(crate) fn train<M, F>(
+    mut model: M,
+    train: &dyn Samples,
+    valid: &dyn Samples,
+    config: &BaselineConfig,
+    device: &Device,
+    loss: F,
+) -> Result<M, DetectorError>
 where
     M: Module + Clone,
     F: Fn(&M, Tensor<2>) -> Tensor<1>,

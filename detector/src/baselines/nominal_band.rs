@@ -91,7 +91,8 @@ mod tests {
 
     #[test]
     fn a_window_inside_the_band_scores_low_and_one_outside_scores_its_z() {
-        let channels = ChannelSet { label: "two".into(), names: vec!["a".into(), "b".into()], sources: vec![Source::Column(0), Source::Column(1)] };
+        let channels =
+            ChannelSet { label: "two".into(), names: vec!["a".into(), "b".into()], sources: vec![Source::Column(0), Source::Column(1)] };
         let train: Vec<RawWindow> = (0..50).map(|i| window(i, (i % 5) as f64 * 0.1)).collect();
         let config = BaselineConfig { steps: 20, ..BaselineConfig::default() };
         let band = NominalBand::fit(&train, &channels, &config).expect("fits");

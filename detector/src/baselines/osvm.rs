@@ -9,12 +9,12 @@ use ndarray::{Array1, Array2, ArrayView1};
 
 use super::nn::{Samples, gather};
 use super::{Baseline, BaselineConfig, WindowSamples, prepare, sequences, sliding_windows};
-use crate::window_source::WindowSource;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
 use crate::sampling::subsample;
+use crate::window_source::WindowSource;
 
 /// A fitted OSVM.
 pub struct Osvm {
@@ -26,7 +26,12 @@ pub struct Osvm {
 impl Osvm {
     /// Fits on the pre-training set's normal windows when there is one (as the paper did
     /// for the 17 signals), otherwise on the training set's.
-    pub fn fit(train: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Osvm, DetectorError> {
+    pub fn fit(
+        train: &[RawWindow],
+        pretrain: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &BaselineConfig,
+    ) -> Result<Osvm, DetectorError> {
         let prepared = prepare(train, pretrain, channels, config)?;
         let (n_train, n) = (prepared.train.len(), prepared.len());
         let source: Vec<usize> = if n == n_train { (0..n).collect() } else { (n_train..n).collect() };

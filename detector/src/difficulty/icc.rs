@@ -38,9 +38,9 @@ pub fn descriptor(e: &Execution, name: &str) -> f64 {
             still.count() as f64 * SAMPLE_PERIOD_S
         }
         "peak_force_n" => max(&|s| (0..3).map(|i| (s.signals[index::FORCE + i] - f0[i]).powi(2)).sum::<f64>().sqrt()),
-        "closest_spoon_mouth_m" => -max(&|s| {
-            -(0..3).map(|i| (s.signals[index::SPOON + i] - s.signals[index::MOUTH + i]).powi(2)).sum::<f64>().sqrt()
-        }),
+        "closest_spoon_mouth_m" => {
+            -max(&|s| -(0..3).map(|i| (s.signals[index::SPOON + i] - s.signals[index::MOUTH + i]).powi(2)).sum::<f64>().sqrt())
+        }
         "peak_joint1_torque_nm" => max(&|s| s.signals[index::TORQUE].abs()),
         "mean_mouth_x_m" => mean(index::MOUTH),
         "mean_mouth_y_m" => mean(index::MOUTH + 1),

@@ -69,13 +69,24 @@ pub struct Difficulty {
 fn metas(executions: &[Execution]) -> Vec<Meta> {
     executions
         .iter()
-        .map(|e| Meta { execution_id: e.info.execution_id, participant_id: e.info.participant_id, anomaly_type: e.label.anomaly_type.clone() })
+        .map(|e| Meta {
+            execution_id: e.info.execution_id,
+            participant_id: e.info.participant_id,
+            anomaly_type: e.label.anomaly_type.clone(),
+        })
         .collect()
 }
 
 fn chosen(scored: &[Scored], choices: Vec<Choice>, positives: Positives, bootstrap: &BootstrapConfig) -> ChosenCue {
     let (cue, chosen_in) = most_chosen(&choices);
-    ChosenCue { cue, chosen_in, folds: choices.len(), auc: auc(scored, positives), auc_interval: auc_interval(scored, positives, bootstrap), choices }
+    ChosenCue {
+        cue,
+        chosen_in,
+        folds: choices.len(),
+        auc: auc(scored, positives),
+        auc_interval: auc_interval(scored, positives, bootstrap),
+        choices,
+    }
 }
 
 /// Assesses `executions` (the evaluated set, every participant a fold).

@@ -34,7 +34,8 @@ impl Windows {
             .map(|(e, r)| {
                 let times: Vec<f64> = e.feeding_window().map(|s| s.time_s).collect();
                 let values: Vec<Vec<f64>> = r.iter().map(|x| x.to_vec()).collect();
-                let res = if values.len() >= 2 { resample(&times, &values, PROFILE_STEPS) } else { vec![vec![f64::NAN; 17]; PROFILE_STEPS] };
+                let res =
+                    if values.len() >= 2 { resample(&times, &values, PROFILE_STEPS) } else { vec![vec![f64::NAN; 17]; PROFILE_STEPS] };
                 (0..17).map(|c| res.iter().map(|row| row[c]).collect()).collect()
             })
             .collect();
@@ -54,8 +55,9 @@ impl Windows {
     /// The candidates for the fold holding out `held_out`: the fold-free ones and the
     /// deviations from the median profile of the other participants' normal executions.
     pub fn table(&self, executions: &[Execution], held_out: u32) -> Table {
-        let normals: Vec<usize> =
-            (0..executions.len()).filter(|&i| executions[i].info.participant_id != held_out && !executions[i].label.is_anomalous()).collect();
+        let normals: Vec<usize> = (0..executions.len())
+            .filter(|&i| executions[i].info.participant_id != held_out && !executions[i].label.is_anomalous())
+            .collect();
         let median: Vec<Vec<f64>> = (0..17)
             .map(|c| (0..PROFILE_STEPS).map(|k| median(normals.iter().map(|&i| self.profiles[i][c][k]).collect())).collect())
             .collect();

@@ -72,7 +72,8 @@ pub fn select<'a>(metas: &[Meta], positives: Positives, table: impl Fn(u32) -> &
             }
         }
         let Some((train_auc, j, sign)) = best else { continue };
-        let normals: Vec<f64> = train.iter().filter(|&&i| label(i) == Some(false)).map(|&i| t.values[i][j]).filter(|v| v.is_finite()).collect();
+        let normals: Vec<f64> =
+            train.iter().filter(|&&i| label(i) == Some(false)).map(|&i| t.values[i][j]).filter(|v| v.is_finite()).collect();
         let mean = normals.iter().sum::<f64>() / normals.len().max(1) as f64;
         let sd = (normals.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / normals.len().max(1) as f64).sqrt();
         let sd = if sd > 0.0 { sd } else { 1.0 };

@@ -25,7 +25,12 @@ pub struct Tercile {
 
 /// Terciles per anomaly type of one method's pooled `outcomes` (aligned with
 /// `summary.statistics`); `severity` maps execution ids to sizes.
-pub fn terciles(outcomes: &[Outcome], summary: &Summary, severity: &BTreeMap<u32, f64>, min_steps: usize) -> BTreeMap<String, Vec<Tercile>> {
+pub fn terciles(
+    outcomes: &[Outcome],
+    summary: &Summary,
+    severity: &BTreeMap<u32, f64>,
+    min_steps: usize,
+) -> BTreeMap<String, Vec<Tercile>> {
     let normals: Vec<f64> = summary.statistics.iter().filter(|s| s.anomaly_type.is_none()).map(|s| s.statistic).collect();
     let mut by_type: BTreeMap<&str, Vec<(f64, usize)>> = BTreeMap::new();
     for (i, o) in outcomes.iter().enumerate() {
@@ -91,7 +96,8 @@ mod tests {
             outcomes.push(outcome(10 + k, true, f64::from(k) + 0.5));
             severity.insert(10 + k, f64::from(k) + 1.0);
         }
-        let config = EvaluationConfig { bootstrap: BootstrapConfig { resamples: 20, ..BootstrapConfig::default() }, ..EvaluationConfig::default() };
+        let config =
+            EvaluationConfig { bootstrap: BootstrapConfig { resamples: 20, ..BootstrapConfig::default() }, ..EvaluationConfig::default() };
         let summary = summarise(&outcomes, &config);
         let t = terciles(&outcomes, &summary, &severity, config.min_alarm_steps);
         let parts = &t["push"];

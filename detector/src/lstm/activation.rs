@@ -18,15 +18,7 @@
 pub const TANH_MAX_ERROR: f32 = 4.0e-7;
 
 const CLAMP: f32 = 9.0;
-const P: [f32; 7] = [
-    1.0,
-    0.131_032_93,
-    0.003_125_398_5,
-    1.137_527_2e-5,
-    -2.109_755_5e-8,
-    5.682_66e-11,
-    -9.484_029e-14,
-];
+const P: [f32; 7] = [1.0, 0.131_032_93, 0.003_125_398_5, 1.137_527_2e-5, -2.109_755_5e-8, 5.682_66e-11, -9.484_029e-14];
 const Q: [f32; 4] = [1.0, 0.464_366_25, 0.024_580_845, 0.000_257_718_6];
 
 /// tanh within [`TANH_MAX_ERROR`].
@@ -56,16 +48,7 @@ mod tests {
             let x = 10f32.powf(-30.0 + k as f32 * 0.015);
             [x, -x]
         });
-        dense.chain(wide).chain(tiny).chain([
-            0.0,
-            -0.0,
-            f32::MAX,
-            f32::MIN,
-            1e30,
-            -1e30,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-        ])
+        dense.chain(wide).chain(tiny).chain([0.0, -0.0, f32::MAX, f32::MIN, 1e30, -1e30, f32::INFINITY, f32::NEG_INFINITY])
     }
 
     #[test]
@@ -76,18 +59,9 @@ mod tests {
             if err > worst.0 {
                 worst = (err, x);
             }
-            assert!(
-                (-1.0..=1.0).contains(&tanh(x)),
-                "tanh({x}) = {} leaves [-1, 1]",
-                tanh(x)
-            );
+            assert!((-1.0..=1.0).contains(&tanh(x)), "tanh({x}) = {} leaves [-1, 1]", tanh(x));
         }
-        assert!(
-            worst.0 <= TANH_MAX_ERROR as f64,
-            "error {} at x = {}",
-            worst.0,
-            worst.1
-        );
+        assert!(worst.0 <= TANH_MAX_ERROR as f64, "error {} at x = {}", worst.0, worst.1);
     }
 
     #[test]
@@ -104,10 +78,7 @@ mod tests {
     fn sigmoid_matches_the_logistic_function() {
         for x in grid().filter(|x| x.abs() < 100.0) {
             let exact = 1.0 / (1.0 + (-(x as f64)).exp());
-            assert!(
-                (sigmoid(x) as f64 - exact).abs() <= 0.5 * TANH_MAX_ERROR as f64 + 6e-8,
-                "x = {x}"
-            );
+            assert!((sigmoid(x) as f64 - exact).abs() <= 0.5 * TANH_MAX_ERROR as f64 + 6e-8, "x = {x}");
         }
     }
 }

@@ -55,8 +55,7 @@ pub(crate) fn host<B: Backend>(t: FloatTensor<B>) -> Vec<f32> {
     let data = burn::tensor::try_read_sync(B::float_into_data(t))
         .unwrap_or_else(|| panic!("fused op: a CPU backend failed to read synchronously"))
         .unwrap_or_else(|e| panic!("fused op: reading a tensor failed: {e:?}"));
-    data.try_into_vec::<f32>()
-        .unwrap_or_else(|e| panic!("fused op: the fused operations run on f32 tensors: {e:?}"))
+    data.try_into_vec::<f32>().unwrap_or_else(|e| panic!("fused op: the fused operations run on f32 tensors: {e:?}"))
 }
 
 /// One call's operands on the host.
@@ -83,12 +82,7 @@ impl<B: Backend> HostCall<B> {
         let [_, gates] = w_input.shape().dims::<2>();
         let device = x.device();
         HostCall {
-            dims: Dims {
-                batch,
-                steps,
-                input,
-                hidden: gates / 4,
-            },
+            dims: Dims { batch, steps, input, hidden: gates / 4 },
             x: host::<B>(x),
             state0: host::<B>(state0),
             w_input: host::<B>(w_input),
@@ -99,21 +93,11 @@ impl<B: Backend> HostCall<B> {
     }
 
     fn weights(&self) -> Weights<'_> {
-        Weights {
-            input: &self.w_input,
-            recurrent: &self.w_recurrent,
-            bias: &self.bias,
-        }
+        Weights { input: &self.w_input, recurrent: &self.w_recurrent, bias: &self.bias }
     }
 
     fn forward(&self) -> Forward {
-        kernel::forward(
-            self.dims,
-            &self.x,
-            &self.state0,
-            self.weights(),
-            threads::training_budget(),
-        )
+        kernel::forward(self.dims, &self.x, &self.state0, self.weights(), threads::training_budget())
     }
 
     fn tensor<const N: usize>(&self, values: Vec<f32>, shape: [usize; N]) -> FloatTensor<B> {
@@ -134,27 +118,13 @@ struct Saved<B: Backend> {
 impl<B: Backend> Backward<B, 5> for LstmSequence {
     type State = Arc<Saved<B>>;
 
-    fn backward(
-        self,
-        ops: Ops<Self::State, 5>,
-        grads: &mut Gradients,
-        _checkpointer: &mut Checkpointer,
-    ) {
+    fn backward(self, ops: Ops<Self::State, 5>, grads: &mut Gradients, _checkpointer: &mut Checkpointer) {
         // The graph holds the only reference once it runs this node; a copy otherwise.
         let Saved { call, forward } = Arc::unwrap_or_clone(ops.state);
         let d = call.dims;
         let d_states = host::<B>(grads.consume::<B>(&ops.node));
         let [x, state0, w_input, w_recurrent, bias] = ops.parents;
-        let g = kernel::backward(
-            d,
-            &call.x,
-            &call.state0,
-            call.weights(),
-            forward,
-            &d_states,
-            x.is_some(),
-            threads::training_budget(),
-        );
+        let g = kernel::backward(d, &call.x, &call.state0, call.weights(), forward, &d_states, x.is_some(), threads::training_budget());
         let (h4, s2) = (4 * d.hidden, 2 * d.hidden);
         let outputs = [
             (x, g.x.unwrap_or_default(), vec![d.batch, d.steps, d.input]),
@@ -165,10 +135,7 @@ impl<B: Backend> Backward<B, 5> for LstmSequence {
         ];
         for (parent, values, shape) in outputs {
             if let Some(node) = parent {
-                grads.register::<B>(
-                    node.id,
-                    B::float_from_data(TensorData::new(values, shape), &call.device),
-                );
+                grads.register::<B>(node.id, B::float_from_data(TensorData::new(values, shape), &call.device));
             }
         }
     }
@@ -182,13 +149,7 @@ impl<B: LstmBackend, C: CheckpointStrategy> LstmBackend for Autodiff<B, C> {
         w_recurrent: FloatTensor<Self>,
         bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
-        let nodes = [
-            x.node(),
-            state0.node(),
-            w_input.node(),
-            w_recurrent.node(),
-            bias.node(),
-        ];
+        let nodes = [x.node(), state0.node(), w_input.node(), w_recurrent.node(), bias.node()];
         match LstmSequence.prepare::<C>(nodes).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let call = HostCall::<B>::read(
@@ -215,13 +176,7 @@ impl<B: LstmBackend, C: CheckpointStrategy> LstmBackend for Autodiff<B, C> {
 }
 
 /// The fused layer on the model's tensors: see [`LstmBackend::lstm_sequence`].
-pub fn lstm_sequence(
-    x: Tensor<3>,
-    state0: Tensor<2>,
-    w_input: Tensor<2>,
-    w_recurrent: Tensor<2>,
-    bias: Tensor<1>,
-) -> Tensor<3> {
+pub fn lstm_sequence(x: Tensor<3>, state0: Tensor<2>, w_input: Tensor<2>, w_recurrent: Tensor<2>, bias: Tensor<1>) -> Tensor<3> {
     Tensor::from_dispatch(<Dispatch as LstmBackend>::lstm_sequence(
         x.into_dispatch(),
         state0.into_dispatch(),

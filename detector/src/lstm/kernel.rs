@@ -95,17 +95,11 @@ pub(crate) fn chunks(batch: usize) -> Vec<Range<usize>> {
 
 /// `0..batch` in pieces of `rows` (the last one shorter), in order.
 pub(crate) fn chunks_of(batch: usize, rows: usize) -> Vec<Range<usize>> {
-    (0..batch.div_ceil(rows))
-        .map(|k| k * rows..((k + 1) * rows).min(batch))
-        .collect()
+    (0..batch.div_ceil(rows)).map(|k| k * rows..((k + 1) * rows).min(batch)).collect()
 }
 
 /// `buf` cut into one mutable piece per chunk, `row_len` values per batch row.
-pub(crate) fn split_rows<'a>(
-    mut buf: &'a mut [f32],
-    ranges: &[Range<usize>],
-    row_len: usize,
-) -> Vec<&'a mut [f32]> {
+pub(crate) fn split_rows<'a>(mut buf: &'a mut [f32], ranges: &[Range<usize>], row_len: usize) -> Vec<&'a mut [f32]> {
     let mut out = Vec::with_capacity(ranges.len());
     for r in ranges {
         let (head, tail) = buf.split_at_mut(r.len() * row_len);
@@ -161,10 +155,7 @@ pub(crate) fn gemm(
         return;
     }
     let last = |rs: usize, cs: usize, rows: usize, cols: usize| (rows - 1) * rs + (cols - 1) * cs;
-    assert!(
-        last(dst_rs, 1, m, n) < dst.len(),
-        "gemm: destination out of bounds"
-    );
+    assert!(last(dst_rs, 1, m, n) < dst.len(), "gemm: destination out of bounds");
     if k == 0 {
         if !accumulate {
             (0..m).for_each(|i| dst[i * dst_rs..i * dst_rs + n].fill(0.0));
@@ -172,14 +163,8 @@ pub(crate) fn gemm(
         return;
     }
     let ((a, a_rs, a_cs), (b, b_rs, b_cs)) = (lhs, rhs);
-    assert!(
-        last(a_rs, a_cs, m, k) < a.len(),
-        "gemm: left operand out of bounds"
-    );
-    assert!(
-        last(b_rs, b_cs, k, n) < b.len(),
-        "gemm: right operand out of bounds"
-    );
+    assert!(last(a_rs, a_cs, m, k) < a.len(), "gemm: left operand out of bounds");
+    assert!(last(b_rs, b_cs, k, n) < b.len(), "gemm: right operand out of bounds");
     // SAFETY: every element addressed through the strides lies inside its slice (checked
     // above), `dst` is borrowed mutably and does not alias the operands.
     unsafe {
@@ -309,7 +294,15 @@ pub(crate) fn step_rows(x: &[f32], x_rs: usize, prev: &[f32], w: &Packed, gates:
 /// one step's gates in `scratch` (`[rows, 4H]`); training writes each step's straight
 /// into `kept` (`[T, rows, 4H]`), for backward.
 #[inline(always)]
-fn forward_chunk_body(d: Dims, x: &[f32], state0: &[f32], w: &Packed, states: &mut [f32], scratch: &mut [f32], mut kept: Option<&mut Vec<f32>>) {
+fn forward_chunk_body(
+    d: Dims,
+    x: &[f32],
+    state0: &[f32],
+    w: &Packed,
+    states: &mut [f32],
+    scratch: &mut [f32],
+    mut kept: Option<&mut Vec<f32>>,
+) {
     let (t_len, s2, h, g4) = (d.steps, d.state(), d.hidden, d.gates());
     let rows = state0.len() / s2;
     let step_gates = rows * g4;
@@ -418,7 +411,17 @@ fn products(d: Dims, w: Weights, c: ChunkIn, d_gates: &[f32], inputs: &mut Vec<f
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn backward_chunk_body(d: Dims, w: Weights, recurrent_t: &Panels, c: ChunkIn, d_x: Option<&mut [f32]>, d_state0: &mut [f32], gates: &mut [f32], inputs: &mut Vec<f32>, out: &mut WeightGrads) {
+fn backward_chunk_body(
+    d: Dims,
+    w: Weights,
+    recurrent_t: &Panels,
+    c: ChunkIn,
+    d_x: Option<&mut [f32]>,
+    d_state0: &mut [f32],
+    gates: &mut [f32],
+    inputs: &mut Vec<f32>,
+    out: &mut WeightGrads,
+) {
     bptt(d, recurrent_t, c, d_state0, gates);
     products(d, w, c, gates, inputs, d_x, out);
 }
@@ -430,11 +433,7 @@ fn check_sizes(d: Dims, x: &[f32], state0: &[f32], w: Weights) {
     assert_eq!(x.len(), d.batch * d.steps * d.input, "lstm: input size");
     assert_eq!(state0.len(), d.batch * s2, "lstm: initial state size");
     assert_eq!(w.input.len(), d.input * g4, "lstm: input weight size");
-    assert_eq!(
-        w.recurrent.len(),
-        d.hidden * g4,
-        "lstm: recurrent weight size"
-    );
+    assert_eq!(w.recurrent.len(), d.hidden * g4, "lstm: recurrent weight size");
     assert_eq!(w.bias.len(), g4, "lstm: bias size");
 }
 
@@ -483,23 +482,10 @@ fn run_forward(d: Dims, x: &[f32], state0: &[f32], w: Weights, threads: usize, k
 /// the input's only when `need_x`. `saved` is used up: its gates become their
 /// gradients in place.
 #[allow(clippy::too_many_arguments)]
-pub fn backward(
-    d: Dims,
-    x: &[f32],
-    state0: &[f32],
-    w: Weights,
-    saved: Forward,
-    d_states: &[f32],
-    need_x: bool,
-    threads: usize,
-) -> Grads {
+pub fn backward(d: Dims, x: &[f32], state0: &[f32], w: Weights, saved: Forward, d_states: &[f32], need_x: bool, threads: usize) -> Grads {
     check_sizes(d, x, state0, w);
     let (t_len, g4, s2) = (d.steps, d.gates(), d.state());
-    assert_eq!(
-        d_states.len(),
-        d.batch * t_len * s2,
-        "lstm: output gradient size"
-    );
+    assert_eq!(d_states.len(), d.batch * t_len * s2, "lstm: output gradient size");
     let ranges = chunks(d.batch);
     assert!(
         saved.gates.len() == ranges.len() && saved.gates.iter().zip(&ranges).all(|(g, r)| g.len() == r.len() * t_len * g4),
@@ -519,10 +505,7 @@ pub fn backward(
     let mut inputs: Vec<Vec<f32>> = ranges.iter().map(|r| Vec::with_capacity(r.len() * t_len * (d.input + d.hidden))).collect();
     let mut partials: Vec<WeightGrads> = ranges.iter().map(|_| WeightGrads::zeros(d)).collect();
     let d_x_parts: Vec<Option<&mut [f32]>> = match d_x.as_mut() {
-        Some(buf) => split_rows(buf, &ranges, t_len * d.input)
-            .into_iter()
-            .map(Some)
-            .collect(),
+        Some(buf) => split_rows(buf, &ranges, t_len * d.input).into_iter().map(Some).collect(),
         None => ranges.iter().map(|_| None).collect(),
     };
     let parts: Vec<_> = ranges
@@ -553,11 +536,5 @@ pub fn backward(
         }
     }
     let recurrent = sum.stacked.split_off(d.input * g4);
-    Grads {
-        x: d_x,
-        state0: d_state0,
-        input: sum.stacked,
-        recurrent,
-        bias: sum.bias,
-    }
+    Grads { x: d_x, state0: d_state0, input: sum.stacked, recurrent, bias: sum.bias }
 }

@@ -53,9 +53,7 @@ pub struct LstmCarry {
 impl LstmCarry {
     /// The zero state for `batch` streams of `units`.
     pub fn zeros(batch: usize, units: usize, device: &Device) -> LstmCarry {
-        LstmCarry {
-            state: Tensor::zeros([batch, 2 * units], device),
-        }
+        LstmCarry { state: Tensor::zeros([batch, 2 * units], device) }
     }
 
     /// The hidden state `[batch, hidden]`.
@@ -70,9 +68,7 @@ impl FusedLstm {
     pub fn new(d_input: usize, hidden: usize, device: &Device) -> FusedLstm {
         FusedLstm {
             input: LinearConfig::new(d_input, 4 * hidden).init(device),
-            recurrent: LinearConfig::new(hidden, 4 * hidden)
-                .with_bias(false)
-                .init(device),
+            recurrent: LinearConfig::new(hidden, 4 * hidden).with_bias(false).init(device),
             hidden,
         }
     }
@@ -104,9 +100,7 @@ impl FusedLstm {
     pub fn step(&self, x: Tensor<2>, carry: LstmCarry) -> LstmCarry {
         let [batch, _] = x.dims();
         let states = self.states(x.unsqueeze_dim(1), carry.state);
-        LstmCarry {
-            state: states.reshape([batch, 2 * self.hidden]),
-        }
+        LstmCarry { state: states.reshape([batch, 2 * self.hidden]) }
     }
 
     /// The input weights, the recurrent weights and the bias, as the fused operations
@@ -117,19 +111,17 @@ impl FusedLstm {
 
     /// [`FusedLstm::states`] by [`reference`](fn@reference), for tests.
     pub fn reference(&self, x: Tensor<3>, state0: Tensor<2>) -> Tensor<3> {
-        reference(
-            x,
-            state0,
-            self.input.weight.val(),
-            self.recurrent.weight.val(),
-            self.bias(),
-        )
+        reference(x, state0, self.input.weight.val(), self.recurrent.weight.val(), self.bias())
     }
 
     /// The weights on the host, for the streaming kernel.
     pub fn host_weights(&self) -> Result<HostWeights, crate::DetectorError> {
         use crate::backend::to_vec;
-        Ok(HostWeights { input: to_vec(self.input.weight.val())?, recurrent: to_vec(self.recurrent.weight.val())?, bias: to_vec(self.bias())? })
+        Ok(HostWeights {
+            input: to_vec(self.input.weight.val())?,
+            recurrent: to_vec(self.recurrent.weight.val())?,
+            bias: to_vec(self.bias())?,
+        })
     }
 }
 
@@ -144,22 +136,14 @@ pub(crate) fn bias_or_zeros(linear: &Linear) -> Tensor<1> {
 /// [`extension::lstm_sequence`] written with burn's tensor operations, one step at a
 /// time, with the exact sigmoid and tanh: the reference the fused operation is tested
 /// against (today's tensor-op cell).
-pub fn reference(
-    x: Tensor<3>,
-    state0: Tensor<2>,
-    w_input: Tensor<2>,
-    w_recurrent: Tensor<2>,
-    bias: Tensor<1>,
-) -> Tensor<3> {
+pub fn reference(x: Tensor<3>, state0: Tensor<2>, w_input: Tensor<2>, w_recurrent: Tensor<2>, bias: Tensor<1>) -> Tensor<3> {
     let h = w_recurrent.dims()[0];
     let mut hidden = state0.clone().narrow(1, 0, h);
     let mut cell = state0.narrow(1, h, h);
     let bias = bias.unsqueeze_dim::<2>(0);
     let mut outputs = Vec::new();
     for x_t in x.iter_dim(1) {
-        let gates = x_t.squeeze_dim::<2>(1).matmul(w_input.clone())
-            + bias.clone()
-            + hidden.matmul(w_recurrent.clone());
+        let gates = x_t.squeeze_dim::<2>(1).matmul(w_input.clone()) + bias.clone() + hidden.matmul(w_recurrent.clone());
         let sig = sigmoid(gates.clone().narrow(1, 0, 3 * h));
         let input = sig.clone().narrow(1, 0, h);
         let forget = sig.clone().narrow(1, h, h);

@@ -193,7 +193,14 @@ mod avx512 {
     /// weights loaded once per `k` for all R rows.
     #[target_feature(enable = "avx512f")]
     #[allow(clippy::needless_range_loop)] // `kk` indexes every row's operand and the weights
-    pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    pub(super) fn block<const R: usize, const V: usize>(
+        row0: usize,
+        col0: usize,
+        dst: &mut [f32],
+        dst_rs: usize,
+        start: Start,
+        parts: &[Operand],
+    ) {
         let mut first = [_mm512_setzero_ps(); V];
         if let Start::Row(row) = start {
             for (v, first) in first.iter_mut().enumerate() {
@@ -248,7 +255,14 @@ mod avx2 {
     /// streaming step) takes strips of 8 registers, 2 rows of 4, 3 and 4 rows of 2. The
     /// chains are the AVX-512 block's, in the same order.
     #[target_feature(enable = "avx2,fma")]
-    pub(super) fn block<const R: usize, const V: usize>(row0: usize, col0: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    pub(super) fn block<const R: usize, const V: usize>(
+        row0: usize,
+        col0: usize,
+        dst: &mut [f32],
+        dst_rs: usize,
+        start: Start,
+        parts: &[Operand],
+    ) {
         let registers = 2 * V;
         let mut reg = 0;
         while R == 1 && reg + 8 <= registers {
@@ -269,7 +283,15 @@ mod avx2 {
     /// `col0` is a panel's first column.
     #[target_feature(enable = "avx2,fma")]
     #[allow(clippy::needless_range_loop)] // `kk` indexes every row's operand and the weights
-    fn strip<const R: usize, const S: usize>(row0: usize, col0: usize, reg: usize, dst: &mut [f32], dst_rs: usize, start: Start, parts: &[Operand]) {
+    fn strip<const R: usize, const S: usize>(
+        row0: usize,
+        col0: usize,
+        reg: usize,
+        dst: &mut [f32],
+        dst_rs: usize,
+        start: Start,
+        parts: &[Operand],
+    ) {
         let (off, width_s) = (reg * HALF, S * HALF);
         let col = col0 + off;
         let mut first = [_mm256_setzero_ps(); S];
@@ -320,9 +342,21 @@ mod tests {
     #[test]
     fn blocks_and_tails_compute_the_plain_chain() {
         let value = |i: usize| ((i * 7919 + 13) % 997) as f32 / 997.0 - 0.5;
-        for (rows, n, k1, k2) in [(1, 1, 1, 0), (3, 20, 17, 5), (4, 64, 4, 64), (16, 256, 17, 64), (7, 83, 9, 33), (5, 128, 0, 32), (2, 48, 10, 3), (1, 256, 17, 64), (6, 112, 5, 7)] {
-            let (a1, a2): (Vec<f32>, Vec<f32>) = ((0..rows * (k1 + 3)).map(value).collect(), (0..rows * k2).map(|i| value(i + 5)).collect());
-            let (w1, w2): (Vec<f32>, Vec<f32>) = ((0..k1 * n).map(|i| value(i + 11)).collect(), (0..k2 * n).map(|i| value(i + 17)).collect());
+        for (rows, n, k1, k2) in [
+            (1, 1, 1, 0),
+            (3, 20, 17, 5),
+            (4, 64, 4, 64),
+            (16, 256, 17, 64),
+            (7, 83, 9, 33),
+            (5, 128, 0, 32),
+            (2, 48, 10, 3),
+            (1, 256, 17, 64),
+            (6, 112, 5, 7),
+        ] {
+            let (a1, a2): (Vec<f32>, Vec<f32>) =
+                ((0..rows * (k1 + 3)).map(value).collect(), (0..rows * k2).map(|i| value(i + 5)).collect());
+            let (w1, w2): (Vec<f32>, Vec<f32>) =
+                ((0..k1 * n).map(|i| value(i + 11)).collect(), (0..k2 * n).map(|i| value(i + 17)).collect());
             let bias: Vec<f32> = (0..n).map(|i| value(i + 29)).collect();
             let (p1, p2) = (Panels::pack(&w1, k1, n), Panels::pack(&w2, k2, n));
             let parts = [Operand { a: &a1, a_rs: k1 + 3, w: &p1 }, Operand { a: &a2, a_rs: k2, w: &p2 }];

@@ -29,12 +29,7 @@ struct Case {
 impl Case {
     fn new(seed: u64, batch: usize, steps: usize, input: usize, hidden: usize) -> Case {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let d = Dims {
-            batch,
-            steps,
-            input,
-            hidden,
-        };
+        let d = Dims { batch, steps, input, hidden };
         let g4 = 4 * hidden;
         Case {
             d,
@@ -56,11 +51,7 @@ impl Case {
     }
 
     fn weights(&self) -> Weights<'_> {
-        Weights {
-            input: &self.w_input,
-            recurrent: &self.w_recurrent,
-            bias: &self.bias,
-        }
+        Weights { input: &self.w_input, recurrent: &self.w_recurrent, bias: &self.bias }
     }
 }
 
@@ -72,58 +63,20 @@ fn run(case: &Case, f: Lstm) -> (Vec<f32>, [Vec<f32>; 5]) {
     let device = backend::device().autodiff();
     let d = case.d;
     let g4 = 4 * d.hidden;
-    let x = Tensor::<3>::from_data(
-        TensorData::new(case.x.clone(), [d.batch, d.steps, d.input]),
-        &device,
-    )
-    .require_grad();
-    let state0 = Tensor::<2>::from_data(
-        TensorData::new(case.state0.clone(), [d.batch, 2 * d.hidden]),
-        &device,
-    )
-    .require_grad();
-    let w_input = Tensor::<2>::from_data(
-        TensorData::new(case.w_input.clone(), [d.input, g4]),
-        &device,
-    )
-    .require_grad();
-    let w_recurrent = Tensor::<2>::from_data(
-        TensorData::new(case.w_recurrent.clone(), [d.hidden, g4]),
-        &device,
-    )
-    .require_grad();
-    let bias =
-        Tensor::<1>::from_data(TensorData::new(case.bias.clone(), [g4]), &device).require_grad();
-    let loss_weights = Tensor::<3>::from_data(
-        TensorData::new(case.loss_weights.clone(), [d.batch, d.steps, 2 * d.hidden]),
-        &device,
-    );
-    let out = f(
-        x.clone(),
-        state0.clone(),
-        w_input.clone(),
-        w_recurrent.clone(),
-        bias.clone(),
-    );
+    let x = Tensor::<3>::from_data(TensorData::new(case.x.clone(), [d.batch, d.steps, d.input]), &device).require_grad();
+    let state0 = Tensor::<2>::from_data(TensorData::new(case.state0.clone(), [d.batch, 2 * d.hidden]), &device).require_grad();
+    let w_input = Tensor::<2>::from_data(TensorData::new(case.w_input.clone(), [d.input, g4]), &device).require_grad();
+    let w_recurrent = Tensor::<2>::from_data(TensorData::new(case.w_recurrent.clone(), [d.hidden, g4]), &device).require_grad();
+    let bias = Tensor::<1>::from_data(TensorData::new(case.bias.clone(), [g4]), &device).require_grad();
+    let loss_weights = Tensor::<3>::from_data(TensorData::new(case.loss_weights.clone(), [d.batch, d.steps, 2 * d.hidden]), &device);
+    let out = f(x.clone(), state0.clone(), w_input.clone(), w_recurrent.clone(), bias.clone());
     let grads = (out.clone() * loss_weights).sum().backward();
     let read = |t: Option<Vec<f32>>| t.expect("gradient");
     let g = [
         read(x.grad(&grads).map(|t| backend::to_vec(t).expect("read"))),
-        read(
-            state0
-                .grad(&grads)
-                .map(|t| backend::to_vec(t).expect("read")),
-        ),
-        read(
-            w_input
-                .grad(&grads)
-                .map(|t| backend::to_vec(t).expect("read")),
-        ),
-        read(
-            w_recurrent
-                .grad(&grads)
-                .map(|t| backend::to_vec(t).expect("read")),
-        ),
+        read(state0.grad(&grads).map(|t| backend::to_vec(t).expect("read"))),
+        read(w_input.grad(&grads).map(|t| backend::to_vec(t).expect("read"))),
+        read(w_recurrent.grad(&grads).map(|t| backend::to_vec(t).expect("read"))),
         read(bias.grad(&grads).map(|t| backend::to_vec(t).expect("read"))),
     ];
     (backend::to_vec(out).expect("read"), g)
@@ -132,21 +85,11 @@ fn run(case: &Case, f: Lstm) -> (Vec<f32>, [Vec<f32>; 5]) {
 /// Largest |a - b| / max(1, |b|): relative for large values, absolute near zero.
 fn worst_relative(a: &[f32], b: &[f32]) -> f32 {
     assert_eq!(a.len(), b.len());
-    a.iter()
-        .zip(b)
-        .map(|(a, b)| (a - b).abs() / b.abs().max(1.0))
-        .fold(0.0, f32::max)
+    a.iter().zip(b).map(|(a, b)| (a - b).abs() / b.abs().max(1.0)).fold(0.0, f32::max)
 }
 
-const SHAPES: [(usize, usize, usize, usize); 7] = [
-    (1, 1, 4, 3),
-    (1, 9, 17, 5),
-    (3, 1, 17, 19),
-    (2, 7, 4, 16),
-    (5, 12, 17, 7),
-    (17, 6, 4, 11),
-    (20, 5, 17, 33),
-];
+const SHAPES: [(usize, usize, usize, usize); 7] =
+    [(1, 1, 4, 3), (1, 9, 17, 5), (3, 1, 17, 19), (2, 7, 4, 16), (5, 12, 17, 7), (17, 6, 4, 11), (20, 5, 17, 33)];
 
 #[test]
 fn forward_matches_the_reference_within_the_tanh_error() {
@@ -180,11 +123,7 @@ fn gradients_agree_with_finite_differences() {
     let case = Case::new(7, 2, 4, 3, 2);
     let loss = |c: &Case| -> f64 {
         let f = c.forward(1);
-        f.states
-            .iter()
-            .zip(&c.loss_weights)
-            .map(|(s, w)| (*s as f64) * (*w as f64))
-            .sum()
+        f.states.iter().zip(&c.loss_weights).map(|(s, w)| (*s as f64) * (*w as f64)).sum()
     };
     let saved = case.forward(1);
     let g = case.backward(&saved, true, 1);
@@ -205,10 +144,7 @@ fn gradients_agree_with_finite_differences() {
             field(&mut minus)[i] -= eps;
             let numeric = (loss(&plus) - loss(&minus)) / (2.0 * eps as f64);
             let err = (numeric - a as f64).abs() / numeric.abs().max(1.0);
-            assert!(
-                err < 2e-3,
-                "d/d{name}[{i}]: numeric {numeric}, analytic {a}"
-            );
+            assert!(err < 2e-3, "d/d{name}[{i}]: numeric {numeric}, analytic {a}");
         }
     }
 }
@@ -225,10 +161,7 @@ fn results_are_bit_identical_whatever_the_thread_count() {
     let g1 = case.backward(&one, true, 1);
     let g2 = case.backward(&one, true, 2);
     assert_eq!(g1, g2);
-    assert!(
-        g1.recurrent.iter().any(|v| *v != 0.0),
-        "a gradient that is all zeros proves nothing"
-    );
+    assert!(g1.recurrent.iter().any(|v| *v != 0.0), "a gradient that is all zeros proves nothing");
 }
 
 #[test]
@@ -238,13 +171,5 @@ fn the_input_gradient_is_only_computed_when_asked_for() {
     let with = case.backward(&saved, true, 1);
     let without = case.backward(&saved, false, 1);
     assert!(without.x.is_none());
-    assert_eq!(
-        (with.input, with.recurrent, with.bias, with.state0),
-        (
-            without.input,
-            without.recurrent,
-            without.bias,
-            without.state0
-        )
-    );
+    assert_eq!((with.input, with.recurrent, with.bias, with.state0), (without.input, without.recurrent, without.bias, without.state0));
 }

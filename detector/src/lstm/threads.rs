@@ -25,9 +25,7 @@ static BUDGET: AtomicUsize = AtomicUsize::new(0);
 
 /// The machine's available parallelism (1 when unknown).
 pub fn cores() -> usize {
-    std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
+    std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
 }
 
 /// Threads one LSTM call may use.

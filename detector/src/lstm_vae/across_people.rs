@@ -8,8 +8,8 @@ use super::training::EpochReport;
 use crate::calibration::{median, person_groups};
 use crate::channels::RawWindow;
 use crate::error::DetectorError;
-use crate::window_source::WindowSource;
 use crate::threshold::{ThresholdKind, c_for_false_alarm_rate};
+use crate::window_source::WindowSource;
 
 /// How the checkpoint's c was chosen across people, and what it replaced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -58,7 +58,10 @@ impl LstmVaeDetector {
         ids.sort_unstable();
         ids.dedup();
         if ids.len() < 2 {
-            return Err(DetectorError::NotEnoughData(format!("choosing c across people needs at least 2 training participants, found {}", ids.len())));
+            return Err(DetectorError::NotEnoughData(format!(
+                "choosing c across people needs at least 2 training participants, found {}",
+                ids.len()
+            )));
         }
         let min_steps = self.config.threshold.min_alarm_steps;
         let mut pools: [Vec<f64>; 2] = [Vec::new(), Vec::new()];

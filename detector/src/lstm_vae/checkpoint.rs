@@ -8,8 +8,8 @@ use std::path::Path;
 use feedlab_dataset::atomic::{Artifact, write_dir};
 
 use burn::module::Module;
-use serde::{Deserialize, Serialize};
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 
 use super::config::LstmVaeConfig;
 use super::detector::{Calibration, FitReport, LstmVaeDetector};
@@ -41,7 +41,8 @@ const WEIGHTS: &str = "model.bpk";
 const PIPELINE: &str = "pipeline.json";
 
 /// A detector checkpoint folder: what `train --force` may replace.
-pub const CHECKPOINT: Artifact = Artifact { what: "a feedlab detector checkpoint", recognise: |dir| read_json::<Header>(dir, HEADER).is_ok() };
+pub const CHECKPOINT: Artifact =
+    Artifact { what: "a feedlab detector checkpoint", recognise: |dir| read_json::<Header>(dir, HEADER).is_ok() };
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Header {
@@ -118,7 +119,13 @@ impl LstmVaeDetector {
         {
             return Err(DetectorError::checkpoint(
                 dir,
-                format!("trained on channels `{}` ({}), not `{}` ({})", header.channels.label, header.channels.joined(), expected.label, expected.joined()),
+                format!(
+                    "trained on channels `{}` ({}), not `{}` ({})",
+                    header.channels.label,
+                    header.channels.joined(),
+                    expected.label,
+                    expected.joined()
+                ),
             ));
         }
         let config: LstmVaeConfig = read_json(dir, CONFIG)?;
@@ -130,7 +137,10 @@ impl LstmVaeDetector {
         }
         let threshold: ThresholdFile = read_json(dir, THRESHOLD)?;
         if threshold.svr.latent != config.model.latent || !(threshold.svr.score_std > 0.0 && threshold.svr.score_mean.is_finite()) {
-            return Err(DetectorError::checkpoint(dir.join(THRESHOLD), "the SVR's latent size does not match the config, or its score scale is not a positive number"));
+            return Err(DetectorError::checkpoint(
+                dir.join(THRESHOLD),
+                "the SVR's latent size does not match the config, or its score scale is not a positive number",
+            ));
         }
         let report: FitReport = read_json(dir, REPORT)?;
         let weights = dir.join(WEIGHTS);

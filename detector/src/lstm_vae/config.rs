@@ -216,7 +216,10 @@ impl LstmVaeConfig {
             return Err(DetectorError::param("threshold.cross_fit_groups", "must be 0 (within people) or at least 2, got 1"));
         }
         if !(h.target_false_alarm_rate >= 0.0 && h.target_false_alarm_rate < 1.0) {
-            return Err(DetectorError::param("threshold.target_false_alarm_rate", format!("must be in [0, 1), got {}", h.target_false_alarm_rate)));
+            return Err(DetectorError::param(
+                "threshold.target_false_alarm_rate",
+                format!("must be in [0, 1), got {}", h.target_false_alarm_rate),
+            ));
         }
         if !(h.holdout_fraction > 0.0 && h.holdout_fraction < 1.0) {
             return Err(DetectorError::param("threshold.holdout_fraction", format!("must be in (0, 1), got {}", h.holdout_fraction)));

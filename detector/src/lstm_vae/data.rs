@@ -113,7 +113,9 @@ mod tests {
     #[test]
     fn a_store_past_its_budget_gives_the_batches_it_gives_in_memory() {
         let (steps, width) = (3, 2);
-        let sequence = |k: usize| -> Vec<Vec<f32>> { (0..steps).map(|t| (0..width).map(|c| (k * 100 + t * 10 + c) as f32 + 0.25).collect()).collect() };
+        let sequence = |k: usize| -> Vec<Vec<f32>> {
+            (0..steps).map(|t| (0..width).map(|c| (k * 100 + t * 10 + c) as f32 + 0.25).collect()).collect()
+        };
         let mut held = SequenceStore::new(steps, width, 1 << 20);
         let row_bytes = steps * width * 4;
         let mut spilled = SequenceStore::new(steps, width, 2 * row_bytes);

@@ -12,19 +12,19 @@ use feedlab_dataset::Execution;
 use serde::{Deserialize, Serialize};
 
 use super::config::{CheckedConfig, LstmVaeConfig, Pretraining};
-use super::pretrained::{Pretrained, pretrain};
 use super::data::Sequences;
 use super::host_step::HostModel;
 use super::inference::{StreamingDetector, score_ragged};
 use super::model::LstmVae;
+use super::pretrained::{Pretrained, pretrain};
 use super::training::{EpochReport, StageReport, split, train_stage};
 use crate::backend;
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
-use crate::preprocess::Preprocessor;
-use crate::window_source::WindowSource;
 use crate::method::StepMargins;
+use crate::preprocess::Preprocessor;
 use crate::threshold::{StateThreshold, ThresholdKind, alarm_statistic, c_for_false_alarm_rate, margins};
+use crate::window_source::WindowSource;
 
 /// The constants c chosen on normal calibration executions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -235,7 +235,9 @@ impl LstmVaeDetector {
         // not optimistic.
         let host = model.host()?;
         // The SVR and c see whole windows, read as scoring and the stream read them.
-        let whole = |idx: &[usize]| -> Result<Vec<Vec<Vec<f32>>>, DetectorError> { idx.iter().map(|&i| preprocessor.scoring_rows(&train_windows[i])).collect() };
+        let whole = |idx: &[usize]| -> Result<Vec<Vec<Vec<f32>>>, DetectorError> {
+            idx.iter().map(|&i| preprocessor.scoring_rows(&train_windows[i])).collect()
+        };
         let svr_scored = score_ragged(&host, &whole(&parts.svr)?, t.batch_size);
         let z: Vec<Vec<f32>> = svr_scored.iter().flat_map(|s| s.z.iter().cloned()).collect();
         let scores: Vec<f32> = svr_scored.iter().flat_map(|s| s.score.iter().copied()).collect();

@@ -70,7 +70,16 @@ multiversion!(
 /// d raw = g·(1/v − e²/v²)/2 · σ(raw). `d_x` only where a caller wants it.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn nll_rows_backward_body(x: &[f32], mean: &[f32], raw: &[f32], width: usize, min_variance: f32, d_out: &[f32], d_mean: &mut [f32], d_raw: &mut [f32]) {
+fn nll_rows_backward_body(
+    x: &[f32],
+    mean: &[f32],
+    raw: &[f32],
+    width: usize,
+    min_variance: f32,
+    d_out: &[f32],
+    d_mean: &mut [f32],
+    d_raw: &mut [f32],
+) {
     for (row, &g) in d_out.iter().enumerate() {
         let span = row * width..(row + 1) * width;
         let (x, mean, raw) = (&x[span.clone()], &mean[span.clone()], &raw[span.clone()]);
@@ -129,10 +138,16 @@ mod tests {
         let grads = nll_rows_backward(&x, &mean, &raw, width, min_variance, &d_out);
         let h = 1e-6;
         for i in 0..x.len() {
-            let bumped = |values: &[f64], by: f64| -> Vec<f64> { values.iter().enumerate().map(|(k, &v)| if k == i { v + by } else { v }).collect() };
+            let bumped = |values: &[f64], by: f64| -> Vec<f64> {
+                values.iter().enumerate().map(|(k, &v)| if k == i { v + by } else { v }).collect()
+            };
             let d_mean = (nll_f64(&bumped(&mean64, h), &raw64) - nll_f64(&bumped(&mean64, -h), &raw64)) / (2.0 * h);
             let d_raw = (nll_f64(&mean64, &bumped(&raw64, h)) - nll_f64(&mean64, &bumped(&raw64, -h))) / (2.0 * h);
-            assert!((f64::from(grads.mean[i]) - d_mean).abs() <= 1e-4 * d_mean.abs().max(1e-3), "d mean {i}: {} vs {d_mean}", grads.mean[i]);
+            assert!(
+                (f64::from(grads.mean[i]) - d_mean).abs() <= 1e-4 * d_mean.abs().max(1e-3),
+                "d mean {i}: {} vs {d_mean}",
+                grads.mean[i]
+            );
             assert!((f64::from(grads.raw[i]) - d_raw).abs() <= 1e-4 * d_raw.abs().max(1e-3), "d raw {i}: {} vs {d_raw}", grads.raw[i]);
         }
         let mut d_variance = vec![1.0f32; raw.len()];

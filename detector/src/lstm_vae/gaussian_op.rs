@@ -253,7 +253,8 @@ mod tests {
     /// Without autodiff the operations give the tracked forward pass's bits.
     #[test]
     fn untracked_calls_give_the_tracked_bits() {
-        let values = |offset: usize| -> Vec<f32> { (0..2 * 3 * 17).map(|i| (((i + offset) * 37 % 101) as f32 / 101.0 - 0.5) * 6.0).collect() };
+        let values =
+            |offset: usize| -> Vec<f32> { (0..2 * 3 * 17).map(|i| (((i + offset) * 37 % 101) as f32 / 101.0 - 0.5) * 6.0).collect() };
         let outputs = |device: &Device, tracked: bool| -> Vec<Vec<f32>> {
             let tensor = |offset: usize| {
                 let t = Tensor::<3>::from_data(TensorData::new(values(offset), [2, 3, 17]), device);

@@ -11,10 +11,10 @@ use burn::nn::Linear;
 use super::gaussian::nll_rows_body;
 use crate::backend::to_vec;
 use crate::error::DetectorError;
-use crate::multiversion::multiversion;
-use crate::lstm::{FusedLstm, HostWeights, bias_or_zeros};
 use crate::lstm::kernel;
 use crate::lstm::small_gemm::{self, Operand, Panels, Start};
+use crate::lstm::{FusedLstm, HostWeights, bias_or_zeros};
+use crate::multiversion::multiversion;
 
 /// `Linear` layers side by side on the host (`y = x·W + b`, `W [in, out]`), their
 /// columns padded with zeros to whole vectors so that the per-step product

@@ -301,7 +301,10 @@ mod tests {
         let bits = |threads: usize| {
             crate::lstm::threads::set_budget(threads);
             let scored = score_sequences(&model, &sequences, n).expect("host scores");
-            scored.iter().flat_map(|s| s.score.iter().map(|v| v.to_bits()).chain(s.z.iter().flatten().map(|v| v.to_bits()))).collect::<Vec<u32>>()
+            scored
+                .iter()
+                .flat_map(|s| s.score.iter().map(|v| v.to_bits()).chain(s.z.iter().flatten().map(|v| v.to_bits())))
+                .collect::<Vec<u32>>()
         };
         let one = bits(1);
         assert_eq!(one, bits(2));

@@ -16,7 +16,7 @@ pub mod training;
 
 pub use across_people::AcrossPeople;
 pub use config::{CheckedConfig, LstmVaeConfig, ModelConfig, Pretraining, ThresholdConfig, TrainingConfig};
-pub use pretrained::Pretrained;
 pub use detector::{Calibration, ExecutionScores, FitReport, LstmVaeDetector};
 pub use inference::{StreamStep, StreamingDetector};
+pub use pretrained::Pretrained;
 pub use training::Trained;

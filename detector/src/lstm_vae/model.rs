@@ -1,11 +1,11 @@
 //! The LSTM-VAE of Park et al. (2018): an LSTM encoder to a per-step Gaussian latent,
 //! an LSTM decoder to a per-step diagonal Gaussian over the observation.
 
-use burn::nn::{Linear, LinearConfig};
-use burn::prelude::*;
 use super::config::ModelConfig;
 use super::gaussian_op::{gaussian_nll_of_raw, softplus_variance};
 use crate::lstm::{FusedLstm, LstmCarry};
+use burn::nn::{Linear, LinearConfig};
+use burn::prelude::*;
 
 /// ln(2π), of the Gaussian NLL (here and on the host path).
 pub(crate) const LN_2PI: f64 = 1.837_877_066_409_345_3;

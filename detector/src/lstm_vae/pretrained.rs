@@ -30,7 +30,12 @@ pub struct Pretrained {
 impl Pretrained {
     /// Pre-trains on `source` (two passes: the scaling, then the sequences, held within
     /// `training.pretrain_memory_mib`).
-    pub fn fit(source: &dyn WindowSource, channels: &ChannelSet, config: &CheckedConfig, on_epoch: &mut dyn FnMut(&EpochReport)) -> Result<Pretrained, DetectorError> {
+    pub fn fit(
+        source: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &CheckedConfig,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> Result<Pretrained, DetectorError> {
         let preprocessor = Preprocessor::fit_source(channels, source, config.model.steps)?;
         let (model, report) = pretrain(&preprocessor, source, channels, config, on_epoch)?;
         let report = report.ok_or_else(|| {
@@ -45,7 +50,12 @@ impl Pretrained {
     /// that asks for it, and shared with every later one (the same windows and settings
     /// give the same weights, so sharing changes no result). A source that cannot name
     /// itself without being read ([`WindowSource::identity`]) is pre-trained on each time.
-    pub fn shared(source: &dyn WindowSource, channels: &ChannelSet, config: &CheckedConfig, on_epoch: &mut dyn FnMut(&EpochReport)) -> Result<Pretrained, DetectorError> {
+    pub fn shared(
+        source: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &CheckedConfig,
+        on_epoch: &mut dyn FnMut(&EpochReport),
+    ) -> Result<Pretrained, DetectorError> {
         let Some(identity) = source.identity() else {
             return Pretrained::fit(source, channels, config, on_epoch);
         };

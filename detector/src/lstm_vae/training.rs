@@ -14,8 +14,8 @@ use serde::{Deserialize, Serialize};
 
 use super::config::CheckedConfig;
 use super::data::{Batches, normal_noise};
-use crate::error::DetectorError;
 use super::model::{LstmVae, loss, progress_prior};
+use crate::error::DetectorError;
 use crate::lstm::{kernel, threads};
 
 /// Losses of one epoch (per sequence: summed over steps, averaged over sequences).
@@ -78,7 +78,13 @@ impl StageReport {
 }
 
 /// Validation loss: clean inputs, z at its mean, whole set in batches.
-fn validation_loss(model: &LstmVae, valid: &dyn Batches, batch_size: usize, prior: &Tensor<3>, device: &Device) -> Result<(f64, f64, f64), DetectorError> {
+fn validation_loss(
+    model: &LstmVae,
+    valid: &dyn Batches,
+    batch_size: usize,
+    prior: &Tensor<3>,
+    device: &Device,
+) -> Result<(f64, f64, f64), DetectorError> {
     let mut sums = (0.0, 0.0, 0.0);
     let indices: Vec<usize> = (0..valid.len()).collect();
     for chunk in indices.chunks(batch_size) {

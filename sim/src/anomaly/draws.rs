@@ -7,11 +7,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 /// A uniform draw from `r` (its low end when it is empty).
 pub fn draw_in(rng: &mut ChaCha8Rng, r: Range) -> f64 {
-    if r.hi > r.lo {
-        rng.random_range(r.lo..=r.hi)
-    } else {
-        r.lo
-    }
+    if r.hi > r.lo { rng.random_range(r.lo..=r.hi) } else { r.lo }
 }
 
 /// A normal draw of standard deviation `sd`.

@@ -32,28 +32,10 @@ impl AnomalyType for EnvironmentalCollision {
     fn graded_magnitude_lo(&self) -> f64 {
         0.001
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
-        let direction = unit([
-            0.0,
-            rng.random_range(-1.0..=1.0),
-            rng.random_range(-1.0..=1.0),
-        ]);
-        let window = Window {
-            end_s: at.end_of_run_s,
-            ..window
-        };
-        Box::new(Obstacle {
-            window,
-            intrusion_m: magnitude,
-            direction,
-            placed: false,
-        })
+    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        let direction = unit([0.0, rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0)]);
+        let window = Window { end_s: at.end_of_run_s, ..window };
+        Box::new(Obstacle { window, intrusion_m: magnitude, direction, placed: false })
     }
 }
 
@@ -80,8 +62,7 @@ impl Anomaly for Obstacle {
             heading = Vector3::x();
         }
         let heading = (heading.normalize() + Vector3::from(self.direction) * 0.3).normalize();
-        let distance =
-            data.model().geom_size()[ids.forearm_geom][0] + OBSTACLE_HALF_M - self.intrusion_m;
+        let distance = data.model().geom_size()[ids.forearm_geom][0] + OBSTACLE_HALF_M - self.intrusion_m;
         data.mocap_pos_mut()[ids.obstacle_mocap] = (forearm + heading * distance).into();
         self.placed = true;
     }

@@ -28,18 +28,8 @@ impl AnomalyType for EnvironmentalNoise {
     fn graded_magnitude_lo(&self) -> f64 {
         30.0
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        _at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
-        Box::new(Bang {
-            window,
-            peak_counts: magnitude,
-            tone_hz: rng.random_range(150.0..=900.0),
-        })
+    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Bang { window, peak_counts: magnitude, tone_hz: rng.random_range(150.0..=900.0) })
     }
 }
 
@@ -57,10 +47,6 @@ impl Anomaly for Bang {
     fn sound(&self, t_s: f64) -> Option<Sound> {
         let w = self.window;
         let decay = (-(t_s - w.onset_s) / (w.end_s - w.onset_s).max(0.05)).exp();
-        w.active(t_s).then_some(Sound::Impact {
-            amplitude: self.peak_counts * decay,
-            frequency_hz: self.tone_hz,
-            decay_s: 0.04,
-        })
+        w.active(t_s).then_some(Sound::Impact { amplitude: self.peak_counts * decay, frequency_hz: self.tone_hz, decay_s: 0.04 })
     }
 }

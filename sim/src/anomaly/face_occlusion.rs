@@ -32,19 +32,9 @@ impl AnomalyType for FaceOcclusion {
     fn graded_magnitude_lo(&self) -> f64 {
         0.0
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        _at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let direction = unit([normal(rng, 0.3), normal(rng, 1.0), normal(rng, 1.0)]);
-        Box::new(Occlusion {
-            window,
-            jump_m: magnitude,
-            direction,
-        })
+        Box::new(Occlusion { window, jump_m: magnitude, direction })
     }
 }
 
@@ -56,15 +46,9 @@ impl Anomaly for Occlusion {
         &mut self.window
     }
     fn params(&self) -> BTreeMap<String, f64> {
-        BTreeMap::from([(
-            "estimate_jumps".to_string(),
-            if self.jumps() { 1.0 } else { 0.0 },
-        )])
+        BTreeMap::from([("estimate_jumps".to_string(), if self.jumps() { 1.0 } else { 0.0 })])
     }
     fn occlusion(&self, t_s: f64) -> Option<Option<[f64; 3]>> {
-        self.window.active(t_s).then(|| {
-            self.jumps()
-                .then(|| self.direction.map(|d| d * self.jump_m))
-        })
+        self.window.active(t_s).then(|| self.jumps().then(|| self.direction.map(|d| d * self.jump_m)))
     }
 }

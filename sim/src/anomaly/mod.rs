@@ -73,24 +73,14 @@ pub trait AnomalyType: Send + Sync {
         let gross = self.gross_ranges();
         match magnitudes {
             AnomalyMagnitudes::Gross => gross,
-            AnomalyMagnitudes::Graded => AnomalyRanges {
-                magnitude: Range {
-                    lo: self.graded_magnitude_lo(),
-                    hi: gross.magnitude.hi,
-                },
-                ..gross
-            },
+            AnomalyMagnitudes::Graded => {
+                AnomalyRanges { magnitude: Range { lo: self.graded_magnitude_lo(), hi: gross.magnitude.hi }, ..gross }
+            }
         }
     }
     /// Draws its own values (after the shared onset, duration and magnitude in `window`
     /// and `magnitude`) from `rng`.
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly>;
+    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly>;
 }
 
 /// One drawn anomaly of an execution. Every hook does nothing unless overridden.

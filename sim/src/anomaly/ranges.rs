@@ -22,11 +22,7 @@ impl AnomalyRanges {
     /// Ranges from (lo, hi) pairs of onset, duration and magnitude.
     pub fn of(onset_s: [f64; 2], duration_s: [f64; 2], magnitude: [f64; 2]) -> Self {
         let r = |[lo, hi]: [f64; 2]| Range { lo, hi };
-        AnomalyRanges {
-            onset_s: r(onset_s),
-            duration_s: r(duration_s),
-            magnitude: r(magnitude),
-        }
+        AnomalyRanges { onset_s: r(onset_s), duration_s: r(duration_s), magnitude: r(magnitude) }
     }
 }
 

@@ -45,15 +45,8 @@ impl AnomalyKind {
         let duration = draw_in(rng, ranges.duration_s);
         let magnitude = draw_in(rng, ranges.magnitude);
         let onset_s = at.feeding_start_s + onset_rel;
-        let window = Window {
-            onset_s,
-            end_s: (onset_s + duration).min(at.end_of_run_s),
-        };
-        Drawn {
-            kind: self,
-            magnitude,
-            anomaly: self.0.draw(window, magnitude, at, rng),
-        }
+        let window = Window { onset_s, end_s: (onset_s + duration).min(at.end_of_run_s) };
+        Drawn { kind: self, magnitude, anomaly: self.0.draw(window, magnitude, at, rng) }
     }
 }
 
@@ -125,9 +118,7 @@ pub fn builtin() -> Vec<AnomalyKind> {
 
 /// Every registered type: the 12, then the added ones in the order they were added.
 pub fn registered() -> Vec<AnomalyKind> {
-    let added = ADDED
-        .read()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let added = ADDED.read().unwrap_or_else(std::sync::PoisonError::into_inner);
     builtin().into_iter().chain(added.iter().copied()).collect()
 }
 
@@ -138,14 +129,10 @@ pub fn lookup(name: &str) -> Option<AnomalyKind> {
 
 /// Adds a type, which scenarios may then name. Refused if its name is taken.
 pub fn register(anomaly_type: &'static dyn AnomalyType) -> Result<AnomalyKind, SimError> {
-    let mut added = ADDED
-        .write()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let mut added = ADDED.write().unwrap_or_else(std::sync::PoisonError::into_inner);
     let name = anomaly_type.name();
     if BUILTIN.iter().any(|t| t.name() == name) || added.iter().any(|k| k.name() == name) {
-        return Err(SimError::AnomalyNameTaken {
-            name: name.to_string(),
-        });
+        return Err(SimError::AnomalyNameTaken { name: name.to_string() });
     }
     let kind = AnomalyKind(anomaly_type);
     added.push(kind);

@@ -25,17 +25,8 @@ impl AnomalyType for SoundFromUser {
     fn graded_magnitude_lo(&self) -> f64 {
         10.0
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        _at: &DrawContext,
-        _rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
-        Box::new(Voice {
-            window,
-            rms_counts: magnitude,
-        })
+    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Voice { window, rms_counts: magnitude })
     }
 }
 
@@ -50,8 +41,6 @@ impl Anomaly for Voice {
     fn sound(&self, t_s: f64) -> Option<Sound> {
         let since = t_s - self.window.onset_s;
         let syllables = (std::f64::consts::PI * 3.7 * since).sin().abs();
-        self.window.active(t_s).then_some(Sound::Noise {
-            rms: self.rms_counts * (0.25 + 0.75 * syllables),
-        })
+        self.window.active(t_s).then_some(Sound::Noise { rms: self.rms_counts * (0.25 + 0.75 * syllables) })
     }
 }

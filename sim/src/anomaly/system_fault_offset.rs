@@ -14,15 +14,10 @@ pub struct SystemFaultOffset {
 }
 
 /// The mouth target is offset by the robot's own error: a miss.
-pub static UTENSIL_MISS_BY_SYSTEM_FAULT: SystemFaultOffset = SystemFaultOffset {
-    name: "utensil_miss_by_system_fault",
-    collides: false,
-};
+pub static UTENSIL_MISS_BY_SYSTEM_FAULT: SystemFaultOffset = SystemFaultOffset { name: "utensil_miss_by_system_fault", collides: false };
 /// The mouth target offset drives the spoon into the face.
-pub static UTENSIL_COLLISION_BY_SYSTEM_FAULT: SystemFaultOffset = SystemFaultOffset {
-    name: "utensil_collision_by_system_fault",
-    collides: true,
-};
+pub static UTENSIL_COLLISION_BY_SYSTEM_FAULT: SystemFaultOffset =
+    SystemFaultOffset { name: "utensil_collision_by_system_fault", collides: true };
 
 struct Offset {
     window: Window,
@@ -34,17 +29,9 @@ impl SystemFaultOffset {
     fn draw_offset(&self, rng: &mut ChaCha8Rng) -> [f64; 3] {
         if !self.collides {
             if rng.random::<bool>() {
-                [
-                    normal(rng, 0.02),
-                    sign(rng) * rng.random_range(0.06..=0.12),
-                    normal(rng, 0.02),
-                ]
+                [normal(rng, 0.02), sign(rng) * rng.random_range(0.06..=0.12), normal(rng, 0.02)]
             } else {
-                [
-                    normal(rng, 0.04),
-                    normal(rng, 0.04),
-                    rng.random_range(-0.10..=-0.06),
-                ]
+                [normal(rng, 0.04), normal(rng, 0.04), rng.random_range(-0.10..=-0.06)]
             }
         } else {
             match rng.random_range(0..3) {
@@ -69,22 +56,10 @@ impl AnomalyType for SystemFaultOffset {
     fn graded_magnitude_lo(&self) -> f64 {
         0.3
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let [up, side, depth] = self.draw_offset(rng);
         let offset_m = [depth * magnitude, side * magnitude, up * magnitude];
-        Box::new(Offset {
-            window: Window {
-                end_s: at.end_of_run_s,
-                ..window
-            },
-            offset_m,
-        })
+        Box::new(Offset { window: Window { end_s: at.end_of_run_s, ..window }, offset_m })
     }
 }
 
@@ -100,11 +75,7 @@ impl Anomaly for Offset {
     }
     fn params(&self) -> BTreeMap<String, f64> {
         let [x, y, z] = self.offset_m;
-        BTreeMap::from([
-            ("offset_depth_m".to_string(), x),
-            ("offset_side_m".to_string(), y),
-            ("offset_up_m".to_string(), z),
-        ])
+        BTreeMap::from([("offset_depth_m".to_string(), x), ("offset_side_m".to_string(), y), ("offset_up_m".to_string(), z)])
     }
     fn target_offset_m(&self) -> [f64; 3] {
         self.offset_m

@@ -30,22 +30,10 @@ impl AnomalyType for SystemFreeze {
         let gross = self.gross_ranges();
         match magnitudes {
             AnomalyMagnitudes::Gross => gross,
-            AnomalyMagnitudes::Graded => AnomalyRanges {
-                duration_s: Range {
-                    lo: 0.1,
-                    hi: gross.duration_s.hi,
-                },
-                ..gross
-            },
+            AnomalyMagnitudes::Graded => AnomalyRanges { duration_s: Range { lo: 0.1, hi: gross.duration_s.hi }, ..gross },
         }
     }
-    fn draw(
-        &self,
-        window: Window,
-        _magnitude: f64,
-        _at: &DrawContext,
-        _rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, window: Window, _magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         Box::new(Freeze { window })
     }
 }

@@ -25,27 +25,11 @@ impl AnomalyType for UnreachableLocation {
     fn graded_magnitude_lo(&self) -> f64 {
         0.10
     }
-    fn draw(
-        &self,
-        _window: Window,
-        magnitude: f64,
-        at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, _window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         // Farther away and often higher or to the side as well, from the start of the run.
-        let direction = unit([
-            1.0,
-            rng.random_range(-0.5..=0.3),
-            rng.random_range(-0.2..=0.8),
-        ]);
-        let window = Window {
-            onset_s: 0.0,
-            end_s: at.end_of_run_s,
-        };
-        Box::new(FarSeat {
-            window,
-            offset_m: direction.map(|d| d * magnitude),
-        })
+        let direction = unit([1.0, rng.random_range(-0.5..=0.3), rng.random_range(-0.2..=0.8)]);
+        let window = Window { onset_s: 0.0, end_s: at.end_of_run_s };
+        Box::new(FarSeat { window, offset_m: direction.map(|d| d * magnitude) })
     }
 }
 

@@ -28,21 +28,10 @@ impl AnomalyType for UtensilCollisionByUser {
     fn graded_magnitude_lo(&self) -> f64 {
         0.005
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        _at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let side = rng.random_range(-1.0..=1.0);
         let up = sign(rng);
-        Box::new(HeadShift {
-            window,
-            shift_m: magnitude,
-            direction: unit([0.0, side, up]),
-            ramp_s: 0.35,
-        })
+        Box::new(HeadShift { window, shift_m: magnitude, direction: unit([0.0, side, up]), ramp_s: 0.35 })
     }
 }
 

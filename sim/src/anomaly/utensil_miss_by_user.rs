@@ -21,20 +21,9 @@ impl AnomalyType for UtensilMissByUser {
     fn graded_magnitude_lo(&self) -> f64 {
         0.01
     }
-    fn draw(
-        &self,
-        window: Window,
-        magnitude: f64,
-        _at: &DrawContext,
-        rng: &mut ChaCha8Rng,
-    ) -> Box<dyn Anomaly> {
+    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let side = rng.random_range(-0.7..=0.7);
         let up = rng.random_range(-0.3..=0.5);
-        Box::new(HeadShift {
-            window,
-            shift_m: magnitude,
-            direction: unit([1.0, side, up]),
-            ramp_s: 0.45,
-        })
+        Box::new(HeadShift { window, shift_m: magnitude, direction: unit([1.0, side, up]), ramp_s: 0.45 })
     }
 }

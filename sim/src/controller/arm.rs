@@ -29,17 +29,7 @@ impl<'m> Arm<'m> {
         velocity_limits: Option<[f64; 7]>,
     ) -> Self {
         let tick_s = control_every as f64 * dt_s;
-        Arm {
-            ik,
-            q_cmd: q_start,
-            q_from: q_start,
-            last_tick_step: 0,
-            control_every,
-            dt_s,
-            tick_s,
-            servo_lead_s,
-            velocity_limits,
-        }
+        Arm { ik, q_cmd: q_start, q_from: q_start, last_tick_step: 0, control_every, dt_s, tick_s, servo_lead_s, velocity_limits }
     }
 
     /// A control tick begins at physics step `step`: the ramp restarts from the last target.

@@ -34,13 +34,7 @@ impl Course {
     /// `timing`'s duration, or as long as its distance needs at `transport_speed_m_per_s`),
     /// then `timing`'s pause at its standoff in front of the mouth, whose position is
     /// `nominal_mouth_m` until the camera has seen it.
-    pub fn new(
-        plan: Plan,
-        lift: Pose,
-        timing: &TaskTiming,
-        transport_speed_m_per_s: Option<f64>,
-        nominal_mouth_m: Vector3<f64>,
-    ) -> Self {
+    pub fn new(plan: Plan, lift: Pose, timing: &TaskTiming, transport_speed_m_per_s: Option<f64>, nominal_mouth_m: Vector3<f64>) -> Self {
         let scoop_end_s = plan.end_s();
         let pause_end_s = scoop_end_s + timing.transport_s + timing.pause_s;
         Course {
@@ -68,18 +62,10 @@ impl Course {
             self.transport_planned = true;
             let mouth = obs.mouth_m.unwrap_or(self.nominal_mouth_m);
             let pre = level(mouth - Vector3::x() * self.standoff_m);
-            let transport_s = self.transport_speed_m_per_s.map_or(self.transport_s, |v| {
-                move_s((pre.position_m - self.lift.position_m).norm(), v)
-            });
-            self.plan.then(
-                Phase::Transport,
-                transport_s,
-                self.lift,
-                pre,
-                Profile::MinJerk,
-            );
-            self.plan
-                .then(Phase::Pause, self.pause_s, pre, pre, Profile::Linear);
+            let transport_s =
+                self.transport_speed_m_per_s.map_or(self.transport_s, |v| move_s((pre.position_m - self.lift.position_m).norm(), v));
+            self.plan.then(Phase::Transport, transport_s, self.lift, pre, Profile::MinJerk);
+            self.plan.then(Phase::Pause, self.pause_s, pre, pre, Profile::Linear);
             // The feeding motion starts when the pause ends: anomalies timed from it follow.
             let planned_s = self.plan.end_s();
             faults.feeding_moved(planned_s - self.pause_end_s);
@@ -92,8 +78,7 @@ impl Course {
         let mouth = if self.pause_observations.is_empty() {
             obs.mouth_m.unwrap_or(self.nominal_mouth_m)
         } else {
-            self.pause_observations.iter().sum::<Vector3<f64>>()
-                / self.pause_observations.len() as f64
+            self.pause_observations.iter().sum::<Vector3<f64>>() / self.pause_observations.len() as f64
         };
         Some(mouth + Vector3::from(faults.target_offset_m()))
     }

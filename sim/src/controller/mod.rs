@@ -70,11 +70,7 @@ pub struct Controller<'m> {
 impl<'m> Controller<'m> {
     /// A robot running `task` on `arm`.
     pub fn new(task: Box<dyn Task + 'm>, arm: Arm<'m>) -> Self {
-        Controller {
-            task,
-            arm,
-            phase: Phase::Scoop,
-        }
+        Controller { task, arm, phase: Phase::Scoop }
     }
 
     /// Plans from the latest observation.

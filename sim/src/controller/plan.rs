@@ -30,14 +30,7 @@ impl Plan {
     /// Appends a move from `from` to `to` lasting `duration_s`.
     pub fn then(&mut self, phase: Phase, duration_s: f64, from: Pose, to: Pose, profile: Profile) {
         let start_s = self.end_s();
-        self.segments.push(Segment {
-            phase,
-            start_s,
-            duration_s,
-            from,
-            to,
-            profile,
-        });
+        self.segments.push(Segment { phase, start_s, duration_s, from, to, profile });
     }
 
     /// When the last segment ends, s.
@@ -47,24 +40,12 @@ impl Plan {
 
     /// Holds `at` for `hold_s` (if any), then backs out `standoff_m` along the world's x
     /// axis in `retreat_s`. Returns when the retreat starts.
-    pub fn hold_then_retreat(
-        &mut self,
-        at: Pose,
-        hold_s: f64,
-        retreat_s: f64,
-        standoff_m: f64,
-    ) -> f64 {
+    pub fn hold_then_retreat(&mut self, at: Pose, hold_s: f64, retreat_s: f64, standoff_m: f64) -> f64 {
         if hold_s > 0.0 {
             self.then(Phase::Approach, hold_s, at, at, Profile::Linear);
         }
         let start_s = self.end_s();
-        self.then(
-            Phase::Retreat,
-            retreat_s,
-            at,
-            level(at.position_m - Vector3::x() * standoff_m),
-            Profile::Linear,
-        );
+        self.then(Phase::Retreat, retreat_s, at, level(at.position_m - Vector3::x() * standoff_m), Profile::Linear);
         start_s
     }
 
@@ -75,19 +56,13 @@ impl Plan {
 
     /// The segment under way at `t_s` (the last one once all are done).
     pub fn at(&self, t_s: f64) -> Option<&Segment> {
-        self.segments
-            .iter()
-            .find(|s| t_s < s.end_s())
-            .or(self.segments.last())
+        self.segments.iter().find(|s| t_s < s.end_s()).or(self.segments.last())
     }
 }
 
 /// A level spoon pointing along the world's x axis (toward the person), its tip at `position_m`.
 pub fn level(position_m: Vector3<f64>) -> Pose {
-    Pose {
-        position_m,
-        rotation: UnitQuaternion::identity(),
-    }
+    Pose { position_m, rotation: UnitQuaternion::identity() }
 }
 
 fn yaw(angle: f64) -> UnitQuaternion<f64> {
@@ -128,35 +103,20 @@ pub struct ScoopTiming {
 
 /// Plans the scoop from the bowl's place: above the bowl, dip in tip-down, drag through
 /// the food, lift. Returns the lifted pose.
-pub fn plan_scoop(
-    plan: &mut Plan,
-    bowl: &BowlMap,
-    shoulder_m: Vector3<f64>,
-    start: Pose,
-    timing: &ScoopTiming,
-) -> Pose {
+pub fn plan_scoop(plan: &mut Plan, bowl: &BowlMap, shoulder_m: Vector3<f64>, start: Pose, timing: &ScoopTiming) -> Pose {
     let surface_z = bowl.centre_m.z + bowl.half_height_m;
     let to_bowl = bowl.centre_m - shoulder_m;
     let heading = to_bowl.y.atan2(to_bowl.x);
     let dir = Vector3::new(heading.cos(), heading.sin(), 0.0);
-    let at = |v: Vector3<f64>, rotation| Pose {
-        position_m: v,
-        rotation,
-    };
-    let in_food =
-        |along: f64, depth: f64| (bowl.centre_m + dir * along).xy().push(surface_z - depth);
-    let above = at(
-        bowl.centre_m - dir * 0.01 + Vector3::z() * (surface_z - bowl.centre_m.z + 0.08),
-        yaw(heading),
-    );
+    let at = |v: Vector3<f64>, rotation| Pose { position_m: v, rotation };
+    let in_food = |along: f64, depth: f64| (bowl.centre_m + dir * along).xy().push(surface_z - depth);
+    let above = at(bowl.centre_m - dir * 0.01 + Vector3::z() * (surface_z - bowl.centre_m.z + 0.08), yaw(heading));
     let dip = at(in_food(-0.005, 0.006), pitched(heading, 0.7));
     let drag = at(in_food(0.045, 0.005), pitched(heading, 0.3));
     let lift = at(drag.position_m + Vector3::z() * 0.10, yaw(heading));
     let to_bowl_s = match timing.to_bowl {
         ToBowl::Fixed(s) => s,
-        ToBowl::AtSpeed(latency_s, v) => {
-            latency_s + move_s((above.position_m - start.position_m).norm(), v)
-        }
+        ToBowl::AtSpeed(latency_s, v) => latency_s + move_s((above.position_m - start.position_m).norm(), v),
     };
     plan.then(Phase::Scoop, to_bowl_s, start, above, Profile::MinJerk);
     plan.then(Phase::Scoop, timing.dip_s, above, dip, Profile::MinJerk);

@@ -43,21 +43,8 @@ pub struct Tracker {
 
 impl Tracker {
     /// A tracker at rest at `from_m` at `t_s`, aiming at `goal_m`.
-    pub fn new(
-        t_s: f64,
-        from_m: Vector3<f64>,
-        goal_m: Vector3<f64>,
-        speed_m_per_s: f64,
-        accel_m_per_s2: f64,
-    ) -> Self {
-        Tracker {
-            position_m: from_m,
-            velocity_m_per_s: Vector3::zeros(),
-            goal_m,
-            t_s,
-            speed_m_per_s,
-            accel_m_per_s2,
-        }
+    pub fn new(t_s: f64, from_m: Vector3<f64>, goal_m: Vector3<f64>, speed_m_per_s: f64, accel_m_per_s2: f64) -> Self {
+        Tracker { position_m: from_m, velocity_m_per_s: Vector3::zeros(), goal_m, t_s, speed_m_per_s, accel_m_per_s2 }
     }
 
     /// Moves the commanded tip on to `t_s`: toward the goal at no more than the speed,
@@ -67,21 +54,11 @@ impl Tracker {
         self.t_s = t_s;
         let to_goal = self.goal_m - self.position_m;
         let d = to_goal.norm();
-        let speed = self
-            .speed_m_per_s
-            .min((2.0 * self.accel_m_per_s2 * d).sqrt());
-        let wanted = if d > 1e-9 {
-            to_goal * (speed / d)
-        } else {
-            Vector3::zeros()
-        };
+        let speed = self.speed_m_per_s.min((2.0 * self.accel_m_per_s2 * d).sqrt());
+        let wanted = if d > 1e-9 { to_goal * (speed / d) } else { Vector3::zeros() };
         let change = wanted - self.velocity_m_per_s;
         let most = self.accel_m_per_s2 * dt;
-        let change = if change.norm() > most {
-            change * (most / change.norm())
-        } else {
-            change
-        };
+        let change = if change.norm() > most { change * (most / change.norm()) } else { change };
         self.velocity_m_per_s += change;
         let step = self.velocity_m_per_s * dt;
         // Never past the goal: stop on it.
@@ -130,30 +107,13 @@ impl PlanningTask {
     /// before the retreat (its dwell) and bounds the run.
     pub fn new(course: Course, timing: TaskTiming, spec: PlanningSpec) -> Self {
         let end_s = timing.total_s() + spec.dwell_timeout_s + PLANNING_SLACK_S;
-        PlanningTask {
-            course,
-            timing,
-            spec,
-            stage: Stage::Course,
-            hold_s: None,
-            end_s,
-        }
+        PlanningTask { course, timing, spec, stage: Stage::Course, hold_s: None, end_s }
     }
 
     fn start_approach(&mut self, obs: &Observation, mouth_m: Vector3<f64>) {
         let from = self.course.approach_start().position_m;
-        let tracker = Tracker::new(
-            obs.t_s,
-            from,
-            mouth_m,
-            self.spec.approach_speed_m_per_s,
-            APPROACH_ACCEL_M_PER_S2,
-        );
-        self.stage = Stage::Approach(Box::new(Approach {
-            tracker,
-            detector: TakeDetector::tared(obs.ft_n),
-            arrived_s: None,
-        }));
+        let tracker = Tracker::new(obs.t_s, from, mouth_m, self.spec.approach_speed_m_per_s, APPROACH_ACCEL_M_PER_S2);
+        self.stage = Stage::Approach(Box::new(Approach { tracker, detector: TakeDetector::tared(obs.ft_n), arrived_s: None }));
     }
 
     /// Backs out from `at_m`, one action latency after deciding at `t_s`.
@@ -178,11 +138,7 @@ impl Task for PlanningTask {
                 }
             }
             Stage::Approach(a) => {
-                let Approach {
-                    tracker,
-                    detector,
-                    arrived_s,
-                } = &mut **a;
+                let Approach { tracker, detector, arrived_s } = &mut **a;
                 if faults.frozen(t) {
                     return;
                 }
@@ -196,11 +152,7 @@ impl Task for PlanningTask {
                 // Only a press at the lips counts (the last few centimetres of the approach
                 // and the hold), not a bump on the way.
                 let near = (tracker.goal_m - tracker.position_m).norm() < AT_LIPS_M;
-                let take = if near {
-                    detector.update(t, obs.ft_n)
-                } else {
-                    Take::Waiting
-                };
+                let take = if near { detector.update(t, obs.ft_n) } else { Take::Waiting };
                 let Some(arrived) = *arrived_s else { return };
                 if take == Take::Taken || t - arrived >= self.spec.dwell_timeout_s {
                     let at = tracker.position_m;
@@ -267,11 +219,7 @@ mod tests {
         let lift = level(Vector3::from(MOUTH_M) - Vector3::new(0.3, 0.0, 0.0));
         let mut plan = Plan::default();
         plan.then(Phase::Scoop, 0.5, lift, lift, Profile::Linear);
-        let timing = TaskTiming {
-            transport_s: 1.0,
-            pause_s: 0.5,
-            ..TaskTiming::default()
-        };
+        let timing = TaskTiming { transport_s: 1.0, pause_s: 0.5, ..TaskTiming::default() };
         let course = Course::new(plan, lift, &timing, Some(0.2), Vector3::from(MOUTH_M));
         PlanningTask::new(course, timing, PlanningSpec::default())
     }
@@ -285,24 +233,13 @@ mod tests {
     }
 
     /// Runs the robot to `until_s` on sensed F/T `ft(t)` and mouth estimate `mouth(t)`.
-    fn run(
-        until_s: f64,
-        ft: impl Fn(f64) -> [f64; 3],
-        mouth: impl Fn(f64) -> Option<Vector3<f64>>,
-    ) -> Run {
+    fn run(until_s: f64, ft: impl Fn(f64) -> [f64; 3], mouth: impl Fn(f64) -> Option<Vector3<f64>>) -> Run {
         let mut task = task();
         let mut commanded = Vec::new();
         let mut arrived_s = None;
         for step in 0..(until_s / DT_S) as usize {
             let t = step as f64 * DT_S;
-            task.replan(
-                &Observation {
-                    t_s: t,
-                    ft_n: ft(t),
-                    mouth_m: mouth(t),
-                },
-                &mut NoFaults,
-            );
+            task.replan(&Observation { t_s: t, ft_n: ft(t), mouth_m: mouth(t) }, &mut NoFaults);
             if let (None, Stage::Approach(a)) = (arrived_s, &task.stage) {
                 arrived_s = a.arrived_s;
             }
@@ -313,11 +250,7 @@ mod tests {
                 commanded.push((t, pose.position_m));
             }
         }
-        Run {
-            commanded,
-            hold_s: task.hold_s(),
-            arrived_s,
-        }
+        Run { commanded, hold_s: task.hold_s(), arrived_s }
     }
 
     fn still(_: f64) -> Option<Vector3<f64>> {
@@ -330,25 +263,15 @@ mod tests {
         let dead = run(20.0, |_| [0.0; 3], still);
         let latency_s = TaskTiming::default().dwell_s;
         let hold = dead.hold_s.expect("the robot backed out");
-        assert!(
-            (hold - (timeout_s + latency_s)).abs() < 0.01,
-            "held {hold} s with a dead F/T"
-        );
+        assert!((hold - (timeout_s + latency_s)).abs() < 0.01, "held {hold} s with a dead F/T");
         // A 1 N lip press for 0.8 s from 0.3 s after arrival: it leaves RELEASE_S after the press.
         let arrived = dead.arrived_s.expect("arrived");
         let press = move |t: f64| {
-            if (arrived + 0.3..arrived + 1.1).contains(&t) {
-                [0.0, 0.0, -1.0]
-            } else {
-                [0.0; 3]
-            }
+            if (arrived + 0.3..arrived + 1.1).contains(&t) { [0.0, 0.0, -1.0] } else { [0.0; 3] }
         };
         let taken = run(20.0, press, still);
         let hold = taken.hold_s.expect("backed out");
-        assert!(
-            (1.1 + latency_s..1.3 + latency_s).contains(&hold),
-            "held {hold} s after a take"
-        );
+        assert!((1.1 + latency_s..1.3 + latency_s).contains(&hold), "held {hold} s after a take");
     }
 
     #[test]
@@ -360,64 +283,27 @@ mod tests {
         };
         let r = run(8.0, |_| [0.0; 3], seen);
         let arrived = r.arrived_s.expect("arrived");
-        let (_, at) = r
-            .commanded
-            .iter()
-            .rev()
-            .find(|(t, _)| *t < arrived + 1.0)
-            .expect("ticks");
+        let (_, at) = r.commanded.iter().rev().find(|(t, _)| *t < arrived + 1.0).expect("ticks");
         let expected = Vector3::from(MOUTH_M) + Vector3::z() * 0.02;
-        assert!(
-            (at - expected).norm() < 1e-3,
-            "held at {at} instead of {expected}"
-        );
+        assert!((at - expected).norm() < 1e-3, "held at {at} instead of {expected}");
     }
 
     #[test]
     fn a_person_who_leans_3_cm_during_the_approach_is_reached_where_they_are() {
-        let leaned = |t: f64| {
-            Some(Vector3::from(MOUTH_M) - Vector3::x() * ((t - 3.0).clamp(0.0, 1.0) * 0.03))
-        };
+        let leaned = |t: f64| Some(Vector3::from(MOUTH_M) - Vector3::x() * ((t - 3.0).clamp(0.0, 1.0) * 0.03));
         let r = run(10.0, |_| [0.0; 3], leaned);
         let arrived = r.arrived_s.expect("arrived");
-        let (_, at) = r
-            .commanded
-            .iter()
-            .find(|(t, _)| *t >= arrived)
-            .expect("ticks");
+        let (_, at) = r.commanded.iter().find(|(t, _)| *t >= arrived).expect("ticks");
         let mouth = Vector3::from(MOUTH_M) - Vector3::x() * 0.03;
-        assert!(
-            (at - mouth).norm() < 1e-3,
-            "arrived at {at}, the mouth is at {mouth}"
-        );
+        assert!((at - mouth).norm() < 1e-3, "arrived at {at}, the mouth is at {mouth}");
         // At bounded speed and acceleration through the approach (from 1.75 s to arrival).
-        let approach: Vec<_> = r
-            .commanded
-            .iter()
-            .filter(|(t, _)| (1.8..=arrived).contains(t))
-            .collect();
-        let velocities: Vec<Vector3<f64>> = approach
-            .windows(2)
-            .map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0))
-            .collect();
+        let approach: Vec<_> = r.commanded.iter().filter(|(t, _)| (1.8..=arrived).contains(t)).collect();
+        let velocities: Vec<Vector3<f64>> = approach.windows(2).map(|w| (w[1].1 - w[0].1) / (w[1].0 - w[0].0)).collect();
         let speed = PlanningSpec::default().approach_speed_m_per_s;
         let fastest = velocities.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        let at = velocities
-            .iter()
-            .position(|v| v.norm() == fastest)
-            .unwrap_or(0);
-        assert!(
-            fastest <= speed + 1e-9,
-            "moves at {fastest} m/s at {:?}",
-            &approach[at..at + 3]
-        );
-        let accel = velocities
-            .windows(2)
-            .map(|w| (w[1] - w[0]).norm() / 0.02)
-            .fold(0.0, f64::max);
-        assert!(
-            accel <= APPROACH_ACCEL_M_PER_S2 * 1.01,
-            "accelerates at {accel} m/s²"
-        );
+        let at = velocities.iter().position(|v| v.norm() == fastest).unwrap_or(0);
+        assert!(fastest <= speed + 1e-9, "moves at {fastest} m/s at {:?}", &approach[at..at + 3]);
+        let accel = velocities.windows(2).map(|w| (w[1] - w[0]).norm() / 0.02).fold(0.0, f64::max);
+        assert!(accel <= APPROACH_ACCEL_M_PER_S2 * 1.01, "accelerates at {accel} m/s²");
     }
 }

@@ -63,12 +63,7 @@ impl TakeDetector {
             return Take::Waiting;
         }
         self.next_sample_s = t_s + 1.0 / SAMPLE_HZ;
-        let change_n = ft_n
-            .iter()
-            .zip(self.tare_n)
-            .map(|(f, z)| (f - z).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let change_n = ft_n.iter().zip(self.tare_n).map(|(f, z)| (f - z).powi(2)).sum::<f64>().sqrt();
         self.recent_n.push_back(change_n);
         if self.recent_n.len() > MEDIAN_OF {
             self.recent_n.pop_front();
@@ -86,11 +81,7 @@ impl TakeDetector {
         // Let go: back near the tare, or (the face still resting on the spoon) well below
         // the press.
         let released = median_n < RELEASE_N.max(RELEASE_SHARE * self.peak_n);
-        if self.pressed && released {
-            Take::Taken
-        } else {
-            Take::Waiting
-        }
+        if self.pressed && released { Take::Taken } else { Take::Waiting }
     }
 }
 
@@ -100,42 +91,23 @@ mod tests {
 
     fn run(readings: impl Fn(f64) -> [f64; 3]) -> Option<f64> {
         let mut d = TakeDetector::tared(readings(0.0));
-        (0..4000)
-            .map(|k| k as f64 * 0.002)
-            .find(|&t| d.update(t, readings(t)) == Take::Taken)
+        (0..4000).map(|k| k as f64 * 0.002).find(|&t| d.update(t, readings(t)) == Take::Taken)
     }
 
     #[test]
     fn a_press_that_ends_is_a_take_and_a_spike_a_weight_or_a_lasting_press_is_not() {
         // A 1 N press from 1 s to 2 s: taken a few readings after it ends.
         let press = |t: f64| {
-            if (1.0..2.0).contains(&t) {
-                [0.2, 0.0, -1.0]
-            } else {
-                [0.2, 0.0, 0.0]
-            }
+            if (1.0..2.0).contains(&t) { [0.2, 0.0, -1.0] } else { [0.2, 0.0, 0.0] }
         };
         let at = run(press).expect("a take");
         assert!((2.0..2.2).contains(&at), "taken at {at}");
         // The spoon's arrival: 7 N for 0.2 s, then nothing.
-        assert_eq!(
-            run(|t| if (1.0..1.2).contains(&t) {
-                [7.0, 1.0, 0.0]
-            } else {
-                [0.0; 3]
-            }),
-            None
-        );
+        assert_eq!(run(|t| if (1.0..1.2).contains(&t) { [7.0, 1.0, 0.0] } else { [0.0; 3] }), None);
         // Only the weight of a spoonful leaving (0.1 N): no take.
-        assert_eq!(
-            run(|t| if t > 1.0 { [0.0, 0.0, 0.1] } else { [0.0; 3] }),
-            None
-        );
+        assert_eq!(run(|t| if t > 1.0 { [0.0, 0.0, 0.1] } else { [0.0; 3] }), None);
         // A press that never ends: no take.
-        assert_eq!(
-            run(|t| if t > 1.0 { [0.0, 0.0, -1.0] } else { [0.0; 3] }),
-            None
-        );
+        assert_eq!(run(|t| if t > 1.0 { [0.0, 0.0, -1.0] } else { [0.0; 3] }), None);
         // A dead sensor: no take.
         assert_eq!(run(|_| [0.0; 3]), None);
     }

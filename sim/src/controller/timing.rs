@@ -62,17 +62,8 @@ impl TaskTiming {
     pub fn with_latencies(&self, spec: &ClockSpec, rng: &mut ChaCha8Rng) -> TaskTiming {
         let [lo, hi] = spec.action_latency_s;
         let mut latency = || {
-            if hi > lo {
-                rng.random_range(lo..=hi)
-            } else {
-                lo
-            }
+            if hi > lo { rng.random_range(lo..=hi) } else { lo }
         };
-        TaskTiming {
-            to_bowl_s: self.to_bowl_s + latency(),
-            pause_s: self.pause_s + latency(),
-            dwell_s: self.dwell_s + latency(),
-            ..*self
-        }
+        TaskTiming { to_bowl_s: self.to_bowl_s + latency(), pause_s: self.pause_s + latency(), dwell_s: self.dwell_s + latency(), ..*self }
     }
 }

@@ -40,35 +40,20 @@ impl Anomalies {
     /// Moves props in the world at the control tick at `t_s`.
     pub fn world(&mut self, t_s: f64, world: &mut World<'_>) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.world(
-                t_s,
-                &mut WorldEdit {
-                    data: &mut world.data,
-                    ids: &world.ids,
-                },
-            );
+            d.anomaly.world(t_s, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
         }
     }
 
     /// Adds the anomaly's forces before the physics step at `t_s`.
     pub fn forces(&mut self, t_s: f64, world: &mut World<'_>) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.forces(
-                t_s,
-                &mut WorldEdit {
-                    data: &mut world.data,
-                    ids: &world.ids,
-                },
-            );
+            d.anomaly.forces(t_s, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
         }
     }
 
     /// Whether the face is occluded at `t_s`, and if the estimate jumps, by how much (m).
     pub fn occlusion(&self, t_s: f64) -> Option<Option<Vector3<f64>>> {
-        self.drawn
-            .as_ref()
-            .and_then(|d| d.anomaly.occlusion(t_s))
-            .map(|jump| jump.map(Vector3::from))
+        self.drawn.as_ref().and_then(|d| d.anomaly.occlusion(t_s)).map(|jump| jump.map(Vector3::from))
     }
 
     /// Adds the anomaly's sounds during the buffer at `t_s`.
@@ -95,12 +80,7 @@ impl Anomalies {
             params.insert(d.kind.magnitude_meaning().to_string(), d.magnitude);
         }
         params.insert("duration_s".into(), w.end_s - w.onset_s);
-        Label {
-            anomaly_type: Some(d.kind.name().to_string()),
-            onset_s: Some(w.onset_s),
-            end_s: Some(w.end_s),
-            params,
-        }
+        Label { anomaly_type: Some(d.kind.name().to_string()), onset_s: Some(w.onset_s), end_s: Some(w.end_s), params }
     }
 }
 

@@ -63,45 +63,20 @@ impl Draws {
         let mut anomaly_rng = stream_rng(spec.seed, ANOMALY_STREAM_BASE + u64::from(spec.execution_id));
         let realism = &spec.realism;
         let base_to_bowl_s = timing.to_bowl_s;
-        let timing = if realism.is_real(Part::Clock) {
-            timing.with_latencies(&realism.clock, &mut realism_rng(spec, 5))
-        } else {
-            *timing
-        };
+        let timing = if realism.is_real(Part::Clock) { timing.with_latencies(&realism.clock, &mut realism_rng(spec, 5)) } else { *timing };
         // A planning robot's timing follows from the task: the anomaly is drawn against the
         // scripted timing and moved when the feeding motion's start is known.
-        let end_of_run_s = if realism.is_real(Part::Planning) {
-            f64::INFINITY
-        } else {
-            timing.total_s()
-        };
-        let at = DrawContext {
-            feeding_start_s: timing.feeding_start_s(),
-            end_of_run_s,
-        };
-        let anomalies = Anomalies::new(
-            spec.anomaly
-                .map(|(kind, ranges)| kind.draw(&ranges, &at, &mut anomaly_rng)),
-        );
+        let end_of_run_s = if realism.is_real(Part::Planning) { f64::INFINITY } else { timing.total_s() };
+        let at = DrawContext { feeding_start_s: timing.feeding_start_s(), end_of_run_s };
+        let anomalies = Anomalies::new(spec.anomaly.map(|(kind, ranges)| kind.draw(&ranges, &at, &mut anomaly_rng)));
         let extra_seat = anomalies.seat_offset_m();
-        let session_seat = if realism.is_real(Part::People) {
-            spec.session.seat_m
-        } else {
-            [0.0; 3]
-        };
+        let session_seat = if realism.is_real(Part::People) { spec.session.seat_m } else { [0.0; 3] };
         let jitter = spec.participant.seating_jitter_m;
         let seating_m = [0, 1, 2].map(|i| {
             let n: f64 = StandardNormal.sample(&mut rng);
             n * jitter + extra_seat[i] + session_seat[i]
         });
-        Draws {
-            rng,
-            anomaly_rng,
-            timing,
-            base_to_bowl_s,
-            anomalies,
-            seating_m,
-        }
+        Draws { rng, anomaly_rng, timing, base_to_bowl_s, anomalies, seating_m }
     }
 }
 
@@ -133,14 +108,7 @@ impl<'m> Episode<'m> {
         draws: Draws,
         start: ArmStart,
     ) -> Result<Self, SimError> {
-        let Draws {
-            mut rng,
-            anomaly_rng,
-            timing,
-            base_to_bowl_s,
-            anomalies,
-            ..
-        } = draws;
+        let Draws { mut rng, anomaly_rng, timing, base_to_bowl_s, anomalies, .. } = draws;
         let realism = &spec.realism;
         let ids = scene.ids.clone();
         let mut data = MjData::new(model);
@@ -151,16 +119,7 @@ impl<'m> Episode<'m> {
         data.forward();
         // The signals' frame: the arm's base link (the PR2's torso).
         let world_from_base = world_from_site(&data, ids.base_site);
-        let setup = RobotSetup {
-            scene,
-            spec,
-            timing: &timing,
-            base_to_bowl_s,
-            world_from_base,
-            control_every,
-            dt_s,
-            start,
-        };
+        let setup = RobotSetup { scene, spec, timing: &timing, base_to_bowl_s, world_from_base, control_every, dt_s, start };
         // The arm's own model when the scene has it (the same solutions, faster).
         let (ik_model, ik_ids) = scene.ik_model(&spec.utensil).map_or_else(|| (model, (&ids).into()), |(m, i)| (m, i.clone()));
         let ik = IkSolver::new(ik_model, ik_ids, IkParams::default(), scene.robot.file.task.rest_posture_rad);
@@ -177,13 +136,7 @@ impl<'m> Episode<'m> {
             anomalies,
             control_clock,
             record_clock,
-            recorder: Recorder::new(
-                spec.execution_id,
-                world_from_base,
-                nominal_mouth_m,
-                settle_residual_m,
-                n_steps / record_every + 1,
-            ),
+            recorder: Recorder::new(spec.execution_id, world_from_base, nominal_mouth_m, settle_residual_m, n_steps / record_every + 1),
             rng,
             anomaly_rng,
             dt_s,
@@ -223,10 +176,7 @@ impl RobotSetup<'_> {
         let start = ik.forward(&q);
         let food = food(model, spec, data, ids.food);
         let shoulder_m = (self.world_from_base * Point3::from(scene.robot.shoulder_m())).coords;
-        let bowl = BowlMap {
-            centre_m: food.centre_m,
-            half_height_m: food.half_height_m,
-        };
+        let bowl = BowlMap { centre_m: food.centre_m, half_height_m: food.half_height_m };
         let task = feeding_task(scene, spec, self.timing, self.base_to_bowl_s, &bowl, shoulder_m, start);
         let limits = spec.realism.is_real(Part::Planning).then(|| velocity_limits(scene));
         let arm = Arm::new(ik, q, self.control_every, self.dt_s, scene.servo_lead_s(), limits);
@@ -243,10 +193,7 @@ impl RobotSetup<'_> {
         }
         let task = &self.scene.robot.file.task;
         let home_m = Vector3::from(task.home_m) + Vector3::x() * self.spec.utensil.length_m;
-        let home = Pose {
-            position_m: (self.world_from_base * Point3::from(home_m)).coords,
-            rotation: self.world_from_base.rotation,
-        };
+        let home = Pose { position_m: (self.world_from_base * Point3::from(home_m)).coords, rotation: self.world_from_base.rotation };
         let mut q = task.rest_posture_rad;
         let settle = ik.solve_for(&mut q, &home, 200);
         (q, settle)
@@ -256,12 +203,7 @@ impl RobotSetup<'_> {
 /// The food in the bowl: lower for each earlier scoop of a planning robot's session.
 fn food(model: &MjModel, spec: &ExecutionSpec, data: &MjData<&MjModel>, site: usize) -> Food {
     let centre_m = Vector3::from(data.site_xpos()[site]);
-    let mut food = Food::new(
-        centre_m,
-        model.site_size()[site],
-        spec.food.mass_kg,
-        spec.food.viscosity_ns_per_m,
-    );
+    let mut food = Food::new(centre_m, model.site_size()[site], spec.food.mass_kg, spec.food.viscosity_ns_per_m);
     if spec.realism.is_real(Part::Planning) {
         let density = spec.realism.planning.food_density_kg_per_m3;
         let area_m2 = std::f64::consts::PI * food.radius_m * food.radius_m;
@@ -285,25 +227,13 @@ fn feeding_task(
 ) -> Box<dyn Task> {
     let planning = spec.realism.is_real(Part::Planning).then_some(spec.realism.planning);
     let start_latency_s = timing.to_bowl_s - base_to_bowl_s;
-    let to_bowl = planning.map_or(ToBowl::Fixed(timing.to_bowl_s), |p| {
-        ToBowl::AtSpeed(start_latency_s.max(0.0), p.transport_speed_m_per_s)
-    });
-    let scoop = ScoopTiming {
-        to_bowl,
-        dip_s: timing.dip_s,
-        drag_s: timing.drag_s,
-        lift_s: timing.lift_s,
-    };
+    let to_bowl =
+        planning.map_or(ToBowl::Fixed(timing.to_bowl_s), |p| ToBowl::AtSpeed(start_latency_s.max(0.0), p.transport_speed_m_per_s));
+    let scoop = ScoopTiming { to_bowl, dip_s: timing.dip_s, drag_s: timing.drag_s, lift_s: timing.lift_s };
     let mut plan = Plan::default();
     let lift = plan_scoop(&mut plan, bowl, shoulder_m, start, &scoop);
     let nominal_mouth_m = Vector3::from(scene.nominal_mouth_m);
-    let course = Course::new(
-        plan,
-        lift,
-        timing,
-        planning.map(|p| p.transport_speed_m_per_s),
-        nominal_mouth_m,
-    );
+    let course = Course::new(plan, lift, timing, planning.map(|p| p.transport_speed_m_per_s), nominal_mouth_m);
     match planning {
         None => Box::new(ScriptedTask::new(course, *timing)),
         Some(p) => Box::new(PlanningTask::new(course, *timing, p)),
@@ -312,14 +242,7 @@ fn feeding_task(
 
 /// The joints' velocity limits the planning robot's controller keeps to, rad/s.
 fn velocity_limits(scene: &Scene) -> [f64; 7] {
-    std::array::from_fn(|i| {
-        scene
-            .robot
-            .chain
-            .joints
-            .get(i)
-            .map_or(f64::INFINITY, |j| j.velocity_rad_per_s)
-    })
+    std::array::from_fn(|i| scene.robot.chain.joints.get(i).map_or(f64::INFINITY, |j| j.velocity_rad_per_s))
 }
 
 /// The control and record loops' clocks: exact, or late by the clock's jitter.
@@ -354,19 +277,13 @@ fn sensors(spec: &ExecutionSpec) -> Box<dyn SensorSuite> {
 fn person(spec: &ExecutionSpec, rng: &mut ChaCha8Rng) -> (Box<dyn PersonModel>, f64) {
     let realism = &spec.realism;
     if !realism.is_real(Part::People) {
-        return (
-            Box::new(ScriptedPerson::new(Person::new(spec.participant.clone(), rng))),
-            1.0,
-        );
+        return (Box::new(ScriptedPerson::new(Person::new(spec.participant.clone(), rng))), 1.0);
     }
     let traits = spec.participant.traits.times(spec.session.traits);
     let behaviour = Behaviour::new(realism.person, &realism.people, traits, realism_rng(spec, 4));
     let take: Take = behaviour.take();
     let person = Person::new(take.participant(&spec.participant), rng).with_retake(take.retake);
-    (
-        Box::new(RealPerson::new(person, behaviour, realism.microphone.sensitivity_dbfs)),
-        take.spoonful,
-    )
+    (Box::new(RealPerson::new(person, behaviour, realism.microphone.sensitivity_dbfs)), take.spoonful)
 }
 
 /// The execution's facts known before it runs (the rest come from the recorder).

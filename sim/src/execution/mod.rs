@@ -147,9 +147,7 @@ impl Episode<'_> {
             let t = step as f64 * self.dt_s;
             let seen = self.sensors.observation(t, &self.world);
             self.controller.replan(&seen, &mut self.anomalies);
-            let fresh = self
-                .sensors
-                .on_physics_step(t, &self.world, self.anomalies.occlusion(t));
+            let fresh = self.sensors.on_physics_step(t, &self.world, self.anomalies.occlusion(t));
             self.controller.see_mouth(fresh);
             if self.control_clock.due(step) {
                 let residual = self.controller.tick(step, t, &self.anomalies);
@@ -158,15 +156,12 @@ impl Episode<'_> {
             }
             if self.record_clock.due(step) {
                 let occlusion = self.anomalies.occlusion(t);
-                let fresh = self
-                    .sensors
-                    .on_record_tick(&self.world, occlusion, &mut self.rng, &mut self.anomaly_rng);
+                let fresh = self.sensors.on_record_tick(&self.world, occlusion, &mut self.rng, &mut self.anomaly_rng);
                 self.controller.see_mouth(fresh);
                 self.record(t, observer.as_deref_mut())?;
             }
             self.world.command_arm(self.controller.servo(step));
-            self.world
-                .apply_food_forces(self.person.lips(), self.person.take_duration_s(), t);
+            self.world.apply_food_forces(self.person.lips(), self.person.take_duration_s(), t);
             self.anomalies.forces(t, &mut self.world);
             if let Some(observer) = observer.as_deref_mut() {
                 observer.physics_step(&self.world.data);
@@ -186,10 +181,7 @@ impl Episode<'_> {
     /// world do, and the utensil's contacts are noted.
     fn act_person(&mut self, t: f64) {
         let tip_to_mouth_m = (self.world.tip_m() - self.world.mouth_m()).norm();
-        let view = PersonView {
-            tip_to_mouth_m,
-            dt_s: 1.0 / CONTROL_HZ,
-        };
+        let view = PersonView { tip_to_mouth_m, dt_s: 1.0 / CONTROL_HZ };
         let PersonCommand { mut head, mut lips } = self.person.act(t, &view, &mut self.rng);
         self.anomalies.person(t, &mut head, &mut lips);
         self.anomalies.world(t, &mut self.world);
@@ -209,8 +201,7 @@ impl Episode<'_> {
         let estimate_m = self.sensors.observation(t, &self.world).mouth_m;
         let mut signals = self.recorder.ideal_signals(&self.world, sound, estimate_m);
         self.sensors.measure(&mut signals);
-        self.recorder
-            .record(t, self.controller.phase(), signals, &self.world, estimate_m, observer)
+        self.recorder.record(t, self.controller.phase(), signals, &self.world, estimate_m, observer)
     }
 
     /// The recorded execution and where the arm ended.
@@ -224,11 +215,7 @@ impl Episode<'_> {
             behaviour.insert("hold_s".to_string(), hold);
         }
         let label = self.anomalies.label();
-        let end = if label.is_anomalous() {
-            ArmStart::Home
-        } else {
-            ArmStart::At { q_rad: self.world.arm_q_rad() }
-        };
+        let end = if label.is_anomalous() { ArmStart::Home } else { ArmStart::At { q_rad: self.world.arm_q_rad() } };
         let execution = self.recorder.finish(&self.world, self.info, behaviour, label);
         Simulated { execution, end }
     }

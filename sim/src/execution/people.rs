@@ -93,13 +93,7 @@ impl RealPerson {
     /// `person` behaving as `behaviour` says, heard by a microphone of `sensitivity_dbfs`.
     pub fn new(person: Person, behaviour: Behaviour, sensitivity_dbfs: f64) -> Self {
         let take = behaviour.take();
-        RealPerson {
-            person,
-            behaviour,
-            take,
-            sensitivity_dbfs,
-            last_tip_to_mouth_m: None,
-        }
+        RealPerson { person, behaviour, take, sensitivity_dbfs, last_tip_to_mouth_m: None }
     }
 
     /// Leans toward a spoon due within [`LEAN_S`] at the speed it closes in, or held near.
@@ -111,11 +105,7 @@ impl RealPerson {
             Lips::Arrived { .. } | Lips::Closed { .. } => Lean::Hold,
             Lips::Waiting if closing_m_per_s > RECEDING_M_PER_S => {
                 let due = d - TAKE_RADIUS_M <= closing_m_per_s.max(0.0) * LEAN_S;
-                if due || d <= HELD_NEAR_M {
-                    Lean::Toward
-                } else {
-                    Lean::Back
-                }
+                if due || d <= HELD_NEAR_M { Lean::Toward } else { Lean::Back }
             }
             _ => Lean::Back,
         }

@@ -39,19 +39,9 @@ impl Recorder {
         settle_residual_m: f64,
         capacity: usize,
     ) -> Self {
-        let diag = Diagnostics {
-            min_tip_mouth_m: f64::INFINITY,
-            max_contact_n: 0.0,
-            lip_contact: false,
-            max_ik_residual_m: settle_residual_m,
-        };
-        Recorder {
-            execution_id,
-            world_from_base,
-            nominal_mouth_m,
-            samples: Vec::with_capacity(capacity),
-            diag,
-        }
+        let diag =
+            Diagnostics { min_tip_mouth_m: f64::INFINITY, max_contact_n: 0.0, lip_contact: false, max_ik_residual_m: settle_residual_m };
+        Recorder { execution_id, world_from_base, nominal_mouth_m, samples: Vec::with_capacity(capacity), diag }
     }
 
     /// Notes a control tick's IK residual, m.
@@ -73,11 +63,7 @@ impl Recorder {
     /// The signals the ideal sensors give now with `sound` and the robot's mouth estimate.
     pub fn ideal_signals(&self, world: &World<'_>, sound: f64, estimate_m: Option<Vector3<f64>>) -> [f64; N_SIGNALS] {
         let in_base = |p: Vector3<f64>| self.world_from_base.inverse_transform_point(&Point3::from(p)).coords;
-        world.signals(
-            sound,
-            in_base(world.tip_m()),
-            in_base(estimate_m.unwrap_or(self.nominal_mouth_m)),
-        )
+        world.signals(sound, in_base(world.tip_m()), in_base(estimate_m.unwrap_or(self.nominal_mouth_m)))
     }
 
     /// Records a sample at `t_s` in `phase`, showing it to `observer`.
@@ -94,19 +80,10 @@ impl Recorder {
             return Err(SimError::Diverged {
                 execution_id: self.execution_id,
                 time_s: t_s,
-                what: format!(
-                    "signal {} is {}",
-                    feedlab_dataset::channels::SIGNALS[bad].name,
-                    signals[bad]
-                ),
+                what: format!("signal {} is {}", feedlab_dataset::channels::SIGNALS[bad].name, signals[bad]),
             });
         }
-        self.samples.push(Sample {
-            time_s: t_s,
-            phase,
-            signals,
-            features: None,
-        });
+        self.samples.push(Sample { time_s: t_s, phase, signals, features: None });
         if let (Some(observer), Some(sample)) = (observer, self.samples.last()) {
             let sensor = site_rotation(&world.data.site_xmat()[world.ids.ft_site]);
             let force_world = sensor * Vector3::new(signals[1], signals[2], signals[3]);
@@ -124,13 +101,7 @@ impl Recorder {
 
     /// The finished execution: the features over the feeding window, the diagnostics and
     /// `label`.
-    pub fn finish(
-        mut self,
-        world: &World<'_>,
-        mut info: ExecutionInfo,
-        behaviour: BTreeMap<String, f64>,
-        label: Label,
-    ) -> Execution {
+    pub fn finish(mut self, world: &World<'_>, mut info: ExecutionInfo, behaviour: BTreeMap<String, f64>, label: Label) -> Execution {
         add_features(&mut self.samples);
         let warnings: i32 = world.data.warning().iter().map(|w| w.number).sum();
         info.min_tip_mouth_distance_m = self.diag.min_tip_mouth_m;
@@ -139,11 +110,7 @@ impl Recorder {
         info.max_ik_residual_m = self.diag.max_ik_residual_m;
         info.mujoco_warnings = warnings.max(0) as u32;
         info.behaviour = behaviour;
-        Execution {
-            info,
-            label,
-            samples: self.samples,
-        }
+        Execution { info, label, samples: self.samples }
     }
 }
 

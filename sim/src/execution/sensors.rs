@@ -7,9 +7,7 @@ use crate::camera::{Camera, CameraParams};
 use crate::controller::Observation;
 use crate::ik::site_rotation;
 use crate::microphone::{Microphone, Sound};
-use crate::sensors::{
-    force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera, mouth_camera::MouthCamera, room::Room,
-};
+use crate::sensors::{force_torque::ForceTorque, joint_effort::JointEffort, mouth_camera, mouth_camera::MouthCamera, room::Room};
 use feedlab_dataset::channels::N_SIGNALS;
 use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
@@ -56,10 +54,7 @@ pub struct IdealSensors {
 
 impl Default for IdealSensors {
     fn default() -> Self {
-        IdealSensors {
-            camera: Camera::new(CameraParams::default()),
-            microphone: Microphone::new(MIC_FLOOR_COUNTS),
-        }
+        IdealSensors { camera: Camera::new(CameraParams::default()), microphone: Microphone::new(MIC_FLOOR_COUNTS) }
     }
 }
 
@@ -85,11 +80,7 @@ impl SensorSuite for IdealSensors {
     }
 
     fn observation(&self, t_s: f64, world: &World<'_>) -> Observation {
-        Observation {
-            t_s,
-            ft_n: world.ft_n(),
-            mouth_m: self.camera.estimate(),
-        }
+        Observation { t_s, ft_n: world.ft_n(), mouth_m: self.camera.estimate() }
     }
 
     fn room_sounds(&mut self, _t_s: f64, _out: &mut Vec<Sound>) {}
@@ -132,22 +123,12 @@ impl SensorSuite for RealSensors {
         fresh
     }
 
-    fn on_record_tick(
-        &mut self,
-        _: &World<'_>,
-        _: Occlusion,
-        _: &mut ChaCha8Rng,
-        _: &mut ChaCha8Rng,
-    ) -> Option<Vector3<f64>> {
+    fn on_record_tick(&mut self, _: &World<'_>, _: Occlusion, _: &mut ChaCha8Rng, _: &mut ChaCha8Rng) -> Option<Vector3<f64>> {
         None
     }
 
     fn observation(&self, t_s: f64, _world: &World<'_>) -> Observation {
-        Observation {
-            t_s,
-            ft_n: self.ft.latest_n(),
-            mouth_m: self.camera.estimate(),
-        }
+        Observation { t_s, ft_n: self.ft.latest_n(), mouth_m: self.camera.estimate() }
     }
 
     fn room_sounds(&mut self, t_s: f64, out: &mut Vec<Sound>) {

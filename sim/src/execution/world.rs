@@ -30,15 +30,7 @@ pub struct Food {
 impl Food {
     /// Food of `mass_kg` a spoonful and `viscosity`, in the volume the scene's food site marks.
     pub fn new(centre_m: Vector3<f64>, size: [f64; 3], mass_kg: f64, viscosity: f64) -> Self {
-        Food {
-            centre_m,
-            radius_m: size[0],
-            half_height_m: size[1],
-            mass_kg,
-            viscosity,
-            was_in: false,
-            loaded_kg: 0.0,
-        }
+        Food { centre_m, radius_m: size[0], half_height_m: size[1], mass_kg, viscosity, was_in: false, loaded_kg: 0.0 }
     }
 }
 
@@ -65,13 +57,7 @@ pub struct World<'m> {
 impl<'m> World<'m> {
     /// The world of `data` with `food` in the bowl.
     pub fn new(data: MjData<&'m MjModel>, ids: SceneIds, food: Food) -> Self {
-        World {
-            data,
-            ids,
-            food,
-            contact_since_sample_n: 0.0,
-            last_contact_n: 0.0,
-        }
+        World { data, ids, food, contact_since_sample_n: 0.0, last_contact_n: 0.0 }
     }
 
     /// The true mouth target, world, m.
@@ -127,26 +113,14 @@ impl<'m> World<'m> {
     pub fn sounds(&mut self, out: &mut Vec<Sound>) {
         let rise = self.contact_since_sample_n - self.last_contact_n;
         if rise > 0.02 {
-            out.push(Sound::Impact {
-                amplitude: (900.0 * rise).min(20_000.0),
-                frequency_hz: 1_800.0,
-                decay_s: 0.012,
-            });
+            out.push(Sound::Impact { amplitude: (900.0 * rise).min(20_000.0), frequency_hz: 1_800.0, decay_s: 0.012 });
         }
         self.last_contact_n = self.contact_since_sample_n;
         self.contact_since_sample_n = 0.0;
-        let arm_speed: f64 = self
-            .ids
-            .arm_dof
-            .iter()
-            .map(|&d| self.data.qvel()[d].powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let arm_speed: f64 = self.ids.arm_dof.iter().map(|&d| self.data.qvel()[d].powi(2)).sum::<f64>().sqrt();
         out.push(Sound::Noise { rms: 60.0 * arm_speed });
         if in_food(&self.food, &self.data, self.ids.spoon_bowl) {
-            let v = self
-                .data
-                .object_velocity(MjtObjBase::mjOBJ_SITE, self.ids.spoon_bowl, false);
+            let v = self.data.object_velocity(MjtObjBase::mjOBJ_SITE, self.ids.spoon_bowl, false);
             let speed = (v[3] * v[3] + v[4] * v[4] + v[5] * v[5]).sqrt();
             out.push(Sound::Noise { rms: 4_000.0 * speed });
         }
@@ -183,10 +157,7 @@ fn utensil_contacts<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     utensil: &[usize; 2],
     lips: &[usize; 2],
 ) -> UtensilContact {
-    let mut out = UtensilContact {
-        total_n: 0.0,
-        lips: false,
-    };
+    let mut out = UtensilContact { total_n: 0.0, lips: false };
     for (i, c) in data.contact().iter().enumerate() {
         let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
         let ours = utensil.contains(&g1) || utensil.contains(&g2);
@@ -201,11 +172,7 @@ fn utensil_contacts<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
     out
 }
 
-fn in_food<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(
-    food: &Food,
-    data: &MjData<M>,
-    bowl_site: usize,
-) -> bool {
+fn in_food<M: mujoco_rs::wrappers::mj_model::traits::ModelType>(food: &Food, data: &MjData<M>, bowl_site: usize) -> bool {
     let p = Vector3::from(data.site_xpos()[bowl_site]);
     let d = p - food.centre_m;
     d.xy().norm() < food.radius_m && d.z.abs() < food.half_height_m

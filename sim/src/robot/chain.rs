@@ -160,7 +160,12 @@ impl Chain {
                     });
                     pending = Isometry3::identity();
                 }
-                _ => return Err((format!("joint {}", joint.name), format!("is {:?}: an arm's chain has revolute (or continuous) and fixed joints only", joint.joint_type))),
+                _ => {
+                    return Err((
+                        format!("joint {}", joint.name),
+                        format!("is {:?}: an arm's chain has revolute (or continuous) and fixed joints only", joint.joint_type),
+                    ));
+                }
             }
         }
         Ok(Chain { base: base_body, root_from_base, base_link: base.to_string(), joints, last_from_flange: pending })
@@ -186,9 +191,10 @@ fn static_base(robot: &urdf_rs::Robot, base: &str) -> Result<(Body, Isometry3<f6
         return Err(("robot".into(), format!("has {} root links ({}): a URDF is one tree", roots.len(), roots.join(", "))));
     };
     let (body, frames) = merged(robot, root, false).map_err(|problem| (format!("link {root}"), problem))?;
-    let root_from_base = frames.get(base).copied().ok_or_else(|| {
-        (format!("link {base}"), format!("is not fixed to the URDF's root `{root}`: the arm's base must stand still"))
-    })?;
+    let root_from_base = frames
+        .get(base)
+        .copied()
+        .ok_or_else(|| (format!("link {base}"), format!("is not fixed to the URDF's root `{root}`: the arm's base must stand still")))?;
     Ok((body, root_from_base))
 }
 
@@ -218,7 +224,11 @@ fn shapes_of(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Vec<Shape>,
             Geometry::Cylinder { radius_m, half_length_m } | Geometry::Capsule { radius_m, half_length_m } => vec![radius_m, half_length_m],
             Geometry::Sphere { radius_m } => vec![radius_m],
         };
-        if sizes.iter().all(|v| v.is_finite() && *v > 0.0) { Ok(g) } else { Err(format!("has a shape of size {sizes:?}: sizes must be > 0")) }
+        if sizes.iter().all(|v| v.is_finite() && *v > 0.0) {
+            Ok(g)
+        } else {
+            Err(format!("has a shape of size {sizes:?}: sizes must be > 0"))
+        }
     };
     for c in &link.collision {
         let g = sized(geometry(&c.geometry)?)?;
@@ -234,7 +244,8 @@ fn shapes_of(link: &urdf_rs::Link, frame: &Isometry3<f64>) -> Result<Vec<Shape>,
 
 /// `link` merged with the links fixed below it, and each merged link's frame in it.
 fn merged(robot: &urdf_rs::Robot, link: &str, needs_mass: bool) -> Result<(Body, BTreeMap<String, Isometry3<f64>>), String> {
-    let find = |name: &str| robot.links.iter().find(|l| l.name == name).ok_or_else(|| format!("`{name}` is named by a joint but is not a link"));
+    let find =
+        |name: &str| robot.links.iter().find(|l| l.name == name).ok_or_else(|| format!("`{name}` is named by a joint but is not a link"));
     let mut links = vec![(link.to_string(), Isometry3::identity())];
     let mut i = 0;
     while let Some((name, frame)) = links.get(i).cloned() {

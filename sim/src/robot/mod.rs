@@ -161,21 +161,31 @@ impl Robot {
         check_values(&file).map_err(|(element, problem)| bad(&element, problem))?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&file.urdf);
         let urdf_text = std::fs::read_to_string(&urdf_path).map_err(|error| SimError::Io { path: urdf_path.clone(), error })?;
-        let urdf = urdf_rs::read_from_string(&urdf_text)
-            .map_err(|e| SimError::Robot { path: urdf_path.clone(), element: "robot".into(), problem: format!("not a readable URDF ({e})") })?;
+        let urdf = urdf_rs::read_from_string(&urdf_text).map_err(|e| SimError::Robot {
+            path: urdf_path.clone(),
+            element: "robot".into(),
+            problem: format!("not a readable URDF ({e})"),
+        })?;
         for (key, link) in [("base_link", &file.base_link), ("flange_link", &file.flange_link)] {
             if !urdf.links.iter().any(|l| &l.name == link) {
                 return Err(bad(key, format!("`{link}` is not a link of {}", urdf_path.display())));
             }
         }
-        let chain = Chain::between(&urdf, &file.base_link, &file.flange_link)
-            .map_err(|(element, problem)| SimError::Robot { path: urdf_path.clone(), element, problem })?;
+        let chain = Chain::between(&urdf, &file.base_link, &file.flange_link).map_err(|(element, problem)| SimError::Robot {
+            path: urdf_path.clone(),
+            element,
+            problem,
+        })?;
         if chain.joints.len() != ARM_DOF {
             let names: Vec<&str> = chain.joints.iter().map(|j| j.name.as_str()).collect();
             return Err(SimError::Robot {
                 path: urdf_path.clone(),
                 element: format!("chain {} -> {}", file.base_link, file.flange_link),
-                problem: format!("an arm needs {ARM_DOF} revolute joints from base to flange, found {} ({})", names.len(), names.join(", ")),
+                problem: format!(
+                    "an arm needs {ARM_DOF} revolute joints from base to flange, found {} ({})",
+                    names.len(),
+                    names.join(", ")
+                ),
             });
         }
         check_fit(&file, &chain, &urdf_path).map_err(|(in_urdf, element, problem)| SimError::Robot {
@@ -210,7 +220,11 @@ fn check_fit(file: &RobotFile, chain: &Chain, urdf_path: &Path) -> Result<(), (b
     let forearm = &file.task.forearm;
     let named = |s: &Shape| s.collides && s.name.as_deref() == Some(forearm.as_str());
     if !chain.joints.iter().any(|j| j.body.shapes.iter().any(named)) {
-        return Err((false, "task.forearm".into(), format!("`{forearm}` is not the name of a collision shape of the arm in {}", urdf_path.display())));
+        return Err((
+            false,
+            "task.forearm".into(),
+            format!("`{forearm}` is not the name of a collision shape of the arm in {}", urdf_path.display()),
+        ));
     }
     if let Some(j) = chain.joints.iter().find(|j| !(j.effort_nm.is_finite() && j.effort_nm > 0.0)) {
         return Err((true, format!("joint {}", j.name), format!("limit effort {}: its servo needs a torque limit > 0", j.effort_nm)));

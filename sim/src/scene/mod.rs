@@ -162,7 +162,16 @@ impl Scene {
             data.forward();
             data.site_xpos()[ids.mouth]
         };
-        Ok(Scene { model, path: path.to_path_buf(), robot, ids, variants: BTreeMap::new(), arm_variants: BTreeMap::new(), nominal_mouth_m, contacts })
+        Ok(Scene {
+            model,
+            path: path.to_path_buf(),
+            robot,
+            ids,
+            variants: BTreeMap::new(),
+            arm_variants: BTreeMap::new(),
+            nominal_mouth_m,
+            contacts,
+        })
     }
 
     fn resolve(model: &MjModel, path: &Path, robot: &Robot) -> Result<SceneIds, SimError> {

@@ -42,8 +42,10 @@ pub struct Mount {
 pub fn mounts(contacts: &ContactsSpec) -> Vec<Mount> {
     let face = contacts.stiffness_n_per_m(contacts.face_modulus_pa);
     let hand = contacts.stiffness_n_per_m(contacts.hand_modulus_pa);
-    let mut out: Vec<Mount> =
-        FACE_GEOMS.iter().map(|&geom| Mount { geom, body: "head", stiffness_n_per_m: face, thickness_m: contacts.face_thickness_m }).collect();
+    let mut out: Vec<Mount> = FACE_GEOMS
+        .iter()
+        .map(|&geom| Mount { geom, body: "head", stiffness_n_per_m: face, thickness_m: contacts.face_thickness_m })
+        .collect();
     out.push(Mount { geom: HAND_GEOM, body: "hand", stiffness_n_per_m: hand, thickness_m: contacts.hand_thickness_m });
     out
 }

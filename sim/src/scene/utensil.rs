@@ -53,15 +53,26 @@ pub fn add_utensil(spec: &mut MjSpec, scene: &Path, robot: &Robot, flange: &Flan
     head.with_mass(head_mass).with_ipos([bowl_half[0], 0.0, 0.0]).with_inertia([plate + 1e-9; 3]).set_explicitinertial(true);
     let neck = head.add_joint().with_name("utensil_flex");
     neck.set_type(MjtJoint::mjJNT_HINGE);
-    neck.with_axis([0.0, 1.0, 0.0]).with_range([-0.6, 0.6]).with_stiffness([NOMINAL_NECK_STIFFNESS_NM_PER_RAD, 0.0, 0.0]).with_damping([0.002, 0.0, 0.0]);
+    neck.with_axis([0.0, 1.0, 0.0])
+        .with_range([-0.6, 0.6])
+        .with_stiffness([NOMINAL_NECK_STIFFNESS_NM_PER_RAD, 0.0, 0.0])
+        .with_damping([0.002, 0.0, 0.0]);
     neck.set_limited(MjtLimited::mjLIMITED_TRUE);
     neck.set_armature(0.0001);
     let bowl = head.add_geom_with_class(UTENSIL_CLASS).map_err(class)?;
     bowl.set_name("utensil_bowl").map_err(|_| missing("unique geom name", "utensil_bowl"))?;
     bowl.set_type(MjtGeomBase::mjGEOM_BOX);
     bowl.with_pos([bowl_half[0], 0.0, 0.0]).with_size(bowl_half);
-    head.add_site().with_name("spoon_bowl").with_pos([bowl_half[0], 0.0, 0.006]).with_size([0.006, 0.0, 0.0]).with_rgba([1.0, 1.0, 0.0, 1.0]);
-    head.add_site().with_name("spoon_tip").with_pos([2.0 * bowl_half[0], 0.0, 0.0]).with_size([0.005, 0.0, 0.0]).with_rgba([1.0, 0.0, 0.0, 1.0]);
+    head.add_site()
+        .with_name("spoon_bowl")
+        .with_pos([bowl_half[0], 0.0, 0.006])
+        .with_size([0.006, 0.0, 0.0])
+        .with_rgba([1.0, 1.0, 0.0, 1.0]);
+    head.add_site()
+        .with_name("spoon_tip")
+        .with_pos([2.0 * bowl_half[0], 0.0, 0.0])
+        .with_size([0.005, 0.0, 0.0])
+        .with_rgba([1.0, 0.0, 0.0, 1.0]);
 
     for (name, kind) in [("ft_force", MjtSensor::mjSENS_FORCE), ("ft_torque", MjtSensor::mjSENS_TORQUE)] {
         let sensor = spec.add_sensor().with_name(name);

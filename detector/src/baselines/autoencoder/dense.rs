@@ -56,7 +56,14 @@ pub(crate) fn forward(rows: usize, x: &[f32], layers: &[Layer]) -> Vec<Vec<f32>>
 
 /// Each layer's gradients, and `x`'s when `need_x`, for `d_out = dL/d(the stack's
 /// output)`; `outputs` are [`forward`]'s.
-pub(crate) fn backward(rows: usize, x: &[f32], layers: &[Layer], outputs: &[Vec<f32>], mut d_out: Vec<f32>, need_x: bool) -> (Vec<LayerGrads>, Option<Vec<f32>>) {
+pub(crate) fn backward(
+    rows: usize,
+    x: &[f32],
+    layers: &[Layer],
+    outputs: &[Vec<f32>],
+    mut d_out: Vec<f32>,
+    need_x: bool,
+) -> (Vec<LayerGrads>, Option<Vec<f32>>) {
     let mut grads = Vec::with_capacity(layers.len());
     for (i, layer) in layers.iter().enumerate().rev() {
         if layer.tanh {
@@ -68,7 +75,16 @@ pub(crate) fn backward(rows: usize, x: &[f32], layers: &[Layer], outputs: &[Vec<
         grads.push(LayerGrads { weight, bias: column_sums(&d_out, layer.outputs) });
         if i > 0 || need_x {
             let mut d_in = vec![0.0f32; rows * layer.inputs];
-            gemm(rows, layer.inputs, layer.outputs, &mut d_in, layer.inputs, false, (&d_out, layer.outputs, 1), (layer.weight, 1, layer.outputs));
+            gemm(
+                rows,
+                layer.inputs,
+                layer.outputs,
+                &mut d_in,
+                layer.inputs,
+                false,
+                (&d_out, layer.outputs, 1),
+                (layer.weight, 1, layer.outputs),
+            );
             d_out = d_in;
         }
     }

@@ -16,12 +16,12 @@ use burn::prelude::*;
 
 use super::nn::{Samples, batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
-use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
+use crate::window_source::WindowSource;
 
 #[derive(Module, Debug)]
 struct Net {
@@ -67,7 +67,12 @@ pub struct Autoencoder {
 
 impl Autoencoder {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<Autoencoder, DetectorError> {
+    pub fn fit(
+        train_set: &[RawWindow],
+        pretrain: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &BaselineConfig,
+    ) -> Result<Autoencoder, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let width = train_w.width();

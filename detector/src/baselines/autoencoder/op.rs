@@ -44,7 +44,17 @@ pub trait AutoencoderBackend: Backend {
         output_weight: FloatTensor<Self>,
         output_bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
-        let call = Call::<Self>::read([x, encode_weight, encode_bias, latent_weight, latent_bias, decode_weight, decode_bias, output_weight, output_bias]);
+        let call = Call::<Self>::read([
+            x,
+            encode_weight,
+            encode_bias,
+            latent_weight,
+            latent_bias,
+            decode_weight,
+            decode_bias,
+            output_weight,
+            output_bias,
+        ]);
         let outputs = dense::forward(call.rows(), &call.x, &call.layers());
         call.tensor(call.squared_error(&outputs), call.x_shape.clone())
     }
@@ -122,7 +132,8 @@ impl<B: Backend> Backward<B, 9> for SquaredError {
             d_x.iter_mut().zip(&d_y).for_each(|(v, d)| *v -= d);
             grads.register::<B>(node.id, call.tensor(d_x, call.x_shape.clone()));
         }
-        let values = layer_grads.into_iter().zip(&call.params).flat_map(|(g, (_, _, dims))| [(g.weight, dims.to_vec()), (g.bias, vec![dims[1]])]);
+        let values =
+            layer_grads.into_iter().zip(&call.params).flat_map(|(g, (_, _, dims))| [(g.weight, dims.to_vec()), (g.bias, vec![dims[1]])]);
         for (parent, (values, shape)) in params.into_iter().zip(values) {
             if let Some(node) = parent {
                 grads.register::<B>(node.id, call.tensor(values, shape));

@@ -18,13 +18,13 @@ use burn::prelude::*;
 
 use super::nn::{Samples, batch, train};
 use super::{Baseline, BaselineConfig, prepare, sequences, sliding_windows, window_split};
-use crate::window_source::WindowSource;
 use crate::backend::{self, to_vec};
 use crate::channels::{ChannelSet, RawWindow};
 use crate::error::DetectorError;
 use crate::lstm::FusedLstm;
 use crate::method::StepMargins;
 use crate::preprocess::Preprocessor;
+use crate::window_source::WindowSource;
 
 #[derive(Module, Debug)]
 struct Net {
@@ -86,7 +86,12 @@ pub struct EncDecAd {
 
 impl EncDecAd {
     /// Fits on the normal windows of the training and pre-training data.
-    pub fn fit(train_set: &[RawWindow], pretrain: &dyn WindowSource, channels: &ChannelSet, config: &BaselineConfig) -> Result<EncDecAd, DetectorError> {
+    pub fn fit(
+        train_set: &[RawWindow],
+        pretrain: &dyn WindowSource,
+        channels: &ChannelSet,
+        config: &BaselineConfig,
+    ) -> Result<EncDecAd, DetectorError> {
         let prepared = prepare(train_set, pretrain, channels, config)?;
         let (train_w, valid_w) = window_split(&prepared, config);
         let d = channels.len();
@@ -101,7 +106,9 @@ impl EncDecAd {
         each_newest_error(&net, &valid_w, &plain, &mut |e| sum.iter_mut().zip(e).for_each(|(s, v)| *s += v))?;
         let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
         let mut spread = vec![0.0; d];
-        each_newest_error(&net, &valid_w, &plain, &mut |e| spread.iter_mut().zip(e).zip(&mean).for_each(|((s, v), m)| *s += (v - m).powi(2)))?;
+        each_newest_error(&net, &valid_w, &plain, &mut |e| {
+            spread.iter_mut().zip(e).zip(&mean).for_each(|((s, v), m)| *s += (v - m).powi(2))
+        })?;
         let variance = spread.iter().map(|s| (s / n).max(1e-8)).collect();
         Ok(EncDecAd { preprocessor: prepared.preprocessor, net, mean, variance })
     }
@@ -134,10 +141,8 @@ impl Baseline for EncDecAd {
         let mut out = Vec::with_capacity(inputs.len());
         for ((time_s, rows), e) in sequences(&self.preprocessor, inputs)?.into_iter().zip(inputs) {
             let errors = newest_errors(&self.net, &sliding_windows(&rows, self.net.window), &device)?;
-            let margin = errors
-                .iter()
-                .map(|v| v.iter().enumerate().map(|(c, x)| (x - self.mean[c]).powi(2) / self.variance[c]).sum())
-                .collect();
+            let margin =
+                errors.iter().map(|v| v.iter().enumerate().map(|(c, x)| (x - self.mean[c]).powi(2) / self.variance[c]).sum()).collect();
             out.push(StepMargins { execution_id: e.id, time_s, margin });
         }
         Ok(out)

@@ -43,7 +43,17 @@ pub trait EncDecBackend: Backend {
         output: FloatTensor<Self>,
         output_bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
-        let call = Call::<Self>::read([x, encoder_input, encoder_recurrent, encoder_bias, decoder_input, decoder_recurrent, decoder_bias, output, output_bias]);
+        let call = Call::<Self>::read([
+            x,
+            encoder_input,
+            encoder_recurrent,
+            encoder_bias,
+            decoder_input,
+            decoder_recurrent,
+            decoder_bias,
+            output,
+            output_bias,
+        ]);
         let error = reconstruction::error(call.shape, &call.x, &call.weights(), threads::budget());
         call.tensor(error, call.x_shape())
     }
@@ -138,7 +148,8 @@ impl<B: EncDecBackend, C: CheckpointStrategy> EncDecBackend for Autodiff<B, C> {
         output: FloatTensor<Self>,
         output_bias: FloatTensor<Self>,
     ) -> FloatTensor<Self> {
-        let operands = [x, encoder_input, encoder_recurrent, encoder_bias, decoder_input, decoder_recurrent, decoder_bias, output, output_bias];
+        let operands =
+            [x, encoder_input, encoder_recurrent, encoder_bias, decoder_input, decoder_recurrent, decoder_bias, output, output_bias];
         match EncDecError.prepare::<C>(operands.each_ref().map(|t| t.node())).compute_bound().stateful() {
             OpsKind::Tracked(prep) => {
                 let call = Call::<B>::read(operands.map(|t| t.into_primitive()));
