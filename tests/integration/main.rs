@@ -12,6 +12,7 @@ mod cross_robot;
 mod detector;
 mod docs;
 mod docs_numbers;
+mod docs_reference;
 mod experiment;
 mod fuzz;
 mod generate_cli;
