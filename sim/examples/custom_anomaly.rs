@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example custom_anomaly -p feedlab-sim`
 
-use feedlab_sim::anomaly::{self, Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, WorldEdit};
+use feedlab_sim::anomaly::{self, Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, WorldEdit};
 use feedlab_sim::population::{self, ExecutionSpec};
 use feedlab_sim::{Scenario, Scene, execution};
 use rand_chacha::ChaCha8Rng;
@@ -14,7 +14,6 @@ struct SpoonSlip;
 
 /// One drawn slip.
 struct Slip {
-    window: Window,
     sag_n: f64,
 }
 
@@ -32,21 +31,15 @@ impl AnomalyType for SpoonSlip {
     fn graded_magnitude_lo(&self) -> f64 {
         0.05
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
-        Box::new(Slip { window, sag_n: magnitude })
+    fn draw(&self, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Slip { sag_n: magnitude })
     }
 }
 
 impl Anomaly for Slip {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
     /// Pushes the bowl down, on top of the food's own forces.
-    fn forces(&mut self, t_s: f64, world: &mut WorldEdit<'_, '_>) {
-        let e = self.window.envelope(t_s, 0.2);
+    fn forces(&mut self, now: Moment, world: &mut WorldEdit<'_, '_>) {
+        let e = now.envelope(0.2);
         world.data.xfrc_applied_mut()[world.ids.utensil_head_body][2] -= self.sag_n * e;
     }
 }

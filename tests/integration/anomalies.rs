@@ -221,7 +221,7 @@ fn injected_magnitudes_span_the_configured_range_with_subtle_draws() {
         assert!(min <= lo + 0.05 * width, "{kind:?}: no subtle draw near {lo} (smallest {min})");
         assert!(max >= hi - 0.05 * width, "{kind:?}: no strong draw near {hi} (largest {max})");
         for d in &draws {
-            let w = d.anomaly.window();
+            let w = d.window;
             assert!(w.onset_s <= w.end_s && w.end_s <= 17.7, "{kind:?}: onset {} end {}", w.onset_s, w.end_s);
         }
     }
@@ -231,7 +231,6 @@ fn injected_magnitudes_span_the_configured_range_with_subtle_draws() {
 struct TestPush;
 
 struct Push {
-    window: anomaly::Window,
     force_n: f64,
 }
 
@@ -248,20 +247,14 @@ impl anomaly::AnomalyType for TestPush {
     fn graded_magnitude_lo(&self) -> f64 {
         0.5
     }
-    fn draw(&self, window: anomaly::Window, magnitude: f64, _: &DrawContext, _: &mut rand_chacha::ChaCha8Rng) -> Box<dyn anomaly::Anomaly> {
-        Box::new(Push { window, force_n: magnitude })
+    fn draw(&self, magnitude: f64, _: &DrawContext, _: &mut rand_chacha::ChaCha8Rng) -> Box<dyn anomaly::Anomaly> {
+        Box::new(Push { force_n: magnitude })
     }
 }
 
 impl anomaly::Anomaly for Push {
-    fn window(&self) -> anomaly::Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut anomaly::Window {
-        &mut self.window
-    }
-    fn forces(&mut self, t_s: f64, world: &mut anomaly::WorldEdit<'_, '_>) {
-        if self.window.active(t_s) {
+    fn forces(&mut self, now: anomaly::Moment, world: &mut anomaly::WorldEdit<'_, '_>) {
+        if now.active() {
             world.data.xfrc_applied_mut()[world.ids.utensil_head_body][2] += self.force_n;
         }
     }

@@ -65,5 +65,9 @@ fn every_command_has_a_reference_page_from_its_help() {
     if pages != commands.len() {
         problems.push(format!("docs/src/commands/ has {pages} pages for {} commands", commands.len()));
     }
-    assert!(problems.is_empty(), "{}\n(FEEDLAB_BLESS=1 cargo test --test integration docs_reference rewrites the pages)", problems.join("\n"));
+    assert!(
+        problems.is_empty(),
+        "{}\n(FEEDLAB_BLESS=1 cargo test --test integration docs_reference rewrites the pages)",
+        problems.join("\n")
+    );
 }

@@ -1,6 +1,6 @@
 //! The arm hits an obstacle that appears on its path.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, WorldEdit, unit};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, Span, WorldEdit, unit};
 use mujoco_rs::wrappers::mj_model::MjtObjBase;
 use nalgebra::Vector3;
 use rand::Rng;
@@ -13,7 +13,6 @@ const OBSTACLE_HALF_M: f64 = 0.05;
 pub struct EnvironmentalCollision;
 
 struct Obstacle {
-    window: Window,
     intrusion_m: f64,
     direction: [f64; 3],
     placed: bool,
@@ -29,29 +28,22 @@ impl AnomalyType for EnvironmentalCollision {
     fn gross_ranges(&self) -> AnomalyRanges {
         AnomalyRanges::of([0.5, 4.0], [0.0, 0.0], [0.005, 0.04])
     }
+    fn span(&self) -> Span {
+        Span::ToEndOfRun
+    }
     fn graded_magnitude_lo(&self) -> f64 {
         0.001
     }
-    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let direction = unit([0.0, rng.random_range(-1.0..=1.0), rng.random_range(-1.0..=1.0)]);
-        let window = Window { end_s: at.end_of_run_s, ..window };
-        Box::new(Obstacle { window, intrusion_m: magnitude, direction, placed: false })
+        Box::new(Obstacle { intrusion_m: magnitude, direction, placed: false })
     }
 }
 
 impl Anomaly for Obstacle {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
-    fn finish(&mut self, end_of_run_s: f64) {
-        self.window.end_s = end_of_run_s;
-    }
     /// The obstacle appears once, on the forearm's path, just ahead of where it is going.
-    fn world(&mut self, t_s: f64, world: &mut WorldEdit<'_, '_>) {
-        if self.placed || !self.window.active(t_s) {
+    fn world(&mut self, now: Moment, world: &mut WorldEdit<'_, '_>) {
+        if self.placed || !now.active() {
             return;
         }
         let (ids, data) = (world.ids, &mut *world.data);

@@ -1,6 +1,6 @@
 //! A loud sound from the environment: a door, a dropped object.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment};
 use crate::microphone::Sound;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -10,7 +10,6 @@ use std::collections::BTreeMap;
 pub struct EnvironmentalNoise;
 
 struct Bang {
-    window: Window,
     peak_counts: f64,
     tone_hz: f64,
 }
@@ -28,25 +27,19 @@ impl AnomalyType for EnvironmentalNoise {
     fn graded_magnitude_lo(&self) -> f64 {
         30.0
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
-        Box::new(Bang { window, peak_counts: magnitude, tone_hz: rng.random_range(150.0..=900.0) })
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Bang { peak_counts: magnitude, tone_hz: rng.random_range(150.0..=900.0) })
     }
 }
 
 impl Anomaly for Bang {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
     fn params(&self) -> BTreeMap<String, f64> {
         BTreeMap::from([("tone_hz".to_string(), self.tone_hz)])
     }
     /// A loud, decaying ring.
-    fn sound(&self, t_s: f64) -> Option<Sound> {
-        let w = self.window;
-        let decay = (-(t_s - w.onset_s) / (w.end_s - w.onset_s).max(0.05)).exp();
-        w.active(t_s).then_some(Sound::Impact { amplitude: self.peak_counts * decay, frequency_hz: self.tone_hz, decay_s: 0.04 })
+    fn sound(&self, now: Moment) -> Option<Sound> {
+        let w = now.window;
+        let decay = (-(now.t_s - w.onset_s) / (w.end_s - w.onset_s).max(0.05)).exp();
+        now.active().then_some(Sound::Impact { amplitude: self.peak_counts * decay, frequency_hz: self.tone_hz, decay_s: 0.04 })
     }
 }

@@ -1,6 +1,6 @@
 //! A hand covers the face: the camera's mouth estimate goes stale or jumps to the hand.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, normal, unit};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, normal, unit};
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
 
@@ -8,7 +8,6 @@ use std::collections::BTreeMap;
 pub struct FaceOcclusion;
 
 struct Occlusion {
-    window: Window,
     jump_m: f64,
     direction: [f64; 3],
 }
@@ -32,23 +31,17 @@ impl AnomalyType for FaceOcclusion {
     fn graded_magnitude_lo(&self) -> f64 {
         0.0
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let direction = unit([normal(rng, 0.3), normal(rng, 1.0), normal(rng, 1.0)]);
-        Box::new(Occlusion { window, jump_m: magnitude, direction })
+        Box::new(Occlusion { jump_m: magnitude, direction })
     }
 }
 
 impl Anomaly for Occlusion {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
     fn params(&self) -> BTreeMap<String, f64> {
         BTreeMap::from([("estimate_jumps".to_string(), if self.jumps() { 1.0 } else { 0.0 })])
     }
-    fn occlusion(&self, t_s: f64) -> Option<Option<[f64; 3]>> {
-        self.window.active(t_s).then(|| self.jumps().then(|| self.direction.map(|d| d * self.jump_m)))
+    fn occlusion(&self, now: Moment) -> Option<Option<[f64; 3]>> {
+        now.active().then(|| self.jumps().then(|| self.direction.map(|d| d * self.jump_m)))
     }
 }

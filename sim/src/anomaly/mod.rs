@@ -27,7 +27,7 @@ mod window;
 pub use draws::{draw_in, normal, sign, unit};
 pub use ranges::{AnomalyOverrides, AnomalyRanges};
 pub use registry::{AnomalyKind, Drawn, builtin, lookup, register, registered};
-pub use window::Window;
+pub use window::{Moment, Span, Window};
 
 use crate::microphone::Sound;
 use crate::realism::AnomalyMagnitudes;
@@ -78,28 +78,18 @@ pub trait AnomalyType: Send + Sync {
             }
         }
     }
-    /// Draws its own values (after the shared onset, duration and magnitude in `window`
-    /// and `magnitude`) from `rng`.
-    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly>;
+    /// How long its anomalies last: the drawn window unless said otherwise.
+    fn span(&self) -> Span {
+        Span::Drawn
+    }
+    /// Draws its own values (after the shared onset, duration and `magnitude`) from `rng`.
+    fn draw(&self, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly>;
 }
 
-/// One drawn anomaly of an execution. Every hook does nothing unless overridden.
+/// One drawn anomaly of an execution: its own values and how it acts. Its window (when
+/// it is under way) is kept for it and handed to every timed hook in a [`Moment`]. Every
+/// hook does nothing unless overridden.
 pub trait Anomaly: Send {
-    /// When it is under way.
-    fn window(&self) -> Window;
-    /// The same, to move.
-    fn window_mut(&mut self) -> &mut Window;
-    /// Moves it: the feeding motion it was timed from starts `by_s` later than drawn against.
-    fn retime(&mut self, by_s: f64) {
-        let w = self.window_mut();
-        w.onset_s += by_s;
-        w.end_s += by_s;
-    }
-    /// Ends it by `end_of_run_s` (for runs whose end was not known at the draw).
-    fn finish(&mut self, end_of_run_s: f64) {
-        let w = self.window_mut();
-        w.end_s = w.end_s.min(end_of_run_s);
-    }
     /// Its drawn values beyond the magnitude and duration, named, for the label.
     fn params(&self) -> BTreeMap<String, f64> {
         BTreeMap::new()
@@ -112,29 +102,29 @@ pub trait Anomaly: Send {
     fn target_offset_m(&self) -> [f64; 3] {
         [0.0; 3]
     }
-    /// Whether the robot's controller is frozen at `t_s`.
-    fn frozen(&self, _t_s: f64) -> bool {
+    /// Whether the robot's controller is frozen at `now`.
+    fn frozen(&self, _now: Moment) -> bool {
         false
     }
     /// Offsets of the person's head targets (x, y, z in m; yaw, pitch, roll in rad).
-    fn head_offset(&self, _t_s: f64) -> [f64; 6] {
+    fn head_offset(&self, _now: Moment) -> [f64; 6] {
         [0.0; 6]
     }
     /// Lip forces (upper, lower, N) replacing the person's own.
-    fn lip_override(&self, _t_s: f64) -> Option<[f64; 2]> {
+    fn lip_override(&self, _now: Moment) -> Option<[f64; 2]> {
         None
     }
-    /// Moves props in the world at the control tick at `t_s` (a hand, an obstacle).
-    fn world(&mut self, _t_s: f64, _world: &mut WorldEdit<'_, '_>) {}
-    /// Adds forces on bodies before the physics step at `t_s` (after the food's own).
-    fn forces(&mut self, _t_s: f64, _world: &mut WorldEdit<'_, '_>) {}
-    /// Whether the face is hidden from the camera at `t_s`, and if the detector locks onto
+    /// Moves props in the world at the control tick at `now` (a hand, an obstacle).
+    fn world(&mut self, _now: Moment, _world: &mut WorldEdit<'_, '_>) {}
+    /// Adds forces on bodies before the physics step at `now` (after the food's own).
+    fn forces(&mut self, _now: Moment, _world: &mut WorldEdit<'_, '_>) {}
+    /// Whether the face is hidden from the camera at `now`, and if the detector locks onto
     /// something else, how far from the mouth (m).
-    fn occlusion(&self, _t_s: f64) -> Option<Option<[f64; 3]>> {
+    fn occlusion(&self, _now: Moment) -> Option<Option<[f64; 3]>> {
         None
     }
-    /// The sound it makes during the buffer at `t_s`.
-    fn sound(&self, _t_s: f64) -> Option<Sound> {
+    /// The sound it makes during the buffer at `now`.
+    fn sound(&self, _now: Moment) -> Option<Sound> {
         None
     }
 }

@@ -2,7 +2,7 @@
 //! adds. A set without a type list cycles through the 12 only, so registering a type
 //! never changes a scenario that does not name it.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, draw_in};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, Span, Window, draw_in};
 use crate::error::SimError;
 use crate::realism::AnomalyMagnitudes;
 use rand_chacha::ChaCha8Rng;
@@ -45,8 +45,17 @@ impl AnomalyKind {
         let duration = draw_in(rng, ranges.duration_s);
         let magnitude = draw_in(rng, ranges.magnitude);
         let onset_s = at.feeding_start_s + onset_rel;
-        let window = Window { onset_s, end_s: (onset_s + duration).min(at.end_of_run_s) };
-        Drawn { kind: self, magnitude, anomaly: self.0.draw(window, magnitude, at, rng) }
+        let window = match self.0.span() {
+            Span::Drawn => Window { onset_s, end_s: (onset_s + duration).min(at.end_of_run_s) },
+            Span::ToEndOfRun => Window { onset_s, end_s: at.end_of_run_s },
+            Span::WholeRun => Window { onset_s: 0.0, end_s: at.end_of_run_s },
+        };
+        Drawn { kind: self, magnitude, window, anomaly: self.0.draw(magnitude, at, rng) }
+    }
+
+    /// How long its anomalies last.
+    pub fn span(self) -> Span {
+        self.0.span()
     }
 }
 
@@ -56,8 +65,34 @@ pub struct Drawn {
     pub kind: AnomalyKind,
     /// The drawn magnitude.
     pub magnitude: f64,
+    /// When it is under way.
+    pub window: Window,
     /// The anomaly's hooks.
     pub anomaly: Box<dyn Anomaly>,
+}
+
+impl Drawn {
+    /// `t_s` as the anomaly's hooks see it.
+    pub fn at(&self, t_s: f64) -> Moment {
+        Moment { t_s, window: self.window }
+    }
+
+    /// Moves it: the feeding motion it was timed from starts `by_s` later than drawn
+    /// against (a condition of the whole run stays).
+    pub fn retime(&mut self, by_s: f64) {
+        if self.kind.span() != Span::WholeRun {
+            self.window.onset_s += by_s;
+            self.window.end_s += by_s;
+        }
+    }
+
+    /// Ends it by `end_of_run_s` (for runs whose end was not known at the draw).
+    pub fn finish(&mut self, end_of_run_s: f64) {
+        self.window.end_s = match self.kind.span() {
+            Span::Drawn => self.window.end_s.min(end_of_run_s),
+            Span::ToEndOfRun | Span::WholeRun => end_of_run_s,
+        };
+    }
 }
 
 impl PartialEq for AnomalyKind {

@@ -1,6 +1,6 @@
 //! The person speaks or makes noise.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment};
 use crate::microphone::Sound;
 use rand_chacha::ChaCha8Rng;
 
@@ -8,7 +8,6 @@ use rand_chacha::ChaCha8Rng;
 pub struct SoundFromUser;
 
 struct Voice {
-    window: Window,
     rms_counts: f64,
 }
 
@@ -25,22 +24,16 @@ impl AnomalyType for SoundFromUser {
     fn graded_magnitude_lo(&self) -> f64 {
         10.0
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
-        Box::new(Voice { window, rms_counts: magnitude })
+    fn draw(&self, magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Voice { rms_counts: magnitude })
     }
 }
 
 impl Anomaly for Voice {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
     /// Speech: broadband noise modulated at a syllable rate of about 4 Hz.
-    fn sound(&self, t_s: f64) -> Option<Sound> {
-        let since = t_s - self.window.onset_s;
+    fn sound(&self, now: Moment) -> Option<Sound> {
+        let since = now.t_s - now.window.onset_s;
         let syllables = (std::f64::consts::PI * 3.7 * since).sin().abs();
-        self.window.active(t_s).then_some(Sound::Noise { rms: self.rms_counts * (0.25 + 0.75 * syllables) })
+        now.active().then_some(Sound::Noise { rms: self.rms_counts * (0.25 + 0.75 * syllables) })
     }
 }

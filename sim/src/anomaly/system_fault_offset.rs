@@ -2,7 +2,7 @@
 //! face. Offsets of the original study, mapped from its mouth frame (x up, y side, z
 //! depth) to ours (x depth, y side, z up); the magnitude scales them.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, normal, sign};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Span, normal, sign};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::BTreeMap;
@@ -20,7 +20,6 @@ pub static UTENSIL_COLLISION_BY_SYSTEM_FAULT: SystemFaultOffset =
     SystemFaultOffset { name: "utensil_collision_by_system_fault", collides: true };
 
 struct Offset {
-    window: Window,
     offset_m: [f64; 3],
 }
 
@@ -53,26 +52,20 @@ impl AnomalyType for SystemFaultOffset {
     fn gross_ranges(&self) -> AnomalyRanges {
         AnomalyRanges::of([0.0, 0.0], [0.0, 0.0], [1.0, 1.0])
     }
+    fn span(&self) -> Span {
+        Span::ToEndOfRun
+    }
     fn graded_magnitude_lo(&self) -> f64 {
         0.3
     }
-    fn draw(&self, window: Window, magnitude: f64, at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let [up, side, depth] = self.draw_offset(rng);
         let offset_m = [depth * magnitude, side * magnitude, up * magnitude];
-        Box::new(Offset { window: Window { end_s: at.end_of_run_s, ..window }, offset_m })
+        Box::new(Offset { offset_m })
     }
 }
 
 impl Anomaly for Offset {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
-    fn finish(&mut self, end_of_run_s: f64) {
-        self.window.end_s = end_of_run_s;
-    }
     fn params(&self) -> BTreeMap<String, f64> {
         let [x, y, z] = self.offset_m;
         BTreeMap::from([("offset_depth_m".to_string(), x), ("offset_side_m".to_string(), y), ("offset_up_m".to_string(), z)])

@@ -1,6 +1,6 @@
 //! The arm controller stops updating mid-motion.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment};
 use crate::realism::AnomalyMagnitudes;
 use crate::scenario::Range;
 use rand_chacha::ChaCha8Rng;
@@ -8,9 +8,7 @@ use rand_chacha::ChaCha8Rng;
 /// The type.
 pub struct SystemFreeze;
 
-struct Freeze {
-    window: Window,
-}
+struct Freeze;
 
 impl AnomalyType for SystemFreeze {
     fn name(&self) -> &'static str {
@@ -33,19 +31,13 @@ impl AnomalyType for SystemFreeze {
             AnomalyMagnitudes::Graded => AnomalyRanges { duration_s: Range { lo: 0.1, hi: gross.duration_s.hi }, ..gross },
         }
     }
-    fn draw(&self, window: Window, _magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
-        Box::new(Freeze { window })
+    fn draw(&self, _magnitude: f64, _at: &DrawContext, _rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+        Box::new(Freeze)
     }
 }
 
 impl Anomaly for Freeze {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
-    fn frozen(&self, t_s: f64) -> bool {
-        self.window.active(t_s)
+    fn frozen(&self, now: Moment) -> bool {
+        now.active()
     }
 }

@@ -1,6 +1,6 @@
 //! The person's hand touches or pushes the spoon or the arm.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, WorldEdit, unit};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, WorldEdit, unit};
 use nalgebra::Vector3;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -13,7 +13,6 @@ const HAND_RADIUS_M: f64 = 0.035;
 pub struct TouchByUser;
 
 struct Touch {
-    window: Window,
     push_depth_m: f64,
     direction: [f64; 3],
     touches_arm: bool,
@@ -32,33 +31,27 @@ impl AnomalyType for TouchByUser {
     fn graded_magnitude_lo(&self) -> f64 {
         0.001
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         // The hand comes from the person's side of the spoon: from below or from the side.
         let side = super::sign(rng);
         let up = rng.random_range(-1.0..=0.3);
         let direction = unit([0.0, side, up]);
         let touches_arm = rng.random::<bool>();
-        Box::new(Touch { window, push_depth_m: magnitude, direction, touches_arm })
+        Box::new(Touch { push_depth_m: magnitude, direction, touches_arm })
     }
 }
 
 impl Anomaly for Touch {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
     fn params(&self) -> BTreeMap<String, f64> {
         BTreeMap::from([("touches_arm".to_string(), if self.touches_arm { 1.0 } else { 0.0 })])
     }
     /// The hand closes in on the spoon's handle (or the forearm), aims the push depth into
     /// it (pressing with the hand's stiffness), and withdraws to the lap.
-    fn world(&mut self, t_s: f64, world: &mut WorldEdit<'_, '_>) {
+    fn world(&mut self, now: Moment, world: &mut WorldEdit<'_, '_>) {
         let (ids, data) = (world.ids, &mut *world.data);
         let target_geom = if self.touches_arm { ids.forearm_geom } else { ids.utensil_geoms[0] };
         let target_radius = data.model().geom_size()[target_geom][0];
-        let e = self.window.envelope(t_s, 0.3);
+        let e = now.envelope(0.3);
         let rest = Vector3::from(ids.hand_rest_m);
         let goal = if e > 0.0 {
             let target = Vector3::from(data.geom_xpos()[target_geom]);

@@ -1,6 +1,6 @@
 //! The person's head moves into the approaching spoon.
 
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, sign, unit};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Moment, sign, unit};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -9,7 +9,6 @@ pub struct UtensilCollisionByUser;
 
 /// A head shift of `shift_m` along `direction`, ramped over `ramp_s` (shared with the miss by the user).
 pub(super) struct HeadShift {
-    pub window: Window,
     pub shift_m: f64,
     pub direction: [f64; 3],
     pub ramp_s: f64,
@@ -28,22 +27,16 @@ impl AnomalyType for UtensilCollisionByUser {
     fn graded_magnitude_lo(&self) -> f64 {
         0.005
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let side = rng.random_range(-1.0..=1.0);
         let up = sign(rng);
-        Box::new(HeadShift { window, shift_m: magnitude, direction: unit([0.0, side, up]), ramp_s: 0.35 })
+        Box::new(HeadShift { shift_m: magnitude, direction: unit([0.0, side, up]), ramp_s: 0.35 })
     }
 }
 
 impl Anomaly for HeadShift {
-    fn window(&self) -> Window {
-        self.window
-    }
-    fn window_mut(&mut self) -> &mut Window {
-        &mut self.window
-    }
-    fn head_offset(&self, t_s: f64) -> [f64; 6] {
-        let e = self.window.envelope(t_s, self.ramp_s) * self.shift_m;
+    fn head_offset(&self, now: Moment) -> [f64; 6] {
+        let e = now.envelope(self.ramp_s) * self.shift_m;
         let d = self.direction;
         [d[0] * e, d[1] * e, d[2] * e, 0.0, 0.0, 0.0]
     }

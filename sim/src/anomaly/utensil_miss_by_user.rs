@@ -1,7 +1,7 @@
 //! The person moves the head away: the spoon arrives where the mouth was.
 
 use super::utensil_collision_by_user::HeadShift;
-use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, Window, unit};
+use super::{Anomaly, AnomalyRanges, AnomalyType, DrawContext, unit};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -21,9 +21,9 @@ impl AnomalyType for UtensilMissByUser {
     fn graded_magnitude_lo(&self) -> f64 {
         0.01
     }
-    fn draw(&self, window: Window, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
+    fn draw(&self, magnitude: f64, _at: &DrawContext, rng: &mut ChaCha8Rng) -> Box<dyn Anomaly> {
         let side = rng.random_range(-0.7..=0.7);
         let up = rng.random_range(-0.3..=0.5);
-        Box::new(HeadShift { window, shift_m: magnitude, direction: unit([1.0, side, up]), ramp_s: 0.45 })
+        Box::new(HeadShift { shift_m: magnitude, direction: unit([1.0, side, up]), ramp_s: 0.45 })
     }
 }

@@ -29,10 +29,10 @@ impl Anomalies {
     /// Changes the person's head and lip commands at `t_s`.
     pub fn person(&self, t_s: f64, head: &mut [f64; 6], lips: &mut [f64; 2]) {
         let Some(d) = &self.drawn else { return };
-        for (h, o) in head.iter_mut().zip(d.anomaly.head_offset(t_s)) {
+        for (h, o) in head.iter_mut().zip(d.anomaly.head_offset(d.at(t_s))) {
             *h += o;
         }
-        if let Some(bite) = d.anomaly.lip_override(t_s) {
+        if let Some(bite) = d.anomaly.lip_override(d.at(t_s)) {
             *lips = bite;
         }
     }
@@ -40,31 +40,33 @@ impl Anomalies {
     /// Moves props in the world at the control tick at `t_s`.
     pub fn world(&mut self, t_s: f64, world: &mut World<'_>) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.world(t_s, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
+            let now = d.at(t_s);
+            d.anomaly.world(now, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
         }
     }
 
     /// Adds the anomaly's forces before the physics step at `t_s`.
     pub fn forces(&mut self, t_s: f64, world: &mut World<'_>) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.forces(t_s, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
+            let now = d.at(t_s);
+            d.anomaly.forces(now, &mut WorldEdit { data: &mut world.data, ids: &world.ids });
         }
     }
 
     /// Whether the face is occluded at `t_s`, and if the estimate jumps, by how much (m).
     pub fn occlusion(&self, t_s: f64) -> Option<Option<Vector3<f64>>> {
-        self.drawn.as_ref().and_then(|d| d.anomaly.occlusion(t_s)).map(|jump| jump.map(Vector3::from))
+        self.drawn.as_ref().and_then(|d| d.anomaly.occlusion(d.at(t_s))).map(|jump| jump.map(Vector3::from))
     }
 
     /// Adds the anomaly's sounds during the buffer at `t_s`.
     pub fn sounds(&self, t_s: f64, out: &mut Vec<Sound>) {
-        out.extend(self.drawn.as_ref().and_then(|d| d.anomaly.sound(t_s)));
+        out.extend(self.drawn.as_ref().and_then(|d| d.anomaly.sound(d.at(t_s))));
     }
 
     /// Ends the anomaly by the end of the run (for runs whose end was not known when it was drawn).
     pub fn finish(&mut self, end_of_run_s: f64) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.finish(end_of_run_s);
+            d.finish(end_of_run_s);
         }
     }
 
@@ -74,7 +76,7 @@ impl Anomalies {
         let Some(d) = &self.drawn else {
             return Label::default();
         };
-        let w = d.anomaly.window();
+        let w = d.window;
         let mut params = d.anomaly.params();
         if d.kind.magnitude_meaning() != "unused" {
             params.insert(d.kind.magnitude_meaning().to_string(), d.magnitude);
@@ -86,7 +88,7 @@ impl Anomalies {
 
 impl Faults for Anomalies {
     fn frozen(&self, t_s: f64) -> bool {
-        self.drawn.as_ref().is_some_and(|d| d.anomaly.frozen(t_s))
+        self.drawn.as_ref().is_some_and(|d| d.anomaly.frozen(d.at(t_s)))
     }
 
     fn target_offset_m(&self) -> [f64; 3] {
@@ -95,7 +97,7 @@ impl Faults for Anomalies {
 
     fn feeding_moved(&mut self, by_s: f64) {
         if let Some(d) = &mut self.drawn {
-            d.anomaly.retime(by_s);
+            d.retime(by_s);
         }
     }
 }
