@@ -493,22 +493,24 @@ fn calibration_check(
     })
 }
 
-/// The rates after re-centring each person's c on their first k normal executions.
+/// The rates after re-centring each person's c on their first k normal executions. Only
+/// what comes after the k-th is scored with the re-centred c: an anomaly before it
+/// happened before the adaptation could be made. "After" is in execution order, which a
+/// dataset keeps in time order per person (the simulator numbers a person's executions
+/// session by session, take by take).
 fn adapted_checks(scored: &[Scored], cs: &[CalibratedC], people: &[u32], adapt: &[usize]) -> Vec<AdaptedCheck> {
     adapt
         .iter()
         .map(|&k| {
             let (mut flagged, mut total) = ([0usize; 2], [0usize; 2]);
             for &p in people {
-                let mine: Vec<usize> = (0..scored.len()).filter(|&i| scored[i].participant_id == p).collect();
-                let mut normal: Vec<usize> = mine.iter().copied().filter(|&i| scored[i].anomaly_type.is_none()).collect();
-                normal.sort_by_key(|&i| scored[i].execution_id);
+                let mut mine: Vec<usize> = (0..scored.len()).filter(|&i| scored[i].participant_id == p).collect();
+                mine.sort_by_key(|&i| scored[i].execution_id);
+                let normal: Vec<usize> = mine.iter().copied().filter(|&i| scored[i].anomaly_type.is_none()).collect();
                 let used = &normal[..k.min(normal.len())];
                 let first: Vec<f64> = used.iter().map(|&i| scored[i].statistic).collect();
-                for &i in &mine {
-                    if used.contains(&i) {
-                        continue;
-                    }
+                let from = used.last().map_or(0, |&last| mine.iter().position(|&i| i == last).map_or(0, |at| at + 1));
+                for &i in &mine[from..] {
                     let c = crate::calibration::adapted_c(cs[i].c, cs[i].pool_median.unwrap_or(0.0), &first);
                     let a = usize::from(scored[i].anomaly_type.is_some());
                     total[a] += 1;
@@ -585,6 +587,27 @@ mod tests {
 
     fn config() -> EvaluationConfig {
         EvaluationConfig { bootstrap: BootstrapConfig { resamples: 200, ..BootstrapConfig::default() }, ..EvaluationConfig::default() }
+    }
+
+    #[test]
+    fn an_adapted_c_scores_only_what_comes_after_the_executions_it_adapted_on() {
+        // One person: an anomaly (statistic 9) before their first normal execution, then
+        // normals and a later anomaly. Adapting on the first normal must leave the early
+        // anomaly out: it happened before the adaptation was possible.
+        let scored = |id: u32, anomalous: bool, statistic: f64| Scored {
+            execution_id: id,
+            participant_id: 0,
+            anomaly_type: anomalous.then(|| "collision".to_string()),
+            statistic,
+        };
+        let executions = [scored(0, true, 9.0), scored(1, false, 1.0), scored(2, false, 1.2), scored(3, true, 8.0), scored(4, false, 0.9)];
+        let c = CalibratedC { c: 2.0, target_false_alarm_rate: 0.05, pool_median: Some(1.0), pool_executions: 10 };
+        let checks = adapted_checks(&executions, &[c; 5], &[0], &[0, 1]);
+        assert_eq!(checks[0].counts, (3, 2), "k = 0 scores everything");
+        assert_eq!(checks[1].counts, (2, 1), "k = 1 scores the two later normals and the later anomaly only");
+        // Renumbered in the same order, nothing changes.
+        let renumbered: Vec<Scored> = executions.iter().map(|s| Scored { execution_id: 10 * s.execution_id + 7, ..s.clone() }).collect();
+        assert_eq!(adapted_checks(&renumbered, &[c; 5], &[0], &[0, 1])[1].counts, (2, 1));
     }
 
     #[test]

@@ -127,6 +127,8 @@ pub struct ExecutionSpec {
     pub realism: RealismSpec,
     /// The session the execution belongs to.
     pub session: Session,
+    /// Which of the participant's sessions it is (0 for the first, in the set's order).
+    pub session_index: u32,
     /// How many executions of the session came before this one (scoops from its bowl).
     pub index_in_session: u32,
 }
@@ -219,6 +221,7 @@ impl<'a> Population<'a> {
             anomaly: anomaly.map(|kind| (kind, self.scenario.anomaly_ranges(kind))),
             realism: f.realism,
             session,
+            session_index,
             index_in_session,
         }
     }

@@ -60,9 +60,13 @@ fn an_ablation_regenerates_the_dataset_with_one_part_ideal_and_reports_paired_di
         let (diff, lo, hi) = (diff.expect("difference"), lo.expect("lo"), hi.expect("hi"));
         assert!(lo <= diff && diff <= hi && (-1.0..=1.0).contains(&diff), "{d}");
     }
-    assert!(people["one_liner_solved"].as_u64().expect("count") <= 4);
     // The regenerated dataset sits beside the study's and says what it is.
     let ablated = tmp.path().join("data-ideal-people");
+    // Its one-liner count is the difficulty report of that dataset, not of the realistic one.
+    let difficulty =
+        feedlab_detector::difficulty::assess(&feedlab_dataset::store::read(&ablated).expect("dataset").executions, &Default::default());
+    let solved = difficulty.one_liner_per_type.values().filter(|c| c.auc >= 0.95).count();
+    assert_eq!(people["one_liner_solved"].as_u64(), Some(solved as u64), "{difficulty:?}");
     let manifest: Value = serde_json::from_str(&std::fs::read_to_string(ablated.join("manifest.json")).expect("manifest")).expect("json");
     let scenario = manifest["source"]["scenario_toml"].as_str().expect("scenario text");
     assert!(scenario.contains("ideal_parts = [\"people\"]"), "{scenario}");

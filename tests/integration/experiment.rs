@@ -119,9 +119,23 @@ fn the_quick_study_meets_its_committed_baseline_and_writes_its_report() {
     for row in v["rows"].as_array().expect("rows") {
         let c = &row["summary"]["calibration"];
         assert_eq!(c["per_person"].as_array().map(Vec::len), Some(10), "{}: {c}", row["method"]);
+        // The rate, its interval and the people's counts are one set of numbers: the
+        // flagged normal executions over all of them, the exact interval of those counts,
+        // and the per-person counts summing to both.
         let (lo, hi) = (c["false_alarm_interval"]["lo"].as_f64().expect("lo"), c["false_alarm_interval"]["hi"].as_f64().expect("hi"));
         let rate = c["false_alarm_rate"].as_f64().expect("rate");
-        assert!(lo <= rate && rate <= hi, "{}: {rate} outside its interval [{lo}, {hi}]", row["method"]);
+        let count = |v: &Value| v.as_u64().expect("a count") as usize;
+        let (normal, flagged) = (count(&c["false_alarms"][0]), count(&c["false_alarms"][1]));
+        let people = c["per_person"].as_array().expect("per person");
+        let summed = people.iter().fold((0, 0), |(n, f), p| (n + count(&p[1]), f + count(&p[2])));
+        assert_eq!(summed, (normal, flagged), "{}: the people's counts do not sum to the totals", row["method"]);
+        assert!((rate - flagged as f64 / normal as f64).abs() < 1e-12, "{}: rate {rate}, counts {flagged}/{normal}", row["method"]);
+        let (exact_lo, exact_hi) = feedlab_detector::calibration::clopper_pearson(flagged, normal, 0.95);
+        assert!(
+            (lo - exact_lo).abs() < 1e-9 && (hi - exact_hi).abs() < 1e-9,
+            "{}: [{lo}, {hi}] is not {flagged}/{normal}'s",
+            row["method"]
+        );
         let ks: Vec<u64> = c["adapted"].as_array().expect("adapted").iter().filter_map(|a| a["k"].as_u64()).collect();
         assert_eq!(ks, [0, 1, 3, 5], "{}", row["method"]);
         let own = row["method"].as_str().is_some_and(|m| m.starts_with("lstm_vae"));

@@ -261,6 +261,22 @@ fn tip_and_mouth_at_hold_end(scenario: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A person's executions are numbered in the order they happen (session, then take): the
+/// study's adaptation reads "a person's first k" in execution order.
+#[test]
+fn a_persons_executions_are_numbered_in_time_order() {
+    let tmp = tempfile::tempdir().expect("temp dir");
+    let text = small_scenario_with_anomalies(3, 40, &["system_freeze"]) + "\n[realism.session]\nexecutions = 4\n";
+    let scenario = feedlab_sim::Scenario::load(&write_scenario(tmp.path(), "s.toml", &text)).expect("scenario");
+    let specs = feedlab_sim::population::executions(&scenario);
+    for person in 0..3 {
+        let order: Vec<(u32, u32)> =
+            specs.iter().filter(|s| s.participant.id == person).map(|s| (s.session_index, s.index_in_session)).collect();
+        assert!(order.windows(2).all(|w| w[0] < w[1]), "participant {person}: {order:?}");
+        assert!(order.last().is_some_and(|l| l.0 >= 2), "participant {person} has several sessions: {order:?}");
+    }
+}
+
 #[test]
 fn a_sessions_next_execution_starts_where_the_last_normal_one_ended() {
     use feedlab_dataset::channels::index::SPOON;
