@@ -103,10 +103,19 @@ fn simulate_recorded(
 ) -> Result<Simulated, SimError> {
     let spec = population.spec(id);
     let mut observer = observe(&spec);
-    let observer = observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer);
-    // A panic is this execution's error, named, not the end of the process.
+    simulate_caught(scene, &spec, start, observer.as_mut().map(|o| o.as_mut() as &mut dyn Observer))
+}
+
+/// Simulates `spec` from `start`; a panic is this execution's error, named, not the end
+/// of the process.
+pub(crate) fn simulate_caught(
+    scene: &Scene,
+    spec: &ExecutionSpec,
+    start: ArmStart,
+    observer: Option<&mut dyn Observer>,
+) -> Result<Simulated, SimError> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        execution::simulate_from(scene, &spec, &TaskTiming::default(), start, observer)
+        execution::simulate_from(scene, spec, &TaskTiming::default(), start, observer)
     }))
     .unwrap_or_else(|panic| Err(panicked(spec.execution_id, panic.as_ref())))
 }
@@ -127,7 +136,7 @@ pub fn simulate_one(population: &Population, id: usize, scene: &Scene, observer:
 }
 
 /// The error of an execution whose simulation panicked.
-pub(crate) fn panicked(execution_id: u32, panic: &(dyn std::any::Any + Send)) -> SimError {
+fn panicked(execution_id: u32, panic: &(dyn std::any::Any + Send)) -> SimError {
     let message = feedlab_dataset::panic_message(panic).unwrap_or_else(|| "no message".into());
     SimError::Panicked { execution_id, message }
 }

@@ -5,7 +5,8 @@
 //! this run simulates, and simulates (without recording it) one that it does not.
 
 use crate::error::SimError;
-use crate::execution::{self, ArmStart, TaskTiming};
+use crate::execution::ArmStart;
+use crate::generate::simulate_caught;
 use crate::population::Population;
 use crate::scene::Scene;
 use std::collections::BTreeMap;
@@ -96,11 +97,7 @@ impl<'a> SessionStarts<'a> {
     fn simulate_unrecorded(&self, id: usize, stop: &AtomicBool) -> Result<ArmStart, NoStart> {
         let result = self.start_of(id, stop).and_then(|start| {
             let spec = self.population.spec(id);
-            let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                execution::simulate_from(self.scene, &spec, &TaskTiming::default(), start, None)
-            }))
-            .unwrap_or_else(|panic| Err(crate::generate::panicked(spec.execution_id, panic.as_ref())));
-            run.map(|s| s.end).map_err(NoStart::Failed)
+            simulate_caught(self.scene, &spec, start, None).map(|s| s.end).map_err(NoStart::Failed)
         });
         self.finished(id, result.as_ref().ok().copied());
         result

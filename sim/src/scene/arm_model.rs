@@ -69,7 +69,8 @@ fn strip(spec: &mut MjSpec) -> Result<(), MjEditError> {
     Ok(())
 }
 
-fn resolve(model: &MjModel, path: &Path, robot: &Robot) -> Result<IkIds, SimError> {
+/// The arm's joints and the spoon tip in `model` (the whole scene or the arm alone).
+pub(super) fn resolve(model: &MjModel, path: &Path, robot: &Robot) -> Result<IkIds, SimError> {
     let mut ids = IkIds { arm_qpos: [0; ARM_DOF], arm_dof: [0; ARM_DOF], arm_limits: [None; ARM_DOF], spoon_tip: 0 };
     for (i, joint) in robot.chain.joints.iter().enumerate() {
         let j = super::id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", &joint.name)?;

@@ -179,16 +179,10 @@ impl Scene {
         let site = |n| id(model, path, MjtObjBase::mjOBJ_SITE, "site", n);
         let geom = |n| id(model, path, MjtObjBase::mjOBJ_GEOM, "geom", n);
         let actuator = |n| id(model, path, MjtObjBase::mjOBJ_ACTUATOR, "actuator", n);
-        let mut arm_qpos = [0; ARM_DOF];
-        let mut arm_dof = [0; ARM_DOF];
-        let mut arm_limits = [None; ARM_DOF];
+        let arm_model::IkIds { arm_qpos, arm_dof, arm_limits, .. } = arm_model::resolve(model, path, robot)?;
         let mut arm_actuators = [0; ARM_DOF];
-        for (i, joint) in robot.chain.joints.iter().enumerate() {
-            let j = id(model, path, MjtObjBase::mjOBJ_JOINT, "joint", &joint.name)?;
-            arm_qpos[i] = model.jnt_qposadr()[j] as usize;
-            arm_dof[i] = model.jnt_dofadr()[j] as usize;
-            arm_limits[i] = model.jnt_limited()[j].then(|| model.jnt_range()[j]);
-            arm_actuators[i] = actuator(&joint.name)?;
+        for (slot, joint) in arm_actuators.iter_mut().zip(&robot.chain.joints) {
+            *slot = actuator(&joint.name)?;
         }
         let mut head_actuators = [0; 6];
         for (slot, name) in head_actuators.iter_mut().zip(HEAD_ACTUATORS) {
